@@ -1,0 +1,37 @@
+# Quick start: `make demo` and `make test` (each creates .venv on first use).
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+export SINE_JAX_DATA ?= $(abspath ../shared/tsplib)
+
+.PHONY: install demo test test-all bench lint clean
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PY) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+	$(BIN)/python -m pip install -q -e '.[dev]'
+	touch $(STAMP)
+
+install: $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/python -m sine_jax.demo --out out
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+test-all: $(STAMP)
+	$(BIN)/python -m pytest -q -m ''
+
+bench: $(STAMP)
+	$(BIN)/python -m pip install -q scikit-opt==0.6.6
+	$(BIN)/python benchmarks/priors_bench.py
+
+lint: $(STAMP)
+	$(BIN)/ruff check sine_jax tests benchmarks experiments
+	$(BIN)/ruff format --check sine_jax tests benchmarks experiments
+
+clean:
+	rm -rf $(VENV) out .pytest_cache

@@ -1,0 +1,183 @@
+"""The multi-robot problem: an instance, a team size, depots and per-robot size bounds."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from .instance import Instance
+
+MODES = ("free", "shared", "per_robot")
+
+
+def _as_bounds(value, m: int, field: str) -> tuple[int, ...] | None:
+    if value is None:
+        return None
+    if np.isscalar(value):
+        if int(value) != value:
+            raise ValueError(f"{field}: must be an integer, got {value!r}")
+        return (int(value),) * m
+    vals = tuple(value)
+    if len(vals) != m:
+        raise ValueError(f"{field}: expected one value per robot ({m}), got {len(vals)}: {list(vals)}")
+    for v in vals:
+        if int(v) != v:
+            raise ValueError(f"{field}: must hold integers, got {v!r}")
+    return tuple(int(v) for v in vals)
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """An :class:`Instance` plus ``n_robots``, depots and optional size bounds. Immutable.
+
+    Args:
+      instance: the nodes and distances.
+      n_robots: team size ``m >= 1``.
+      depots: ``None`` — free cycles, every node is a target; an ``int`` — one shared depot
+        where every tour starts and ends; a sequence of ``m`` distinct ints — robot ``k``
+        starts and ends at ``depots[k]``. Targets are the non-depot nodes.
+      min_targets, max_targets: per-robot bounds on the number of targets (an int for all
+        robots or one per robot). Every robot visits at least one target, so the lower bound
+        defaults to 1 and the upper to the number of targets.
+    """
+
+    instance: Instance
+    n_robots: int
+    depots: int | tuple[int, ...] | None = None
+    min_targets: int | tuple[int, ...] | None = None
+    max_targets: int | tuple[int, ...] | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.instance, Instance):
+            raise ValueError(f"instance: expected an Instance, got {type(self.instance).__name__}")
+        m = self.n_robots
+        if isinstance(m, bool) or not isinstance(m, (int, np.integer)):
+            raise ValueError(f"n_robots: must be an integer, got {m!r}")
+        m = int(m)
+        object.__setattr__(self, "n_robots", m)
+        n = self.instance.n
+        if m < 1:
+            raise ValueError(f"n_robots: must be >= 1, got {m}")
+        dep = self.depots
+        if dep is not None and not np.isscalar(dep):
+            dep = tuple(int(d) for d in dep)
+            if len(dep) != m:
+                raise ValueError(f"depots: expected {m} depots (one per robot), got {len(dep)}: {list(dep)}")
+            if len(set(dep)) != len(dep):
+                raise ValueError(f"depots: repeated depot in {list(dep)}")
+        elif dep is not None:
+            if isinstance(dep, bool) or int(dep) != dep:
+                raise ValueError(f"depots: must be an int or a sequence of ints, got {dep!r}")
+            dep = int(dep)
+        for d in self.depot_list(dep):
+            if not 0 <= d < n:
+                raise ValueError(f"depots: node {d} out of range [0, {n})")
+        object.__setattr__(self, "depots", dep)
+        n_t = n - len(set(self.depot_list(dep)))
+        if m > n_t:
+            raise ValueError(f"n_robots: {m} robots but only {n_t} targets")
+        lo = _as_bounds(self.min_targets, m, "min_targets")
+        hi = _as_bounds(self.max_targets, m, "max_targets")
+        object.__setattr__(self, "min_targets", lo)
+        object.__setattr__(self, "max_targets", hi)
+        lo_a, hi_a = self.bounds
+        if np.any(lo_a < 1):
+            raise ValueError(f"min_targets: every robot visits at least 1 target, got {list(lo_a)}")
+        if np.any(hi_a < lo_a):
+            k = int(np.argmax(hi_a < lo_a))
+            raise ValueError(f"max_targets: robot {k} has max_targets {hi_a[k]} < min_targets {lo_a[k]}")
+        if lo_a.sum() > n_t:
+            raise ValueError(f"min_targets: bounds sum to {int(lo_a.sum())}, more than the {n_t} targets")
+        if hi_a.sum() < n_t:
+            raise ValueError(f"max_targets: bounds sum to {int(hi_a.sum())}, fewer than the {n_t} targets")
+
+    # ------------------------------------------------------------------ derived views
+    @staticmethod
+    def depot_list(depots) -> list[int]:
+        if depots is None:
+            return []
+        if np.isscalar(depots):
+            return [int(depots)]
+        return [int(d) for d in depots]
+
+    @classmethod
+    def balanced(cls, instance: Instance, n_robots: int, depots=None) -> Problem:
+        """The paper's setting: every robot gets ``⌊n_t/m⌋`` or ``⌈n_t/m⌉`` targets."""
+        n_t = instance.n - len(set(cls.depot_list(depots)))
+        if isinstance(n_robots, (int, np.integer)) and n_robots >= 1:
+            return cls(instance, n_robots, depots, min_targets=n_t // n_robots, max_targets=-(-n_t // n_robots))
+        return cls(instance, n_robots, depots)
+
+    @property
+    def mode(self) -> str:
+        """``"free"`` (no depot), ``"shared"`` (one depot) or ``"per_robot"``."""
+        if self.depots is None:
+            return "free"
+        return "shared" if np.isscalar(self.depots) else "per_robot"
+
+    @property
+    def n(self) -> int:
+        """Number of nodes (targets and depots)."""
+        return self.instance.n
+
+    @property
+    def robot_depots(self) -> np.ndarray | None:
+        """``(m,)`` depot node of each robot, or ``None`` for free cycles."""
+        if self.depots is None:
+            return None
+        if self.mode == "shared":
+            return np.full(self.n_robots, int(self.depots), dtype=np.int64)
+        return np.asarray(self.depots, dtype=np.int64)
+
+    @property
+    def targets(self) -> np.ndarray:
+        """Sorted ``(n_targets,)`` node ids that must be visited."""
+        mask = np.ones(self.n, dtype=bool)
+        mask[self.depot_list(self.depots)] = False
+        return np.flatnonzero(mask)
+
+    @property
+    def n_targets(self) -> int:
+        return int(self.n - len(set(self.depot_list(self.depots))))
+
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(lo, hi)``: per-robot min and max target counts as ``(m,)`` int arrays."""
+        m, n_t = self.n_robots, self.n_targets
+        lo = np.asarray(self.min_targets if self.min_targets is not None else (1,) * m, dtype=np.int64)
+        hi = np.asarray(self.max_targets if self.max_targets is not None else (n_t,) * m, dtype=np.int64)
+        return lo, np.minimum(hi, n_t)
+
+    @property
+    def has_bounds(self) -> bool:
+        return self.min_targets is not None or self.max_targets is not None
+
+    def replace(self, **changes) -> Problem:
+        """A validated copy with some fields changed."""
+        return dataclasses.replace(self, **changes)
+
+    def __repr__(self) -> str:
+        extra = ""
+        if self.has_bounds:
+            lo, hi = self.bounds
+            extra = f", targets per robot {int(lo.min())}..{int(hi.max())}"
+        return f"Problem({self.instance.name}, n={self.n}, robots={self.n_robots}, {self.mode}{extra})"
+
+
+def as_routes(routes: Sequence) -> list[np.ndarray]:
+    """Normalise a route list to a list of 1-D int64 arrays (raises ValueError otherwise)."""
+    out = []
+    for k, r in enumerate(routes):
+        a = np.asarray(r)
+        if a.size == 0:
+            a = a.astype(np.int64).reshape(0)
+        if a.ndim != 1:
+            raise ValueError(f"routes[{k}]: expected a 1-D sequence of node ids, got shape {a.shape}")
+        if a.size and not np.issubdtype(a.dtype, np.integer):
+            if not np.all(np.equal(np.mod(a, 1), 0)):
+                raise ValueError(f"routes[{k}]: node ids must be integers, got {a.dtype}")
+        out.append(a.astype(np.int64))
+    return out
