@@ -29,6 +29,17 @@ def _as_bounds(value, m: int, field: str) -> tuple[int, ...] | None:
     return tuple(int(v) for v in vals)
 
 
+def _as_node(value, field: str) -> int:
+    """An integral node id (``True``/``2.5``/``"a"`` raise ``ValueError`` naming ``field``)."""
+    try:
+        ok = not isinstance(value, (bool, np.bool_)) and int(value) == value
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise ValueError(f"{field}: must be an int or a sequence of ints, got {value!r}")
+    return int(value)
+
+
 @dataclass(frozen=True, eq=False)
 class Problem:
     """An :class:`Instance` plus ``n_robots``, depots and optional size bounds. Immutable.
@@ -62,16 +73,14 @@ class Problem:
         if m < 1:
             raise ValueError(f"n_robots: must be >= 1, got {m}")
         dep = self.depots
-        if dep is not None and not np.isscalar(dep):
-            dep = tuple(int(d) for d in dep)
+        if dep is not None and np.ndim(dep) > 0:
+            dep = tuple(_as_node(d, "depots") for d in dep)
             if len(dep) != m:
                 raise ValueError(f"depots: expected {m} depots (one per robot), got {len(dep)}: {list(dep)}")
             if len(set(dep)) != len(dep):
                 raise ValueError(f"depots: repeated depot in {list(dep)}")
         elif dep is not None:
-            if isinstance(dep, bool) or int(dep) != dep:
-                raise ValueError(f"depots: must be an int or a sequence of ints, got {dep!r}")
-            dep = int(dep)
+            dep = _as_node(dep, "depots")
         for d in self.depot_list(dep):
             if not 0 <= d < n:
                 raise ValueError(f"depots: node {d} out of range [0, {n})")
@@ -99,7 +108,7 @@ class Problem:
     def depot_list(depots) -> list[int]:
         if depots is None:
             return []
-        if np.isscalar(depots):
+        if np.ndim(depots) == 0:
             return [int(depots)]
         return [int(d) for d in depots]
 
