@@ -1,0 +1,92 @@
+"""One colony iteration and a chunk of iterations, pure functions of explicit inputs."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from ..pheromone.base import Batch, Rule, edge_deposit
+from .construct import construct, logits, tour_lengths
+from .types import ColonyConfig, Params, ProblemArrays, State
+
+
+class Spec(NamedTuple):
+    """What the engine needs from an algorithm (static, hashable)."""
+
+    rule: Rule
+    seed_best: bool  # best-so-far starts at the Christofides seed solution
+    seed_deposit: bool  # deposit the seed once at start (weight Params.seed_weight)
+
+
+def objective(lengths: jax.Array, params: Params) -> jax.Array:
+    """``J = λ·Σ_k L_k + (1−λ)·max_k L_k`` over the last axis (overlap is 0 by construction:
+    partitioned tours share no target, so they share no edge)."""
+    return params.lam * lengths.sum(-1) + (1.0 - params.lam) * lengths.max(-1)
+
+
+def init_tau(arrays: ProblemArrays, params: Params, cfg: ColonyConfig, spec: Spec) -> jax.Array:
+    """``τ0_k = tau0 · n_ants · Q / C^nn_k`` on every real edge of block ``k`` (the AS
+    convention m/C^nn, Dorigo & Stützle 2004), plus the optional one-off seed deposit
+    ``seed_weight · Q / L_seed,k`` on the Christofides seed tour's edges."""
+    valid = arrays.valid
+    both = valid[:, :, None] & valid[:, None, :]
+    t0 = params.tau0 * cfg.n_ants * params.Q / arrays.nn_lengths  # (m,)
+    tau = jnp.where(both, t0[:, None, None], 1.0)
+    if spec.seed_deposit:
+        w = params.seed_weight * params.Q / jnp.maximum(arrays.seed_lengths, 1e-12)
+        tau = tau + edge_deposit(arrays.seed_tours[None], w[None], cfg.width)
+    return tau.astype(jnp.float32)
+
+
+def init_state(key: jax.Array, arrays: ProblemArrays, params: Params, cfg: ColonyConfig, spec: Spec) -> State:
+    """Initial state: τ0 (and seed deposit), best-so-far = seed solution or +inf."""
+    tau = init_tau(arrays, params, cfg, spec)
+    best_obj = objective(arrays.seed_lengths, params) if spec.seed_best else jnp.float32(jnp.inf)
+    return State(
+        tau=tau,
+        best_tours=arrays.seed_tours,
+        best_lengths=arrays.seed_lengths,
+        best_obj=jnp.asarray(best_obj, jnp.float32),
+        rule_state=spec.rule.init(tau, arrays, params),
+        iteration=jnp.int32(0),
+        key=key,
+    )
+
+
+def iteration(state: State, arrays: ProblemArrays, params: Params, n_iters, cfg: ColonyConfig, spec: Spec):
+    """One iteration: construct, score by J(λ), keep the best-so-far, update τ.
+
+    Returns ``(state, (best_obj, mean_obj, iter_best_obj))``.
+    """
+    key = jax.random.fold_in(state.key, state.iteration)
+    tours = construct(key, logits(state.tau, arrays, params), cfg, arrays, params.q0)
+    lengths = tour_lengths(tours, arrays)  # (A, m)
+    obj = objective(lengths, params)  # (A,)
+    ib = jnp.argmin(obj)
+    improved = obj[ib] < state.best_obj
+    best_tours = jnp.where(improved, tours[ib], state.best_tours)
+    best_lengths = jnp.where(improved, lengths[ib], state.best_lengths)
+    best_obj = jnp.where(improved, obj[ib], state.best_obj)
+    batch = Batch(tours, lengths, obj, best_tours, best_lengths, best_obj, improved, state.iteration, n_iters)
+    tau, rs = spec.rule.update(state.tau, state.rule_state, batch, arrays, params)
+    new = State(tau, best_tours, best_lengths, best_obj, rs, state.iteration + 1, state.key)
+    return new, (best_obj, obj.mean(), obj[ib])
+
+
+def run_chunk(state: State, arrays: ProblemArrays, params: Params, n_iters, cfg: ColonyConfig, spec: Spec):
+    """``cfg.chunk`` iterations in one ``lax.scan``; iterations at or past ``n_iters`` are
+    no-ops (so one compiled chunk serves every budget)."""
+
+    def body(s, _):
+        def do(s):
+            return iteration(s, arrays, params, n_iters, cfg, spec)
+
+        def skip(s):
+            nan = jnp.float32(jnp.nan)
+            return s, (s.best_obj, nan, nan)
+
+        return jax.lax.cond(s.iteration < n_iters, do, skip, s)
+
+    return jax.lax.scan(body, state, None, length=cfg.chunk)

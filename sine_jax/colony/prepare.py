@@ -1,0 +1,167 @@
+"""HOST: turn a Problem, a partition and the structural priors into device arrays.
+
+Uses only numpy (the priors themselves are computed in :mod:`sine_jax.priors`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import jax.numpy as jnp
+import numpy as np
+
+from ..problem.problem import Problem
+from .types import ProblemArrays
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Host-side map between local block slots and global nodes."""
+
+    members: np.ndarray  # (m, W) int64 global node of each slot, -1 on padding
+    size: np.ndarray  # (m,) targets per robot
+    width: int
+    has_depot: bool
+
+    def to_routes(self, local_tours: np.ndarray) -> list[np.ndarray]:
+        """``(m, W)`` local tours → ``m`` global target routes (depot slot dropped)."""
+        out = []
+        for k, t in enumerate(np.asarray(local_tours)):
+            t = t[t >= 0]
+            if self.has_depot:
+                t = t[t != self.width - 1]
+            out.append(self.members[k, t].astype(np.int64))
+        return out
+
+    def to_local(self, routes) -> np.ndarray:
+        """``m`` global target routes (consistent with the partition) → ``(m, W)`` local tours."""
+        m, W = self.members.shape
+        out = np.full((m, W), -1, dtype=np.int32)
+        for k, r in enumerate(routes):
+            slot = {int(g): s for s, g in enumerate(self.members[k]) if g >= 0}
+            seq = ([W - 1] if self.has_depot else []) + [slot[int(g)] for g in r]
+            out[k, : len(seq)] = seq
+        return out
+
+
+def nearest_neighbour_length(d: np.ndarray, start: int = 0) -> float:
+    """Length of the greedy nearest-neighbour cycle over a small dense matrix ``d``."""
+    s = d.shape[0]
+    if s <= 1:
+        return 0.0
+    seen = np.zeros(s, bool)
+    cur, total = start, 0.0
+    seen[cur] = True
+    for _ in range(s - 1):
+        row = np.where(seen, np.inf, d[cur])
+        nxt = int(np.argmin(row))
+        total += float(d[cur, nxt])
+        seen[nxt] = True
+        cur = nxt
+    return total + float(d[cur, start])
+
+
+def build_layout(problem: Problem, labels: np.ndarray, order: np.ndarray | None = None) -> Layout:
+    """Slots per robot from partition ``labels`` (``(n,)``, -1 on depots).
+
+    Members of each subset are listed in the order of ``order`` (e.g. the Christofides tour),
+    so the seed tour of every block is simply ``0, 1, …, s−1``.
+    """
+    m = problem.n_robots
+    labels = np.asarray(labels)
+    if order is None:
+        order = np.arange(problem.n)
+    rank = np.empty(problem.n, dtype=np.int64)
+    rank[np.asarray(order)] = np.arange(problem.n)
+    groups = []
+    for k in range(m):
+        g = np.flatnonzero(labels == k)
+        groups.append(g[np.argsort(rank[g], kind="stable")])
+    S = max(len(g) for g in groups)
+    has_depot = problem.mode != "free"
+    W = S + int(has_depot)
+    members = np.full((m, W), -1, dtype=np.int64)
+    for k, g in enumerate(groups):
+        members[k, : len(g)] = g
+        if has_depot:
+            members[k, W - 1] = problem.robot_depots[k]
+    return Layout(members=members, size=np.array([len(g) for g in groups]), width=W, has_depot=has_depot)
+
+
+def build_arrays(problem: Problem, layout: Layout, mst_edges: np.ndarray, n_cand: int) -> ProblemArrays:
+    """Device arrays for the partitioned colony.
+
+    Args:
+      problem: the problem.
+      layout: slots (see :func:`build_layout`).
+      mst_edges: ``(n−1, 2)`` global backbone edges ``T*``.
+      n_cand: candidate-list length (0 = dense).
+    """
+    inst = problem.instance
+    m, W = layout.members.shape
+    valid = layout.members >= 0
+    safe = np.where(valid, layout.members, 0)
+    dist = np.zeros((m, W, W))
+    for k in range(m):
+        idx = safe[k]
+        dist[k] = inst.pair(idx[:, None], idx[None, :])
+    both = valid[:, :, None] & valid[:, None, :]
+    dist = np.where(both, dist, 0.0)
+    for k in range(m):
+        np.fill_diagonal(dist[k], 0.0)
+    pos = dist[dist > 0]
+    tiny = (pos.min() if pos.size else 1.0) * 1e-3
+    # η = 1/d, duplicate points (d = 0) get a tiny positive d so η stays finite.
+    log_eta = -np.log(np.where(dist > 0, dist, tiny))
+
+    # Backbone restricted to blocks: B_k = T* ∩ (V_k × V_k), depot edges of robot k included.
+    backbone = np.zeros((m, W, W), dtype=np.float32)
+    slot_of = {}
+    for k in range(m):
+        for s in np.flatnonzero(valid[k]):
+            slot_of.setdefault(int(layout.members[k, s]), []).append((k, int(s)))
+    for a, b in np.asarray(mst_edges, dtype=np.int64):
+        for ka, sa in slot_of.get(int(a), []):
+            for kb, sb in slot_of.get(int(b), []):
+                if ka == kb:
+                    backbone[ka, sa, sb] = backbone[ka, sb, sa] = 1.0
+
+    # Candidate lists inside each block (real target slots only; padded with the row's own
+    # slot, which is always visited).
+    K = max(1, min(n_cand, W - 1)) if n_cand > 0 else 1
+    cand = np.tile(np.arange(W)[None, :, None], (m, 1, K)).astype(np.int32)
+    if n_cand > 0:
+        for k in range(m):
+            s = layout.size[k]
+            if s <= 1:
+                continue
+            dk = dist[k, :, :s].copy()
+            dk[np.arange(s), np.arange(s)] = np.inf
+            kk = min(K, s - 1)
+            nn = np.argsort(dk, axis=1, kind="stable")[:, :kk]
+            rows = np.flatnonzero(valid[k])
+            cand[k, rows, :kk] = nn[rows]
+
+    # Seed tours: the (Christofides-ordered) members in slot order, and NN reference lengths.
+    seed = np.full((m, W), -1, dtype=np.int32)
+    seed_len = np.zeros(m)
+    nn_len = np.zeros(m)
+    for k in range(m):
+        s = layout.size[k]
+        seq = ([W - 1] if layout.has_depot else []) + list(range(s))
+        seed[k, : len(seq)] = seq
+        legs = np.array(seq + seq[:1])
+        seed_len[k] = dist[k, legs[:-1], legs[1:]].sum()
+        sub = np.array(seq)
+        nn_len[k] = nearest_neighbour_length(dist[k][np.ix_(sub, sub)])
+    return ProblemArrays(
+        dist=jnp.asarray(dist, jnp.float32),
+        log_eta=jnp.asarray(np.where(both, log_eta, 0.0), jnp.float32),
+        backbone=jnp.asarray(backbone),
+        valid=jnp.asarray(valid),
+        size=jnp.asarray(layout.size, jnp.int32),
+        cand=jnp.asarray(cand),
+        seed_tours=jnp.asarray(seed),
+        seed_lengths=jnp.asarray(seed_len, jnp.float32),
+        nn_lengths=jnp.asarray(np.maximum(nn_len, tiny), jnp.float32),
+    )

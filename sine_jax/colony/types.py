@@ -1,0 +1,108 @@
+"""Static config, tunable Params and evolving State of a partitioned colony.
+
+Layout ("local block" representation). With a fixed partition robot ``k`` only ever moves
+inside its own subset ``V_k`` (plus its depot), so everything the colony needs lives in ``m``
+blocks of width ``W``: local slot ``s < size_k`` is target ``members[k, s]``; slots
+``size_k .. S-1`` are padding; with depots, slot ``W-1 = S`` is robot ``k``'s depot. Pheromone
+on edges between different subsets is never read, so storing ``τ`` per block is exactly the
+paper's ``(n, n)`` matrix restricted to the edges that matter, at ``m·W²`` instead of ``n²``
+memory.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+
+@dataclass(frozen=True)
+class ColonyConfig:
+    """Static sizes and switches (hashable; a change recompiles).
+
+    Attributes:
+      n_ants: ants per iteration (each builds all ``m`` robot tours of one solution).
+      n_robots: ``m``.
+      width: ``W``, slots per robot block (``S`` targets + 1 depot slot when ``has_depot``).
+      has_depot: tours start and end at a depot slot (``W-1``).
+      n_cand: candidate-list length ``K``; 0 means dense construction.
+      chunk: iterations per compiled ``lax.scan`` chunk.
+      greedy: compile in the greedy choice with probability ``Params.q0`` (ACS, IE-ACO).
+    """
+
+    n_ants: int
+    n_robots: int
+    width: int
+    has_depot: bool
+    n_cand: int = 0
+    chunk: int = 50
+    greedy: bool = False  # pseudo-random-proportional rule (Params.q0) compiled in
+
+    @property
+    def n_steps(self) -> int:
+        """Construction steps after the start slot."""
+        return self.width - 1
+
+
+class Params(NamedTuple):
+    """Tunable numbers (a pytree of scalars: vmap over any of them without recompiling).
+
+    Defaults are the paper's Table of parameters (α = 1, β = 2, ρ = 0.1) and our documented
+    choices for what it leaves open (γ, ω, κ, Q, τ0 scale): see README "faithfulness".
+    """
+
+    alpha: jax.Array | float = 1.0  # pheromone exponent α
+    beta: jax.Array | float = 2.0  # visibility exponent β (η = 1/d)
+    gamma: jax.Array | float = 1.0  # structural-prior exponent γ (ψ^γ)
+    omega: jax.Array | float = 2.0  # ψ_ij = ω on MST backbone edges, 1 elsewhere
+    rho: jax.Array | float = 0.1  # evaporation rate ρ
+    Q: jax.Array | float = 1.0  # deposit scale Q
+    kappa: jax.Array | float = 1.0  # backbone deposit boost κ: (Q/L_k)(1 + κ·1[e ∈ B_k])
+    tau0: jax.Array | float = 1.0  # initial pheromone scale: τ0_k = tau0 · n_ants·Q / L_seed,k
+    seed_weight: jax.Array | float = 1.0  # one-off deposit of the Christofides seed (0 = off)
+    lam: jax.Array | float = 0.5  # λ of J = λ·Σ L + (1−λ)·max L
+    mu: jax.Array | float = 0.0  # μ (overlap penalty; structurally 0 for partitioned tours)
+    # Baseline knobs (unused by SINE's rule chain; see sine_jax.algorithms).
+    q0: jax.Array | float = 0.0  # pseudo-random-proportional greedy probability (ACS, IE-ACO)
+    xi: jax.Array | float = 0.1  # ACS local evaporation
+    n_rank: jax.Array | float = 6.0  # AS_rank w
+    elite: jax.Array | float = 0.0  # elitist weight e on the best-so-far tour
+    delta: jax.Array | float = 0.5  # trail-smoothing strength
+
+
+def params_fields() -> tuple[str, ...]:
+    return Params._fields
+
+
+class ProblemArrays(NamedTuple):
+    """Device arrays of one prepared problem (built on the host by ``colony.prepare``)."""
+
+    dist: jax.Array  # (m, W, W) float32 local distances (0 on padding)
+    log_eta: jax.Array  # (m, W, W) float32 log(1/d), duplicate points get a tiny d
+    backbone: jax.Array  # (m, W, W) float32 1 on B_k = T* ∩ (V_k × V_k) (depot edges included);
+    #                      log ψ = log(ω)·backbone, so ω stays a traced Param
+    valid: jax.Array  # (m, W) bool real slot (target or depot)
+    size: jax.Array  # (m,) int32 targets per robot
+    cand: jax.Array  # (m, W, K) int32 local candidate slots (self-index padding); K=1 if dense
+    seed_tours: jax.Array  # (m, W) int32 local Christofides seed cycle per robot, -1 padding
+    seed_lengths: jax.Array  # (m,) float32
+    nn_lengths: jax.Array  # (m,) float32 nearest-neighbour cycle per block (τ0 scale, C^nn)
+
+
+class State(NamedTuple):
+    """Evolving arrays of one colony run."""
+
+    tau: jax.Array  # (m, W, W) float32 pheromone
+    best_tours: jax.Array  # (m, W) int32 local visiting order of the best-so-far solution
+    best_lengths: jax.Array  # (m,) float32
+    best_obj: jax.Array  # () float32 J(λ) of the best-so-far
+    rule_state: tuple  # states of the pheromone rules
+    iteration: jax.Array  # () int32
+    key: jax.Array  # PRNG key of the run
+
+
+def as_params(params: Params) -> Params:
+    """Cast every field to a float32 array."""
+    return Params(*[jnp.asarray(v, jnp.float32) for v in params])

@@ -1,0 +1,90 @@
+"""Pheromone update rules as small ``init / update`` pairs, composed with :func:`chain`.
+
+The idea is optax's ``GradientTransformation``: each rule owns a tiny NamedTuple state and a
+pure update ``(tau, state, batch, arrays, params) -> (tau, state)``; a named algorithm is a
+``chain`` of rules applied in order each iteration.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable, NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+
+class Batch(NamedTuple):
+    """What one iteration hands to the update rules."""
+
+    tours: jax.Array  # (A, m, W) int32 local tours of this iteration's ants
+    lengths: jax.Array  # (A, m) float32 robot tour lengths
+    obj: jax.Array  # (A,) float32 J(λ) per ant
+    best_tours: jax.Array  # (m, W) int32 best-so-far solution (after this iteration)
+    best_lengths: jax.Array  # (m,) float32
+    best_obj: jax.Array  # () float32
+    improved: jax.Array  # () bool: this iteration improved the best-so-far
+    iteration: jax.Array  # () int32 (0-based)
+    n_iters: jax.Array  # () int32 planned iterations (for schedules)
+
+
+class Rule(NamedTuple):
+    """An update rule: ``init(tau, arrays, params) -> state`` and ``update(...)``."""
+
+    init: Callable[..., Any]
+    update: Callable[..., tuple[jax.Array, Any]]
+
+
+class EmptyState(NamedTuple):
+    pass
+
+
+def stateless(update_fn: Callable[..., jax.Array]) -> Rule:
+    """Wrap ``f(tau, batch, arrays, params) -> tau`` as a :class:`Rule` with no state."""
+
+    def init(tau, arrays, params):
+        return EmptyState()
+
+    def update(tau, state, batch, arrays, params):
+        return update_fn(tau, batch, arrays, params), state
+
+    return Rule(init, update)
+
+
+def chain(*rules: Rule) -> Rule:
+    """Apply ``rules`` in order; the state is the tuple of their states."""
+
+    def init(tau, arrays, params):
+        return tuple(r.init(tau, arrays, params) for r in rules)
+
+    def update(tau, state, batch, arrays, params):
+        new_states = []
+        for r, s in zip(rules, state):
+            tau, s = r.update(tau, s, batch, arrays, params)
+            new_states.append(s)
+        return tau, tuple(new_states)
+
+    return Rule(init, update)
+
+
+def edge_deposit(tours: jax.Array, weights: jax.Array, width: int) -> jax.Array:
+    """Symmetric deposit ``Σ_t w_{t,k} · E(tour_{t,k})`` as ``(m, W, W)``, one scatter-add.
+
+    Args:
+      tours: ``(T, m, W)`` local tours (``-1`` padding), closed implicitly.
+      weights: ``(T, m)`` deposit per tour (e.g. ``Q / L``).
+      width: ``W``.
+    Returns:
+      ``(m, W, W)`` float32 with ``Δ_ij = Δ_ji`` and a zero diagonal (padding self-loops
+      deposit nothing).
+    """
+    from ..colony.construct import closed_legs
+
+    T, m, W = tours.shape
+    u, v = closed_legs(tours)  # (T, m, W)
+    w = jnp.broadcast_to(weights[..., None], u.shape)
+    w = jnp.where(u == v, 0.0, w)
+    k = jnp.broadcast_to(jnp.arange(m)[None, :, None], u.shape)
+    flat = (k * W + u) * W + v
+    d = jnp.zeros(m * W * W, jnp.float32).at[flat.reshape(-1)].add(w.reshape(-1).astype(jnp.float32))
+    d = d.reshape(m, W, W)
+    return d + jnp.swapaxes(d, 1, 2)

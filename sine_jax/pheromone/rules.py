@@ -1,0 +1,37 @@
+"""Pheromone update rules. Each docstring carries its formula and source."""
+
+from __future__ import annotations
+
+import jax.numpy as jnp
+
+from .base import Batch, Rule, edge_deposit, stateless
+
+TAU_FLOOR = 1e-30  # keeps log τ finite
+
+
+def evaporate() -> Rule:
+    """``τ ← (1 − ρ)·τ`` on every edge (Dorigo et al. 1996; SINE eq. τ(t+1), first term)."""
+
+    def f(tau, batch: Batch, arrays, params):
+        return jnp.maximum((1.0 - params.rho) * tau, TAU_FLOOR)
+
+    return stateless(f)
+
+
+def deposit_all(backbone_boost: bool = True) -> Rule:
+    """Every ant's every robot tour deposits ``(Q / L_k)·(1 + κ·1[(i,j) ∈ B_k])``.
+
+    SINE eq. (Δτ^k_ij), with ``B_k = T* ∩ (V_k × V_k)`` the MST backbone restricted to robot
+    ``k``'s subset. The paper's Algorithm 2 writes the factor as ``1 + α·1[(i,j) ∈ T*]``; its
+    text (and eq. Δτ) means κ, which we keep separate from the pheromone exponent α. With
+    ``backbone_boost=False`` (or κ = 0) this is the Ant System deposit ``Q / L_k``.
+    """
+
+    def f(tau, batch: Batch, arrays, params):
+        w = params.Q / jnp.maximum(batch.lengths, 1e-12)
+        d = edge_deposit(batch.tours, w, tau.shape[-1])
+        if backbone_boost:
+            d = d * (1.0 + params.kappa * arrays.backbone)
+        return tau + d
+
+    return stateless(f)

@@ -1,0 +1,396 @@
+"""HOST driver: prepare a problem, run compiled chunks of iterations, stop, report.
+
+``solve`` runs one colony; ``solve_batch`` runs many seeds × parameter values in one
+compiled, ``vmap``-ed call. Stopping criteria (iterations, wall time, no improvement) are
+checked on the host between chunks, so a run can be interrupted (Ctrl-C) and still return
+the best solution found so far.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from dataclasses import dataclass, field
+from functools import partial
+from typing import Any, Sequence
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from . import algorithms as _alg
+from .colony import engine
+from .colony.prepare import Layout, build_arrays, build_layout
+from .colony.types import ColonyConfig, Params, ProblemArrays, as_params
+from .objectives import Evaluation, check_lam_mu, evaluate
+from .problem.problem import Problem
+
+#: Candidate lists are switched on automatically when a robot block is wider than this
+#: (measured: see benchmarks/RESULTS.md, "construction modes").
+AUTO_CAND_WIDTH = 128
+DEFAULT_CAND = 20
+
+
+@dataclass
+class Result:
+    """Outcome of one run.
+
+    Attributes:
+      routes: ``m`` int arrays of targets (depots excluded).
+      lengths: ``(m,)`` float64 route lengths (re-evaluated on the host in float64).
+      total, max, objective: scores of ``routes`` under the run's ``λ, μ``.
+      history: ``{"best": (T,), "mean": (T,), "iter_best": (T,)}`` objective per iteration.
+      runtime: wall seconds (compilation included; see ``compile_time``).
+      n_iters: iterations run; stop_reason: ``"n_iters" | "time_limit" | "patience" |
+        "interrupted"``.
+    """
+
+    routes: list
+    lengths: np.ndarray
+    total: float
+    max: float
+    objective: float
+    history: dict
+    runtime: float
+    algorithm: str
+    seed: int
+    params: dict
+    n_iters: int
+    stop_reason: str = "n_iters"
+    compile_time: float = 0.0
+    evaluation: Evaluation | None = None
+    extra: dict = field(default_factory=dict)
+
+    def summary(self) -> str:
+        return (
+            f"{self.algorithm} seed={self.seed}: total={self.total:.2f} max={self.max:.2f} "
+            f"J={self.objective:.2f} ({self.n_iters} it, {self.runtime:.1f}s, {self.stop_reason})"
+        )
+
+
+# ------------------------------------------------------------------------------ preparation
+@dataclass(frozen=True)
+class Prepared:
+    """A problem made ready for the device: layout, arrays, static config."""
+
+    problem: Problem
+    layout: Layout
+    arrays: ProblemArrays
+    cfg: ColonyConfig
+    priors: dict
+
+
+def _check_int(name: str, v, lo: int = 1) -> int:
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
+        raise ValueError(f"{name}: must be an integer >= {lo}, got {v!r}")
+    return int(v)
+
+
+def prepare(
+    problem: Problem,
+    n_ants: int = 50,
+    partition: str | np.ndarray = "angle",
+    candidates: int | str = "auto",
+    seed: int = 0,
+    chunk: int = 50,
+    greedy: bool = False,
+) -> Prepared:
+    """Compute the host priors and build the device arrays.
+
+    Args:
+      problem: the problem.
+      n_ants: ants per iteration.
+      partition: ``"angle"``, ``"kmeans"``, ``"mst"`` (see :func:`sine_jax.priors.partition`)
+        or an explicit ``(n,)`` label array (``-1`` on depots).
+      candidates: candidate-list length ``K`` (0 = dense), or ``"auto"``: ``K = 20`` when a
+        robot block is wider than :data:`AUTO_CAND_WIDTH`.
+      seed: partition seed (k-means initialisation).
+      chunk: iterations per compiled scan chunk.
+      greedy: compile in the greedy choice (``Params.q0``).
+    """
+    from . import priors
+
+    n_ants = _check_int("n_ants", n_ants)
+    chunk = _check_int("chunk", chunk)
+    mst = priors.mst(problem)
+    ch = priors.christofides(problem)
+    if isinstance(partition, str):
+        labels = priors.partition(problem, method=partition, seed=seed)
+    else:
+        labels = np.asarray(partition)
+        if labels.shape != (problem.n,):
+            raise ValueError(f"partition: expected {problem.n} labels, got shape {labels.shape}")
+    _check_labels(problem, labels)
+    layout = build_layout(problem, labels, order=ch.tour)
+    if candidates == "auto":
+        n_cand = DEFAULT_CAND if layout.width > AUTO_CAND_WIDTH else 0
+    else:
+        n_cand = _check_int("candidates", candidates, lo=0)
+    arrays = build_arrays(problem, layout, mst.edges, n_cand)
+    cfg = ColonyConfig(
+        n_ants=n_ants,
+        n_robots=problem.n_robots,
+        width=layout.width,
+        has_depot=layout.has_depot,
+        n_cand=int(arrays.cand.shape[-1]) if n_cand > 0 else 0,
+        chunk=chunk,
+        greedy=greedy,
+    )
+    return Prepared(problem, layout, arrays, cfg, {"mst": mst, "christofides": ch, "labels": labels})
+
+
+def _check_labels(problem: Problem, labels: np.ndarray) -> None:
+    m = problem.n_robots
+    t = problem.targets
+    lab = labels[t]
+    if np.any((lab < 0) | (lab >= m)):
+        bad = int(t[np.argmax((lab < 0) | (lab >= m))])
+        raise ValueError(f"partition: target {bad} has label {labels[bad]}, expected 0..{m - 1}")
+    counts = np.bincount(lab, minlength=m)
+    lo, hi = problem.bounds
+    for k in range(m):
+        if not lo[k] <= counts[k] <= hi[k]:
+            raise ValueError(f"partition: robot {k} gets {counts[k]} targets, outside the bounds [{lo[k]}, {hi[k]}]")
+
+
+# ------------------------------------------------------------------------------ compiled pieces
+def _params_for(spec: _alg.AlgorithmSpec, overrides: dict) -> Params:
+    fields = set(Params._fields)
+    for k in overrides:
+        if k not in fields:
+            raise ValueError(f"params: unknown parameter {k!r}; known: {', '.join(Params._fields)}")
+    vals = {**spec.defaults, **overrides}
+    p = Params(**vals)
+    for name in ("alpha", "beta", "gamma", "rho", "Q", "tau0"):
+        v = np.asarray(getattr(p, name), dtype=float)
+        if not np.all(np.isfinite(v)) or np.any(v < 0):
+            raise ValueError(f"{name}: must be finite and >= 0, got {getattr(p, name)!r}")
+    rho = np.asarray(p.rho, dtype=float)
+    if np.any((rho <= 0) | (rho > 1)):
+        raise ValueError(f"rho: must lie in (0, 1], got {p.rho!r}")
+    if np.any(np.asarray(p.omega, dtype=float) <= 0):
+        raise ValueError(f"omega: must be > 0, got {p.omega!r}")
+    check_lam_mu(p.lam, p.mu)
+    return p
+
+
+@partial(jax.jit, static_argnames=("cfg", "spec"))
+def _init(key, arrays, params, cfg, spec):
+    return engine.init_state(key, arrays, params, cfg, spec)
+
+
+@partial(jax.jit, static_argnames=("cfg", "spec"), donate_argnums=(0,))
+def _chunk(state, arrays, params, n_iters, cfg, spec):
+    return engine.run_chunk(state, arrays, params, n_iters, cfg, spec)
+
+
+@partial(jax.jit, static_argnames=("cfg", "spec"))
+def _init_batch(keys, arrays, params, cfg, spec):
+    return jax.vmap(lambda k, p: engine.init_state(k, arrays, p, cfg, spec))(keys, params)
+
+
+@partial(jax.jit, static_argnames=("cfg", "spec"), donate_argnums=(0,))
+def _chunk_batch(states, arrays, params, n_iters, cfg, spec):
+    return jax.vmap(lambda s, p: engine.run_chunk(s, arrays, p, n_iters, cfg, spec))(states, params)
+
+
+_SPECS: dict = {}
+
+
+def engine_spec(spec: _alg.AlgorithmSpec) -> engine.Spec:
+    """The hashable engine spec of a registered algorithm (built once per name, so the jit
+    cache hits on every later call)."""
+    if spec.name not in _SPECS:
+        _SPECS[spec.name] = engine.Spec(rule=spec.rule(), seed_best=spec.seed_best, seed_deposit=spec.seed_deposit)
+    return _SPECS[spec.name]
+
+
+# ------------------------------------------------------------------------------ solve
+def _progress(total: int, enabled: bool | None, desc: str):
+    if enabled is None:
+        enabled = False
+    if not enabled:
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=desc, unit="it", leave=False)
+
+
+def solve(
+    problem: Problem,
+    algorithm: str = "sine",
+    seed: int = 0,
+    n_ants: int = 50,
+    n_iters: int = 1000,
+    time_limit: float | None = None,
+    patience: int | None = None,
+    partition: str | np.ndarray = "angle",
+    candidates: int | str = "auto",
+    chunk: int = 50,
+    progress: bool | None = None,
+    prepared: Prepared | None = None,
+    **params: Any,
+) -> Result:
+    """Solve ``problem`` with a registered algorithm.
+
+    Args:
+      problem: the :class:`~sine_jax.Problem`.
+      algorithm: a name in :data:`sine_jax.ALGORITHMS`.
+      seed: run seed (``seed → key`` happens here, once).
+      n_ants: ants per iteration. n_iters: iteration budget.
+      time_limit: wall seconds; checked between chunks of ``chunk`` iterations.
+      patience: stop after this many iterations without improvement (checked per chunk).
+      partition, candidates: see :func:`prepare`.
+      progress: show a progress bar (default off).
+      prepared: reuse a :func:`prepare` result (skips the host priors).
+      **params: any :class:`~sine_jax.colony.Params` field (``lam``, ``alpha``, ``kappa`` …).
+    Returns:
+      a :class:`Result`.
+    """
+    t0 = time.perf_counter()
+    spec = _alg.get(algorithm)
+    seed = _check_int("seed", seed, lo=0)
+    n_iters = _check_int("n_iters", n_iters)
+    if time_limit is not None and not time_limit > 0:
+        raise ValueError(f"time_limit: must be > 0 seconds, got {time_limit!r}")
+    p = _params_for(spec, params)
+    prep = prepared or prepare(problem, n_ants, partition, candidates, seed=seed, chunk=chunk, greedy=spec.greedy)
+    cfg, arrays, espec = prep.cfg, prep.arrays, engine_spec(spec)
+    pj = as_params(p)
+    key = jax.random.key(seed)
+    state = _init(key, arrays, pj, cfg, espec)
+    hist: list[np.ndarray] = []
+    done, reason, last_improve, best_seen = 0, "n_iters", 0, np.inf
+    bar = _progress(n_iters, progress, f"{algorithm}")
+    tc = time.perf_counter()
+    compile_time = 0.0
+    try:
+        while done < n_iters:
+            state, h = _chunk(state, arrays, pj, jnp.int32(n_iters), cfg, espec)
+            h = np.stack([np.asarray(x) for x in h], axis=1)  # (chunk, 3)
+            if not compile_time:
+                compile_time = time.perf_counter() - tc
+            step = min(cfg.chunk, n_iters - done)
+            h = h[:step]
+            hist.append(h)
+            for i, b in enumerate(h[:, 0]):
+                if b < best_seen - 1e-9 * abs(best_seen):
+                    best_seen, last_improve = b, done + i + 1
+            done += step
+            if bar is not None:
+                bar.update(step)
+                bar.set_postfix(best=f"{best_seen:.4g}")
+            if time_limit is not None and time.perf_counter() - t0 >= time_limit and done < n_iters:
+                reason = "time_limit"
+                break
+            if patience is not None and done - last_improve >= patience and done < n_iters:
+                reason = "patience"
+                break
+    except KeyboardInterrupt:
+        reason = "interrupted"
+    finally:
+        if bar is not None:
+            bar.close()
+    H = np.concatenate(hist) if hist else np.zeros((0, 3))
+    return _result(prep, spec, seed, p, state.best_tours, H, done, reason, time.perf_counter() - t0, compile_time)
+
+
+def _result(prep, spec, seed, p: Params, best_tours, H, done, reason, runtime, compile_time) -> Result:
+    routes = prep.layout.to_routes(np.asarray(best_tours))
+    lam, mu = float(np.asarray(p.lam)), float(np.asarray(p.mu))
+    ev = evaluate(prep.problem, routes, lam=lam, mu=mu)
+    params = {k: float(np.asarray(v)) for k, v in p._asdict().items()}
+    return Result(
+        routes=routes,
+        lengths=ev.lengths,
+        total=ev.total,
+        max=ev.max,
+        objective=ev.objective,
+        history={"best": H[:, 0], "mean": H[:, 1], "iter_best": H[:, 2]},
+        runtime=runtime,
+        algorithm=spec.name,
+        seed=seed,
+        params=params,
+        n_iters=done,
+        stop_reason=reason,
+        compile_time=compile_time,
+        evaluation=ev,
+    )
+
+
+def solve_batch(
+    problem: Problem,
+    algorithm: str = "sine",
+    seeds: Sequence[int] = (0,),
+    lams: Sequence[float] | None = None,
+    n_ants: int = 50,
+    n_iters: int = 1000,
+    time_limit: float | None = None,
+    partition: str | np.ndarray = "angle",
+    candidates: int | str = "auto",
+    chunk: int = 50,
+    progress: bool | None = None,
+    prepared: Prepared | None = None,
+    **params: Any,
+) -> list[Result]:
+    """Many runs in one compiled, ``vmap``-ed call: the grid seeds × lams × (any Params field
+    given as a list). Returns one :class:`Result` per combination, seeds varying slowest.
+
+    Each run equals ``solve(problem, algorithm, seed=s, lam=l, …)`` with the same settings.
+    Changing parameter values does not recompile; the partition is shared (computed with the
+    first seed).
+    """
+    t0 = time.perf_counter()
+    spec = _alg.get(algorithm)
+    seeds = [_check_int("seeds", s, lo=0) for s in seeds]
+    if not seeds:
+        raise ValueError("seeds: need at least one seed")
+    n_iters = _check_int("n_iters", n_iters)
+    grid_names, grid_vals = [], []
+    if lams is not None:
+        grid_names.append("lam")
+        grid_vals.append(list(lams))
+    scalars = {}
+    for k, v in params.items():
+        if isinstance(v, (list, tuple, np.ndarray)):
+            grid_names.append(k)
+            grid_vals.append(list(v))
+        else:
+            scalars[k] = v
+    combos = list(itertools.product(seeds, *grid_vals))
+    plist = [_params_for(spec, {**scalars, **dict(zip(grid_names, c[1:]))}) for c in combos]
+    prep = prepared or prepare(problem, n_ants, partition, candidates, seed=seeds[0], chunk=chunk, greedy=spec.greedy)
+    cfg, arrays, espec = prep.cfg, prep.arrays, engine_spec(spec)
+    pj = jax.tree.map(lambda *xs: jnp.asarray(np.array(xs, dtype=np.float32)), *[as_params(p) for p in plist])
+    keys = jax.vmap(jax.random.key)(jnp.asarray([c[0] for c in combos], dtype=jnp.uint32))
+    states = _init_batch(keys, arrays, pj, cfg, espec)
+    hist, done, reason = [], 0, "n_iters"
+    bar = _progress(n_iters, progress, f"{algorithm} ×{len(combos)}")
+    tc = time.perf_counter()
+    compile_time = 0.0
+    try:
+        while done < n_iters:
+            states, h = _chunk_batch(states, arrays, pj, jnp.int32(n_iters), cfg, espec)
+            h = np.stack([np.asarray(x) for x in h], axis=-1)  # (B, chunk, 3)
+            if not compile_time:
+                compile_time = time.perf_counter() - tc
+            step = min(cfg.chunk, n_iters - done)
+            hist.append(h[:, :step])
+            done += step
+            if bar is not None:
+                bar.update(step)
+            if time_limit is not None and time.perf_counter() - t0 >= time_limit and done < n_iters:
+                reason = "time_limit"
+                break
+    except KeyboardInterrupt:
+        reason = "interrupted"
+    finally:
+        if bar is not None:
+            bar.close()
+    H = np.concatenate(hist, axis=1) if hist else np.zeros((len(combos), 0, 3))
+    best = np.asarray(states.best_tours)
+    runtime = time.perf_counter() - t0
+    return [
+        _result(prep, spec, c[0], plist[i], best[i], H[i], done, reason, runtime, compile_time)
+        for i, c in enumerate(combos)
+    ]
