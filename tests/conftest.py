@@ -1,0 +1,26 @@
+"""Shared fixtures: tiny hand-checkable instances."""
+
+import os
+
+import numpy as np
+import pytest
+
+import sine_jax as sj
+
+os.environ.setdefault("JAX_PLATFORMS", "cpu")
+
+
+@pytest.fixture
+def two_squares():
+    """Two unit squares 100 apart: with 2 robots the optimum is the two perimeters (8)."""
+    sq = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
+    xy = np.concatenate([sq, sq + [100, 0]])
+    return sj.Problem.balanced(sj.Instance.from_coords(xy, name="two-squares"), 2)
+
+
+@pytest.fixture
+def small_problem():
+    """A 24-node uniform instance with 3 robots."""
+    rng = np.random.default_rng(7)
+    inst = sj.Instance.from_coords(rng.uniform(0, 100, (24, 2)), name="u24")
+    return sj.Problem.balanced(inst, 3)

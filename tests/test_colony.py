@@ -1,0 +1,177 @@
+"""Device colony engine and the faithful SINE: correctness, invariants, determinism."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from scipy import stats
+
+import sine_jax as sj
+from sine_jax.colony.construct import construct as _construct
+from sine_jax.colony.construct import logits as _logits
+from sine_jax.colony import engine
+from sine_jax.colony.types import ColonyConfig, Params, as_params
+from sine_jax.solver import _chunk, engine_spec, prepare, solve, solve_batch
+from sine_jax import algorithms
+
+
+def _check_solution(problem, res):
+    ev = sj.evaluate(problem, res.routes, lam=res.params["lam"])  # validates
+    m = problem.n_robots
+    assert ev.max <= ev.total + 1e-9 <= m * ev.max + 1e-6
+    assert np.isclose(ev.total, res.total)
+
+
+def test_two_squares_optimum(two_squares):
+    """SINE finds the two squares' perimeters (total 8) on the hand-made instance."""
+    res = solve(two_squares, "sine", seed=0, n_ants=10, n_iters=20, partition="kmeans")
+    assert res.total == pytest.approx(8.0)
+    assert res.max == pytest.approx(4.0)
+    assert sorted(sorted(r.tolist()) for r in res.routes) == [[0, 1, 2, 3], [4, 5, 6, 7]]
+
+
+@pytest.mark.parametrize("depots", [None, 0, (0, 5, 11)])
+def test_fifty_seeds_valid(small_problem, depots):
+    """Over 50 seeds every solution is an exact partition of valid tours, max ≤ total ≤ m·max."""
+    prob = sj.Problem(small_problem.instance, 3, depots=depots)
+    for res in solve_batch(prob, "sine", seeds=range(50), n_ants=8, n_iters=5, chunk=5):
+        _check_solution(prob, res)
+        assert np.all(np.isfinite(res.history["best"]))
+
+
+def test_same_seed_same_result(small_problem):
+    """The same seed gives identical routes and history; another seed gives another history."""
+    a = solve(small_problem, "sine", seed=3, n_ants=10, n_iters=30, chunk=10)
+    b = solve(small_problem, "sine", seed=3, n_ants=10, n_iters=30, chunk=10)
+    c = solve(small_problem, "sine", seed=4, n_ants=10, n_iters=30, chunk=10)
+    assert all(np.array_equal(x, y) for x, y in zip(a.routes, b.routes))
+    for k in a.history:
+        np.testing.assert_array_equal(a.history[k], b.history[k])
+    assert not np.array_equal(a.history["mean"], c.history["mean"])
+
+
+def test_history_monotone_and_budget(small_problem):
+    """History has one entry per iteration, and the best-so-far never increases."""
+    res = solve(small_problem, "sine", seed=0, n_ants=10, n_iters=23, chunk=10)
+    assert res.n_iters == 23 and res.history["best"].shape == (23,)
+    assert np.all(np.diff(res.history["best"]) <= 1e-6)
+    assert res.objective <= res.history["best"][-1] * (1 + 1e-5)
+
+
+def test_compile_once(small_problem):
+    """Changing Params values (λ, κ, ρ) and the seed reuses the compiled chunk."""
+    prep = prepare(small_problem, n_ants=6, chunk=7)
+    solve(small_problem, "sine", seed=0, n_iters=7, prepared=prep)
+    before = _chunk._cache_size()
+    solve(small_problem, "sine", seed=1, n_iters=14, prepared=prep, lam=0.2, kappa=3.0, rho=0.3)
+    solve(small_problem, "sine", seed=2, n_iters=7, prepared=prep, alpha=2.0, omega=5.0)
+    assert _chunk._cache_size() == before
+
+
+def test_scan_equals_python_loop(small_problem):
+    """A chunked lax.scan and a Python loop of single iterations give the same run."""
+    prep = prepare(small_problem, n_ants=6, chunk=12)
+    spec = engine_spec(algorithms.get("sine"))
+    p = as_params(Params(lam=0.3))
+    key = jax.random.key(5)
+    s0 = engine.init_state(key, prep.arrays, p, prep.cfg, spec)
+    s_scan, h_scan = jax.jit(lambda s: engine.run_chunk(s, prep.arrays, p, jnp.int32(12), prep.cfg, spec))(s0)
+    step = jax.jit(lambda s: engine.iteration(s, prep.arrays, p, jnp.int32(12), prep.cfg, spec))
+    s = engine.init_state(key, prep.arrays, p, prep.cfg, spec)
+    hist = []
+    for _ in range(12):
+        s, h = step(s)
+        hist.append(h)
+    np.testing.assert_array_equal(np.asarray(s.best_tours), np.asarray(s_scan.best_tours))
+    np.testing.assert_allclose(np.asarray([h[0] for h in hist]), np.asarray(h_scan[0]), rtol=1e-6)
+    np.testing.assert_allclose(np.asarray(s.tau), np.asarray(s_scan.tau), rtol=1e-5)
+
+
+def test_batch_equals_separate_solves(small_problem):
+    """solve_batch over 8 seeds equals 8 separate solve calls."""
+    kw = dict(n_ants=8, n_iters=20, chunk=10, lam=0.7)
+    batch = solve_batch(small_problem, "sine", seeds=range(8), **kw)
+    for s, rb in zip(range(8), batch):
+        rs = solve(small_problem, "sine", seed=s, **kw)
+        assert rb.seed == s
+        assert all(np.array_equal(x, y) for x, y in zip(rb.routes, rs.routes))
+        np.testing.assert_allclose(rb.history["best"], rs.history["best"], rtol=1e-6)
+
+
+def test_batch_grid_over_params(small_problem):
+    """solve_batch grids seeds × lams × list-valued Params, seeds varying slowest."""
+    res = solve_batch(small_problem, "sine", seeds=[0, 1], lams=[0.0, 1.0], kappa=[0.0, 2.0], n_ants=4, n_iters=3)
+    assert len(res) == 8
+    assert [(r.seed, r.params["lam"], r.params["kappa"]) for r in res[:4]] == [
+        (0, 0.0, 0.0), (0, 0.0, 2.0), (0, 1.0, 0.0), (0, 1.0, 2.0)
+    ]
+
+
+def _sampler_setup(n_cand):
+    rng = np.random.default_rng(0)
+    xy = rng.uniform(0, 10, (7, 2))
+    prob = sj.Problem(sj.Instance.from_coords(xy, name="u7"), 1, depots=0)
+    prep = prepare(prob, n_ants=1, candidates=n_cand)
+    W = prep.cfg.width
+    tau = jnp.asarray(rng.uniform(0.2, 3.0, (1, W, W)), jnp.float32)
+    tau = (tau + jnp.swapaxes(tau, 1, 2)) / 2
+    p = as_params(Params(alpha=1.3, beta=2.0, gamma=1.0, omega=4.0))
+    return prep, tau, p
+
+
+@pytest.mark.parametrize("n_cand", [0, 3])
+def test_sampler_matches_distribution(n_cand):
+    """Empirical first-step frequencies match normalised τ^α η^β ψ^γ (χ² test)."""
+    prep, tau, p = _sampler_setup(n_cand)
+    W = prep.cfg.width
+    logit = _logits(tau, prep.arrays, p)
+    A = 20000
+    cfg = ColonyConfig(n_ants=A, n_robots=1, width=W, has_depot=True, n_cand=prep.cfg.n_cand)
+    tours = jax.jit(lambda k: _construct(k, logit, cfg, prep.arrays))(jax.random.key(1))
+    first = np.asarray(tours[:, 0, 1])
+    row = np.asarray(logit[0, W - 1, : W - 1], np.float64)  # from the depot slot
+    allowed = np.arange(W - 1)
+    if n_cand:
+        allowed = np.asarray(prep.arrays.cand[0, W - 1])
+    prob = np.zeros(W - 1)
+    prob[allowed] = np.exp(row[allowed] - row[allowed].max())
+    prob /= prob.sum()
+    counts = np.bincount(first, minlength=W - 1)
+    assert counts[prob == 0].sum() == 0
+    keep = prob > 0
+    chi = stats.chisquare(counts[keep], A * prob[keep])
+    assert chi.pvalue > 1e-3
+
+
+def test_candidate_lists_always_valid():
+    """Candidate construction with K=2 (every candidate often visited) still yields valid tours."""
+    rng = np.random.default_rng(1)
+    inst = sj.Instance.from_coords(rng.uniform(0, 100, (40, 2)), name="u40")
+    for prob in (sj.Problem.balanced(inst, 2), sj.Problem(inst, 3, depots=(0, 1, 2))):
+        for res in solve_batch(prob, "sine", seeds=range(10), n_ants=10, n_iters=3, candidates=2, chunk=3):
+            _check_solution(prob, res)
+
+
+def test_tau_stays_finite(small_problem):
+    """Pheromone stays finite and positive after many iterations with a strong boost."""
+    prep = prepare(small_problem, n_ants=6, chunk=50)
+    spec = engine_spec(algorithms.get("sine"))
+    p = as_params(Params(kappa=10.0, rho=0.9))
+    s = engine.init_state(jax.random.key(0), prep.arrays, p, prep.cfg, spec)
+    s, _ = jax.jit(lambda s: engine.run_chunk(s, prep.arrays, p, jnp.int32(50), prep.cfg, spec))(s)
+    tau = np.asarray(s.tau)
+    assert np.all(np.isfinite(tau)) and np.all(tau > 0)
+
+
+def test_bad_params(small_problem):
+    """Bad parameters raise a ValueError naming the field."""
+    with pytest.raises(ValueError, match="lam"):
+        solve(small_problem, "sine", lam=1.5, n_iters=1)
+    with pytest.raises(ValueError, match="rho"):
+        solve(small_problem, "sine", rho=0.0, n_iters=1)
+    with pytest.raises(ValueError, match="unknown parameter 'foo'"):
+        solve(small_problem, "sine", foo=1, n_iters=1)
+    with pytest.raises(ValueError, match="unknown algorithm"):
+        solve(small_problem, "nope", n_iters=1)
+    with pytest.raises(ValueError, match="n_iters"):
+        solve(small_problem, "sine", n_iters=0)
