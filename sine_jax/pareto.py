@@ -1,0 +1,162 @@
+"""The total-vs-max trade-off: a λ-sweep in one batched call, filtered to non-dominated points.
+
+Minimising ``J(λ) = λ·Σ L_k + (1−λ)·max L_k`` for several ``λ`` traces (part of) the Pareto
+front of the two objectives (paper §3.1). :func:`pareto` runs the whole sweep — every ``λ`` and
+seed — as one ``vmap``-ed :func:`~sine_jax.solver.solve_batch` call and keeps the points no other
+point dominates.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from .objectives import check_lam_mu
+
+
+@dataclass(frozen=True)
+class Point:
+    """One solution on the front.
+
+    Attributes:
+      lam: the ``λ`` it was optimised for.
+      total, max: its ``Σ L_k`` and ``max L_k``.
+      routes: ``m`` target arrays (depots excluded).
+      seed: the run's seed.
+      objective: ``J`` under its own ``λ`` (and the run's ``μ``).
+      result: the full :class:`~sine_jax.solver.Result` (history, runtime ...).
+    """
+
+    lam: float
+    total: float
+    max: float
+    routes: list
+    seed: int
+    objective: float = float("nan")
+    result: Any = field(default=None, repr=False, compare=False)
+
+
+def non_dominated(points: Sequence, tol: float = 1e-9) -> list:
+    """The points no other point dominates in (total, max), sorted by total (then max).
+
+    ``a`` dominates ``b`` when ``a.total <= b.total`` and ``a.max <= b.max`` with one strictly
+    smaller (relative tolerance ``tol``). Of several points with equal scores the first is kept.
+    """
+    pts = list(points)
+    order = sorted(range(len(pts)), key=lambda i: (pts[i].total, pts[i].max, i))
+    out: list = []
+    best_max = np.inf
+    for i in order:
+        p = pts[i]
+        if not out or p.max < best_max - tol * max(1.0, abs(best_max)):
+            out.append(p)
+            best_max = p.max
+    return out
+
+
+def _check_lams(lams) -> list[float]:
+    try:
+        vals = [float(v) for v in lams]
+    except (TypeError, ValueError):
+        raise ValueError(f"lams: expected a sequence of numbers in [0, 1], got {lams!r}") from None
+    if not vals:
+        raise ValueError("lams: need at least one λ value")
+    check_lam_mu(np.asarray(vals), 0.0)
+    return vals
+
+
+def _nearest(vals: list[float], v) -> float:
+    """The requested λ a run's (float32-stored) λ came from."""
+    return min(vals, key=lambda x: abs(x - float(v)))
+
+
+def pareto(
+    problem,
+    algorithm: str = "sine",
+    lams: Sequence[float] = (0.0, 0.25, 0.5, 0.75, 1.0),
+    seed: int = 0,
+    seeds: Sequence[int] | None = None,
+    all_points: bool = False,
+    **kw: Any,
+) -> list[Point]:
+    """Sweep ``λ`` (× seeds) in one batched run and return the non-dominated (total, max) points.
+
+    Args:
+      problem: the :class:`~sine_jax.Problem`.
+      algorithm: a name in :data:`sine_jax.ALGORITHMS`.
+      lams: the ``λ`` values, each in ``[0, 1]``.
+      seed: the seed when ``seeds`` is not given.
+      seeds: several seeds: every (seed, λ) pair is a run; all runs compete for the front.
+      all_points: return every run's point (sorted by total), not only the non-dominated ones.
+      **kw: passed to :func:`~sine_jax.solver.solve_batch` (``n_ants``, ``n_iters``,
+        ``time_limit``, ``partition``, ``progress``, any Params field such as ``mu``).
+    Returns:
+      the front as :class:`Point` s sorted by increasing total (so decreasing max).
+    """
+    from .solver import solve_batch
+
+    lam_vals = _check_lams(lams)
+    seed_list = [seed] if seeds is None else list(seeds)
+    results = solve_batch(problem, algorithm, seeds=seed_list, lams=lam_vals, **kw)
+    pts = [
+        Point(
+            lam=_nearest(lam_vals, r.params.get("lam", np.nan)),
+            total=float(r.total),
+            max=float(r.max),
+            routes=r.routes,
+            seed=int(r.seed),
+            objective=float(r.objective),
+            result=r,
+        )
+        for r in results
+    ]
+    if all_points:
+        return sorted(pts, key=lambda p: (p.total, p.max))
+    return non_dominated(pts)
+
+
+def _default_results_csv() -> Path | None:
+    env = os.environ.get("SINE_JAX_PAPER_RESULTS")
+    if env:
+        return Path(env)
+    here = Path(__file__).resolve().parent.parent  # the repository root in a checkout
+    for cand in (
+        here.parent / "shared" / "paper" / "paper_results.csv",
+        here / "shared" / "paper" / "paper_results.csv",
+    ):
+        if cand.is_file():
+            return cand
+    return None
+
+
+def paper_reference(
+    instance: str, robots: int, path: str | os.PathLike | None = None
+) -> dict[str, tuple[float, float]]:
+    """The paper's published ``(mean total, mean max)`` per algorithm for one instance and team.
+
+    Args:
+      instance: instance name as in the paper's tables (``"eil51"``, ``"antarctica50"``).
+      robots: team size.
+      path: the ``paper_results.csv`` (default: ``$SINE_JAX_PAPER_RESULTS``, else
+        ``../shared/paper/paper_results.csv`` beside the checkout).
+    Returns:
+      ``{algorithm: (total, max)}`` for the algorithms with both numbers (empty when the file
+      is missing or has no such row).
+    """
+    p = Path(path) if path is not None else _default_results_csv()
+    if p is None or not p.is_file():
+        return {}
+    vals: dict[str, dict[str, float]] = {}
+    with open(p, newline="") as f:
+        for row in csv.DictReader(f):
+            if row.get("instance") == instance and str(row.get("robots")) == str(robots):
+                try:
+                    vals.setdefault(row["algorithm"], {})[row["metric"]] = float(row["mean"])
+                except (KeyError, ValueError):
+                    continue
+    return {a: (v["total"], v["max"]) for a, v in vals.items() if "total" in v and "max" in v}
