@@ -1,5 +1,6 @@
 """sine_jax — a JAX-vectorised solver for multi-robot path planning (SINE and beyond)."""
 
+from . import priors as priors
 from .objectives import Evaluation, evaluate, validate
 from .problem import (
     Instance,

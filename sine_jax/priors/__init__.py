@@ -1,0 +1,39 @@
+"""HOST layer: structural priors (numpy / scipy / networkx only, never jax).
+
+* :func:`mst` — the backbone ``T*`` (Kruskal), :class:`SpanningTree`;
+* :func:`christofides` — MST + perfect matching + Euler circuit + shortcuts, :class:`ChristofidesTour`;
+* :func:`backbone_log_bias`, :func:`restricted_backbone`, :func:`tour_edges`, :func:`shortcut_tour`;
+* :func:`partition` — ``angle`` / ``kmeans`` / ``mst`` target subsets, :func:`balanced_sizes`;
+* :func:`candidates` — nearest-neighbour lists;
+* :mod:`~sine_jax.priors.cache` — the on-disk cache; :func:`plot_partition`.
+"""
+
+from . import cache
+from .backbone import DENSE_MST_MAX, SpanningTree, mst
+from .bias import backbone_log_bias, restricted_backbone, shortcut_tour, tour_edges
+from .initial_tour import AUTO_EXACT_MAX_ODD, ChristofidesTour, christofides, cycle_length, greedy_matching
+from .neighbors import candidates
+from .partitions import balanced_assignment, balanced_sizes, partition, partition_info
+from .plot import plot_partition
+
+__all__ = [
+    "AUTO_EXACT_MAX_ODD",
+    "DENSE_MST_MAX",
+    "ChristofidesTour",
+    "SpanningTree",
+    "backbone_log_bias",
+    "balanced_assignment",
+    "balanced_sizes",
+    "cache",
+    "candidates",
+    "christofides",
+    "cycle_length",
+    "greedy_matching",
+    "mst",
+    "partition",
+    "partition_info",
+    "plot_partition",
+    "restricted_backbone",
+    "shortcut_tour",
+    "tour_edges",
+]

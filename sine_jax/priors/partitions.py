@@ -1,0 +1,636 @@
+"""Partitions of the targets among the robots (paper §3.4: "by angle or clustering").
+
+Every method returns ``labels`` ``(n,)`` int64: robot ``k``'s targets carry ``k``, depots ``-1``.
+Robot ``k`` gets exactly ``sizes[k]`` targets; by default :func:`balanced_sizes` — ``⌊n_t/m⌋``
+or ``⌈n_t/m⌉`` when those fit the problem's per-robot bounds, else the most even sizes inside
+the bounds. All methods are deterministic for a given ``seed``.
+
+* ``angle``: sectors around the targets' centroid (around the depot for a shared depot). Targets
+  are sorted by angle (ties by radius, then id) and cut into consecutive blocks of the wanted
+  sizes; of the ``n_t`` rotations the one whose widest sector is narrowest is chosen (then the
+  largest total angular gap at the cuts, then the first), so cuts fall into empty directions.
+* ``kmeans``: capacity-balanced k-means: k-means++ seeding (``seed``), then up to
+  :data:`KMEANS_ROUNDS` Lloyd rounds (stopping early when the labels repeat) whose assignment
+  step is an exact transportation problem — each target to one cluster, cluster ``k`` receiving
+  ``sizes[k]`` targets, minimum total squared distance — solved by :func:`balanced_assignment`:
+  column prices from a few dual-ascent rounds, a regret-greedy start (targets with the largest gap
+  between their best and second-best cluster choose first), then cancelling negative cycles of
+  the ``m``-cluster exchange graph, optimal once none is left (the tests cross-check it against
+  ``linear_sum_assignment`` on cluster slots, which is much slower beyond ~2000 targets).
+  Instances with explicit weights and no display coordinates are embedded by classical MDS (top
+  two eigenvectors of the double-centred squared distances); ``geo`` / ``haversine`` use an
+  equirectangular projection.
+* ``mst``: an MST over the targets, cut ``m - 1`` times; each cut removes the tree edge whose
+  detached side is closest to the next wanted size (earlier cuts' errors spread over the parts
+  still to cut), so every part starts as a connected subtree. Exact sizes, which connected
+  pieces often cannot reach, are then restored in three steps, each repeated while it applies:
+  (1) move a whole branch of an over-full part, hanging by one edge and touching an adjacent
+  under-full part, into that part (both stay connected); (2) move single leaf nodes along a path
+  of adjacent parts towards an under-full one (each hop moves a leaf of its part's subtree that
+  touches the next part; connectivity kept); (3) otherwise move the leaf of an over-full part
+  nearest to an under-full part into it directly: the giving part stays connected, the receiving
+  part may get an island next to it. ``partition_info()["disconnected_moves"]`` counts step 3
+  (e.g. 0–10 on the paper's instances with 2–4 robots, a few dozen at 8 robots).
+
+Per-robot depots: the parts are built as above and then matched to robots by
+``linear_sum_assignment`` on the mean distance from each robot's depot to each part (among parts
+of the robot's size), so robot ``k``'s targets lie near its depot.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from ..problem.problem import Problem
+from ._geometry import planar_coords
+from .backbone import mst
+
+METHODS = ("angle", "kmeans", "mst")
+#: Lloyd rounds of the balanced k-means.
+KMEANS_ROUNDS = 12
+
+_last_info: dict = {}
+
+
+def partition_info() -> dict:
+    """Diagnostics of the last :func:`partition` call (e.g. ``{"disconnected_moves": 0}``)."""
+    return dict(_last_info)
+
+
+def balanced_sizes(problem: Problem) -> np.ndarray:
+    """Per-robot target counts: as even as the bounds allow, summing to ``n_targets``.
+
+    Without binding bounds these are ``⌊n_t/m⌋`` or ``⌈n_t/m⌉`` (the larger ones to the first
+    robots). With bounds ``lo ≤ s ≤ hi``: water filling — the smallest level ``L`` with
+    ``Σ clip(L, lo, hi) ≥ n_t``, then the first robots get the remainder.
+
+    Returns:
+      ``(m,)`` int64.
+    """
+    lo, hi = problem.bounds
+    n_t = problem.n_targets
+    lo = lo.astype(np.int64)
+    hi = hi.astype(np.int64)
+    # Smallest L with sum(clip(L, lo, hi)) >= n_t (exists: sum(hi) >= n_t).
+    a, b = 0, int(hi.max())
+    while a < b:
+        mid = (a + b) // 2
+        if np.clip(mid, lo, hi).sum() >= n_t:
+            b = mid
+        else:
+            a = mid + 1
+    s = np.clip(a - 1, lo, hi)
+    room = np.flatnonzero(np.clip(a, lo, hi) > s)
+    s[room[: n_t - int(s.sum())]] += 1
+    return s.astype(np.int64)
+
+
+def _check_sizes(problem: Problem, sizes) -> np.ndarray:
+    if sizes is None:
+        return balanced_sizes(problem)
+    s = np.asarray(sizes, dtype=np.int64).reshape(-1)
+    m, n_t = problem.n_robots, problem.n_targets
+    lo, hi = problem.bounds
+    if s.shape != (m,):
+        raise ValueError(f"sizes: expected {m} sizes (one per robot), got {s.size}")
+    if s.sum() != n_t:
+        raise ValueError(f"sizes: must sum to the {n_t} targets, got {int(s.sum())}")
+    bad = np.flatnonzero((s < lo) | (s > hi))
+    if bad.size:
+        k = int(bad[0])
+        raise ValueError(f"sizes: robot {k} gets {s[k]} targets, outside its bounds [{lo[k]}, {hi[k]}]")
+    return s
+
+
+def partition(problem: Problem, method: str = "angle", seed: int = 0, sizes=None) -> np.ndarray:
+    """Split the targets into ``m`` subsets, one per robot.
+
+    Args:
+      problem: the :class:`~sine_jax.Problem`.
+      method: ``"angle"``, ``"kmeans"`` or ``"mst"`` (see the module docstring).
+      seed: seed of the k-means++ initialisation (the other methods are seed-free).
+      sizes: optional ``(m,)`` target counts per robot (default :func:`balanced_sizes`).
+    Returns:
+      ``(n,)`` int64 labels: robot index of every target, ``-1`` on depots.
+    Raises:
+      ValueError: bad method / sizes, or ``angle`` on an instance without coordinates.
+    """
+    if not isinstance(problem, Problem):
+        raise ValueError(f"problem: expected a Problem, got {type(problem).__name__}")
+    if method not in METHODS:
+        raise ValueError(f"method: expected one of {METHODS}, got {method!r}")
+    s = _check_sizes(problem, sizes)
+    targets = problem.targets
+    _last_info.clear()
+    _last_info.update(method=method, disconnected_moves=0)
+    if method == "angle":
+        local = _angle(problem, targets, s)
+    elif method == "kmeans":
+        local = _kmeans(problem, targets, s, seed)
+    else:
+        local = _mst_cut(problem, targets, s)
+    if problem.mode == "per_robot":
+        local = _match_depots(problem, targets, local, s)
+    labels = np.full(problem.n, -1, dtype=np.int64)
+    labels[targets] = local
+    return labels
+
+
+# ---------------------------------------------------------------------------------------- angle
+def _angle(problem: Problem, targets: np.ndarray, s: np.ndarray) -> np.ndarray:
+    xy = planar_coords(problem.instance)
+    if xy is None:
+        raise ValueError(
+            f"method: 'angle' needs coordinates; {problem.instance.name} has explicit weights and no "
+            "display coordinates (use method='kmeans' or 'mst')"
+        )
+    pts = xy[targets]
+    centre = xy[int(problem.depots)] if problem.mode == "shared" else pts.mean(0)
+    rel = pts - centre
+    theta = np.mod(np.arctan2(rel[:, 1], rel[:, 0]), 2 * np.pi)
+    radius = np.hypot(rel[:, 0], rel[:, 1])
+    order = np.lexsort((np.arange(len(pts)), radius, theta))
+    N, m = len(pts), len(s)
+    a = theta[order]
+    gap = np.diff(a, prepend=a[-1] - 2 * np.pi)  # gap[p]: angle between sorted p-1 and p
+    g2 = np.r_[gap, gap]
+    P = np.r_[0.0, np.cumsum(g2)]
+    starts = np.cumsum(np.r_[0, s[:-1]])  # block offsets
+    r = np.arange(N)[:, None]
+    st = r + starts[None, :]  # (N, m) start position of each block for rotation r
+    span = P[st + s[None, :]] - P[st + 1]  # sum of gaps inside each block
+    widest = np.round(span.max(1), 12)
+    cut = np.round(gap[st % N].sum(1), 12) if m > 1 else np.zeros(N)
+    best = int(np.lexsort((np.arange(N), -cut, widest))[0])
+    block = np.repeat(np.arange(m), s)
+    local = np.empty(N, dtype=np.int64)
+    local[order[(best + np.arange(N)) % N]] = block
+    return local
+
+
+# --------------------------------------------------------------------------------------- kmeans
+def _embedding(problem: Problem, targets: np.ndarray) -> np.ndarray:
+    inst = problem.instance
+    xy = planar_coords(inst)
+    if xy is not None:
+        return xy[targets]
+    # Classical MDS of the target distances: top-2 eigenvectors of -J D² J / 2.
+    d = np.asarray(inst.pair(targets[:, None], targets[None, :]), dtype=np.float64)
+    N = len(targets)
+    j = np.eye(N) - 1.0 / N
+    b = -0.5 * j @ (d**2) @ j
+    if N > 300:
+        from scipy.sparse.linalg import eigsh
+
+        w, v = eigsh(b, k=2, which="LA", v0=np.ones(N))
+    else:
+        w, v = np.linalg.eigh(b)
+    top = np.argsort(w)[::-1][:2]
+    v = v[:, top]
+    big = v[np.argmax(np.abs(v), axis=0), np.arange(v.shape[1])]
+    v = v * np.where(big < 0, -1.0, 1.0)  # fix eigenvector signs: deterministic
+    return v * np.sqrt(np.maximum(w[top], 0.0))
+
+
+def _kmeanspp(x: np.ndarray, m: int, rng: np.random.Generator) -> np.ndarray:
+    N = len(x)
+    centres = [int(rng.integers(N))]
+    d2 = ((x - x[centres[0]]) ** 2).sum(1)
+    for _ in range(1, m):
+        tot = d2.sum()
+        if tot <= 0:  # fewer distinct points than clusters: pick unused ones
+            unused = np.setdiff1d(np.arange(N), centres)
+            c = int(rng.choice(unused))
+        else:
+            c = int(rng.choice(N, p=d2 / tot))
+        centres.append(c)
+        d2 = np.minimum(d2, ((x - x[c]) ** 2).sum(1))
+    return x[centres].astype(np.float64)
+
+
+def _regret_greedy(cost: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Feasible start: rows keep their cheapest column while it has room; in over-full columns
+    the rows with the largest regret (second-best minus best cost) stay, the others then pick,
+    by decreasing regret, their cheapest column with room left."""
+    N, m = cost.shape
+    srt = np.sort(cost, axis=1)
+    regret = srt[:, 1] - srt[:, 0]
+    lab = np.argmin(cost, axis=1)
+    cap = s.astype(np.int64).copy()
+    free = []
+    for k in range(m):
+        rows = np.flatnonzero(lab == k)
+        if rows.size > cap[k]:
+            order = rows[np.lexsort((rows, -regret[rows]))]
+            free.append(order[cap[k] :])
+            rows = order[: cap[k]]
+        cap[k] -= rows.size
+    if free:
+        rest = np.concatenate(free)
+        rest = rest[np.lexsort((rest, -regret[rest]))]
+        pref = np.argsort(cost[rest], axis=1, kind="stable")
+        for i, row in zip(rest.tolist(), pref.tolist()):
+            for k in row:
+                if cap[k] > 0:
+                    cap[k] -= 1
+                    lab[i] = k
+                    break
+    return lab.astype(np.int64)
+
+
+def balanced_assignment(cost: np.ndarray, sizes, max_iter: int = 1_000_000) -> np.ndarray:
+    """Exact capacitated assignment: ``min Σ_i cost[i, lab_i]`` with ``sizes[k]`` rows per column.
+
+    Column prices (a few dual ascent rounds) and a regret-greedy start on the priced costs, then
+    negative-cycle cancelling on the ``m``-node exchange graph
+    ``W[k, l] = min_{i in k} cost[i, l] - cost[i, k]`` (Bellman–Ford): the assignment is optimal
+    exactly when ``W`` has no negative cycle.
+
+    Args:
+      cost: ``(N, m)`` float costs.
+      sizes: ``(m,)`` positive column capacities summing to ``N``.
+      max_iter: safety cap on cancelled cycles.
+    Returns:
+      ``(N,)`` int64 column of each row.
+    """
+    cost = np.asarray(cost, dtype=np.float64)
+    s = np.asarray(sizes, dtype=np.int64)
+    N, m = cost.shape
+    if s.shape != (m,) or s.sum() != N or np.any(s < 0):
+        raise ValueError(f"sizes: expected {m} non-negative capacities summing to {N}, got {s.tolist()}")
+    if m == 1:
+        return np.zeros(N, dtype=np.int64)
+    # Prices change no optimal assignment (column sums are fixed) but make the start good.
+    cost = cost - _column_prices(cost, s)[None, :]
+    lab = _regret_greedy(cost, s)
+    tol = 1e-12 * max(1.0, float(np.abs(cost).max()))
+    w = np.full((m, m), np.inf)
+    arg = np.zeros((m, m), dtype=np.int64)
+
+    def refresh(k):
+        idx = np.flatnonzero(lab == k)
+        if idx.size == 0:
+            w[k] = np.inf
+            return
+        sub = cost[idx] - cost[idx, k][:, None]
+        a = np.argmin(sub, axis=0)
+        w[k] = sub[a, np.arange(m)]
+        w[k, k] = np.inf
+        arg[k] = idx[a]
+
+    for k in range(m):
+        refresh(k)
+    for _ in range(max_iter):
+        cyc = _negative_cycle(w, tol)
+        if cyc is None:
+            break
+        moves = [(arg[cyc[t], cyc[(t + 1) % len(cyc)]], cyc[(t + 1) % len(cyc)]) for t in range(len(cyc))]
+        for i, l in moves:
+            lab[i] = l
+        for k in cyc:
+            refresh(k)
+    return lab
+
+
+def _column_prices(cost: np.ndarray, s: np.ndarray, rounds: int | None = None) -> np.ndarray:
+    """Dual prices ``p`` so that ``argmin_k cost[i, k] - p[k]`` (nearly) fills each column.
+
+    Repeatedly lowers the price of the most over-full column just enough for its surplus rows
+    (smallest margins to their second choice) to leave. A heuristic start, not needed for
+    optimality.
+    """
+    N, m = cost.shape
+    p = np.zeros(m)
+    scale = 1e-9 * max(1.0, float(np.abs(cost).max()))
+    red = cost.copy()
+    lab = np.argmin(red, axis=1)
+    cnt = np.bincount(lab, minlength=m)
+    for _ in range(rounds if rounds is not None else 20 * m):
+        over = np.flatnonzero(cnt > s)
+        if over.size == 0:
+            break
+        k = int(over[np.argmax(cnt[over] - s[over])])
+        rows = np.flatnonzero(lab == k)
+        r2 = red[rows]
+        own = r2[:, k].copy()
+        r2[:, k] = np.inf
+        second = r2.argmin(1)
+        margin = r2[np.arange(rows.size), second] - own
+        excess = int(cnt[k] - s[k])
+        step = np.partition(margin, excess - 1)[excess - 1] + scale
+        p[k] -= step
+        red[:, k] += step
+        leave = margin < step
+        lab[rows[leave]] = second[leave]
+        cnt = np.bincount(lab, minlength=m)
+    return p
+
+
+def _negative_cycle(w: np.ndarray, tol: float):
+    """A negative cycle (list of nodes) of the dense weight matrix ``w``, or None (Bellman–Ford)."""
+    m = len(w)
+    dist = np.zeros(m)
+    pred = np.full(m, -1, dtype=np.int64)
+    last = -1
+    for _ in range(m):
+        cand = dist[:, None] + w  # cand[k, l]: reach l via k
+        best = np.argmin(cand, axis=0)
+        val = cand[best, np.arange(m)]
+        upd = val < dist - tol
+        if not upd.any():
+            return None
+        dist[upd] = val[upd]
+        pred[upd] = best[upd]
+        last = int(np.flatnonzero(upd)[0])
+    # Still relaxing after m rounds: walk back m steps to land on the cycle, then collect it.
+    v = last
+    for _ in range(m):
+        v = int(pred[v])
+    cyc = [v]
+    u = int(pred[v])
+    while u != v:
+        cyc.append(u)
+        u = int(pred[u])
+    cyc.reverse()  # pred points backwards; reverse to follow edges k -> l
+    total = sum(w[cyc[t], cyc[(t + 1) % len(cyc)]] for t in range(len(cyc)))
+    return cyc if total < -tol else None
+
+
+def _kmeans(problem: Problem, targets: np.ndarray, s: np.ndarray, seed: int) -> np.ndarray:
+    x = _embedding(problem, targets)
+    m = len(s)
+    if m == 1:
+        return np.zeros(len(targets), dtype=np.int64)
+    rng = np.random.default_rng(seed)
+    centres = _kmeanspp(x, m, rng)
+    lab = None
+    for _ in range(KMEANS_ROUNDS):
+        cost = ((x[:, None, :] - centres[None, :, :]) ** 2).sum(-1)
+        new = balanced_assignment(cost, s)
+        if lab is not None and np.array_equal(new, lab):
+            break
+        lab = new
+        for k in range(m):
+            centres[k] = x[lab == k].mean(0)
+    return lab
+
+
+# ------------------------------------------------------------------------------------------ mst
+def _mst_cut(problem: Problem, targets: np.ndarray, s: np.ndarray) -> np.ndarray:
+    inst = problem.instance
+    N, m = len(targets), len(s)
+    tree = mst(problem, nodes=targets)
+    pos = np.full(inst.n, -1, dtype=np.int64)
+    pos[targets] = np.arange(N)
+    e = pos[tree.edges]  # local ids
+    nbrs = [[] for _ in range(N)]
+    for a, b in e.tolist():
+        nbrs[a].append(b)
+        nbrs[b].append(a)
+    lab = np.full(N, -1, dtype=np.int64)
+    alive = np.ones(N, dtype=bool)
+    for k in range(m - 1):
+        root = int(np.flatnonzero(alive)[0])
+        pre, parent = _preorder(nbrs, alive, root)
+        size = np.ones(N, dtype=np.int64)
+        for v in reversed(pre[1:]):
+            size[parent[v]] += size[v]
+        tot = len(pre)
+        # Spread the error of earlier cuts over the parts still to cut, so it does not all land
+        # on the last one.
+        carry = tot - int(s[k:].sum())
+        want = int(s[k]) + int(round(carry / (m - k)))
+        best = None  # (error, prefer-subtree, node)
+        for v in pre[1:]:
+            for side, sz in ((0, size[v]), (1, tot - size[v])):
+                err = abs(sz - want)
+                # Leave at least one node per remaining robot.
+                if tot - sz < m - 1 - k:
+                    continue
+                cand = (err, side, v)
+                if best is None or cand < best:
+                    best = cand
+        if best is None:  # a single node left per robot; take the root
+            chosen = [root]
+        else:
+            _, side, v = best
+            sub = _subtree(pre, parent, v)
+            if side == 0:
+                chosen = sub
+            else:
+                inside = set(sub)
+                chosen = [u for u in pre if u not in inside]
+        lab[chosen] = k
+        alive[chosen] = False
+    lab[alive] = m - 1
+    return _rebalance(inst, targets, e, lab, s)
+
+
+def _preorder(nbrs, alive, root):
+    parent = {root: -1}
+    pre = []
+    stack = [root]
+    while stack:
+        v = stack.pop()
+        pre.append(v)
+        for u in nbrs[v]:
+            if alive[u] and u not in parent:
+                parent[u] = v
+                stack.append(u)
+    par = np.full(len(alive), -1, dtype=np.int64)
+    for v, p in parent.items():
+        par[v] = p
+    return pre, par
+
+
+def _subtree(pre, parent, v):
+    # In preorder a subtree is contiguous: from v until the first node not descending from v.
+    i = pre.index(v)
+    out = [v]
+    inside = {v}
+    for u in pre[i + 1 :]:
+        if parent[u] in inside:
+            inside.add(u)
+            out.append(u)
+        else:
+            break
+    return out
+
+
+def _rebalance(inst, targets, edges, lab, s):
+    """Move single nodes between adjacent parts until every part has its wanted size."""
+    m = len(s)
+    lab = lab.copy()
+    while True:
+        cnt = np.bincount(lab, minlength=m)
+        over = np.flatnonzero(cnt > s)
+        under = np.flatnonzero(cnt < s)
+        if over.size == 0:
+            return lab
+        if _branch_transfer(edges, lab, s):
+            continue
+        moves = _leaf_moves(edges, lab, m)  # (part p, part q) -> node movable from p into q
+        path = _part_path(moves, set(over.tolist()), set(under.tolist()), m)
+        if path is not None:
+            for p, q in zip(path[:-1], path[1:]):
+                v = _leaf_moves(edges, lab, m).get((p, q))
+                if v is None:
+                    break  # structure changed along the path; recompute from scratch
+                lab[v] = q
+            continue
+        # No connectivity-preserving path: of all leaves of over-full parts, move the one nearest
+        # to an under-full part into it (documented fallback; the receiving part may get an
+        # island next to it, the giving part stays connected).
+        own = _own_degree(edges, lab)
+        best = None
+        for p in over.tolist():
+            src = np.flatnonzero((lab == p) & (own <= 1))
+            for q in under.tolist():
+                d = _nearest_distance(inst, targets[src], targets[lab == q])
+                i = int(np.lexsort((src, d))[0])
+                cand = (float(d[i]), int(src[i]), q)
+                if best is None or cand < best:
+                    best = cand
+        lab[best[1]] = best[2]
+        _last_info["disconnected_moves"] = _last_info.get("disconnected_moves", 0) + 1
+
+
+def _branch_transfer(edges, lab, s) -> bool:
+    """Move a connected branch of an over-full part into an adjacent under-full part.
+
+    For a tree edge ``(u, v)`` from over-full part ``p`` to under-full part ``q``, the branches
+    of ``p`` that contain ``u`` and hang on the rest of ``p`` by one edge can move to ``q`` with
+    both parts staying connected. The largest one not exceeding ``min(surplus_p, deficit_q)``
+    moves (so the total excess strictly decreases). Returns whether anything moved.
+    """
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import depth_first_order
+
+    m, n = len(s), len(lab)
+    cnt = np.bincount(lab, minlength=m)
+    a, b = edges[:, 0], edges[:, 1]
+    la, lb = lab[a], lab[b]
+    uv = np.r_[np.c_[a, b][la != lb], np.c_[b, a][la != lb]]
+    if uv.size == 0:
+        return False
+    p_of, q_of = lab[uv[:, 0]], lab[uv[:, 1]]
+    limit = np.minimum(cnt[p_of] - s[p_of], s[q_of] - cnt[q_of])
+    uv, limit = uv[limit > 0], limit[limit > 0]
+    best = None  # (-moved, u, q, nodes)
+    for p in np.unique(lab[uv[:, 0]]).tolist():
+        inside = (la == p) & (lb == p)
+        g = csr_matrix(
+            (np.ones(2 * int(inside.sum())), (np.r_[a[inside], b[inside]], np.r_[b[inside], a[inside]])),
+            shape=(n, n),
+        )
+        mine = lab[uv[:, 0]] == p
+        rooted = {}  # component root -> (preorder, position, size)
+        comp_of = np.full(n, -1, dtype=np.int64)
+        for (u, v), lim in zip(uv[mine].tolist(), limit[mine].tolist()):
+            if comp_of[u] < 0:
+                order, pred = depth_first_order(g, u, directed=False)
+                size = np.ones(n, dtype=np.int64)
+                for w in order[:0:-1].tolist():
+                    size[pred[w]] += size[w]
+                pos = np.full(n, -1, dtype=np.int64)
+                pos[order] = np.arange(order.size)
+                comp_of[order] = u
+                rooted[u] = (order, pos, size)
+            order, pos, size = rooted[int(comp_of[u])]
+            w = order[1:]
+            # Cutting edge (w, parent w): u's side is w's subtree if u lies in it, else the rest.
+            in_sub = (pos[w] <= pos[u]) & (pos[u] < pos[w] + size[w])
+            side = np.where(in_sub, size[w], order.size - size[w])
+            ok = np.flatnonzero(side <= lim)
+            if ok.size == 0:
+                continue
+            j = ok[np.lexsort((w[ok], -side[ok]))[0]]
+            moved = int(side[j])
+            if best is None or (-moved, u, v) < best[:3]:
+                blk = order[pos[w[j]] : pos[w[j]] + size[w[j]]]
+                nodes = blk if in_sub[j] else np.setdiff1d(order, blk)
+                best = (-moved, u, v, nodes)
+    if best is None:
+        return False
+    lab[best[3]] = lab[best[2]]
+    return True
+
+
+def _nearest_distance(inst, src: np.ndarray, dest: np.ndarray) -> np.ndarray:
+    """Distance from each ``src`` node to its nearest ``dest`` node (planar proxy if any)."""
+    xy = planar_coords(inst)
+    if xy is not None:
+        from scipy.spatial import cKDTree
+
+        return cKDTree(xy[dest]).query(xy[src], k=1)[0]
+    out = np.empty(src.size)
+    block = max(1, 2_000_000 // max(dest.size, 1))
+    for a in range(0, src.size, block):
+        out[a : a + block] = inst.pair(src[a : a + block, None], dest[None, :]).min(1)
+    return out
+
+
+def _own_degree(edges, lab):
+    same = lab[edges[:, 0]] == lab[edges[:, 1]]
+    return np.bincount(edges[same].ravel(), minlength=len(lab))
+
+
+def _leaf_moves(edges, lab, m):
+    """For each ordered pair of parts (p, q): the smallest node of p that is a leaf of p's
+    subtree (at most one neighbour inside p) adjacent to q; p keeps at least one node."""
+    own = _own_degree(edges, lab)
+    cnt = np.bincount(lab, minlength=m)
+    a, b = edges[:, 0], edges[:, 1]
+    cross = lab[a] != lab[b]
+    v = np.r_[a[cross], b[cross]]
+    q = np.r_[lab[b[cross]], lab[a[cross]]]
+    ok = (own[v] <= 1) & (cnt[lab[v]] > 1)
+    v, q = v[ok], q[ok]
+    p = lab[v]
+    order = np.lexsort((v, q, p))
+    moves = {}
+    for pp, qq, vv in zip(p[order].tolist(), q[order].tolist(), v[order].tolist()):
+        moves.setdefault((pp, qq), vv)
+    return moves
+
+
+def _part_path(moves, sources, sinks, m):
+    """Shortest path of parts from an over-full to an under-full one over the move graph (BFS)."""
+    from collections import deque
+
+    out = {p: [] for p in range(m)}
+    for p, q in sorted(moves):
+        out[p].append(q)
+    prev = {p: None for p in sorted(sources)}
+    dq = deque(sorted(sources))
+    while dq:
+        p = dq.popleft()
+        if p in sinks:
+            path = [p]
+            while prev[path[-1]] is not None:
+                path.append(prev[path[-1]])
+            return path[::-1]
+        for q in out[p]:
+            if q not in prev:
+                prev[q] = p
+                dq.append(q)
+    return None
+
+
+# ------------------------------------------------------------------------------- per-robot depots
+def _match_depots(problem: Problem, targets: np.ndarray, local: np.ndarray, s: np.ndarray) -> np.ndarray:
+    inst = problem.instance
+    dep = problem.robot_depots
+    m = len(s)
+    part_size = np.bincount(local, minlength=m)
+    cost = np.empty((m, m))  # cost[part, robot]
+    for p in range(m):
+        mem = targets[local == p]
+        cost[p] = inst.pair(dep[:, None], mem[None, :]).mean(1)
+    big = 1.0 + 2.0 * float(np.abs(cost).max()) * m
+    cost = cost + big * (part_size[:, None] != s[None, :])
+    rows, cols = linear_sum_assignment(cost)
+    robot_of = np.empty(m, dtype=np.int64)
+    robot_of[rows] = cols
+    return robot_of[local]
