@@ -18,6 +18,10 @@ import jax.numpy as jnp
 from .types import ColonyConfig, Params, ProblemArrays
 
 NEG = -jnp.inf
+#: Stuck rows (every candidate visited) handled per step without a dense pass over all rows.
+FALLBACK_ROWS = 8
+#: Construction steps per loop trip (fewer loop overheads on CPU).
+SCAN_UNROLL = 4
 
 
 def logits(tau: jax.Array, arrays: ProblemArrays, params: Params) -> jax.Array:
@@ -67,12 +71,20 @@ def construct(key: jax.Array, logit: jax.Array, cfg: ColonyConfig, arrays: Probl
 
     use_cand = cfg.n_cand > 0
     if use_cand:
+        K = cfg.n_cand
+        # Per-iteration tables, flattened so each step does plain row gathers:
+        # candidate slots and their log-desirabilities, row id = robot·W + slot.
+        cand_f = arrays.cand.reshape(m * W, K)
+        cl_f = jnp.take_along_axis(logit, arrays.cand, axis=2).reshape(m * W, K)
+        logit_f = logit.reshape(m * W, W)
         # Bulk random numbers: one draw per iteration instead of one per step.
-        noise = jax.random.gumbel(k_steps, (cfg.n_steps, B, cfg.n_cand), jnp.float32)
-        u_greedy = jax.random.uniform(jax.random.fold_in(k_steps, 1), (cfg.n_steps if cfg.greedy else 1, B))
-        if not cfg.greedy:
-            u_greedy = jnp.broadcast_to(u_greedy, (cfg.n_steps, B))
+        noise = jax.random.gumbel(k_steps, (cfg.n_steps, B, K), jnp.float32)
+        if cfg.greedy:
+            u_greedy = jax.random.uniform(jax.random.fold_in(k_steps, 1), (cfg.n_steps, B))
+        else:
+            u_greedy = jnp.zeros((cfg.n_steps, 0))
         xs = (jnp.arange(cfg.n_steps), noise, u_greedy)
+        F = min(B, FALLBACK_ROWS)
     else:
         xs = jnp.arange(cfg.n_steps)
 
@@ -86,24 +98,37 @@ def construct(key: jax.Array, logit: jax.Array, cfg: ColonyConfig, arrays: Probl
         cur, visited = carry
         if use_cand:
             t, g, ug = x
-            c = arrays.cand[robot, cur]  # (B, K)
-            lc = logit[robot[:, None], cur[:, None], c]  # (B, K)
-            vc = visited[rows[:, None], c]
-            lc = jnp.where(vc, NEG, lc)
-            pick = jnp.take_along_axis(c, jnp.argmax(lc + g, axis=-1)[:, None], 1)[:, 0]
-            greedy_c = jnp.take_along_axis(c, jnp.argmax(lc, axis=-1)[:, None], 1)[:, 0]
-            stuck = jnp.all(vc, axis=-1)
-
-            def fallback(_):
-                # Every candidate visited: take the best remaining slot by τ^α η^β ψ^γ
-                # (ACOTSP's choose_best_next), deterministic.
-                row = jnp.where(visited, NEG, logit[robot, cur])
-                return jnp.argmax(row, axis=-1).astype(jnp.int32)
-
-            fb = jax.lax.cond(jnp.any(stuck & (t < n_todo)), fallback, lambda _: pick, None)
+            rid = robot * W + cur
+            c = cand_f[rid]  # (B, K)
+            vc = jnp.take_along_axis(visited, c, axis=1)
+            lc = jnp.where(vc, NEG, cl_f[rid])
+            j = jnp.argmax(lc + g, axis=-1)
             if cfg.greedy:
-                pick = jnp.where(ug < greedy_q0, greedy_c, pick)
-            nxt = jnp.where(stuck, fb, pick)
+                j = jnp.where(ug < greedy_q0, jnp.argmax(lc, axis=-1), j)
+            pick = jnp.take_along_axis(c, j[:, None], 1)[:, 0]
+            stuck = jnp.all(vc, axis=-1) & (t < n_todo)
+
+            # Every candidate visited: take the best remaining slot by τ^α η^β ψ^γ (ACOTSP's
+            # choose_best_next), deterministic. Only the (few) stuck rows pay the O(W) pass:
+            # up to F rows directly, all rows under a cond when more are stuck at once.
+            def few(_):
+                idx = jnp.nonzero(stuck, size=F, fill_value=B)[0]
+                safe = jnp.minimum(idx, B - 1)
+                row = jnp.where(visited[safe], NEG, logit_f[rid[safe]])
+                best = jnp.argmax(row, axis=-1).astype(jnp.int32)
+                return pick.at[idx].set(best, mode="drop")
+
+            def many(_):
+                row = jnp.where(visited, NEG, logit_f[rid])
+                return jnp.where(stuck, jnp.argmax(row, axis=-1).astype(jnp.int32), pick)
+
+            n_stuck = stuck.sum()
+            nxt = jax.lax.cond(
+                n_stuck == 0,
+                lambda _: pick,
+                lambda _: jax.lax.cond(n_stuck <= F, few, many, None),
+                None,
+            )
         else:
             t = x
             sampled, greedy = dense_choice(cur, visited, jax.random.fold_in(k_steps, t))
@@ -117,7 +142,7 @@ def construct(key: jax.Array, logit: jax.Array, cfg: ColonyConfig, arrays: Probl
         visited = visited.at[rows, nxt].set(True)
         return (nxt, visited), jnp.where(moves, nxt, -1)
 
-    (_, _), seq = jax.lax.scan(step, (start, visited), xs)
+    (_, _), seq = jax.lax.scan(step, (start, visited), xs, unroll=SCAN_UNROLL)
     tours = jnp.concatenate([start[None], seq], axis=0).T  # (B, W)
     return tours.reshape(A, m, W)
 
