@@ -84,6 +84,7 @@ def plot_pareto(
                 edgecolors="black",
                 linewidths=0.5,
             )
+    ax.margins(0.1)
     ax.set_xlabel("total length Σ L_k")
     ax.set_ylabel("max length max L_k")
     ax.grid(True, alpha=0.3)

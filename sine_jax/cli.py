@@ -1,0 +1,793 @@
+"""The ``sine-jax`` command line: solve, pareto, compare, info, experiment.
+
+Run ``sine-jax --help`` or ``sine-jax COMMAND --help``. Every command takes an INSTANCE: a
+TSPLIB name found in ``$SINE_JAX_DATA`` (``eil51``), a path (``.tsp``, ``.tsp.gz``, ``.csv``)
+or a generator name (``uniform-200``, ``clustered-200-k5-s1``, ``geographic-50``). Node ids on
+the command line (``--depot``) are 0-based, as everywhere in the package.
+
+Bad input prints one line ``sine-jax: error: …`` on stderr and exits with status 2. Ctrl-C
+stops a run between iteration chunks; what is done so far is printed and written (status 130
+when nothing could be kept).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+PROG = "sine-jax"
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+
+_interrupted = False
+
+
+def _note_interrupt() -> None:
+    global _interrupted
+    _interrupted = True
+
+
+class UsageError(ValueError):
+    """Bad command-line input (reported as one line, exit status 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage block), so every bad input is one stderr line."""
+
+    def error(self, message: str):  # type: ignore[override]
+        _fail(message)
+
+
+def _fail(message: str, code: int = EXIT_USAGE):
+    msg = " ".join(str(message).split())  # one line, whatever the exception text looked like
+    print(f"{PROG}: error: {msg}", file=sys.stderr)
+    raise SystemExit(code)
+
+
+# ------------------------------------------------------------------------------ arguments
+def _int_list(text: str, what: str) -> list[int]:
+    try:
+        vals = [int(v) for v in text.split(",") if v.strip() != ""]
+    except ValueError:
+        raise UsageError(f"{what}: expected comma-separated integers, got {text!r}") from None
+    if not vals:
+        raise UsageError(f"{what}: expected at least one integer, got {text!r}")
+    return vals
+
+
+def parse_lams(text: str) -> list[float]:
+    """``"0,0.5,1"`` or ``"0:1:5"`` (start:stop:count, inclusive) → λ values in ``[0, 1]``."""
+    import numpy as np
+
+    try:
+        if ":" in text:
+            a, b, c = text.split(":")
+            count = int(c)
+            if count < 1:
+                raise ValueError
+            vals = [float(v) for v in np.linspace(float(a), float(b), count)]
+        else:
+            vals = [float(v) for v in text.split(",") if v.strip() != ""]
+    except ValueError:
+        raise UsageError(
+            f"lams: expected comma-separated numbers or start:stop:count, got {text!r}"
+        ) from None
+    if not vals:
+        raise UsageError(f"lams: expected at least one value, got {text!r}")
+    for v in vals:
+        if not 0.0 <= v <= 1.0:
+            raise UsageError(f"lams: every λ must lie in [0, 1], got {v!r}")
+    return vals
+
+
+def _params(pairs: Sequence[str]) -> dict[str, float]:
+    out: dict[str, float] = {}
+    for p in pairs or ():
+        key, sep, val = p.partition("=")
+        if not sep or not key:
+            raise UsageError(f"param: expected NAME=VALUE, got {p!r}")
+        try:
+            out[key.strip()] = float(val)
+        except ValueError:
+            raise UsageError(f"param: {key}: expected a number, got {val!r}") from None
+    return out
+
+
+def _add_problem_args(p: argparse.ArgumentParser, robots_required: bool = True) -> None:
+    p.add_argument(
+        "instance",
+        metavar="INSTANCE",
+        help="TSPLIB name in $SINE_JAX_DATA (eil51), a .tsp/.csv path, or a generator name "
+        "(uniform-200, clustered-200-k5-s1, geographic-50)",
+    )
+    g = p.add_argument_group("problem")
+    g.add_argument("-m", "--robots", type=int, required=robots_required, metavar="M", help="team size m")
+    dep = g.add_mutually_exclusive_group()
+    dep.add_argument("--depot", type=int, metavar="I", help="one shared depot: node I (0-based)")
+    dep.add_argument("--depots", metavar="I,J,..", help="one depot per robot (0-based node ids, m of them)")
+    g.add_argument(
+        "--balanced",
+        action="store_true",
+        help="every robot gets ⌊n/m⌋ or ⌈n/m⌉ targets (the paper's TSPLIB setting)",
+    )
+    g.add_argument(
+        "--min-targets", metavar="N[,N..]", help="per-robot minimum target count (one or m values)"
+    )
+    g.add_argument(
+        "--max-targets", metavar="N[,N..]", help="per-robot maximum target count (one or m values)"
+    )
+    g.add_argument(
+        "--rounding",
+        choices=("exact", "tsplib"),
+        default="exact",
+        help="distances: real-valued (default) or TSPLIB's integer rounding",
+    )
+
+
+def _add_run_args(p: argparse.ArgumentParser, lam: bool = True) -> None:
+    g = p.add_argument_group("run")
+    if lam:
+        g.add_argument(
+            "--lam",
+            type=float,
+            default=None,
+            metavar="λ",
+            help="J = λ·total + (1−λ)·max, λ in [0,1] (default 0.5)",
+        )
+    g.add_argument("--mu", type=float, default=None, metavar="μ", help="overlap penalty μ >= 0 (default 0)")
+    g.add_argument("--iters", type=int, default=200, metavar="N", help="iteration budget (default 200)")
+    g.add_argument("--ants", type=int, default=50, metavar="K", help="ants per iteration (default 50)")
+    g.add_argument(
+        "--time-limit", type=float, default=None, metavar="SEC", help="wall-clock limit in seconds"
+    )
+    g.add_argument(
+        "--partition",
+        choices=("angle", "kmeans", "mst"),
+        default="angle",
+        help="how targets are split among robots (default angle)",
+    )
+    g.add_argument(
+        "--candidates",
+        default="auto",
+        metavar="K|auto",
+        help="candidate-list length (0 = dense; default auto)",
+    )
+    g.add_argument(
+        "--chunk", type=int, default=50, metavar="N", help="iterations per compiled chunk (default 50)"
+    )
+    g.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="any Params field, e.g. --param alpha=1.5 (repeatable)",
+    )
+    prog = g.add_mutually_exclusive_group()
+    prog.add_argument(
+        "--progress",
+        dest="progress",
+        action="store_true",
+        default=None,
+        help="show a progress bar (default: when stderr is a terminal)",
+    )
+    prog.add_argument("--no-progress", dest="progress", action="store_false")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``sine-jax`` argument parser (one sub-parser per command)."""
+    from . import __version__
+
+    parser = _Parser(
+        prog=PROG,
+        description="Multi-robot path planning with SINE (structural-prior ant colony) and baselines, in JAX.",
+        epilog="Run 'sine-jax COMMAND --help' for a command's options. Node ids are 0-based.",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    p = sub.add_parser(
+        "solve",
+        help="solve one problem with one algorithm",
+        description="Solve one multi-robot problem; print the routes' lengths and optionally write JSON, TSPLIB tours and a plot.",
+    )
+    _add_problem_args(p)
+    p.add_argument(
+        "-a",
+        "--algorithm",
+        default="sine",
+        help="registered algorithm (default sine); see 'sine-jax info --algorithms'",
+    )
+    p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
+    p.add_argument(
+        "--patience", type=int, default=None, metavar="N", help="stop after N iterations without improvement"
+    )
+    _add_run_args(p)
+    o = p.add_argument_group("output")
+    o.add_argument("--json", metavar="OUT", help="write the solution as JSON (sine_jax.solution/1)")
+    o.add_argument("--tour-dir", metavar="DIR", help="write one TSPLIB .tour file per robot into DIR")
+    o.add_argument("--plot", metavar="PNG", help="draw the routes to an image file")
+    o.add_argument("--backbone", action="store_true", help="overlay the MST backbone on --plot")
+    o.add_argument("--quiet", "-q", action="store_true", help="print only the summary line")
+    p.set_defaults(func=cmd_solve)
+
+    p = sub.add_parser(
+        "pareto",
+        help="λ-sweep: the total-vs-max trade-off front",
+        description="Solve for several λ in one batched run and keep the non-dominated (total, max) points.",
+    )
+    _add_problem_args(p)
+    p.add_argument("-a", "--algorithm", default="sine", help="registered algorithm (default sine)")
+    p.add_argument(
+        "--lams",
+        default="0,0.25,0.5,0.75,1",
+        metavar="L,L,..|a:b:n",
+        help="λ values (default 0,0.25,0.5,0.75,1)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
+    p.add_argument("--seeds", metavar="S,S,..", help="several seeds; all runs compete for the front")
+    p.add_argument("--all", action="store_true", help="list every run, marking the non-dominated ones")
+    _add_run_args(p, lam=False)
+    o = p.add_argument_group("output")
+    o.add_argument("--json", metavar="OUT", help="write the front as JSON")
+    o.add_argument("--plot", metavar="PNG", help="plot the front to an image file")
+    o.add_argument(
+        "--paper",
+        action="store_true",
+        help="add the paper's published (total, max) points to --plot, when it has this instance and team size",
+    )
+    p.set_defaults(func=cmd_pareto)
+
+    p = sub.add_parser(
+        "compare",
+        help="run several algorithms on one problem",
+        description="Run several algorithms on one problem (same budget, same seeds) and print total / max / J / time.",
+    )
+    _add_problem_args(p)
+    p.add_argument(
+        "-a",
+        "--algorithms",
+        default=None,
+        metavar="A,B,..",
+        help="algorithms to run (default: every registered one)",
+    )
+    p.add_argument(
+        "--seeds", default="0", metavar="S,S,..", help="seeds (default 0); several give mean ± std"
+    )
+    _add_run_args(p)
+    o = p.add_argument_group("output")
+    o.add_argument("--json", metavar="OUT", help="write one record per run as JSON")
+    o.add_argument("--plot", metavar="PNG", help="plot the convergence curves to an image file")
+    o.add_argument("--routes-plot", metavar="PNG", help="draw each algorithm's best routes side by side")
+    p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser(
+        "info",
+        help="summarise an instance (n, metric, bbox, MST weight, Christofides length)",
+        description="Print an instance summary; with --robots also the problem's targets, bounds and partition sizes.",
+    )
+    p.add_argument("instance", metavar="INSTANCE", nargs="?", help="as for solve (omit with --algorithms)")
+    p.add_argument(
+        "-m", "--robots", type=int, default=None, metavar="M", help="also summarise the m-robot problem"
+    )
+    dep = p.add_mutually_exclusive_group()
+    dep.add_argument("--depot", type=int, metavar="I", help="shared depot (0-based)")
+    dep.add_argument("--depots", metavar="I,J,..", help="per-robot depots (0-based)")
+    p.add_argument("--balanced", action="store_true", help="⌊n/m⌋..⌈n/m⌉ bounds")
+    p.add_argument("--min-targets", metavar="N[,N..]", help=argparse.SUPPRESS)
+    p.add_argument("--max-targets", metavar="N[,N..]", help=argparse.SUPPRESS)
+    p.add_argument(
+        "--partition",
+        choices=("angle", "kmeans", "mst"),
+        default="angle",
+        help="partition to summarise with --robots",
+    )
+    p.add_argument("--rounding", choices=("exact", "tsplib"), default="exact", help="distance rounding")
+    p.add_argument("--no-christofides", action="store_true", help="skip the Christofides tour")
+    p.add_argument("--algorithms", action="store_true", help="list the registered algorithms and exit")
+    p.add_argument("--json", metavar="OUT", help="also write the summary as JSON")
+    p.set_defaults(func=cmd_info)
+
+    p = sub.add_parser(
+        "experiment",
+        help="run an experiment config (delegates to experiments.runner)",
+        description="Delegate to the experiments package: 'sine-jax experiment run CONFIG' equals "
+        "'python -m experiments run CONFIG' (a bare CONFIG path means 'run CONFIG').",
+    )
+    p.add_argument(
+        "args",
+        nargs=argparse.REMAINDER,
+        metavar="ARGS",
+        help="arguments for experiments.runner, e.g. run CONFIG",
+    )
+    p.set_defaults(func=cmd_experiment)
+    return parser
+
+
+# ------------------------------------------------------------------------------ helpers
+def _bounds(text: str | None, what: str):
+    if text is None:
+        return None
+    vals = _int_list(text, what)
+    return vals[0] if len(vals) == 1 else vals
+
+
+def make_problem(args) -> Any:
+    """The :class:`~sine_jax.Problem` described by the problem arguments."""
+    import sine_jax as sj
+
+    inst = sj.resolve_instance(args.instance, rounding=getattr(args, "rounding", "exact"))
+    depots = (
+        args.depot if args.depot is not None else (_int_list(args.depots, "depots") if args.depots else None)
+    )
+    lo, hi = _bounds(args.min_targets, "min-targets"), _bounds(args.max_targets, "max-targets")
+    if args.robots is None:
+        raise UsageError("robots: --robots M is required")
+    if args.balanced:
+        if lo is not None or hi is not None:
+            raise UsageError("balanced: --balanced sets the bounds; drop --min-targets/--max-targets")
+        return sj.Problem.balanced(inst, args.robots, depots)
+    return sj.Problem(inst, args.robots, depots, min_targets=lo, max_targets=hi)
+
+
+def _run_kwargs(args) -> dict[str, Any]:
+    from .colony.types import Params
+    from .objectives import check_lam_mu
+
+    params = _params(args.param)
+    unknown = sorted(set(params) - set(Params._fields))
+    if unknown:
+        raise UsageError(f"param: unknown parameter {unknown[0]!r}; known: {', '.join(Params._fields)}")
+    lam = getattr(args, "lam", None)
+    if lam is not None:
+        params["lam"] = lam
+    if args.mu is not None:
+        params["mu"] = args.mu
+    check_lam_mu(params.get("lam", 0.5), params.get("mu", 0.0))
+    cand: int | str = args.candidates
+    if cand != "auto":
+        try:
+            cand = int(cand)
+        except ValueError:
+            raise UsageError(f"candidates: expected an integer or 'auto', got {cand!r}") from None
+    if args.time_limit is not None and not args.time_limit > 0:
+        raise UsageError(f"time-limit: must be > 0 seconds, got {args.time_limit}")
+    progress = args.progress if args.progress is not None else sys.stderr.isatty()
+    return dict(
+        n_ants=args.ants,
+        n_iters=args.iters,
+        time_limit=args.time_limit,
+        partition=args.partition,
+        candidates=cand,
+        chunk=args.chunk,
+        progress=progress,
+        **params,
+    )
+
+
+def _check_outputs(*paths: str | None) -> None:
+    """Fail before a long run when an output's folder cannot be created."""
+    for p in paths:
+        if p is None:
+            continue
+        parent = Path(p).expanduser().resolve().parent
+        try:
+            parent.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise UsageError(f"output: cannot create folder {parent} for {p} ({e.strerror or e})") from None
+        if Path(p).is_dir():
+            raise UsageError(f"output: {p} is a folder, expected a file name")
+
+
+def _agg():
+    import matplotlib
+
+    if "matplotlib.pyplot" not in sys.modules:
+        matplotlib.use("Agg")
+
+
+def _fmt(x: float) -> str:
+    return f"{x:.6g}" if abs(x) < 1e6 else f"{x:.4e}"
+
+
+def _table(rows: list[list[str]], header: list[str]) -> str:
+    w = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(header)]
+    line = "  ".join(h.ljust(w[i]) if i == 0 else h.rjust(w[i]) for i, h in enumerate(header))
+    out = [line, "  ".join("-" * x for x in w)]
+    for r in rows:
+        out.append("  ".join(c.ljust(w[i]) if i == 0 else c.rjust(w[i]) for i, c in enumerate(r)))
+    return "\n".join(out)
+
+
+def _result_record(problem, res) -> dict:
+    """A JSON-able record of a Result (solution format fields plus run information)."""
+    from .problem.io import solution_dict
+
+    return solution_dict(
+        problem,
+        res.routes,
+        lam=res.params.get("lam", 0.5),
+        mu=res.params.get("mu", 0.0),
+        parameters=res.params,
+        seed=res.seed,
+        algorithm=res.algorithm,
+        runtime=res.runtime,
+        compile_time=res.compile_time,
+        n_iters=res.n_iters,
+        stop_reason=res.stop_reason,
+        history={k: list(map(float, v)) for k, v in res.history.items()},
+    )
+
+
+def _write_json(path: str, data) -> None:
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    p.write_text(json.dumps(data, indent=1, allow_nan=False) + "\n")
+
+
+# ------------------------------------------------------------------------------ commands
+def cmd_solve(args) -> int:
+    """``sine-jax solve``: one run; summary, per-robot lengths, optional JSON / tours / plot."""
+    from .algorithms import get
+    from .solver import solve
+
+    problem = make_problem(args)
+    get(args.algorithm)  # unknown names fail before any work
+    kw = _run_kwargs(args)
+    _check_outputs(args.json, args.plot)
+    if not args.quiet:
+        print(
+            f"{problem!r}  algorithm={args.algorithm} seed={args.seed} ants={args.ants} iters={args.iters}",
+            flush=True,
+        )
+    res = solve(problem, args.algorithm, seed=args.seed, patience=args.patience, **kw)
+    if not args.quiet:
+        rows = [[str(k), str(len(r)), _fmt(float(res.lengths[k]))] for k, r in enumerate(res.routes)]
+        print(_table(rows, ["robot", "targets", "length"]))
+    print(res.summary())
+    if res.stop_reason == "interrupted":
+        _note_interrupt()
+        print("interrupted: keeping the best solution found so far", file=sys.stderr)
+    if args.json:
+        rec = _result_record(problem, res)
+        _write_json(args.json, rec)
+        print(f"wrote {args.json}")
+    if args.tour_dir:
+        from .problem.io import write_tours
+
+        paths = write_tours(args.tour_dir, problem, res.routes)
+        print(f"wrote {len(paths)} tour files to {args.tour_dir}")
+    if args.plot:
+        _agg()
+        from . import plotting
+
+        ax = _routes_ax(problem, res.routes, backbone=True if args.backbone else None, title=None)
+        plotting.savefig(ax, args.plot)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def _routes_ax(problem, routes, ax=None, backbone=None, title=None):
+    """plot_routes, with the land/sea background for lat/lon instances when available."""
+    from . import plotting
+
+    if problem.instance.metric == "haversine":
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots(figsize=(6, 6))
+        plotting.plot_map_background(ax, plotting.latlon_bbox(problem))
+    return plotting.plot_routes(problem, routes, ax=ax, backbone=backbone, title=title)
+
+
+def cmd_pareto(args) -> int:
+    """``sine-jax pareto``: a batched λ-sweep, its non-dominated points as a table / JSON / plot."""
+    from .algorithms import get
+    from .pareto import non_dominated, paper_reference, pareto
+
+    problem = make_problem(args)
+    get(args.algorithm)
+    lams = parse_lams(args.lams)
+    seeds = _int_list(args.seeds, "seeds") if args.seeds else None
+    kw = _run_kwargs(args)
+    _check_outputs(args.json, args.plot)
+    pts = pareto(problem, args.algorithm, lams=lams, seed=args.seed, seeds=seeds, all_points=True, **kw)
+    front = non_dominated(pts)
+    on = {id(p) for p in front}
+    shown = sorted(pts, key=lambda p: (p.lam, p.seed)) if args.all else front
+    rows = [
+        [_fmt(p.lam), str(p.seed), _fmt(p.total), _fmt(p.max), _fmt(p.objective)]
+        + (["*" if id(p) in on else ""] if args.all else [])
+        for p in shown
+    ]
+    print(f"{problem!r}  algorithm={args.algorithm}  {len(pts)} runs, {len(front)} non-dominated")
+    print(_table(rows, ["lam", "seed", "total", "max", "J(lam)"] + (["front"] if args.all else [])))
+    stop = {p.result.stop_reason for p in pts if p.result is not None}
+    if "interrupted" in stop:
+        _note_interrupt()
+        print("interrupted: the front holds the best solutions found so far", file=sys.stderr)
+    if args.json:
+        _write_json(
+            args.json,
+            {
+                "format": "sine_jax.front/1",
+                "instance": problem.instance.name,
+                "n_robots": problem.n_robots,
+                "algorithm": args.algorithm,
+                "front": [_point_record(p) for p in front],
+                "runs": [_point_record(p) for p in pts],
+            },
+        )
+        print(f"wrote {args.json}")
+    if args.plot:
+        _agg()
+        from . import plotting
+
+        ref = paper_reference(problem.instance.name, problem.n_robots) if args.paper else None
+        if args.paper and not ref:
+            print(
+                f"no published points for {problem.instance.name} with {problem.n_robots} robots",
+                file=sys.stderr,
+            )
+        ref = {f"paper {k}": v for k, v in ref.items()} if ref else None
+        ax = plotting.plot_pareto(
+            front,
+            reference=ref,
+            label=f"{args.algorithm} front",
+            title=f"{problem.instance.name}, {problem.n_robots} robots",
+        )
+        if args.all:
+            others = [p for p in pts if id(p) not in on]
+            if others:
+                ax.scatter(
+                    [p.total for p in others],
+                    [p.max for p in others],
+                    s=14,
+                    color="0.6",
+                    label="dominated runs",
+                    zorder=1,
+                )
+                ax.legend(fontsize="small", loc="best")
+        plotting.savefig(ax, args.plot)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def _point_record(p) -> dict:
+    from .problem.io import _jsonable
+
+    return _jsonable(
+        {
+            "lam": p.lam,
+            "seed": p.seed,
+            "total": p.total,
+            "max": p.max,
+            "objective": p.objective,
+            "routes": p.routes,
+        }
+    )
+
+
+def cmd_compare(args) -> int:
+    """``sine-jax compare``: several algorithms, same problem, budget and seeds; one table."""
+    import numpy as np
+
+    from .algorithms import ALGORITHMS, get
+    from .solver import solve, solve_batch
+
+    problem = make_problem(args)
+    algs = (
+        [a.strip() for a in args.algorithms.split(",") if a.strip()] if args.algorithms else list(ALGORITHMS)
+    )
+    if not algs:
+        raise UsageError("algorithms: expected at least one name")
+    for a in algs:
+        get(a)
+    seeds = _int_list(args.seeds, "seeds")
+    kw = _run_kwargs(args)
+    _check_outputs(args.json, args.plot, args.routes_plot)
+    print(f"{problem!r}  seeds={seeds} ants={args.ants} iters={args.iters}", flush=True)
+    done: dict[str, list] = {}
+    interrupted = False
+    for a in algs:
+        try:
+            if len(seeds) == 1:
+                runs = [solve(problem, a, seed=seeds[0], **kw)]
+            else:
+                runs = solve_batch(problem, a, seeds=seeds, **kw)
+        except KeyboardInterrupt:
+            interrupted = True
+            break
+        done[a] = runs
+        if any(r.stop_reason == "interrupted" for r in runs):
+            interrupted = True
+            break
+    rows = []
+    for a, runs in done.items():
+        tot = np.array([r.total for r in runs])
+        mx = np.array([r.max for r in runs])
+        J = np.array([r.objective for r in runs])
+        t = runs[0].runtime if len(seeds) > 1 else float(np.mean([r.runtime for r in runs]))
+
+        def ms(x):
+            return _fmt(float(x.mean())) if x.size == 1 else f"{x.mean():.6g} ± {x.std(ddof=1):.3g}"
+
+        rows.append([a, ms(tot), ms(mx), ms(J), f"{t:.1f}", str(runs[0].n_iters), runs[0].stop_reason])
+    print(_table(rows, ["algorithm", "total", "max", "J", "time(s)", "iters", "stop"]))
+    if interrupted:
+        _note_interrupt()
+        print(f"interrupted: {len(done)} of {len(algs)} algorithms finished or partly run", file=sys.stderr)
+    if not done:
+        return EXIT_INTERRUPTED
+    if args.json:
+        _write_json(
+            args.json,
+            {
+                "format": "sine_jax.compare/1",
+                "runs": [_result_record(problem, r) for runs in done.values() for r in runs],
+            },
+        )
+        print(f"wrote {args.json}")
+    if args.plot:
+        _agg()
+        from . import plotting
+
+        ax = plotting.plot_convergence(
+            {a: runs for a, runs in done.items()}, title=f"{problem.instance.name}, {problem.n_robots} robots"
+        )
+        plotting.savefig(ax, args.plot)
+        print(f"wrote {args.plot}")
+    if args.routes_plot:
+        _agg()
+        import matplotlib.pyplot as plt
+
+        from . import plotting
+
+        fig, axes = plt.subplots(1, len(done), figsize=(5 * len(done), 5), squeeze=False)
+        for ax, (a, runs) in zip(axes[0], done.items()):
+            best = min(runs, key=lambda r: r.objective)
+            _routes_ax(problem, best.routes, ax=ax, title=f"{a}: total {best.total:.5g}, max {best.max:.5g}")
+        plotting.savefig(axes[0, 0], args.routes_plot)
+        print(f"wrote {args.routes_plot}")
+    return 0
+
+
+#: ``info`` computes the Christofides tour only up to this many nodes (the matching is the cost).
+INFO_CHRISTOFIDES_MAX = 5000
+
+
+def cmd_info(args) -> int:
+    """``sine-jax info``: instance summary (and the m-robot problem with ``--robots``)."""
+    import numpy as np
+
+    from .algorithms import ALGORITHMS
+
+    if args.algorithms:
+        rows = [
+            [name, spec.faithful, (spec.doc.split(": ")[0] if spec.doc else "")[:70]]
+            for name, spec in ALGORITHMS.items()
+        ]
+        print(_table(rows, ["algorithm", "faithful", "description"]))
+        return 0
+    if args.instance is None:
+        raise UsageError("instance: INSTANCE is required (or use --algorithms)")
+    import sine_jax as sj
+
+    from . import priors
+
+    inst = sj.resolve_instance(args.instance, rounding=args.rounding)
+    info: dict[str, Any] = {"name": inst.name, "n": inst.n, "metric": inst.metric, "rounding": inst.rounding}
+    if inst.meta.get("comment") or inst.meta.get("COMMENT"):
+        info["comment"] = inst.meta.get("comment") or inst.meta.get("COMMENT")
+    if inst.coords is not None:
+        lo, hi = inst.coords.min(0), inst.coords.max(0)
+        ax_names = ("lat", "lon") if inst.metric in ("haversine", "geo") else ("x", "y")
+        info["bbox"] = {a: [float(lo[i]), float(hi[i])] for i, a in enumerate(ax_names)}
+    problem = make_problem(args) if args.robots is not None else sj.Problem(inst, 1)
+    t = time.perf_counter()
+    tree = priors.mst(problem)
+    info["mst_weight"] = float(tree.weight)
+    info["mst_seconds"] = round(time.perf_counter() - t, 3)
+    if not args.no_christofides and problem.n <= INFO_CHRISTOFIDES_MAX:
+        t = time.perf_counter()
+        ch = priors.christofides(problem)
+        info["christofides_length"] = float(ch.length)
+        info["christofides_seconds"] = round(time.perf_counter() - t, 3)
+    if args.robots is not None:
+        info["robots"] = problem.n_robots
+        info["mode"] = problem.mode
+        info["depots"] = problem.depots
+        info["targets"] = problem.n_targets
+        lo_b, hi_b = problem.bounds
+        info["targets_per_robot"] = [int(lo_b.min()), int(hi_b.max())]
+        labels = priors.partition(problem, method=args.partition)
+        info[f"partition_{args.partition}_sizes"] = np.bincount(
+            labels[labels >= 0], minlength=problem.n_robots
+        ).tolist()
+    width = max(len(k) for k in info)
+    for k, v in info.items():
+        if isinstance(v, float):
+            v = _fmt(v)
+        elif k == "bbox":
+            v = ", ".join(f"{a} [{_fmt(b[0])}, {_fmt(b[1])}]" for a, b in v.items())
+        print(f"{k.ljust(width)}  {v}")
+    if args.json:
+        from .problem.io import _jsonable
+
+        _write_json(args.json, _jsonable(info))
+    return 0
+
+
+def cmd_experiment(args) -> int:
+    """``sine-jax experiment``: hand the arguments to ``experiments.runner.main``."""
+    argv = list(args.args)
+    if argv and argv[0] == "--":
+        argv = argv[1:]
+    if argv and os.path.isfile(argv[0]):
+        argv = ["run", *argv]
+    try:
+        runner = _import_runner()
+    except ImportError as e:
+        _fail(f"experiment: the experiments package is not available ({e}); run from the repository root")
+    rc = runner.main(argv)
+    return int(rc or 0)
+
+
+def _import_runner():
+    import importlib
+
+    try:
+        return importlib.import_module("experiments.runner")
+    except ImportError:
+        cwd = os.getcwd()
+        if cwd in sys.path:
+            raise
+        sys.path.insert(0, cwd)  # console scripts do not put the working folder on sys.path
+        return importlib.import_module("experiments.runner")
+
+
+# ------------------------------------------------------------------------------ entry point
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``sine-jax`` command line.
+
+    Args:
+      argv: arguments without the program name (default ``sys.argv[1:]``).
+    Returns:
+      the exit status: 0 on success, 130 after Ctrl-C (what was done is printed and written);
+      bad input raises ``SystemExit(2)`` after one ``sine-jax: error: …`` line on stderr.
+    """
+    global _interrupted
+    _interrupted = False
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return EXIT_USAGE
+    try:
+        rc = int(args.func(args) or 0)
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        _interrupted = True
+        rc = EXIT_INTERRUPTED
+    except BrokenPipeError:  # output piped into e.g. head
+        return 0
+    except (ValueError, OSError) as e:
+        _fail(str(e) or type(e).__name__)
+    if _interrupted:
+        rc = EXIT_INTERRUPTED
+        if argv is None:
+            # A Ctrl-C during XLA compilation leaves a compiler thread running, and interpreter
+            # teardown then crashes (SIGSEGV). Everything is written and flushed: leave now.
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(rc)
+    return rc
+
+
+if __name__ == "__main__":
+    sys.exit(main())
