@@ -1,0 +1,237 @@
+"""Local search on device: 2-opt and relocate inside a route, relocate and swap between robots.
+
+All moves are scored by the change of ``J = λ·Σ L_k + (1−λ)·max L_k`` (plus a tiny tie-break
+on the total, so that at λ = 0 shortening a robot that is not the longest still counts), are
+driven by candidate lists, respect per-robot size bounds, and run in a fixed-shape
+``lax.while_loop`` (best improvement, one move per trip, capped).
+
+Representation ("LS form"): depots are given one private copy per robot (node ``n + k``), so
+every route is a cycle over its own nodes and the three route shapes look the same:
+
+* ``routes``: ``(m, L)`` int32 node ids, ``-1`` padding; with depots slot 0 holds robot
+  ``k``'s depot copy and never moves;
+* ``cnt``: ``(m,)`` int32 entries per route (depot copy included).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+TIE = 1e-4  # weight of the total in the LS score (lexicographic tie-break at λ = 0)
+EPS = 1e-6  # relative improvement below which a move is not taken
+
+
+class LSArrays(NamedTuple):
+    """Device arrays of the LS form."""
+
+    D: jax.Array  # (N, N) float32 distances, depots copied per robot
+    cand: jax.Array  # (N, K) int32 nearest targets of each node (never itself)
+    is_target: jax.Array  # (N,) bool
+    lo: jax.Array  # (m,) int32 min targets per robot
+    hi: jax.Array  # (m,) int32 max targets per robot
+
+
+class LSState(NamedTuple):
+    routes: jax.Array  # (m, L) int32
+    cnt: jax.Array  # (m,) int32
+    moves: jax.Array  # () int32 moves applied
+    last_gain: jax.Array  # () float32 best score change of the last trip (< 0: improving)
+
+
+def topology(routes: jax.Array, cnt: jax.Array, N: int):
+    """``(succ, pred, pos, rid)``, each ``(N,)`` int32; nodes in no route map to themselves / -1."""
+    m, L = routes.shape
+    p = jnp.arange(L)[None, :]
+    valid = p < cnt[:, None]
+    nxt = jnp.where(p + 1 < cnt[:, None], p + 1, 0)
+    prv = jnp.where(p > 0, p - 1, jnp.maximum(cnt[:, None] - 1, 0))
+    node = jnp.where(valid, routes, N)  # N = dump slot
+    s_node = jnp.take_along_axis(routes, nxt, 1)
+    p_node = jnp.take_along_axis(routes, prv, 1)
+    ar = jnp.arange(N + 1, dtype=jnp.int32)
+    succ = ar.at[node.ravel()].set(s_node.ravel().astype(jnp.int32))[:N]
+    pred = ar.at[node.ravel()].set(p_node.ravel().astype(jnp.int32))[:N]
+    pos = jnp.full(N + 1, -1, jnp.int32).at[node.ravel()].set(jnp.broadcast_to(p, (m, L)).ravel())[:N]
+    rid = (
+        jnp.full(N + 1, -1, jnp.int32)
+        .at[node.ravel()]
+        .set(jnp.broadcast_to(jnp.arange(m)[:, None], (m, L)).ravel())[:N]
+    )
+    return succ, pred, pos, rid
+
+
+def route_lengths(D: jax.Array, routes: jax.Array, cnt: jax.Array) -> jax.Array:
+    """``(m,)`` closed lengths in LS form."""
+    m, L = routes.shape
+    p = jnp.arange(L)[None, :]
+    valid = p < cnt[:, None]
+    nxt = jnp.where(p + 1 < cnt[:, None], p + 1, 0)
+    a = jnp.where(valid, routes, 0)
+    b = jnp.where(valid, jnp.take_along_axis(routes, nxt, 1), 0)
+    return jnp.where(valid, D[a, b], 0.0).sum(-1)
+
+
+def score(lengths: jax.Array, lam) -> jax.Array:
+    """LS score over the last axis: ``J(λ) + TIE·Σ L``."""
+    return lam * lengths.sum(-1) + (1.0 - lam) * lengths.max(-1) + TIE * lengths.sum(-1)
+
+
+def _reverse(row: jax.Array, s, e) -> jax.Array:
+    idx = jnp.arange(row.shape[0])
+    return row[jnp.where((idx >= s) & (idx <= e), s + e - idx, idx)]
+
+
+def _remove(row: jax.Array, i) -> jax.Array:
+    idx = jnp.arange(row.shape[0])
+    src = jnp.minimum(jnp.where(idx >= i, idx + 1, idx), row.shape[0] - 1)
+    out = row[src]
+    return out.at[-1].set(jnp.where(i <= row.shape[0] - 1, -1, out[-1]))
+
+
+def _insert_after(row: jax.Array, j, v) -> jax.Array:
+    idx = jnp.arange(row.shape[0])
+    shifted = row[jnp.maximum(idx - 1, 0)]
+    return jnp.where(idx <= j, row, jnp.where(idx == j + 1, v, shifted))
+
+
+def _apply(routes, cnt, kind, r, r2, i, j, v, w):
+    """Apply one move (kind: 0 2-opt-succ, 1 2-opt-pred, 2 relocate, 3 swap)."""
+
+    def two_opt_succ(_):
+        return routes.at[r].set(_reverse(routes[r], i + 1, j)), cnt
+
+    def two_opt_pred(_):
+        return routes.at[r].set(_reverse(routes[r], i, j - 1)), cnt
+
+    def relocate(_):
+        rs = routes.at[r].set(_remove(routes[r], i))
+        c = cnt.at[r].add(-1)
+        jj = jnp.where((r2 == r) & (j > i), j - 1, j)
+        rs = rs.at[r2].set(_insert_after(rs[r2], jj, v))
+        return rs, c.at[r2].add(1)
+
+    def swap(_):
+        return routes.at[r, i].set(w).at[r2, j].set(v), cnt
+
+    return jax.lax.switch(kind, [two_opt_succ, two_opt_pred, relocate, swap], None)
+
+
+def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
+    """Score every candidate move; return the best one as ``(gain, kind, r, r2, i, j, v, w)``.
+
+    ``gain`` is the change of the LS score (negative = improving).
+    """
+    D = arrays.D
+    N, K = arrays.cand.shape
+    m = routes.shape[0]
+    succ, pred, pos, rid = topology(routes, cnt, N)
+    L = route_lengths(D, routes, cnt)
+    cur = score(L, lam)
+    n_t = cnt - int(has_depot)
+    a = jnp.broadcast_to(jnp.arange(N)[:, None], (N, K))
+    c = arrays.cand
+    ra, rc = rid[a], rid[c]
+    pa, pc = pos[a], pos[c]
+    routed = (ra >= 0) & (rc >= 0)
+    eye = jax.nn.one_hot(jnp.arange(m), m, dtype=D.dtype)  # (m, m)
+
+    def new_score(r1, d1, r2, d2):
+        Ln = L + d1[..., None] * eye[r1] + d2[..., None] * eye[r2]
+        return score(Ln, lam) - cur
+
+    big = jnp.float32(jnp.inf)
+    # --- 2-opt inside a route: make (a, c) an edge.
+    same = routed & (ra == rc) & (a != c)
+    first = pa < pc
+    u = jnp.where(first, a, c)
+    x = jnp.where(first, c, a)
+    pu = jnp.minimum(pa, pc)
+    su, sx = succ[u], succ[x]
+    d_succ = D[u, x] + D[su, sx] - D[u, su] - D[x, sx]
+    g_succ = jnp.where(same, new_score(ra, d_succ, ra, 0.0 * d_succ), big)
+    qu, qx = pred[u], pred[x]
+    d_pred = D[u, x] + D[qu, qx] - D[qu, u] - D[qx, x]
+    ok_pred = same & ((pu >= 1) | (not has_depot))
+    g_pred = jnp.where(ok_pred, new_score(ra, d_pred, ra, 0.0 * d_pred), big)
+
+    # --- relocate target a to right after / before c (intra or, with inter, between robots).
+    sa_, qa_ = succ[a], pred[a]
+    gain_rm = D[qa_, a] + D[a, sa_] - D[qa_, sa_]  # removal shortens ra by this
+
+    def reloc(anchor):
+        s_anc = succ[anchor]
+        r_anc = rid[anchor]
+        ins = D[anchor, a] + D[a, s_anc] - D[anchor, s_anc]
+        intra = r_anc == ra
+        ok = routed & arrays.is_target[a] & (anchor != a) & (anchor != qa_) & (r_anc >= 0)
+        if inter:
+            room = (n_t[ra] - 1 >= arrays.lo[ra]) & (n_t[r_anc] + 1 <= arrays.hi[r_anc])
+            ok = ok & (intra | room)
+        else:
+            ok = ok & intra
+        d_intra = ins - gain_rm
+        g = jnp.where(
+            intra,
+            new_score(ra, d_intra, ra, 0.0 * d_intra),
+            new_score(ra, -gain_rm, jnp.maximum(r_anc, 0), ins),
+        )
+        return jnp.where(ok, g, big), anchor
+
+    g_after, anc_after = reloc(c)
+    g_before, anc_before = reloc(pred[c])
+
+    gains = [g_succ, g_pred, g_after, g_before]
+    if inter:
+        # --- swap target a (robot ra) with target c (robot rc ≠ ra): a takes c's place.
+        sc_, qc_ = succ[c], pred[c]
+        d_a = D[qa_, c] + D[c, sa_] - D[qa_, a] - D[a, sa_]
+        d_c = D[qc_, a] + D[a, sc_] - D[qc_, c] - D[c, sc_]
+        ok_sw = routed & (ra != rc) & arrays.is_target[a] & arrays.is_target[c]
+        gains.append(jnp.where(ok_sw, new_score(ra, d_a, jnp.maximum(rc, 0), d_c), big))
+    G = jnp.stack(gains)  # (T, N, K)
+    flat = jnp.argmin(G)
+    t, ia, kc = jnp.unravel_index(flat, G.shape)
+    gain = G[t, ia, kc]
+    av, cv = a[ia, kc], c[ia, kc]
+    # Decode per kind into (kind, r, r2, i, j, v, w).
+    anc = jnp.where(t == 2, anc_after[ia, kc], anc_before[ia, kc])
+    kind = jnp.select([t <= 1, t <= 3], [t, 2], 3).astype(jnp.int32)
+    r = rid[av]
+    r2 = jnp.where(kind == 2, rid[anc], rid[cv])
+    i = jnp.where(kind <= 1, jnp.minimum(pos[av], pos[cv]), pos[av])
+    j = jnp.select([kind <= 1, kind == 2], [jnp.maximum(pos[av], pos[cv]), pos[anc]], pos[cv])
+    return gain, cur, (kind, r, r2, i, j, av, cv)
+
+
+def local_search(
+    routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool = True, max_moves: int = 1000
+):
+    """Best-improvement local search to a local optimum (or ``max_moves``).
+
+    Args:
+      routes, cnt: LS form (see module doc).
+      arrays: :class:`LSArrays`.
+      lam: λ of the objective.
+      has_depot: slot 0 of every route is a fixed depot copy.
+      inter: allow moves between robots (relocate across, swap); else intra-route only.
+      max_moves: cap on applied moves (static).
+    Returns:
+      :class:`LSState` with the improved routes.
+    """
+
+    def cond(s: LSState):
+        return (s.moves < max_moves) & (s.last_gain < 0)
+
+    def body(s: LSState):
+        gain, cur, mv = best_move(s.routes, s.cnt, arrays, lam, has_depot, inter)
+        take = gain < -EPS * jnp.maximum(jnp.abs(cur), 1e-9)
+        nr, nc = _apply(s.routes, s.cnt, *mv)
+        routes = jnp.where(take, nr, s.routes)
+        cnt = jnp.where(take, nc, s.cnt)
+        return LSState(routes, cnt, s.moves + take.astype(jnp.int32), jnp.where(take, gain, 0.0))
+
+    s0 = LSState(routes, cnt, jnp.int32(0), jnp.float32(-1.0))
+    return jax.lax.while_loop(cond, body, s0)

@@ -1,0 +1,76 @@
+"""Device local search: feasibility, bounds, monotone objective, all three route shapes."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import sine_jax as sj
+from sine_jax.local_search import build_ls_arrays, from_ls, local_search, route_lengths, to_ls
+
+
+def _random_solution(prob, rng):
+    t = prob.targets.copy()
+    rng.shuffle(t)
+    lo, hi = prob.bounds
+    sizes = np.full(prob.n_robots, len(t) // prob.n_robots)
+    sizes[: len(t) - sizes.sum()] += 1
+    return np.split(t, np.cumsum(sizes)[:-1])
+
+
+@pytest.mark.parametrize("depots", [None, 0, (0, 1, 2)])
+def test_ls_improves_and_stays_feasible(depots):
+    """LS from random solutions gives feasible ones with a lower J for λ ∈ {0, 0.5, 1}."""
+    rng = np.random.default_rng(0)
+    inst = sj.Instance.from_coords(rng.uniform(0, 100, (40, 2)), name="u40")
+    prob = sj.Problem.balanced(inst, 3, depots=depots)
+    A = build_ls_arrays(prob, 8)
+    run = jax.jit(lambda R, c, lam: local_search(R, c, A, lam, prob.mode != "free", True, 500))
+    for lam in (0.0, 0.5, 1.0):
+        routes = _random_solution(prob, rng)
+        ev0 = sj.evaluate(prob, routes, lam=lam)
+        R, c = to_ls(prob, routes)
+        s = run(jnp.asarray(R), jnp.asarray(c), jnp.float32(lam))
+        out = from_ls(prob, s.routes, s.cnt)
+        ev = sj.evaluate(prob, out, lam=lam)  # validates partition and bounds
+        assert ev.objective < 0.7 * ev0.objective
+        dl = np.sort(np.asarray(route_lengths(A.D, s.routes, s.cnt)))
+        np.testing.assert_allclose(dl, np.sort(ev.lengths), rtol=1e-4)
+
+
+def test_ls_intra_keeps_allocation():
+    """With inter=False every robot keeps exactly its targets."""
+    rng = np.random.default_rng(1)
+    inst = sj.Instance.from_coords(rng.uniform(0, 100, (30, 2)), name="u30")
+    prob = sj.Problem(inst, 2, depots=0)
+    routes = _random_solution(prob, rng)
+    A = build_ls_arrays(prob, 6)
+    R, c = to_ls(prob, routes)
+    s = local_search(jnp.asarray(R), jnp.asarray(c), A, 1.0, True, inter=False, max_moves=300)
+    out = from_ls(prob, s.routes, s.cnt)
+    assert [sorted(r.tolist()) for r in out] == [sorted(r.tolist()) for r in routes]
+    assert sj.evaluate(prob, out).total < sj.evaluate(prob, routes).total
+
+
+def test_ls_two_opt_local_optimum_on_square():
+    """A crossed tour of a square is uncrossed into the perimeter by 2-opt."""
+    xy = np.array([[0, 0], [1, 0], [0, 1], [1, 1]], float)
+    prob = sj.Problem(sj.Instance.from_coords(xy, name="sq"), 1)
+    A = build_ls_arrays(prob, 3)
+    R, c = to_ls(prob, [np.array([0, 1, 2, 3])])  # 0-1-2-3 crosses
+    s = local_search(jnp.asarray(R), jnp.asarray(c), A, 1.0, False, inter=True, max_moves=10)
+    assert sj.evaluate(prob, from_ls(prob, s.routes, s.cnt)).total == pytest.approx(4.0)
+
+
+def test_ls_respects_tight_bounds():
+    """Per-robot bounds (here [5, 7]) hold after inter-robot moves."""
+    rng = np.random.default_rng(2)
+    inst = sj.Instance.from_coords(rng.uniform(0, 100, (18, 2)), name="u18")
+    prob = sj.Problem(inst, 3, min_targets=5, max_targets=7)
+    routes = _random_solution(prob, rng)
+    A = build_ls_arrays(prob, 8)
+    R, c = to_ls(prob, routes)
+    s = local_search(jnp.asarray(R), jnp.asarray(c), A, 1.0, False, inter=True, max_moves=300)
+    out = from_ls(prob, s.routes, s.cnt)
+    sj.evaluate(prob, out)
+    assert all(5 <= len(r) <= 7 for r in out)
