@@ -540,19 +540,8 @@ def cmd_pareto(args) -> int:
             reference=ref,
             label=f"{args.algorithm} front",
             title=f"{problem.instance.name}, {problem.n_robots} robots",
+            dominated=[p for p in pts if id(p) not in on] if args.all else None,
         )
-        if args.all:
-            others = [p for p in pts if id(p) not in on]
-            if others:
-                ax.scatter(
-                    [p.total for p in others],
-                    [p.max for p in others],
-                    s=14,
-                    color="0.6",
-                    label="dominated runs",
-                    zorder=1,
-                )
-                ax.legend(fontsize="small", loc="best")
         plotting.savefig(ax, args.plot)
         print(f"wrote {args.plot}")
     return 0

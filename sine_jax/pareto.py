@@ -38,6 +38,7 @@ class Point:
     routes: list
     seed: int
     objective: float = float("nan")
+    partition: str | None = None
     result: Any = field(default=None, repr=False, compare=False)
 
 
@@ -82,6 +83,7 @@ def pareto(
     seed: int = 0,
     seeds: Sequence[int] | None = None,
     all_points: bool = False,
+    partition: Any = "angle",
     **kw: Any,
 ) -> list[Point]:
     """Sweep ``λ`` (× seeds) in one batched run and return the non-dominated (total, max) points.
@@ -93,6 +95,10 @@ def pareto(
       seed: the seed when ``seeds`` is not given.
       seeds: several seeds: every (seed, λ) pair is a run; all runs compete for the front.
       all_points: return every run's point (sorted by total), not only the non-dominated ones.
+      partition: a partition method, a label array, or a list of methods (``["angle",
+        "kmeans", "mst"]``): each method is one more batched run, and all compete. With one
+        fixed partition the robots' target sets do not change with ``λ``, so the front tends
+        to collapse to a few points; sweeping partitions widens it.
       **kw: passed to :func:`~sine_jax.solver.solve_batch` (``n_ants``, ``n_iters``,
         ``time_limit``, ``partition``, ``progress``, any Params field such as ``mu``).
     Returns:
@@ -102,7 +108,16 @@ def pareto(
 
     lam_vals = _check_lams(lams)
     seed_list = [seed] if seeds is None else list(seeds)
-    results = solve_batch(problem, algorithm, seeds=seed_list, lams=lam_vals, **kw)
+    parts = partition if isinstance(partition, (list, tuple)) else [partition]
+    if not parts:
+        raise ValueError("partition: need at least one partition method")
+    runs = []
+    for part in parts:
+        name = part if isinstance(part, str) else "labels"
+        runs += [
+            (name, r)
+            for r in solve_batch(problem, algorithm, seeds=seed_list, lams=lam_vals, partition=part, **kw)
+        ]
     pts = [
         Point(
             lam=_nearest(lam_vals, r.params.get("lam", np.nan)),
@@ -111,9 +126,10 @@ def pareto(
             routes=r.routes,
             seed=int(r.seed),
             objective=float(r.objective),
+            partition=name,
             result=r,
         )
-        for r in results
+        for name, r in runs
     ]
     if all_points:
         return sorted(pts, key=lambda p: (p.total, p.max))

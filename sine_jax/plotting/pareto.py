@@ -29,7 +29,14 @@ def _xy(points) -> tuple[np.ndarray, np.ndarray, list]:
 
 
 def plot_pareto(
-    front, ax=None, reference=None, *, label: str = "ours", annotate: bool = True, title: str | None = None
+    front,
+    ax=None,
+    reference=None,
+    *,
+    label: str = "ours",
+    annotate: bool = True,
+    title: str | None = None,
+    dominated=None,
 ):
     """Scatter a front in the (total, max) plane, joined in order of total length.
 
@@ -44,6 +51,8 @@ def plot_pareto(
       label: legend label of ``front``.
       annotate: write each point's ``λ`` next to it.
       title: axes title.
+      dominated: more points (same kinds as ``front``) drawn as small grey dots, e.g. the
+        runs of a sweep that the front left out.
     Returns:
       the ``Axes``.
     """
@@ -64,6 +73,9 @@ def plot_pareto(
                     xytext=(4, 4),
                     fontsize="x-small",
                 )
+    if dominated is not None and len(dominated):
+        dt, dm, _ = _xy(dominated)
+        ax.scatter(dt, dm, s=14, color="0.6", label="dominated runs", zorder=1)
     if reference is not None:
         refs = reference if isinstance(reference, dict) else {"reference": reference}
         markers = "s^vD<>Pp*hX"
