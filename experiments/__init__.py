@@ -1,0 +1,1 @@
+"""Experiments: study configs, a resumable batched runner and reports (see README.md)."""

@@ -1,0 +1,7 @@
+"""``python -m experiments {run,plan,report} ...`` (see :mod:`experiments.runner`)."""
+
+import sys
+
+from .runner import main
+
+sys.exit(main())
