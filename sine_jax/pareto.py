@@ -19,7 +19,7 @@ import numpy as np
 from .objectives import check_lam_mu
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Point:
     """One solution on the front.
 
@@ -30,6 +30,8 @@ class Point:
       seed: the run's seed.
       objective: ``J`` under its own ``λ`` (and the run's ``μ``).
       result: the full :class:`~sine_jax.solver.Result` (history, runtime ...).
+
+    Points compare by identity (``p in front`` asks whether that run made the front).
     """
 
     lam: float

@@ -1,0 +1,172 @@
+"""Regenerate the example notebooks (outputs stripped): ``python notebooks/build_notebooks.py``.
+
+The notebooks are the committed artefacts; this script is their source, so edits stay
+reviewable as Python. Budgets are small: each notebook runs in well under a minute on a laptop
+CPU (tests/test_notebooks.py executes them).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import nbformat
+from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
+
+HERE = Path(__file__).resolve().parent
+
+LOAD = """import numpy as np
+import matplotlib.pyplot as plt
+import sine_jax as sj
+from sine_jax import plotting, priors
+from sine_jax.solver import solve, solve_batch
+
+try:  # TSPLIB's eil51 when the data folder is around, else a generated stand-in
+    inst = sj.load_tsplib("eil51")
+except OSError:
+    inst = sj.resolve_instance("uniform-51")
+inst"""
+
+NB = {
+    "01_quickstart.ipynb": [
+        new_markdown_cell(
+            "# Quick start\n\nLoad an instance, solve it for a team of robots, plot the routes and the "
+            "convergence, and compare two algorithms. Budgets here are tiny (seconds); the paper uses "
+            "50 ants × 1000 iterations."
+        ),
+        new_code_cell(LOAD),
+        new_markdown_cell(
+            "A `Problem` adds the team: here 4 robots on free cycles with ⌊n/m⌋..⌈n/m⌉ targets each "
+            "(the paper's TSPLIB setting). `depots=0` would make every tour start and end at node 0."
+        ),
+        new_code_cell("problem = sj.Problem.balanced(inst, 4)\nproblem"),
+        new_code_cell(
+            'res = solve(problem, "sine", seed=0, n_ants=20, n_iters=60, lam=1.0)\n'
+            "print(res.summary())\n"
+            "res.lengths"
+        ),
+        new_markdown_cell("Every result re-scores on the host with `sj.evaluate`:"),
+        new_code_cell(
+            "ev = sj.evaluate(problem, res.routes, lam=1.0)\n"
+            "assert np.isclose(ev.total, res.total) and np.isclose(ev.max, res.max)\n"
+            "ev.total, ev.max, ev.objective"
+        ),
+        new_code_cell(
+            "fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))\n"
+            "plotting.plot_routes(problem, res.routes, ax=axes[0], backbone=True)\n"
+            "plotting.plot_convergence(res, ax=axes[1], iter_best=True);"
+        ),
+        new_markdown_cell("## Two algorithms, same budget"),
+        new_code_cell(
+            "runs = {a: solve(problem, a, seed=0, n_ants=20, n_iters=60, lam=1.0) for a in ('sine', 'aco')}\n"
+            "for a, r in runs.items():\n"
+            "    print(f'{a:6s} total={r.total:8.1f} max={r.max:7.1f} J={r.objective:8.1f} time={r.runtime:5.1f}s')\n"
+            "plotting.plot_convergence(runs);"
+        ),
+        new_markdown_cell(
+            "The same from a shell: `sine-jax compare eil51 --robots 4 --balanced -a sine,aco --iters 60 --ants 20`; "
+            "`sine-jax solve ... --json out.json --plot routes.png` writes the solution and the picture."
+        ),
+        new_code_cell(
+            "import tempfile, os\n"
+            "path = os.path.join(tempfile.mkdtemp(), 'solution.json')\n"
+            "sj.write_solution_json(path, problem, runs['sine'].routes, lam=1.0, seed=0, algorithm='sine')\n"
+            "sj.read_solution_json(path, problem)['total']"
+        ),
+    ],
+    "02_priors.ipynb": [
+        new_markdown_cell(
+            "# Structural priors\n\nSINE biases its ants with structure computed once on the host: the MST "
+            "backbone `T*`, a Christofides tour (the seed solution), a partition of the targets among "
+            "the robots, and the backbone bias `ψ = ω` on MST edges."
+        ),
+        new_code_cell(LOAD + "\nproblem = sj.Problem.balanced(inst, 4)"),
+        new_code_cell(
+            "tree = priors.mst(problem)\n"
+            "tour = priors.christofides(problem)\n"
+            "print(f'MST weight {tree.weight:.1f} ({len(tree.edges)} edges)')\n"
+            "print(f'Christofides tour {tour.length:.1f}  (≤ 1.5 × optimum; ratio to the MST {tour.length / tree.weight:.2f})')"
+        ),
+        new_code_cell(
+            "one = sj.Problem(inst, 1)\n"
+            "fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))\n"
+            "plotting.plot_routes(one, [tour.tour], ax=axes[0], backbone=tree, title='Christofides tour over the MST')\n"
+            "bias = priors.backbone_log_bias(problem, omega=2.0)\n"
+            "axes[1].imshow(bias, cmap='Greys')\n"
+            "axes[1].set_title('log ψ: log ω on backbone edges');"
+        ),
+        new_markdown_cell("## Partitions: which robot gets which targets"),
+        new_code_cell(
+            "fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))\n"
+            "labels = {}\n"
+            "for ax, method in zip(axes, ('angle', 'kmeans', 'mst')):\n"
+            "    labels[method] = priors.partition(problem, method=method, seed=0)\n"
+            "    plotting.plot_partition(problem, labels[method], ax=ax, title=method)\n"
+            "{m: np.bincount(l[l >= 0]).tolist() for m, l in labels.items()}"
+        ),
+        new_markdown_cell(
+            "## Does the bias help?\n\nThe same colony with the backbone prior on (`gamma=1`, `kappa=1`) and "
+            "off (`gamma=0`, `kappa=0`), and with each partition, on one small batched budget."
+        ),
+        new_code_cell(
+            "rows = []\n"
+            "for method in ('angle', 'kmeans', 'mst'):\n"
+            "    for g in (0.0, 1.0):\n"
+            "        r = solve(problem, 'sine', seed=0, n_ants=10, n_iters=40, lam=1.0, partition=method, gamma=g, kappa=g)\n"
+            "        rows.append((method, g, r.total, r.max))\n"
+            "for m, g, t, mx in rows:\n"
+            "    print(f'{m:7s} gamma=kappa={g:.0f}  total={t:8.1f}  max={mx:7.1f}')"
+        ),
+    ],
+    "03_pareto.ipynb": [
+        new_markdown_cell(
+            "# The total-vs-max trade-off\n\n`J = λ·Σ L_k + (1−λ)·max L_k`. Sweeping λ traces the Pareto front of "
+            "the two objectives; `sine_jax.pareto` runs the whole sweep as **one** `vmap`-ed call "
+            "(`solve_batch`) and keeps the non-dominated points."
+        ),
+        new_code_cell(
+            LOAD
+            + "\nfrom sine_jax.pareto import pareto, non_dominated, paper_reference\nproblem = sj.Problem.balanced(inst, 4)"
+        ),
+        new_code_cell(
+            "lams = np.linspace(0.0, 1.0, 5)\n"
+            "runs = pareto(problem, 'sine', lams=lams, seed=0, n_ants=10, n_iters=40, all_points=True)\n"
+            "front = non_dominated(runs)\n"
+            "for p in runs:\n"
+            '    print(f\'λ={p.lam:.2f} total={p.total:8.1f} max={p.max:7.1f} {"*" if p in front else ""}\')'
+        ),
+        new_markdown_cell(
+            "With one fixed partition the robots' target sets do not depend on λ, so the front is "
+            "narrow. Passing several partitions (`partition=['angle', 'kmeans', 'mst']`) makes each "
+            "one more batched run, and all runs compete."
+        ),
+        new_code_cell(
+            "runs2 = pareto(problem, 'sine', lams=lams, seed=0, n_ants=10, n_iters=40, partition=['angle', 'kmeans', 'mst'], all_points=True)\n"
+            "front2 = non_dominated(runs2)\n"
+            "[(p.lam, p.partition, round(p.total, 1), round(p.max, 1)) for p in front2]"
+        ),
+        new_markdown_cell(
+            "The paper's published means for this instance and team size (when the results table "
+            "is beside the checkout) go on the same axes."
+        ),
+        new_code_cell(
+            "ref = paper_reference(inst.name, problem.n_robots)\n"
+            "ax = plotting.plot_pareto(front2, reference={f'paper {k}': v for k, v in ref.items()} or None,\n"
+            "                          dominated=[p for p in runs2 if p not in front2], label='sine λ × partition front')\n"
+            "ref"
+        ),
+    ],
+}
+
+
+def main() -> None:
+    for name, cells in NB.items():
+        nb = new_notebook(cells=cells)
+        nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+        nb.metadata["language_info"] = {"name": "python"}
+        nbformat.validate(nb)
+        nbformat.write(nb, HERE / name)
+        print(f"wrote {HERE / name}")
+
+
+if __name__ == "__main__":
+    main()
