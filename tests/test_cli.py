@@ -1,0 +1,310 @@
+"""The ``sine-jax`` command line, run as ``python -m sine_jax.cli`` in a subprocess."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import sine_jax as sj
+from sine_jax.cli import main
+
+ROOT = Path(__file__).resolve().parent.parent
+TINY = ["uniform-12", "--robots", "2"]
+BUDGET = ["--iters", "4", "--ants", "4", "--chunk", "2"]
+
+
+def _env():
+    env = dict(os.environ, MPLBACKEND="Agg", JAX_PLATFORMS="cpu")
+    env.pop("PYTHONPATH", None)
+    return env
+
+
+def cli(*args, cwd=None, timeout=180):
+    """Run the CLI; return the CompletedProcess (text mode)."""
+    return subprocess.run(
+        [sys.executable, "-m", "sine_jax.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd or ROOT,
+        env=_env(),
+        timeout=timeout,
+    )
+
+
+def _ok(p):
+    assert p.returncode == 0, p.stderr
+    assert "Traceback" not in p.stderr
+    return p
+
+
+def test_help_lists_commands(capsys):
+    """--help exits 0 and names every command; solve --help lists the documented options."""
+    p = _ok(cli("--help"))
+    for c in ("solve", "pareto", "compare", "info", "experiment"):
+        assert c in p.stdout
+    for c in ("solve", "pareto", "compare", "info", "experiment"):
+        with pytest.raises(SystemExit) as e:
+            main([c, "--help"])
+        assert e.value.code == 0
+        text = capsys.readouterr().out
+        assert text.startswith("usage: sine-jax " + c)
+        if c == "solve":
+            for opt in (
+                "--robots",
+                "--depot",
+                "--depots",
+                "--balanced",
+                "--lam",
+                "--json",
+                "--tour-dir",
+                "--plot",
+            ):
+                assert opt in text
+
+
+def test_solve_json_tours_plot(tmp_path):
+    """solve writes JSON that evaluate() confirms, one TSPLIB tour per robot and a PNG."""
+    out, tours, png = tmp_path / "s.json", tmp_path / "tours", tmp_path / "r.png"
+    p = _ok(
+        cli(
+            "solve",
+            *TINY,
+            "--depot",
+            "0",
+            "--balanced",
+            "--lam",
+            "0.3",
+            *BUDGET,
+            "--json",
+            str(out),
+            "--tour-dir",
+            str(tours),
+            "--plot",
+            str(png),
+            "--backbone",
+            "--seed",
+            "1",
+        )
+    )
+    assert "total=" in p.stdout
+    rec = json.loads(out.read_text())
+    prob = sj.Problem.balanced(sj.resolve_instance("uniform-12"), 2, depots=0)
+    ev = sj.evaluate(prob, rec["routes"], lam=0.3)
+    assert np.isclose(ev.total, rec["total"]) and np.isclose(ev.max, rec["max"])
+    assert np.isclose(ev.objective, rec["objective"]) and rec["lam"] == pytest.approx(0.3)
+    assert rec["algorithm"] == "sine" and rec["seed"] == 1 and rec["n_iters"] == 4
+    assert rec["stop_reason"] == "n_iters" and len(rec["history"]["best"]) == 4
+    files = sorted(tours.glob("*.tour"))
+    assert len(files) == 2
+    for k, f in enumerate(files):
+        t = sj.load_tour(f)
+        assert t[0] == 0 and sorted(t[1:].tolist()) == sorted(rec["routes"][k])
+    assert png.stat().st_size > 5000
+
+
+def test_solve_per_robot_depots_and_params(tmp_path):
+    """--depots gives per-robot depots; --param and --mu reach the run's parameters."""
+    out = tmp_path / "s.json"
+    _ok(
+        cli(
+            "solve",
+            *TINY,
+            "--depots",
+            "3,7",
+            "-a",
+            "aco",
+            "--mu",
+            "0.5",
+            "--param",
+            "alpha=1.5",
+            *BUDGET,
+            "--json",
+            str(out),
+            "-q",
+        )
+    )
+    rec = json.loads(out.read_text())
+    assert rec["depots"] == [3, 7] and rec["mode"] == "per_robot"
+    assert rec["parameters"]["alpha"] == 1.5 and rec["mu"] == 0.5
+    prob = sj.Problem(sj.resolve_instance("uniform-12"), 2, depots=[3, 7])
+    assert np.isclose(sj.evaluate(prob, rec["routes"], lam=rec["lam"], mu=0.5).objective, rec["objective"])
+
+
+def test_pareto_front(tmp_path):
+    """pareto prints a table and writes a non-dominated front (JSON) and a plot."""
+    out, png = tmp_path / "f.json", tmp_path / "f.png"
+    p = _ok(
+        cli(
+            "pareto",
+            *TINY,
+            "--balanced",
+            "--lams",
+            "0:1:3",
+            *BUDGET,
+            "--all",
+            "--json",
+            str(out),
+            "--plot",
+            str(png),
+        )
+    )
+    assert "non-dominated" in p.stdout
+    rec = json.loads(out.read_text())
+    assert len(rec["runs"]) == 3 and 1 <= len(rec["front"]) <= 3
+    assert sorted(r["lam"] for r in rec["runs"]) == [0.0, 0.5, 1.0]
+    f = rec["front"]
+    for a in f:
+        assert not any(
+            b["total"] <= a["total"]
+            and b["max"] <= a["max"]
+            and (b["total"], b["max"]) != (a["total"], a["max"])
+            for b in rec["runs"]
+        )
+    assert all(f[i]["total"] <= f[i + 1]["total"] for i in range(len(f) - 1))
+    assert png.stat().st_size > 5000
+
+
+def test_compare_table(tmp_path):
+    """compare runs each algorithm and prints total / max / J / time; JSON holds every run."""
+    out = tmp_path / "c.json"
+    p = _ok(cli("compare", *TINY, "-a", "sine,aco", *BUDGET, "--json", str(out)))
+    head = p.stdout.splitlines()[1]
+    for col in ("algorithm", "total", "max", "J", "time"):
+        assert col in head
+    assert any(l.startswith("sine ") for l in p.stdout.splitlines())
+    assert any(l.startswith("aco ") for l in p.stdout.splitlines())
+    runs = json.loads(out.read_text())["runs"]
+    assert [r["algorithm"] for r in runs] == ["sine", "aco"]
+
+
+def test_info(capsys):
+    """info prints n, metric, bbox, MST weight and Christofides length; --algorithms lists sine."""
+    p = _ok(cli("info", "clustered-30", "--robots", "3", "--depot", "0"))
+    for key in ("n ", "metric", "bbox", "mst_weight", "christofides_length", "partition_angle_sizes"):
+        assert key in p.stdout
+    inst = sj.resolve_instance("clustered-30")
+    w = float(next(l for l in p.stdout.splitlines() if l.startswith("mst_weight")).split()[1])
+    assert w == pytest.approx(sj.priors.mst(sj.Problem(inst, 3, depots=0)).weight, rel=1e-5)
+    assert main(["info", "--algorithms"]) == 0
+    out = capsys.readouterr().out
+    assert "sine" in out and "aco" in out
+
+
+def test_experiment_delegates():
+    """experiment hands its arguments to experiments.runner (plan needs no solving)."""
+    if not (ROOT / "experiments" / "runner.py").is_file():
+        pytest.skip("experiments/ not in this checkout")
+    cfgs = sorted((ROOT / "experiments" / "configs").glob("*.toml"))
+    if not cfgs:
+        pytest.skip("no experiment configs")
+    p = cli("experiment", "plan", str(cfgs[0]))
+    assert p.returncode == 0, p.stderr
+
+
+def test_experiment_missing_package(tmp_path):
+    """Outside the repository, experiment says in one line that experiments is missing (exit 2)."""
+    p = cli("experiment", "run", "x.toml", cwd=tmp_path)
+    assert p.returncode == 2
+    assert p.stderr.strip().splitlines() == [p.stderr.strip()]
+    assert p.stderr.startswith("sine-jax: error: experiment")
+
+
+BAD = {
+    "unknown instance": ["solve", "no-such-instance", "--robots", "2"],
+    "bad generator option": ["solve", "uniform-10-z3", "--robots", "2"],
+    "robots > targets": ["solve", "uniform-5", "--robots", "9"],
+    "lam out of range": ["solve", *TINY, "--lam", "1.5"],
+    "lam not a number": ["solve", *TINY, "--lam", "abc"],
+    "depot out of range": ["solve", *TINY, "--depot", "99"],
+    "wrong depot count": ["solve", *TINY, "--depots", "1,2,3"],
+    "depot not an int": ["solve", *TINY, "--depots", "1,x"],
+    "unknown algorithm": ["solve", *TINY, "-a", "nope"],
+    "unknown param": ["solve", *TINY, "--param", "zeta=1"],
+    "bounds infeasible": ["solve", *TINY, "--max-targets", "3"],
+    "missing robots": ["solve", "uniform-12"],
+    "bad lams": ["pareto", *TINY, "--lams", "0,2"],
+    "unknown command": ["frobnicate"],
+    "unwritable output": ["solve", *TINY, "--json", "/proc/no/such/x.json"],
+    "bad time limit": ["compare", *TINY, "--time-limit", "-1"],
+}
+
+
+@pytest.mark.parametrize("args", list(BAD.values()), ids=list(BAD))
+def test_bad_input_one_line_exit_2(args, capsys):
+    """Bad input (in-process main): SystemExit(2), exactly one 'sine-jax: error:' stderr line."""
+    with pytest.raises(SystemExit) as e:
+        main(args)
+    assert e.value.code == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("sine-jax: error: "), lines
+
+
+@pytest.mark.parametrize(
+    "name", ["unknown instance", "robots > targets", "lam out of range", "depot out of range"]
+)
+def test_bad_input_subprocess(name):
+    """The same through a real process: exit status 2, one stderr line, no traceback."""
+    p = cli(*BAD[name])
+    assert p.returncode == 2, (p.returncode, p.stderr)
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("sine-jax: error: "), p.stderr
+    assert "Traceback" not in p.stderr + p.stdout
+
+
+def test_ctrl_c_keeps_best_so_far(tmp_path):
+    """SIGINT during a long run stops it, prints the best-so-far, writes its JSON, exits 130."""
+    out = tmp_path / "int.json"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "sine_jax.cli",
+            "solve",
+            *TINY,
+            "--iters",
+            "10000000",
+            "--ants",
+            "4",
+            "--chunk",
+            "2",
+            "--progress",
+            "--json",
+            str(out),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+        env=_env(),
+        # A shell's background job ignores SIGINT; the child must not inherit that.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    err: list[str] = []
+    reader = threading.Thread(target=lambda: err.extend(iter(lambda: proc.stderr.read(1), "")), daemon=True)
+    reader.start()
+    deadline = time.time() + 120
+    started = re.compile(r"\b[1-9][0-9]*/10000000\b")  # the progress bar past 0: a chunk has run
+    while not started.search("".join(err)) and time.time() < deadline:
+        time.sleep(0.2)
+    assert time.time() < deadline, "the run never started iterating"
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGINT)
+    stdout, _ = proc.communicate(timeout=60)
+    reader.join(timeout=5)
+    assert proc.returncode == 130, "".join(err)
+    assert "Traceback" not in "".join(err)
+    assert "interrupted" in stdout
+    rec = json.loads(out.read_text())
+    assert rec["stop_reason"] == "interrupted" and 0 < rec["n_iters"] < 10000000
+    prob = sj.Problem(sj.resolve_instance("uniform-12"), 2)
+    assert np.isclose(sj.evaluate(prob, rec["routes"], lam=rec["lam"]).total, rec["total"])
