@@ -249,9 +249,7 @@ def test_bad_input_one_line_exit_2(args, capsys):
     assert len(lines) == 1 and lines[0].startswith("sine-jax: error: "), lines
 
 
-@pytest.mark.parametrize(
-    "name", ["unknown instance", "robots > targets", "lam out of range", "depot out of range"]
-)
+@pytest.mark.parametrize("name", ["unknown instance", "lam out of range"])
 def test_bad_input_subprocess(name):
     """The same through a real process: exit status 2, one stderr line, no traceback."""
     p = cli(*BAD[name])
