@@ -38,6 +38,24 @@ def demo_problem(n_targets: int = N_TARGETS, n_robots: int = N_ROBOTS, seed: int
     return Problem.balanced(inst, n_robots, depots=0)
 
 
+def enable_compile_cache(path: str | Path | None = None) -> Path:
+    """Turn on JAX's persistent compilation cache (``$SINE_JAX_CACHE/jax`` or
+    ``~/.cache/sine_jax/jax`` by default): a second demo skips most of XLA's compile time,
+    which dominates these small budgets (``sine+`` compiles for ~30–50 s on a 2-core CPU)."""
+    import os
+
+    import jax
+
+    if path is None:
+        root = os.environ.get("SINE_JAX_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "sine_jax")
+        path = Path(root) / "jax"
+    path = Path(path)
+    path.mkdir(parents=True, exist_ok=True)
+    jax.config.update("jax_compilation_cache_dir", str(path))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
+    return path
+
+
 def run(
     out: str | Path = "out", n_iters: int = 100, n_ants: int = 20, front_iters: int = 40, quiet: bool = False
 ) -> dict:
@@ -120,7 +138,12 @@ def main(argv=None) -> int:
     p.add_argument("--iters", type=int, default=100, help="iterations per algorithm (default 100)")
     p.add_argument("--ants", type=int, default=20, help="ants per iteration (default 20)")
     p.add_argument("--front-iters", type=int, default=40, help="iterations of the λ-sweep (default 40)")
+    p.add_argument(
+        "--no-compile-cache", action="store_true", help="do not use JAX's persistent compilation cache"
+    )
     a = p.parse_args(argv)
+    if not a.no_compile_cache:
+        enable_compile_cache()
     t = time.perf_counter()
     run(a.out, n_iters=a.iters, n_ants=a.ants, front_iters=a.front_iters)
     print(f"demo done in {time.perf_counter() - t:.1f}s")
