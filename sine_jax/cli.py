@@ -310,6 +310,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 # ------------------------------------------------------------------------------ helpers
+def load_algorithms() -> dict:
+    """The algorithm registry, with every module that registers entries imported (``sine+``
+    lives in :mod:`sine_jax.plus`)."""
+    import importlib
+    import importlib.util
+
+    from .algorithms import ALGORITHMS
+
+    if "sine+" not in ALGORITHMS and importlib.util.find_spec("sine_jax.plus") is not None:
+        importlib.import_module("sine_jax.plus")
+    return ALGORITHMS
+
+
 def _bounds(text: str | None, what: str):
     if text is None:
         return None
@@ -395,13 +408,19 @@ def _fmt(x: float) -> str:
     return f"{x:.6g}" if abs(x) < 1e6 else f"{x:.4e}"
 
 
-def _table(rows: list[list[str]], header: list[str]) -> str:
+def _table(rows: list[list[str]], header: list[str], left: tuple[int, ...] = (0,)) -> str:
+    """A plain-text table; columns in ``left`` are left-aligned, the others right-aligned."""
     w = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(header)]
-    line = "  ".join(h.ljust(w[i]) if i == 0 else h.rjust(w[i]) for i, h in enumerate(header))
-    out = [line, "  ".join("-" * x for x in w)]
-    for r in rows:
-        out.append("  ".join(c.ljust(w[i]) if i == 0 else c.rjust(w[i]) for i, c in enumerate(r)))
-    return "\n".join(out)
+
+    def fmt(cells):
+        return "  ".join(c.ljust(w[i]) if i in left else c.rjust(w[i]) for i, c in enumerate(cells)).rstrip()
+
+    return "\n".join([fmt(header), "  ".join("-" * x for x in w)] + [fmt(r) for r in rows])
+
+
+def _short(doc: str, width: int = 72) -> str:
+    first = " ".join(doc.split())
+    return first if len(first) <= width else first[: width - 1] + "…"
 
 
 def _result_record(problem, res) -> dict:
@@ -436,6 +455,7 @@ def cmd_solve(args) -> int:
     from .algorithms import get
     from .solver import solve
 
+    load_algorithms()
     problem = make_problem(args)
     get(args.algorithm)  # unknown names fail before any work
     kw = _run_kwargs(args)
@@ -490,6 +510,7 @@ def cmd_pareto(args) -> int:
     from .algorithms import get
     from .pareto import non_dominated, paper_reference, pareto
 
+    load_algorithms()
     problem = make_problem(args)
     get(args.algorithm)
     lams = parse_lams(args.lams)
@@ -566,9 +587,10 @@ def cmd_compare(args) -> int:
     """``sine-jax compare``: several algorithms, same problem, budget and seeds; one table."""
     import numpy as np
 
-    from .algorithms import ALGORITHMS, get
+    from .algorithms import get
     from .solver import solve, solve_batch
 
+    ALGORITHMS = load_algorithms()
     problem = make_problem(args)
     algs = (
         [a.strip() for a in args.algorithms.split(",") if a.strip()] if args.algorithms else list(ALGORITHMS)
@@ -654,14 +676,10 @@ def cmd_info(args) -> int:
     """``sine-jax info``: instance summary (and the m-robot problem with ``--robots``)."""
     import numpy as np
 
-    from .algorithms import ALGORITHMS
-
+    ALGORITHMS = load_algorithms()
     if args.algorithms:
-        rows = [
-            [name, spec.faithful, (spec.doc.split(": ")[0] if spec.doc else "")[:70]]
-            for name, spec in ALGORITHMS.items()
-        ]
-        print(_table(rows, ["algorithm", "faithful", "description"]))
+        rows = [[name, spec.faithful, _short(spec.doc)] for name, spec in ALGORITHMS.items()]
+        print(_table(rows, ["algorithm", "faithful", "description"], left=(0, 1, 2)))
         return 0
     if args.instance is None:
         raise UsageError("instance: INSTANCE is required (or use --algorithms)")

@@ -67,7 +67,7 @@ def run(
     import matplotlib.pyplot as plt
 
     from . import plotting, priors
-    from .algorithms import ALGORITHMS
+    from .cli import load_algorithms
     from .pareto import non_dominated, pareto
     from .solver import solve
 
@@ -79,7 +79,7 @@ def run(
     out.mkdir(parents=True, exist_ok=True)
     problem = demo_problem()
     say(f"{problem!r}: {n_ants} ants × {n_iters} iterations per algorithm")
-    algs = [a for a in ("sine", "sine+") if a in ALGORITHMS]
+    algs = [a for a in ("sine", "sine+") if a in load_algorithms()]
     results = {}
     for a in algs:
         results[a] = solve(problem, a, seed=0, n_ants=n_ants, n_iters=n_iters, lam=0.5)
