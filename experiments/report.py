@@ -552,7 +552,7 @@ def _draw_routes(problem, routes, ax, title):
 def route_panels(recs, path: Path, title: str, background: bool = False) -> Path:
     """One panel per algorithm (its lowest seed) for the records of one instance and team."""
     plt = _plt()
-    algs = _order_algs(r["algorithm"] for r in recs)
+    algs = list(dict.fromkeys(r["algorithm"] for r in recs))  # run order = the config's order
     n = len(algs)
     ncol = min(4, n)
     nrow = math.ceil(n / ncol)

@@ -118,7 +118,11 @@ def mean_std(values) -> tuple[float, float, int]:
     v = v[np.isfinite(v)]
     if v.size == 0:
         return float("nan"), float("nan"), 0
-    return float(v.mean()), float(v.std(ddof=1)) if v.size > 1 else 0.0, int(v.size)
+    mean = float(v.mean())
+    std = float(v.std(ddof=1)) if v.size > 1 else 0.0
+    if std <= 1e-12 * max(1.0, abs(mean)):  # identical runs: float noise, not spread
+        std = 0.0
+    return mean, std, int(v.size)
 
 
 def compare_to_best(samples: Mapping[str, object], alpha: float = ALPHA) -> dict[str, CellStat]:
