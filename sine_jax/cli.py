@@ -310,16 +310,40 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 # ------------------------------------------------------------------------------ helpers
-def load_algorithms() -> dict:
-    """The algorithm registry, with every module that registers entries imported (``sine+``
-    lives in :mod:`sine_jax.plus`)."""
+#: Modules that register algorithms when imported (beyond sine_jax.algorithms itself).
+REGISTERING_MODULES = {"sine+": "sine_jax.plus"}
+
+
+def load_algorithms(name: str | None = None) -> dict:
+    """The algorithm registry, with the modules that register more entries imported.
+
+    Args:
+      name: the one algorithm needed: its module is imported only when it is not registered
+        yet, and a failure is a ``ValueError`` naming it. ``None`` (listing every algorithm):
+        each missing module is tried, and one that fails to import is skipped with a warning.
+    Returns:
+      :data:`sine_jax.ALGORITHMS`.
+    """
     import importlib
     import importlib.util
+    import warnings
 
     from .algorithms import ALGORITHMS
 
-    if "sine+" not in ALGORITHMS and importlib.util.find_spec("sine_jax.plus") is not None:
-        importlib.import_module("sine_jax.plus")
+    wanted = REGISTERING_MODULES if name is None else {name: REGISTERING_MODULES.get(name)}
+    for alg, mod in wanted.items():
+        if mod is None or alg in ALGORITHMS or importlib.util.find_spec(mod) is None:
+            continue
+        try:
+            importlib.import_module(mod)
+        except Exception as e:  # noqa: BLE001 - a broken optional module must not break the rest
+            if name is not None:
+                raise ValueError(
+                    f"algorithm: {alg!r} could not be loaded from {mod} ({type(e).__name__}: {e})"
+                ) from None
+            warnings.warn(
+                f"{mod} failed to import ({type(e).__name__}: {e}); {alg!r} is not available", stacklevel=2
+            )
     return ALGORITHMS
 
 
@@ -455,7 +479,7 @@ def cmd_solve(args) -> int:
     from .algorithms import get
     from .solver import solve
 
-    load_algorithms()
+    load_algorithms(args.algorithm)
     problem = make_problem(args)
     get(args.algorithm)  # unknown names fail before any work
     kw = _run_kwargs(args)
@@ -510,7 +534,7 @@ def cmd_pareto(args) -> int:
     from .algorithms import get
     from .pareto import non_dominated, paper_reference, pareto
 
-    load_algorithms()
+    load_algorithms(args.algorithm)
     problem = make_problem(args)
     get(args.algorithm)
     lams = parse_lams(args.lams)
@@ -590,14 +614,14 @@ def cmd_compare(args) -> int:
     from .algorithms import get
     from .solver import solve, solve_batch
 
-    ALGORITHMS = load_algorithms()
     problem = make_problem(args)
-    algs = (
-        [a.strip() for a in args.algorithms.split(",") if a.strip()] if args.algorithms else list(ALGORITHMS)
-    )
+    algs = [a.strip() for a in args.algorithms.split(",") if a.strip()] if args.algorithms else None
+    if algs is None:
+        algs = list(load_algorithms())
     if not algs:
         raise UsageError("algorithms: expected at least one name")
     for a in algs:
+        load_algorithms(a)
         get(a)
     seeds = _int_list(args.seeds, "seeds")
     kw = _run_kwargs(args)
