@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 
 export SINE_JAX_DATA ?= $(abspath ../shared/tsplib)
 
-.PHONY: install demo test test-all bench lint clean
+.PHONY: install demo test test-all bench bench-gpu lint clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -28,6 +28,11 @@ test-all: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python -m pip install -q scikit-opt==0.6.6
 	$(BIN)/python benchmarks/priors_bench.py
+	$(BIN)/python benchmarks/speed.py
+	$(BIN)/python benchmarks/sine_paper.py speed
+
+bench-gpu:
+	bash benchmarks/gpu.sh
 
 lint: $(STAMP)
 	$(BIN)/ruff check sine_jax tests benchmarks experiments
