@@ -29,6 +29,11 @@ class AlgorithmSpec:
       faithful: ``"paper"`` (the paper's own method), ``"source"`` (from the cited source),
         ``"substitute"`` (documented stand-in where the cited rule could not be found).
       doc: one paragraph with the formula and source.
+      kind: ``"colony"`` (the ant-colony engine), ``"ga"`` or ``"sa"`` (population searches
+        with their own device driver, same Result).
+      construct, tau_init, schedule: optional engine hooks (see
+        :class:`sine_jax.colony.engine.Spec`); ``None`` keeps the plain colony.
+      driver: factory of a non-colony driver (GA, SA); ``None`` for colonies.
     """
 
     name: str
@@ -39,6 +44,11 @@ class AlgorithmSpec:
     greedy: bool = False
     faithful: str = "source"
     doc: str = ""
+    kind: str = "colony"
+    construct: Callable | None = None
+    tau_init: Callable | None = None
+    schedule: Callable | None = None
+    driver: Callable | None = None
 
 
 ALGORITHMS: dict[str, AlgorithmSpec] = {}
@@ -89,3 +99,4 @@ register(
         ),
     )
 )
+

@@ -171,27 +171,41 @@ def _params_for(spec: _alg.AlgorithmSpec, overrides: dict) -> Params:
     if np.any(np.asarray(p.omega, dtype=float) <= 0):
         raise ValueError(f"omega: must be > 0, got {p.omega!r}")
     check_lam_mu(p.lam, p.mu)
+    for name in ("q0", "p_best", "eps_start", "eps_end", "p_cross", "p_mut"):
+        v = np.asarray(getattr(p, name), dtype=float)
+        if not np.all(np.isfinite(v)) or np.any((v < 0) | (v > 1)):
+            raise ValueError(f"{name}: must lie in [0, 1], got {getattr(p, name)!r}")
+    for name in ("accept0", "temp_end"):
+        v = np.asarray(getattr(p, name), dtype=float)
+        if not np.all(np.isfinite(v)) or np.any((v <= 0) | (v >= 1)):
+            raise ValueError(f"{name}: must lie in (0, 1), got {getattr(p, name)!r}")
     return p
+
+
+def driver(spec: engine.Spec):
+    """The search driver of an engine spec: the colony engine, or ``spec.driver`` (GA, SA),
+    anything with ``init_state``, ``iteration`` and ``run_chunk`` of the engine's signatures."""
+    return engine if spec.driver is None else spec.driver
 
 
 @partial(jax.jit, static_argnames=("cfg", "spec"))
 def _init(key, arrays, params, cfg, spec):
-    return engine.init_state(key, arrays, params, cfg, spec)
+    return driver(spec).init_state(key, arrays, params, cfg, spec)
 
 
 @partial(jax.jit, static_argnames=("cfg", "spec"), donate_argnums=(0,))
 def _chunk(state, arrays, params, n_iters, cfg, spec):
-    return engine.run_chunk(state, arrays, params, n_iters, cfg, spec)
+    return driver(spec).run_chunk(state, arrays, params, n_iters, cfg, spec)
 
 
 @partial(jax.jit, static_argnames=("cfg", "spec"))
 def _init_batch(keys, arrays, params, cfg, spec):
-    return jax.vmap(lambda k, p: engine.init_state(k, arrays, p, cfg, spec))(keys, params)
+    return jax.vmap(lambda k, p: driver(spec).init_state(k, arrays, p, cfg, spec))(keys, params)
 
 
 @partial(jax.jit, static_argnames=("cfg", "spec"), donate_argnums=(0,))
 def _chunk_batch(states, arrays, params, n_iters, cfg, spec):
-    return jax.vmap(lambda s, p: engine.run_chunk(s, arrays, p, n_iters, cfg, spec))(states, params)
+    return jax.vmap(lambda s, p: driver(spec).run_chunk(s, arrays, p, n_iters, cfg, spec))(states, params)
 
 
 _SPECS: dict = {}
@@ -201,7 +215,15 @@ def engine_spec(spec: _alg.AlgorithmSpec) -> engine.Spec:
     """The hashable engine spec of a registered algorithm (built once per name, so the jit
     cache hits on every later call)."""
     if spec.name not in _SPECS:
-        _SPECS[spec.name] = engine.Spec(rule=spec.rule(), seed_best=spec.seed_best, seed_deposit=spec.seed_deposit)
+        _SPECS[spec.name] = engine.Spec(
+            rule=spec.rule(),
+            seed_best=spec.seed_best,
+            seed_deposit=spec.seed_deposit,
+            construct=spec.construct,
+            tau_init=spec.tau_init,
+            schedule=spec.schedule,
+            driver=None if spec.driver is None else spec.driver(),
+        )
     return _SPECS[spec.name]
 
 

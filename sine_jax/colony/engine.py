@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -13,11 +13,29 @@ from .types import ColonyConfig, Params, ProblemArrays, State
 
 
 class Spec(NamedTuple):
-    """What the engine needs from an algorithm (static, hashable)."""
+    """What the engine needs from an algorithm (static, hashable).
+
+    The optional hooks (all ``None`` by default, i.e. the plain colony of SINE / AS) let the
+    baselines plug in without touching construction:
+
+    * ``construct(key, state, arrays, params, cfg, n_iters) -> (tours, tau)``: replaces the
+      roulette-wheel construction; returns ``(n_ants, m, W)`` tours and the pheromone after
+      construction (ACS's local update changes τ while ants move; DL-ACO's colony axis).
+    * ``tau_init(tau, arrays, params, cfg) -> tau``: transforms the default τ0 (MMAS starts at
+      τ_max, ACS at 1/(n·L_nn), DL-ACO stacks one τ per sub-colony).
+    * ``schedule(params, state, arrays, n_iters) -> params``: the Params this iteration's construction
+      and update see (scheduled α, β, ε-greedy q0, entropy-controlled ρ); J uses the original.
+    * ``driver``: an object with ``init_state``, ``iteration`` and ``run_chunk`` of the same
+      signatures as this module's, for searches that are not colonies (GA, SA).
+    """
 
     rule: Rule
     seed_best: bool  # best-so-far starts at the Christofides seed solution
     seed_deposit: bool  # deposit the seed once at start (weight Params.seed_weight)
+    construct: Any = None
+    tau_init: Any = None
+    schedule: Any = None
+    driver: Any = None
 
 
 def objective(lengths: jax.Array, params: Params) -> jax.Array:
@@ -43,6 +61,8 @@ def init_tau(arrays: ProblemArrays, params: Params, cfg: ColonyConfig, spec: Spe
 def init_state(key: jax.Array, arrays: ProblemArrays, params: Params, cfg: ColonyConfig, spec: Spec) -> State:
     """Initial state: τ0 (and seed deposit), best-so-far = seed solution or +inf."""
     tau = init_tau(arrays, params, cfg, spec)
+    if spec.tau_init is not None:
+        tau = spec.tau_init(tau, arrays, params, cfg)
     best_obj = objective(arrays.seed_lengths, params) if spec.seed_best else jnp.float32(jnp.inf)
     return State(
         tau=tau,
@@ -61,7 +81,12 @@ def iteration(state: State, arrays: ProblemArrays, params: Params, n_iters, cfg:
     Returns ``(state, (best_obj, mean_obj, iter_best_obj))``.
     """
     key = jax.random.fold_in(state.key, state.iteration)
-    tours = construct(key, logits(state.tau, arrays, params), cfg, arrays, params.q0)
+    p = params if spec.schedule is None else spec.schedule(params, state, arrays, n_iters)
+    if spec.construct is None:
+        tours = construct(key, logits(state.tau, arrays, p), cfg, arrays, p.q0)
+        tau = state.tau
+    else:
+        tours, tau = spec.construct(key, state, arrays, p, cfg, n_iters)
     lengths = tour_lengths(tours, arrays)  # (A, m)
     obj = objective(lengths, params)  # (A,)
     ib = jnp.argmin(obj)
@@ -70,7 +95,7 @@ def iteration(state: State, arrays: ProblemArrays, params: Params, n_iters, cfg:
     best_lengths = jnp.where(improved, lengths[ib], state.best_lengths)
     best_obj = jnp.where(improved, obj[ib], state.best_obj)
     batch = Batch(tours, lengths, obj, best_tours, best_lengths, best_obj, improved, state.iteration, n_iters)
-    tau, rs = spec.rule.update(state.tau, state.rule_state, batch, arrays, params)
+    tau, rs = spec.rule.update(tau, state.rule_state, batch, arrays, p)
     new = State(tau, best_tours, best_lengths, best_obj, rs, state.iteration + 1, state.key)
     return new, (best_obj, obj.mean(), obj[ib])
 

@@ -70,6 +70,21 @@ class Params(NamedTuple):
     n_rank: jax.Array | float = 6.0  # AS_rank w
     elite: jax.Array | float = 0.0  # elitist weight e on the best-so-far tour
     delta: jax.Array | float = 0.5  # trail-smoothing strength
+    # Baseline knobs added for issue 5 (sine_jax.pheromone.baselines, sine_jax.popsearch).
+    p_best: jax.Array | float = 0.05  # MMAS: probability of building the best tour at convergence
+    stall: jax.Array | float = 50.0  # iterations without improvement before smoothing / restart
+    eps_start: jax.Array | float = 0.9  # IE-ACO ε-greedy: exploration share ε at t = 0 ...
+    eps_end: jax.Array | float = 0.1  # ... decaying linearly to this at the last iteration
+    alpha_end: jax.Array | float = 1.0  # scheduled α: α_t = α + (alpha_end − α)·t/(T−1)
+    beta_end: jax.Array | float = 2.0  # scheduled β: β_t = β + (beta_end − β)·t/(T−1)
+    rho_min: jax.Array | float = 0.05  # entropy-controlled evaporation ρ_t ∈ [rho_min, rho_max]
+    rho_max: jax.Array | float = 0.2
+    knn_boost: jax.Array | float = 1.0  # IE-ACO initial τ factor (1 + c) on k-nearest-neighbour edges
+    migrate: jax.Array | float = 20.0  # DL-ACO: iterations between migrations of the best tour
+    p_cross: jax.Array | float = 0.8  # GA crossover (OX1) probability
+    p_mut: jax.Array | float = 0.2  # GA inversion-mutation probability per child and robot
+    temp_end: jax.Array | float = 1e-3  # SA: final / initial temperature (geometric cooling)
+    accept0: jax.Array | float = 0.8  # SA: initial acceptance rate of uphill moves (sets T0)
 
 
 def params_fields() -> tuple[str, ...]:
