@@ -1,7 +1,10 @@
 """sine_jax — a JAX-vectorised solver for multi-robot path planning (SINE and beyond)."""
 
+from . import plus as plus  # registers "sine+"
 from . import priors as priors
+from .algorithms import ALGORITHMS
 from .objectives import Evaluation, evaluate, validate
+from .pareto import pareto
 from .problem import (
     Instance,
     Problem,
@@ -16,9 +19,11 @@ from .problem import (
     write_solution_json,
     write_tours,
 )
+from .solver import Result, solve, solve_batch
 
 __version__ = "0.1.0"
 
 __all__ = ["Instance", "Problem", "Evaluation", "evaluate", "validate", "__version__"]
 __all__ += ["generators", "load_tsplib", "load_tour", "resolve_instance", "write_solution_json"]
 __all__ += ["write_tours", "read_solution_json", "read_csv_coords", "read_csv_latlon", "read_csv_matrix"]
+__all__ += ["ALGORITHMS", "Result", "solve", "solve_batch", "pareto", "plus", "priors"]

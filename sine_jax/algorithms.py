@@ -34,6 +34,10 @@ class AlgorithmSpec:
       construct, tau_init, schedule: optional engine hooks (see
         :class:`sine_jax.colony.engine.Spec`); ``None`` keeps the plain colony.
       driver: factory of a non-colony driver (GA, SA); ``None`` for colonies.
+      runner: a whole host driver ``runner(problem, combos, **solve_options) -> [Result]``
+        for pipelines that are more than one compiled loop (``sine+``); ``solve`` and
+        ``solve_batch`` hand over to it; ``runner.options`` names its extra keywords.
+      partition: default partition method when ``solve(partition=None)``.
     """
 
     name: str
@@ -49,6 +53,8 @@ class AlgorithmSpec:
     tau_init: Callable | None = None
     schedule: Callable | None = None
     driver: Callable | None = None
+    runner: Callable | None = None
+    partition: str = "angle"
 
 
 ALGORITHMS: dict[str, AlgorithmSpec] = {}

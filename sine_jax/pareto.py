@@ -85,7 +85,7 @@ def pareto(
     seed: int = 0,
     seeds: Sequence[int] | None = None,
     all_points: bool = False,
-    partition: Any = "angle",
+    partition: Any = None,
     **kw: Any,
 ) -> list[Point]:
     """Sweep ``λ`` (× seeds) in one batched run and return the non-dominated (total, max) points.
@@ -115,7 +115,7 @@ def pareto(
         raise ValueError("partition: need at least one partition method")
     runs = []
     for part in parts:
-        name = part if isinstance(part, str) else "labels"
+        name = part if isinstance(part, str) else ("default" if part is None else "labels")
         runs += [
             (name, r)
             for r in solve_batch(problem, algorithm, seeds=seed_list, lams=lam_vals, partition=part, **kw)

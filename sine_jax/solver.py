@@ -19,6 +19,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from . import algorithms as _alg
+from . import sharding
 from .colony import engine
 from .colony.prepare import Layout, build_arrays, build_layout
 from .colony.types import ColonyConfig, Params, ProblemArrays, as_params
@@ -246,7 +247,7 @@ def solve(
     n_iters: int = 1000,
     time_limit: float | None = None,
     patience: int | None = None,
-    partition: str | np.ndarray = "angle",
+    partition: str | np.ndarray | None = None,
     candidates: int | str = "auto",
     chunk: int = 50,
     progress: bool | None = None,
@@ -262,7 +263,8 @@ def solve(
       n_ants: ants per iteration. n_iters: iteration budget.
       time_limit: wall seconds; checked between chunks of ``chunk`` iterations.
       patience: stop after this many iterations without improvement (checked per chunk).
-      partition, candidates: see :func:`prepare`.
+      partition, candidates: see :func:`prepare`; ``partition=None`` takes the algorithm's
+        default (``"angle"`` for the paper's methods, ``"kmeans"`` for ``sine+``).
       progress: show a progress bar (default off).
       prepared: reuse a :func:`prepare` result (skips the host priors).
       **params: any :class:`~sine_jax.colony.Params` field (``lam``, ``alpha``, ``kappa`` …).
@@ -275,6 +277,13 @@ def solve(
     n_iters = _check_int("n_iters", n_iters)
     if time_limit is not None and not time_limit > 0:
         raise ValueError(f"time_limit: must be > 0 seconds, got {time_limit!r}")
+    partition = spec.partition if partition is None else partition
+    if spec.runner is not None:
+        opts = {k: params.pop(k) for k in list(params) if k in spec.runner.options}
+        p = _params_for(spec, params)
+        return spec.runner(problem, [(seed, p)], n_ants=n_ants, n_iters=n_iters, time_limit=time_limit,
+                           partition=partition, candidates=candidates, progress=progress, prepared=prepared,
+                           **opts)[0]
     p = _params_for(spec, params)
     prep = prepared or prepare(problem, n_ants, partition, candidates, seed=seed, chunk=chunk, greedy=spec.greedy)
     cfg, arrays, espec = prep.cfg, prep.arrays, engine_spec(spec)
@@ -348,17 +357,20 @@ def solve_batch(
     n_ants: int = 50,
     n_iters: int = 1000,
     time_limit: float | None = None,
-    partition: str | np.ndarray = "angle",
+    partition: str | np.ndarray | None = None,
     candidates: int | str = "auto",
     chunk: int = 50,
     progress: bool | None = None,
     prepared: Prepared | None = None,
+    shard: bool = True,
     **params: Any,
 ) -> list[Result]:
     """Many runs in one compiled, ``vmap``-ed call: the grid seeds × lams × (any Params field
     given as a list). Returns one :class:`Result` per combination, seeds varying slowest.
 
     Each run equals ``solve(problem, algorithm, seed=s, lam=l, …)`` with the same settings.
+    With several devices (``jax.devices()``) the batch axis is sharded over them (``shard``),
+    with results identical to one device.
     Changing parameter values does not recompile; the partition is shared (computed with the
     first seed).
     """
@@ -368,6 +380,12 @@ def solve_batch(
     if not seeds:
         raise ValueError("seeds: need at least one seed")
     n_iters = _check_int("n_iters", n_iters)
+    if time_limit is not None and not time_limit > 0:
+        raise ValueError(f"time_limit: must be > 0 seconds, got {time_limit!r}")
+    partition = spec.partition if partition is None else partition
+    opts = {}
+    if spec.runner is not None:
+        opts = {k: params.pop(k) for k in list(params) if k in spec.runner.options}
     grid_names, grid_vals = [], []
     if lams is not None:
         grid_names.append("lam")
@@ -381,10 +399,20 @@ def solve_batch(
             scalars[k] = v
     combos = list(itertools.product(seeds, *grid_vals))
     plist = [_params_for(spec, {**scalars, **dict(zip(grid_names, c[1:]))}) for c in combos]
+    if spec.runner is not None:
+        return spec.runner(problem, [(c[0], p) for c, p in zip(combos, plist)], n_ants=n_ants, n_iters=n_iters,
+                           time_limit=time_limit, partition=partition, candidates=candidates, progress=progress,
+                           prepared=prepared, **opts)
     prep = prepared or prepare(problem, n_ants, partition, candidates, seed=seeds[0], chunk=chunk, greedy=spec.greedy)
     cfg, arrays, espec = prep.cfg, prep.arrays, engine_spec(spec)
-    pj = jax.tree.map(lambda *xs: jnp.asarray(np.array(xs, dtype=np.float32)), *[as_params(p) for p in plist])
-    keys = jax.vmap(jax.random.key)(jnp.asarray([c[0] for c in combos], dtype=jnp.uint32))
+    # Pad the batch to a multiple of the device count and shard it (one device: unchanged).
+    n_pad = sharding.padded_size(len(combos)) - len(combos) if shard else 0
+    plist_p = plist + [plist[-1]] * n_pad
+    seeds_p = [c[0] for c in combos] + [combos[-1][0]] * n_pad
+    pj = jax.tree.map(lambda *xs: jnp.asarray(np.array(xs, dtype=np.float32)), *[as_params(p) for p in plist_p])
+    keys = jax.vmap(jax.random.key)(jnp.asarray(seeds_p, dtype=jnp.uint32))
+    pj, keys = sharding.put_batched((pj, keys), enabled=shard)
+    arrays = sharding.put_replicated(arrays, enabled=shard)
     states = _init_batch(keys, arrays, pj, cfg, espec)
     hist, done, reason = [], 0, "n_iters"
     bar = _progress(n_iters, progress, f"{algorithm} ×{len(combos)}")

@@ -35,3 +35,14 @@ def deposit_all(backbone_boost: bool = True) -> Rule:
         return tau + d
 
     return stateless(f)
+
+
+def deposit_best() -> Rule:
+    """Elitist deposit on the best-so-far solution: ``+ e·Q / L^bs_k`` on each robot tour's
+    edges, ``e = Params.elite`` (Dorigo, Maniezzo & Colorni 1996, the EAS term)."""
+
+    def f(tau, batch: Batch, arrays, params):
+        w = params.elite * params.Q / jnp.maximum(batch.best_lengths, 1e-12)
+        return tau + edge_deposit(batch.best_tours[None], w[None], tau.shape[-1])
+
+    return stateless(f)

@@ -1,0 +1,229 @@
+"""Quality of ``sine+`` (issue 6): the paper's setting, standard min-max mTSP, λ-fronts.
+
+Usage:
+  python benchmarks/quality.py paper  [--instances eil51,st70 --iters 100 --ils 100 --time 60]
+  python benchmarks/quality.py minmax [--time 20]     # vs best known and OR-Tools, same wall time
+  python benchmarks/quality.py front  [--instance pr1002 --robots 4 --out benchmarks/front.png]
+
+paper: free cycles, ⌊n/m⌋..⌈n/m⌉ targets per robot, m ∈ {2, 4, 8}; metric by metric, as the
+paper reports them: the best total on our λ-front (λ ∈ {0, 0.5, 1}) against the paper's SINE
+mean total, and the best max against its mean max; also whether one of our solutions beats a
+self-consistent paper point (max ≥ total/m) on both metrics at once.
+minmax: single depot = node 1 of the TSPLIB file, real-valued distances, every robot ≥ 1
+target, λ = 0, against published best-known values (mTSPLib) and OR-Tools' routing solver
+(guided local search, SetGlobalSpanCostCoefficient) given the same wall time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import machine, paper_instances, paper_table  # noqa: E402
+
+import sine_jax as sj  # noqa: E402
+
+BEST_MINMAX = {
+    ("eil51", 2): 222.73,
+    ("eil51", 3): 159.57,
+    ("eil51", 5): 118.13,
+    ("eil51", 7): 112.07,
+    ("berlin52", 2): 4110.21,
+    ("berlin52", 3): 3069.59,
+    ("berlin52", 5): 2440.92,
+    ("berlin52", 7): 2440.92,
+    ("eil76", 2): 280.85,
+    ("eil76", 3): 196.02,
+    ("eil76", 5): 144.58,
+    ("eil76", 7): 127.56,
+    ("rat99", 2): 728.71,
+    ("rat99", 3): 517.72,
+    ("rat99", 5): 451.69,
+    ("rat99", 7): 437.26,
+}
+
+
+def _plus(prob, lams, args, seed=0):
+    return sj.solve_batch(
+        prob,
+        "sine+",
+        seeds=[seed],
+        lams=lams,
+        n_ants=args.ants,
+        n_iters=args.iters,
+        time_limit=args.time,
+        ils_steps=args.ils,
+    )
+
+
+def paper(args) -> None:
+    table = paper_table()
+    names = args.instances.split(",") if args.instances else paper_instances()
+    print(
+        f"# sine+ in the paper's setting — {machine()}; {args.iters} colony iterations × {args.ants} ants + "
+        f"{args.ils} ILS rounds, λ ∈ {{0, 0.5, 1}} in one batch, time limit {args.time} s per cell, "
+        f"{time.strftime('%Y-%m-%d')}"
+    )
+    print()
+    print(
+        "| instance | m | best total | paper total | ratio | best max | paper max | ratio | one solution beats paper on both | s |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    rt, rm = [], []
+    for name in names:
+        inst = sj.load_tsplib(name)
+        for m in (2, 4, 8):
+            prob = sj.Problem.balanced(inst, m)
+            t0 = time.perf_counter()
+            res = _plus(prob, [0.0, 0.5, 1.0], args)
+            dt = time.perf_counter() - t0
+            bt = min(r.total for r in res)
+            bm = min(r.max for r in res)
+            pt = table.get((name, m, "total", "SINE"), (np.nan,))[0]
+            pm = table.get((name, m, "max", "SINE"), (np.nan,))[0]
+            consistent = pm >= pt / m and pm <= pt
+            both = any(r.total <= pt and r.max <= pm for r in res) if consistent else None
+            rt.append((prob.n_targets, bt / pt))
+            rm.append((prob.n_targets, bm / pm))
+            flag = "n/a (paper point inconsistent)" if both is None else ("yes" if both else "no")
+            print(
+                f"| {name} | {m} | {bt:.5g} | {pt:.4g} | {bt / pt:.3f} | {bm:.5g} | {pm:.4g} | {bm / pm:.3f} | {flag} | {dt:.0f} |",
+                flush=True,
+            )
+    t = np.array([r for _, r in rt])
+    mx = np.array([r for _, r in rm])
+    big = np.array([n >= 198 for n, _ in rt])
+    print()
+    print(
+        f"cells at or below the paper: total {int((t <= 1).sum())}/{t.size}, max {int((mx <= 1).sum())}/{mx.size}"
+    )
+    print(
+        f"cells with ≥198 targets at ≤ 0.9 × paper on both: {int(((t <= 0.9) & (mx <= 0.9) & big).sum())}/{int(big.sum())}"
+    )
+    print(f"median ratio: total {np.median(t):.3f}, max {np.median(mx):.3f}")
+
+
+def _ortools_minmax(inst, m, seconds):
+    from ortools.constraint_solver import pywrapcp, routing_enums_pb2
+
+    D = np.rint(inst.dist * 1000).astype(np.int64)  # OR-Tools needs integers: millimetre scale
+    mgr = pywrapcp.RoutingIndexManager(inst.n, m, 0)
+    rt = pywrapcp.RoutingModel(mgr)
+    cb = rt.RegisterTransitCallback(lambda i, j: int(D[mgr.IndexToNode(i), mgr.IndexToNode(j)]))
+    rt.SetArcCostEvaluatorOfAllVehicles(cb)
+    rt.AddDimension(cb, 0, int(D.sum()), True, "dist")
+    rt.GetDimensionOrDie("dist").SetGlobalSpanCostCoefficient(100)
+    for v in range(m):  # every robot visits at least one target
+        rt.solver().Add(rt.NextVar(rt.Start(v)) != rt.End(v))
+    p = pywrapcp.DefaultRoutingSearchParameters()
+    p.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
+    p.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
+    p.time_limit.FromSeconds(int(seconds))
+    sol = rt.SolveWithParameters(p)
+    routes = []
+    for v in range(m):
+        i, r = rt.Start(v), []
+        i = sol.Value(rt.NextVar(i))
+        while not rt.IsEnd(i):
+            r.append(mgr.IndexToNode(i))
+            i = sol.Value(rt.NextVar(i))
+        routes.append(np.array(r))
+    return routes
+
+
+def minmax(args) -> None:
+    print(
+        f"# Single-depot min-max mTSP — {machine()}; sine+ {args.iters} it × {args.ants} ants + {args.ils} ILS, "
+        f"time limit {args.time} s each; OR-Tools GLS with the same wall time; {time.strftime('%Y-%m-%d')}"
+    )
+    print()
+    print("| instance | m | best known | sine+ | gap % | OR-Tools | gap % | sine+ s |")
+    print("|---|---|---|---|---|---|---|---|")
+    gaps, wins = [], 0
+    for (name, m), best in BEST_MINMAX.items():
+        inst = sj.load_tsplib(name)
+        prob = sj.Problem(inst, m, depots=0)
+        t0 = time.perf_counter()
+        res = _plus(prob, [0.0], args)
+        dt = time.perf_counter() - t0
+        ours = min(r.max for r in res)
+        try:
+            ort = sj.evaluate(prob, _ortools_minmax(inst, m, max(1, round(dt)))).max
+        except Exception as e:  # noqa: BLE001 - report, do not hide
+            print(f"OR-Tools failed on {name} m={m}: {e}", file=sys.stderr)
+            ort = np.nan
+        gaps.append(100 * (ours / best - 1))
+        wins += int(ours < ort)
+        print(
+            f"| {name} | {m} | {best} | {ours:.2f} | {100 * (ours / best - 1):.2f} | {ort:.2f} | {100 * (ort / best - 1):.2f} | {dt:.0f} |",
+            flush=True,
+        )
+    print()
+    print(f"mean gap {np.mean(gaps):.2f} %; sine+ better than OR-Tools in {wins}/{len(gaps)} cells")
+
+
+def front(args) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    inst = sj.load_tsplib(args.instance)
+    prob = sj.Problem(inst, args.robots)
+    lams = [0.0, 0.1, 0.25, 0.5, 0.75, 0.9, 1.0]
+    t0 = time.perf_counter()
+    pts = sj.pareto(
+        prob,
+        "sine+",
+        lams=lams,
+        seed=0,
+        all_points=True,
+        n_ants=args.ants,
+        n_iters=args.iters,
+        ils_steps=args.ils,
+        time_limit=args.time,
+    )
+    dt = time.perf_counter() - t0
+    from sine_jax.pareto import non_dominated
+
+    nd = non_dominated(pts)
+    print(
+        f"# λ-front of sine+ on {args.instance}, {args.robots} robots (free cycles, no bounds) — {machine()}; "
+        f"{args.iters} it × {args.ants} ants + {args.ils} ILS, {len(lams)} λ in one batch, {dt:.0f} s"
+    )
+    print()
+    print("| λ | total | max | on front |")
+    print("|---|---|---|---|")
+    for p in pts:
+        print(f"| {p.lam} | {p.total:.6g} | {p.max:.6g} | {'yes' if p in nd else 'no'} |")
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    sj.plotting.plot_pareto(nd, ax=ax) if hasattr(sj, "plotting") else ax.plot(
+        [p.total for p in nd], [p.max for p in nd], "o-"
+    )
+    ax.set_title(f"sine+ λ-front, {args.instance}, m={args.robots}")
+    fig.savefig(args.out, dpi=120, bbox_inches="tight")
+    print(f"\nplot: {args.out}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("part", choices=["paper", "minmax", "front"])
+    ap.add_argument("--instances", default="")
+    ap.add_argument("--instance", default="pr1002")
+    ap.add_argument("--robots", type=int, default=4)
+    ap.add_argument("--iters", type=int, default=100)
+    ap.add_argument("--ils", type=int, default=100)
+    ap.add_argument("--ants", type=int, default=50)
+    ap.add_argument("--time", type=float, default=None)
+    ap.add_argument("--out", default="benchmarks/front_pr1002.png")
+    args = ap.parse_args()
+    {"paper": paper, "minmax": minmax, "front": front}[args.part](args)
+
+
+if __name__ == "__main__":
+    main()
