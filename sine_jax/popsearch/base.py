@@ -1,0 +1,39 @@
+"""What the GA and SA drivers share: best-so-far bookkeeping and the chunked scan."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from ..colony.engine import objective
+
+
+def track_best(state, tours: jax.Array, lengths: jax.Array, params):
+    """Score ``(P, m, W)`` tours by ``J(λ)`` and fold the best into ``state``'s best-so-far.
+
+    Returns ``(best_tours, best_lengths, best_obj, (best_obj, mean_obj, iter_best_obj))``.
+    """
+    obj = objective(lengths, params)
+    ib = jnp.argmin(obj)
+    improved = obj[ib] < state.best_obj
+    bt = jnp.where(improved, tours[ib], state.best_tours)
+    bl = jnp.where(improved, lengths[ib], state.best_lengths)
+    bo = jnp.where(improved, obj[ib], state.best_obj)
+    return bt, bl, bo, (bo, obj.mean(), obj[ib])
+
+
+def run_chunk(iteration, state, arrays, params, n_iters, cfg, spec):
+    """``cfg.chunk`` iterations of ``iteration`` in one ``lax.scan``; iterations at or past
+    ``n_iters`` are no-ops (as in :func:`sine_jax.colony.engine.run_chunk`)."""
+
+    def body(s, _):
+        def do(s):
+            return iteration(s, arrays, params, n_iters, cfg, spec)
+
+        def skip(s):
+            nan = jnp.float32(jnp.nan)
+            return s, (s.best_obj, nan, nan)
+
+        return jax.lax.cond(s.iteration < n_iters, do, skip, s)
+
+    return jax.lax.scan(body, state, None, length=cfg.chunk)
