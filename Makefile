@@ -20,7 +20,7 @@ demo: $(STAMP)
 	$(BIN)/python -m sine_jax.demo --out out
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q --durations=20
 
 test-all: $(STAMP)
 	$(BIN)/python -m pytest -q -m ''
