@@ -137,10 +137,10 @@ def _ortools_minmax(inst, m, seconds):
 
 
 def minmax(args) -> None:
-    print(
-        f"# Single-depot min-max mTSP — {machine()}; sine+ {args.iters} it × {args.ants} ants + {args.ils} ILS, "
-        f"time limit {args.time} s each; OR-Tools GLS with the same wall time; {time.strftime('%Y-%m-%d')}"
-    )
+    T = args.time or 30.0
+    print(f"# Single-depot min-max mTSP — {machine()}; the same wall time T = {T:.0f} s for each solver and cell: "
+          f"sine+ ({args.iters} colony iterations × {args.ants} ants, then ILS until T; compilation counts "
+          f"against T) and OR-Tools GLS; {time.strftime('%Y-%m-%d')}")
     print()
     print("| instance | m | best known | sine+ | gap % | OR-Tools | gap % | sine+ s |")
     print("|---|---|---|---|---|---|---|---|")
@@ -149,20 +149,19 @@ def minmax(args) -> None:
         inst = sj.load_tsplib(name)
         prob = sj.Problem(inst, m, depots=0)
         t0 = time.perf_counter()
-        res = _plus(prob, [0.0], args)
+        res = sj.solve_batch(prob, "sine+", seeds=[0], lams=[0.0], n_ants=args.ants, n_iters=args.iters,
+                             time_limit=T, ils_steps=10**6)
         dt = time.perf_counter() - t0
         ours = min(r.max for r in res)
         try:
-            ort = sj.evaluate(prob, _ortools_minmax(inst, m, max(1, round(dt)))).max
+            ort = sj.evaluate(prob, _ortools_minmax(inst, m, T)).max
         except Exception as e:  # noqa: BLE001 - report, do not hide
             print(f"OR-Tools failed on {name} m={m}: {e}", file=sys.stderr)
             ort = np.nan
         gaps.append(100 * (ours / best - 1))
         wins += int(ours < ort)
-        print(
-            f"| {name} | {m} | {best} | {ours:.2f} | {100 * (ours / best - 1):.2f} | {ort:.2f} | {100 * (ort / best - 1):.2f} | {dt:.0f} |",
-            flush=True,
-        )
+        print(f"| {name} | {m} | {best} | {ours:.2f} | {100 * (ours / best - 1):.2f} | {ort:.2f} | "
+              f"{100 * (ort / best - 1):.2f} | {dt:.0f} |", flush=True)
     print()
     print(f"mean gap {np.mean(gaps):.2f} %; sine+ better than OR-Tools in {wins}/{len(gaps)} cells")
 
