@@ -11,7 +11,8 @@ scenario:
   ``global_land_mask.globe.is_land`` (GLOBE 1 km land mask; install the optional ``geo``
   extra). Seeded, so ``(n, seed)`` always gives the same points.
 * **Robot starts**: the coastline is the set of land cells of a 400×400 grid over the box with
-  a sea cell among their 4 neighbours; :data:`N_COAST` = 8 fixed coastal points are chosen by
+  a cell of the sea (the largest connected water body: lakes do not count) among their 4
+  neighbours; :data:`N_COAST` = 8 fixed coastal points are chosen by
   farthest-point sampling starting from the coastal cell nearest the site. Robot ``k`` always
   starts (and ends) at coastal point ``k`` — per-robot depots, so a team of 2 uses the first
   two points of the same list a team of 8 uses.
@@ -67,6 +68,18 @@ def sample_land(n: int, seed: int = 0, dlat: float = DLAT, dlon: float = DLON) -
     return np.concatenate(out)[:n]
 
 
+def ocean(land: np.ndarray) -> np.ndarray:
+    """The largest 4-connected water body of a land grid (the sea; lakes and single-cell
+    artefacts of the mask are not coast)."""
+    from scipy import ndimage
+
+    lab, n = ndimage.label(~land)
+    if n == 0:
+        return np.zeros_like(land)
+    sizes = np.bincount(lab.ravel())[1:]
+    return lab == 1 + int(np.argmax(sizes))
+
+
 @lru_cache(maxsize=8)
 def coast_points(
     k: int = N_COAST, dlat: float = DLAT, dlon: float = DLON, resolution: int = 400
@@ -78,11 +91,12 @@ def coast_points(
     lon = np.linspace(lo0, lo1, resolution)
     LAT, LON = np.meshgrid(lat, lon, indexing="ij")
     land = np.asarray(globe.is_land(LAT, LON), dtype=bool)
+    sea = ocean(land)
     sea_nb = np.zeros_like(land)
-    sea_nb[1:, :] |= ~land[:-1, :]
-    sea_nb[:-1, :] |= ~land[1:, :]
-    sea_nb[:, 1:] |= ~land[:, :-1]
-    sea_nb[:, :-1] |= ~land[:, 1:]
+    sea_nb[1:, :] |= sea[:-1, :]
+    sea_nb[:-1, :] |= sea[1:, :]
+    sea_nb[:, 1:] |= sea[:, :-1]
+    sea_nb[:, :-1] |= sea[:, 1:]
     coast = land & sea_nb
     coast[[0, -1], :] = False  # the box edge is not a coast
     coast[:, [0, -1]] = False

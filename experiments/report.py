@@ -194,11 +194,15 @@ def tables_report(recs, header, rep: dict) -> tuple[list, list, dict]:
             )
             t.header = list(header)
             t.label = f"tab:{metric}-{g}"
+            partial = False
             for row in t.rows[:-1]:
                 inst, m = where[row[0].text]
+                if any(c.mean is None for c in row[1:]):
+                    row[0].text += " (incomplete)"
+                    partial = True
                 for a, c in zip(algs, row[1:]):
                     pv = paper.value(scenario, pmap.get(inst, inst), m, metric, a)
-                    if pv is not None:
+                    if pv is not None and c.mean is not None:
                         c.note = _fmt_paper(pv)
                         c.extra.update(paper_mean=pv[0], paper_std=pv[1])
                         if paper.is_inconsistent(scenario, pmap.get(inst, inst), m, a):
@@ -206,6 +210,11 @@ def tables_report(recs, header, rep: dict) -> tuple[list, list, dict]:
                             c.extra["paper_inconsistent"] = 1
                             flagged_used.add((pmap.get(inst, inst), m, a))
             t.notes = [MARKER_NOTE]
+            if partial:
+                t.notes.append(
+                    "(incomplete): the run stopped before every algorithm had this cell; its markers compare only "
+                    "the algorithms present, and the Friedman tables leave the cell out."
+                )
             if any(c.note for row in t.rows for c in row):
                 t.notes.append(
                     "Small print: the paper's mean ± std for the same cell. † the paper's mean max and mean total of "
@@ -636,25 +645,30 @@ def pareto_figure(fronts: dict, path: Path) -> Path:
     fig, axes = plt.subplots(
         len(insts), len(robots), figsize=(4.2 * len(robots), 3.6 * len(insts)), squeeze=False
     )
+    all_algs = _order_algs(k[2] for k in fronts)
+    colour = {a: plt.get_cmap("tab10")(i % 10) for i, a in enumerate(all_algs)}
     for i, inst in enumerate(insts):
         for j, m in enumerate(robots):
             ax = axes[i, j]
             for a in _order_algs(k[2] for k in fronts if k[0] == inst and k[1] == m):
                 pts, fr = fronts[(inst, m, a)]
-                sc = ax.scatter([p.total for p in pts], [p.max for p in pts], s=8, alpha=0.35)
+                ax.scatter([p.total for p in pts], [p.max for p in pts], s=8, alpha=0.35, color=colour[a])
                 ax.plot(
                     [p.total for p in fr],
                     [p.max for p in fr],
                     "o-",
                     ms=4,
-                    color=sc.get_facecolor()[0][:3],
+                    color=colour[a],
                     label=f"{name(a)} ({len(fr)})",
                 )
             ax.set_title(f"{inst}, {m} robots", fontsize="small")
             ax.set_xlabel("total Σ L_k")
             ax.set_ylabel("max L_k")
             ax.grid(True, alpha=0.3)
-            ax.legend(fontsize="x-small")
+            if ax.get_legend_handles_labels()[0]:
+                ax.legend(fontsize="x-small")
+            else:
+                ax.text(0.5, 0.5, "not run", ha="center", va="center", transform=ax.transAxes)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -262,3 +262,16 @@ def test_antarctica_points_on_land():
     assert d2 == [20, 21] and d8 == list(range(20, 28))
     np.testing.assert_array_equal(i2.coords[20:22], i8.coords[20:22])
     assert i8.metric == "haversine" and 1e3 < i8.dist[d8[0], d8[1]] < 2e5
+    cp = A.coast_points()
+    assert cp.shape == (8, 2) and np.all(globe.is_land(cp[:, 0], cp[:, 1]))
+
+
+def test_ocean_ignores_lakes():
+    """Only the largest water body is sea: a one-cell lake inside land is not coast."""
+    from experiments.antarctica import ocean
+
+    land = np.ones((6, 6), dtype=bool)
+    land[:, :2] = False  # the sea on the left
+    land[3, 4] = False  # a lake
+    sea = ocean(land)
+    assert sea[:, :2].all() and not sea[3, 4] and sea.sum() == 12
