@@ -31,7 +31,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .colony.construct import construct, logits, tour_lengths
-from .colony.engine import init_state, objective
+from .colony.engine import init_state, masked_scan, objective
 from .colony.types import ColonyConfig, Params, ProblemArrays, State, as_params
 from .local_search.core import LSArrays, _apply, local_search, route_lengths, score, topology
 from .pheromone import rules as R
@@ -163,17 +163,8 @@ def plus_iteration(
 
 
 def _colony_chunk(state, arrays, ls, params, n_iters, cfg, opt):
-    def body(s, _):
-        def do(s):
-            return plus_iteration(s, arrays, ls, params, n_iters, cfg, opt)
-
-        def skip(s):
-            nan = jnp.float32(jnp.nan)
-            return s, (s.best_obj, nan, nan)
-
-        return jax.lax.cond(s.iteration < n_iters, do, skip, s)
-
-    return jax.lax.scan(body, state, None, length=cfg.chunk)
+    step = lambda s: plus_iteration(s, arrays, ls, params, n_iters, cfg, opt)  # noqa: E731
+    return masked_scan(step, state, n_iters, cfg.chunk)
 
 
 class ILSState(NamedTuple):
@@ -225,7 +216,9 @@ def _double_bridge(key, routes, cnt, has_depot: bool):
     p1, p2, p3 = cuts[0], cuts[1], cuts[2]
     q = jnp.arange(L)
     len_c = p3 - p2
-    src = jnp.where(q < p1, q, jnp.where(q < p1 + len_c, p2 + (q - p1), jnp.where(q < p3, p1 + (q - p1 - len_c), q)))
+    src = jnp.where(
+        q < p1, q, jnp.where(q < p1 + len_c, p2 + (q - p1), jnp.where(q < p3, p1 + (q - p1 - len_c), q))
+    )
     ok = (c >= 8) & (p1 < p2) & (p2 < p3)
     return routes.at[r].set(jnp.where(ok, routes[r][src], routes[r]))
 
@@ -307,7 +300,7 @@ def run_plus(
     ``time_limit`` (seconds, whole batch) is shared between the phases: the colony gets its
     iterations unless half the budget is gone, the ILS runs until the budget is spent.
     """
-    from .solver import _result
+    from .solver import _result, result_from_routes
 
     t0 = time.perf_counter()
     opt = options or PlusOptions()
@@ -383,7 +376,7 @@ def run_plus(
                 ids = routes_b[b, k, : cnt_b[b, k]]
                 g = pp.members_flat[ids]
                 routes.append(g[~np.isin(g, Problem.depot_list(problem.depots))].astype(np.int64))
-            res = _result_from_routes(prep, spec, seed, p, routes, H[b], done, reason, runtime)
+            res = result_from_routes(problem, spec, seed, p, routes, H[b], done, reason, runtime)
         else:
             res = _result(
                 prep, spec, seed, p, np.asarray(states.best_tours)[b], H[b], done, reason, runtime, 0.0
@@ -392,29 +385,6 @@ def run_plus(
             res.history["ils_best"] = np.concatenate(ils_hist, axis=1)[b]
         out.append(res)
     return out
-
-
-def _result_from_routes(prep, spec, seed, p, routes, H, done, reason, runtime):
-    from .objectives import evaluate
-    from .solver import Result
-
-    lam, mu = float(np.asarray(p.lam)), float(np.asarray(p.mu))
-    ev = evaluate(prep.problem, routes, lam=lam, mu=mu)
-    return Result(
-        routes=routes,
-        lengths=ev.lengths,
-        total=ev.total,
-        max=ev.max,
-        objective=ev.objective,
-        history={"best": H[:, 0], "mean": H[:, 1], "iter_best": H[:, 2]},
-        runtime=runtime,
-        algorithm=spec.name,
-        seed=seed,
-        params={k: float(np.asarray(v)) for k, v in p._asdict().items()},
-        n_iters=done,
-        stop_reason=reason,
-        evaluation=ev,
-    )
 
 
 run_plus.options = PlusOptions._fields

@@ -151,7 +151,9 @@ def _check_labels(problem: Problem, labels: np.ndarray) -> None:
     lo, hi = problem.bounds
     for k in range(m):
         if not lo[k] <= counts[k] <= hi[k]:
-            raise ValueError(f"partition: robot {k} gets {counts[k]} targets, outside the bounds [{lo[k]}, {hi[k]}]")
+            raise ValueError(
+                f"partition: robot {k} gets {counts[k]} targets, outside the bounds [{lo[k]}, {hi[k]}]"
+            )
 
 
 # ------------------------------------------------------------------------------ compiled pieces
@@ -281,11 +283,22 @@ def solve(
     if spec.runner is not None:
         opts = {k: params.pop(k) for k in list(params) if k in spec.runner.options}
         p = _params_for(spec, params)
-        return spec.runner(problem, [(seed, p)], n_ants=n_ants, n_iters=n_iters, time_limit=time_limit,
-                           partition=partition, candidates=candidates, progress=progress, prepared=prepared,
-                           **opts)[0]
+        return spec.runner(
+            problem,
+            [(seed, p)],
+            n_ants=n_ants,
+            n_iters=n_iters,
+            time_limit=time_limit,
+            partition=partition,
+            candidates=candidates,
+            progress=progress,
+            prepared=prepared,
+            **opts,
+        )[0]
     p = _params_for(spec, params)
-    prep = prepared or prepare(problem, n_ants, partition, candidates, seed=seed, chunk=chunk, greedy=spec.greedy)
+    prep = prepared or prepare(
+        problem, n_ants, partition, candidates, seed=seed, chunk=chunk, greedy=spec.greedy
+    )
     cfg, arrays, espec = prep.cfg, prep.arrays, engine_spec(spec)
     pj = as_params(p)
     key = jax.random.key(seed)
@@ -323,13 +336,24 @@ def solve(
         if bar is not None:
             bar.close()
     H = np.concatenate(hist) if hist else np.zeros((0, 3))
-    return _result(prep, spec, seed, p, state.best_tours, H, done, reason, time.perf_counter() - t0, compile_time)
+    return _result(
+        prep, spec, seed, p, state.best_tours, H, done, reason, time.perf_counter() - t0, compile_time
+    )
 
 
 def _result(prep, spec, seed, p: Params, best_tours, H, done, reason, runtime, compile_time) -> Result:
     routes = prep.layout.to_routes(np.asarray(best_tours))
+    return result_from_routes(prep.problem, spec, seed, p, routes, H, done, reason, runtime, compile_time)
+
+
+def result_from_routes(
+    problem, spec, seed, p: Params, routes, H, done, reason, runtime, compile_time=0.0
+) -> Result:
+    """A :class:`Result` for host ``routes``, re-evaluated in float64 under the run's λ, μ.
+
+    ``H`` is the ``(T, 3)`` per-iteration history (best, mean, iteration best)."""
     lam, mu = float(np.asarray(p.lam)), float(np.asarray(p.mu))
-    ev = evaluate(prep.problem, routes, lam=lam, mu=mu)
+    ev = evaluate(problem, routes, lam=lam, mu=mu)
     params = {k: float(np.asarray(v)) for k, v in p._asdict().items()}
     return Result(
         routes=routes,
@@ -400,16 +424,29 @@ def solve_batch(
     combos = list(itertools.product(seeds, *grid_vals))
     plist = [_params_for(spec, {**scalars, **dict(zip(grid_names, c[1:]))}) for c in combos]
     if spec.runner is not None:
-        return spec.runner(problem, [(c[0], p) for c, p in zip(combos, plist)], n_ants=n_ants, n_iters=n_iters,
-                           time_limit=time_limit, partition=partition, candidates=candidates, progress=progress,
-                           prepared=prepared, **opts)
-    prep = prepared or prepare(problem, n_ants, partition, candidates, seed=seeds[0], chunk=chunk, greedy=spec.greedy)
+        return spec.runner(
+            problem,
+            [(c[0], p) for c, p in zip(combos, plist)],
+            n_ants=n_ants,
+            n_iters=n_iters,
+            time_limit=time_limit,
+            partition=partition,
+            candidates=candidates,
+            progress=progress,
+            prepared=prepared,
+            **opts,
+        )
+    prep = prepared or prepare(
+        problem, n_ants, partition, candidates, seed=seeds[0], chunk=chunk, greedy=spec.greedy
+    )
     cfg, arrays, espec = prep.cfg, prep.arrays, engine_spec(spec)
     # Pad the batch to a multiple of the device count and shard it (one device: unchanged).
     n_pad = sharding.padded_size(len(combos)) - len(combos) if shard else 0
     plist_p = plist + [plist[-1]] * n_pad
     seeds_p = [c[0] for c in combos] + [combos[-1][0]] * n_pad
-    pj = jax.tree.map(lambda *xs: jnp.asarray(np.array(xs, dtype=np.float32)), *[as_params(p) for p in plist_p])
+    pj = jax.tree.map(
+        lambda *xs: jnp.asarray(np.array(xs, dtype=np.float32)), *[as_params(p) for p in plist_p]
+    )
     keys = jax.vmap(jax.random.key)(jnp.asarray(seeds_p, dtype=jnp.uint32))
     pj, keys = sharding.put_batched((pj, keys), enabled=shard)
     arrays = sharding.put_replicated(arrays, enabled=shard)

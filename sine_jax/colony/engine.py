@@ -100,18 +100,21 @@ def iteration(state: State, arrays: ProblemArrays, params: Params, n_iters, cfg:
     return new, (best_obj, obj.mean(), obj[ib])
 
 
-def run_chunk(state: State, arrays: ProblemArrays, params: Params, n_iters, cfg: ColonyConfig, spec: Spec):
-    """``cfg.chunk`` iterations in one ``lax.scan``; iterations at or past ``n_iters`` are
-    no-ops (so one compiled chunk serves every budget)."""
+def masked_scan(step, state, n_iters, length: int):
+    """``length`` calls of ``step(state) -> (state, (best, mean, iter_best))`` in one
+    ``lax.scan``; calls once ``state.iteration >= n_iters`` are no-ops with NaN history, so one
+    compiled chunk serves every budget. Shared by every driver (colonies, GA, SA, sine+)."""
 
     def body(s, _):
-        def do(s):
-            return iteration(s, arrays, params, n_iters, cfg, spec)
-
         def skip(s):
             nan = jnp.float32(jnp.nan)
             return s, (s.best_obj, nan, nan)
 
-        return jax.lax.cond(s.iteration < n_iters, do, skip, s)
+        return jax.lax.cond(s.iteration < n_iters, step, skip, s)
 
-    return jax.lax.scan(body, state, None, length=cfg.chunk)
+    return jax.lax.scan(body, state, None, length=length)
+
+
+def run_chunk(state: State, arrays: ProblemArrays, params: Params, n_iters, cfg: ColonyConfig, spec: Spec):
+    """``cfg.chunk`` iterations in one ``lax.scan`` (see :func:`masked_scan`)."""
+    return masked_scan(lambda s: iteration(s, arrays, params, n_iters, cfg, spec), state, n_iters, cfg.chunk)

@@ -24,16 +24,7 @@ def track_best(state, tours: jax.Array, lengths: jax.Array, params):
 
 def run_chunk(iteration, state, arrays, params, n_iters, cfg, spec):
     """``cfg.chunk`` iterations of ``iteration`` in one ``lax.scan``; iterations at or past
-    ``n_iters`` are no-ops (as in :func:`sine_jax.colony.engine.run_chunk`)."""
+    ``n_iters`` are no-ops (:func:`sine_jax.colony.engine.masked_scan`)."""
+    from ..colony.engine import masked_scan
 
-    def body(s, _):
-        def do(s):
-            return iteration(s, arrays, params, n_iters, cfg, spec)
-
-        def skip(s):
-            nan = jnp.float32(jnp.nan)
-            return s, (s.best_obj, nan, nan)
-
-        return jax.lax.cond(s.iteration < n_iters, do, skip, s)
-
-    return jax.lax.scan(body, state, None, length=cfg.chunk)
+    return masked_scan(lambda s: iteration(s, arrays, params, n_iters, cfg, spec), state, n_iters, cfg.chunk)
