@@ -11,7 +11,7 @@ export SINE_JAX_DATA ?= $(abspath ../shared/tsplib)
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[dev]'
+	$(BIN)/python -m pip install -q -e '.[dev,geo]'
 	touch $(STAMP)
 
 install: $(STAMP)
