@@ -280,12 +280,11 @@ def solve(
     if time_limit is not None and not time_limit > 0:
         raise ValueError(f"time_limit: must be > 0 seconds, got {time_limit!r}")
     partition = spec.partition if partition is None else partition
-    if spec.runner is not None:
-        opts = {k: params.pop(k) for k in list(params) if k in spec.runner.options}
-        p = _params_for(spec, params)
-        return spec.runner(
+    if spec.runner is not None:  # a host pipeline: one run is a batch of one
+        return solve_batch(
             problem,
-            [(seed, p)],
+            algorithm,
+            seeds=[seed],
             n_ants=n_ants,
             n_iters=n_iters,
             time_limit=time_limit,
@@ -293,7 +292,7 @@ def solve(
             candidates=candidates,
             progress=progress,
             prepared=prepared,
-            **opts,
+            **params,
         )[0]
     p = _params_for(spec, params)
     prep = prepared or prepare(
