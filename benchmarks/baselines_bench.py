@@ -34,19 +34,14 @@ from sine_jax.solver import prepare, solve_batch  # noqa: E402
 
 INSTANCES = ["eil51", "berlin52", "st70", "rat99", "d198", "lin318", "pcb442"]
 ALGOS = ["sine", "aco", "ar-aco", "dl-aco", "ie-aco", "smooth-aco", "mmas", "acs", "ga", "sa"]
-#: our registry name -> the paper's spelling in paper_results.csv
-PAPER_NAME = {
-    "sine": "SINE",
-    "aco": "ACO",
-    "ar-aco": "AR-ACO",
-    "dl-aco": "DL-ACO",
-    "ie-aco": "IE-ACO",
-    "smooth-aco": "Smooth ACO",
-}
-#: the paper's Friedman table ("Overall" column), total and max metric
+# The paper's names and its Friedman table live in one place: experiments/paper.py.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from experiments.paper import PAPER_FRIEDMAN as _FRIEDMAN  # noqa: E402
+from experiments.paper import PAPER_NAMES as PAPER_NAME  # noqa: E402
+
+#: the paper's Friedman "Overall" ranks by registry name, total and max metric
 PAPER_FRIEDMAN = {
-    "total": {"sine": 1.17, "ar-aco": 2.73, "dl-aco": 2.80, "smooth-aco": 4.17, "aco": 4.34, "ie-aco": 5.78},
-    "max": {"sine": 1.36, "ar-aco": 2.57, "dl-aco": 2.73, "smooth-aco": 3.48, "aco": 4.91, "ie-aco": 5.95},
+    metric: {a: _FRIEDMAN[metric][name]["all"] for a, name in PAPER_NAME.items()} for metric in ("total", "max")
 }
 FIELDS = ["instance", "m", "algorithm", "iters", "seeds", "total", "total_std", "max", "max_std", "seconds"]
 DEFAULT_CSV = Path(__file__).resolve().parent / "baselines_results.csv"
