@@ -133,7 +133,7 @@ def prepare(
         n_robots=problem.n_robots,
         width=layout.width,
         has_depot=layout.has_depot,
-        n_cand=int(arrays.cand.shape[-1]) if n_cand > 0 else 0,
+        n_cand=min(n_cand, int(arrays.cand.shape[-1])) if n_cand > 0 else 0,
         chunk=chunk,
         greedy=greedy,
     )

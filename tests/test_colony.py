@@ -132,7 +132,7 @@ def test_sampler_matches_distribution(n_cand):
     row = np.asarray(logit[0, W - 1, : W - 1], np.float64)  # from the depot slot
     allowed = np.arange(W - 1)
     if n_cand:
-        allowed = np.asarray(prep.arrays.cand[0, W - 1])
+        allowed = np.asarray(prep.arrays.cand[0, W - 1, : prep.cfg.n_cand])
     prob = np.zeros(W - 1)
     prob[allowed] = np.exp(row[allowed] - row[allowed].max())
     prob /= prob.sum()
@@ -150,6 +150,53 @@ def test_candidate_lists_always_valid():
     for prob in (sj.Problem.balanced(inst, 2), sj.Problem(inst, 3, depots=(0, 1, 2))):
         for res in solve_batch(prob, "sine", seeds=range(10), n_ants=10, n_iters=3, candidates=2, chunk=3):
             _check_solution(prob, res)
+
+
+@pytest.mark.parametrize("fallback_len", [1, 3, 64])
+def test_one_candidate_is_nearest_neighbour(monkeypatch, fallback_len):
+    """With one candidate the construction is deterministic: the nearest-neighbour tour.
+
+    A step takes its single candidate (the nearest slot) when unvisited, else the nearest
+    unvisited slot — through the longer sorted list or, when that is exhausted too (short
+    ``FALLBACK_CAND``), the dense pass. Either way the tour is the greedy NN tour from the start.
+    """
+    from sine_jax.colony import prepare as prep_mod
+
+    monkeypatch.setattr(prep_mod, "FALLBACK_CAND", fallback_len)
+    rng = np.random.default_rng(7)
+    inst = sj.Instance.from_coords(rng.uniform(0, 100, (60, 2)), name="u60")
+    prob = sj.Problem(inst, 1, depots=0)
+    prep = prepare(prob, n_ants=12, candidates=1)
+    tau = jnp.ones((1, prep.cfg.width, prep.cfg.width), jnp.float32)
+    logit = _logits(tau, prep.arrays, as_params(Params()))
+    tours = np.asarray(jax.jit(lambda k: _construct(k, logit, prep.cfg, prep.arrays))(jax.random.key(0)))
+    d = np.asarray(prep.arrays.dist[0])
+    W = prep.cfg.width
+    cur, seen, nn = W - 1, {W - 1}, [W - 1]
+    for _ in range(W - 1):
+        row = np.where([s in seen for s in range(W)], np.inf, d[cur])
+        cur = int(np.argmin(row))
+        seen.add(cur)
+        nn.append(cur)
+    for a in range(12):
+        assert tours[a, 0].tolist() == nn
+
+
+def test_construction_stream():
+    """The construction's counter-based uniforms: in (0, 1), uniform, distinct per step and seed."""
+    from sine_jax.colony import rng as crng
+
+    seed = crng.seed_words(jax.random.key(0))
+    u = np.asarray(crng.uniform(seed, 0, (200_000,)), np.float64)
+    assert u.min() > 0 and u.max() < 1
+    assert stats.kstest(u, "uniform").pvalue > 1e-3
+    v = np.asarray(crng.uniform(seed, 1, (200_000,)), np.float64)
+    w = np.asarray(crng.uniform(crng.seed_words(jax.random.key(1)), 0, (200_000,)), np.float64)
+    assert abs(np.corrcoef(u, v)[0, 1]) < 0.01 and abs(np.corrcoef(u, w)[0, 1]) < 0.01
+    assert abs(np.corrcoef(u[:-1], u[1:])[0, 1]) < 0.01  # neighbouring positions
+    g = np.asarray(crng.gumbel(seed, 5, (200_000,)), np.float64)
+    assert np.all(np.isfinite(g))
+    assert stats.kstest(g, "gumbel_r").pvalue > 1e-3
 
 
 def test_tau_stays_finite(small_problem):

@@ -15,6 +15,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
+from . import rng
 from .types import ColonyConfig, Params, ProblemArrays
 
 NEG = -jnp.inf
@@ -22,6 +23,13 @@ NEG = -jnp.inf
 FALLBACK_ROWS = 8
 #: Construction steps per loop trip (fewer loop overheads on CPU).
 SCAN_UNROLL = 4
+#: Largest Gumbel-noise buffer (steps × rows × width entries) drawn in bulk per iteration.
+BULK_NOISE_MAX = 1 << 23
+
+
+def argmax_last(x: jax.Array) -> jax.Array:
+    """int32 index of the maximum along the last axis (first one on ties)."""
+    return jnp.argmax(x, axis=-1).astype(jnp.int32)
 
 
 def logits(tau: jax.Array, arrays: ProblemArrays, params: Params) -> jax.Array:
@@ -70,73 +78,85 @@ def construct(key: jax.Array, logit: jax.Array, cfg: ColonyConfig, arrays: Probl
     n_todo = arrays.size[robot] - (0 if cfg.has_depot else 1)  # steps that move
 
     use_cand = cfg.n_cand > 0
+    seed = rng.seed_words(k_steps)
     if use_cand:
         K = cfg.n_cand
         # Per-iteration tables, flattened so each step does plain row gathers:
         # candidate slots and their log-desirabilities, row id = robot·W + slot.
-        cand_f = arrays.cand.reshape(m * W, K)
-        cl_f = jnp.take_along_axis(logit, arrays.cand, axis=2).reshape(m * W, K)
-        logit_f = logit.reshape(m * W, W)
-        # Bulk random numbers: one draw per iteration instead of one per step.
-        noise = jax.random.gumbel(k_steps, (cfg.n_steps, B, K), jnp.float32)
-        if cfg.greedy:
-            u_greedy = jax.random.uniform(jax.random.fold_in(k_steps, 1), (cfg.n_steps, B))
-        else:
-            u_greedy = jnp.zeros((cfg.n_steps, 0))
-        xs = (jnp.arange(cfg.n_steps), noise, u_greedy)
+        cand = arrays.cand[..., :K]
+        cand_f = cand.reshape(m * W, K)
+        cl_f = jnp.take_along_axis(logit, cand, axis=2).reshape(m * W, K)
+        ext_f = arrays.cand.reshape(m * W, -1)
+        leta_f = arrays.log_eta.reshape(m * W, W)
         F = min(B, FALLBACK_ROWS)
+    # Gumbel noise for all steps in one fused kernel (cheaper than per step on the CPU), unless
+    # the buffer would be large (dense construction on big blocks): then per step.
+    width = cfg.n_cand if use_cand else W
+    bulk = cfg.n_steps * B * width <= BULK_NOISE_MAX
+    if bulk:
+        noise = rng.gumbel(seed, 0, (cfg.n_steps, B, width))
+        xs = (jnp.arange(cfg.n_steps), noise)
     else:
-        xs = jnp.arange(cfg.n_steps)
+        xs = (jnp.arange(cfg.n_steps), jnp.zeros((cfg.n_steps, 0)))
 
-    def dense_choice(cur, visited, t_key):
-        row = logit[robot, cur]  # (B, W)
-        row = jnp.where(visited, NEG, row)
-        g = jax.random.gumbel(t_key, (B, W), jnp.float32)
-        return jnp.argmax(row + g, axis=-1).astype(jnp.int32), jnp.argmax(row, axis=-1).astype(jnp.int32)
+    def noise_at(t, g):
+        return g if bulk else rng.gumbel(seed, t + 1, (B, width))
+
+    def rid_of(cur):
+        return cur if m == 1 else robot * W + cur
 
     def step(carry, x):
         cur, visited = carry
+        t, g = x
+        g = noise_at(t, g)
+        if cfg.greedy:
+            ug = rng.uniform(seed, t + cfg.n_steps + 1, (B,))
         if use_cand:
-            t, g, ug = x
-            rid = robot * W + cur
+            rid = rid_of(cur)
             c = cand_f[rid]  # (B, K)
             vc = jnp.take_along_axis(visited, c, axis=1)
             lc = jnp.where(vc, NEG, cl_f[rid])
-            j = jnp.argmax(lc + g, axis=-1)
+            j = argmax_last(lc + g)
             if cfg.greedy:
-                j = jnp.where(ug < greedy_q0, jnp.argmax(lc, axis=-1), j)
+                j = jnp.where(ug < greedy_q0, argmax_last(lc), j)
             pick = jnp.take_along_axis(c, j[:, None], 1)[:, 0]
             stuck = jnp.all(vc, axis=-1) & (t < n_todo)
 
-            # Every candidate visited: take the best remaining slot by τ^α η^β ψ^γ (ACOTSP's
-            # choose_best_next), deterministic. Only the (few) stuck rows pay the O(W) pass:
-            # up to F rows directly, all rows under a cond when more are stuck at once.
-            def few(_):
-                idx = jnp.nonzero(stuck, size=F, fill_value=B)[0]
-                safe = jnp.minimum(idx, B - 1)
-                row = jnp.where(visited[safe], NEG, logit_f[rid[safe]])
-                best = jnp.argmax(row, axis=-1).astype(jnp.int32)
-                return pick.at[idx].set(best, mode="drop")
+            # Every candidate visited: take the nearest unvisited slot (the issue's rule; ACOTSP
+            # also leaves its candidate list only when it is exhausted). Up to F stuck rows look
+            # it up on every step, unconditionally, in the longer distance-sorted list
+            # ``arrays.cand`` (K2 ≥ K entries: F × K2 gathers). Only on steps where that leaves a
+            # row unresolved (more than F stuck, or all K2 nearest visited) a cond runs the K2
+            # lookup for every row and then a dense O(W) pass for the rows still without a slot.
+            def lookup(sel):
+                e = ext_f[rid[sel]]  # (R, K2)
+                ve = visited[sel[:, None], e]
+                first = jnp.take_along_axis(e, argmax_last(~ve)[:, None], 1)[:, 0]
+                return first, jnp.all(ve, axis=-1)
 
-            def many(_):
-                row = jnp.where(visited, NEG, logit_f[rid])
-                return jnp.where(stuck, jnp.argmax(row, axis=-1).astype(jnp.int32), pick)
+            def dense_rows(sel):
+                return argmax_last(jnp.where(visited[sel], NEG, leta_f[rid[sel]]))
 
-            n_stuck = stuck.sum()
-            nxt = jax.lax.cond(
-                n_stuck == 0,
-                lambda _: pick,
-                lambda _: jax.lax.cond(n_stuck <= F, few, many, None),
-                None,
-            )
+            idx = jnp.nonzero(stuck, size=F, fill_value=B)[0]
+            first, lost = lookup(jnp.minimum(idx, B - 1))
+            nxt = pick.at[idx].set(first, mode="drop")
+            todo = stuck.at[idx].set(lost, mode="drop")
+
+            def slow(nxt):
+                first, lost = lookup(rows)
+                nxt = jnp.where(todo & ~lost, first, nxt)
+                rem = todo & lost
+                idx = jnp.nonzero(rem, size=F, fill_value=B)[0]
+                nxt = nxt.at[idx].set(dense_rows(jnp.minimum(idx, B - 1)), mode="drop")
+                return jax.lax.cond(
+                    rem.sum() > F, lambda n: jnp.where(rem, dense_rows(rows), n), lambda n: n, nxt
+                )
+
+            nxt = jax.lax.cond(jnp.any(todo), slow, lambda n: n, nxt)
         else:
-            t = x
-            sampled, greedy = dense_choice(cur, visited, jax.random.fold_in(k_steps, t))
-            if not cfg.greedy:
-                nxt = sampled
-            else:
-                ug = jax.random.uniform(jax.random.fold_in(k_steps, t + cfg.n_steps), (B,))
-                nxt = jnp.where(ug < greedy_q0, greedy, sampled)
+            row = jnp.where(visited, NEG, logit[robot, cur])  # (B, W)
+            sampled, greedy = argmax_last(row + g), argmax_last(row)
+            nxt = jnp.where(ug < greedy_q0, greedy, sampled) if cfg.greedy else sampled
         moves = t < n_todo
         nxt = jnp.where(moves, nxt, cur)
         visited = visited.at[rows, nxt].set(True)

@@ -88,6 +88,11 @@ def build_layout(problem: Problem, labels: np.ndarray, order: np.ndarray | None 
     return Layout(members=members, size=np.array([len(g) for g in groups]), width=W, has_depot=has_depot)
 
 
+#: Length of the distance-sorted list in which a construction step whose ``n_cand`` candidates are
+#: all visited looks for the nearest unvisited slot before a dense pass.
+FALLBACK_CAND = 64
+
+
 def build_arrays(problem: Problem, layout: Layout, mst_edges: np.ndarray, n_cand: int) -> ProblemArrays:
     """Device arrays for the partitioned colony.
 
@@ -126,9 +131,10 @@ def build_arrays(problem: Problem, layout: Layout, mst_edges: np.ndarray, n_cand
                 if ka == kb:
                     backbone[ka, sa, sb] = backbone[ka, sb, sa] = 1.0
 
-    # Candidate lists inside each block (real target slots only; padded with the row's own
-    # slot, which is always visited).
-    K = max(1, min(n_cand, W - 1)) if n_cand > 0 else 1
+    # Candidate lists inside each block, nearest first (real target slots only; padded with the
+    # row's own slot, which is always visited). Construction samples among the first ``n_cand``
+    # and falls back to the first unvisited of the whole (longer) list.
+    K = max(1, min(max(n_cand, FALLBACK_CAND), W - 1)) if n_cand > 0 else 1
     cand = np.tile(np.arange(W)[None, :, None], (m, 1, K)).astype(np.int32)
     if n_cand > 0:
         for k in range(m):

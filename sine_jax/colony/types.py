@@ -100,7 +100,8 @@ class ProblemArrays(NamedTuple):
     #                      log ψ = log(ω)·backbone, so ω stays a traced Param
     valid: jax.Array  # (m, W) bool real slot (target or depot)
     size: jax.Array  # (m,) int32 targets per robot
-    cand: jax.Array  # (m, W, K) int32 local candidate slots (self-index padding); K=1 if dense
+    cand: jax.Array  # (m, W, K2) int32 nearest slots, nearest first (self-index padding), K2 ≥
+    #                  n_cand (sampling uses the first n_cand, the stuck fallback all K2); 1 if dense
     seed_tours: jax.Array  # (m, W) int32 local Christofides seed cycle per robot, -1 padding
     seed_lengths: jax.Array  # (m,) float32
     nn_lengths: jax.Array  # (m,) float32 nearest-neighbour cycle per block (τ0 scale, C^nn)

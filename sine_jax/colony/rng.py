@@ -1,0 +1,58 @@
+"""A counter-based random stream for the construction loop.
+
+JAX's default generator (threefry-2x32, 20 rounds) costs about 18 ns per 32-bit word on this
+2-core CPU; at the construction's scale (ants × candidates × steps numbers per iteration) it was
+the largest single cost of an iteration. Construction instead draws two 32-bit words from the
+iteration's JAX key (``seed_words``) and derives every number it needs from a stateless hash of
+``(seed, step, position)``, computed inside the step's fused kernel, so no noise buffer is
+materialised and a step pays a few integer multiplies per number.
+
+The mixer is Chris Wellons' ``lowbias32`` (the best two-multiply xor-shift hash of his
+hash-prospector search), applied twice, keyed by the two seed words and the step index: enough
+for Monte-Carlo sampling (the sampler's χ² test in ``tests/test_colony.py`` runs on it);
+it is not a cryptographic or simulation-grade generator. Keys, splitting and every other random
+choice in the package stay on ``jax.random``.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+_GOLDEN = 0x9E3779B9
+
+
+def _mix(x: jax.Array) -> jax.Array:
+    """``lowbias32``: a bijective 32-bit integer hash."""
+    x = x ^ (x >> 16)
+    x = x * jnp.uint32(0x7FEB352D)
+    x = x ^ (x >> 15)
+    x = x * jnp.uint32(0x846CA68B)
+    return x ^ (x >> 16)
+
+
+def seed_words(key: jax.Array) -> jax.Array:
+    """Two uint32 seed words drawn from a JAX key."""
+    return jax.random.bits(key, (2,), jnp.uint32)
+
+
+def bits(seed: jax.Array, t, shape: tuple[int, ...]) -> jax.Array:
+    """uint32 words for step ``t`` (any int scalar, traced or not) of the stream ``seed``."""
+    n = 1
+    for d in shape:
+        n *= d
+    pos = jax.lax.iota(jnp.uint32, n).reshape(shape)
+    tt = jnp.asarray(t).astype(jnp.uint32)
+    x = _mix(pos ^ seed[0])
+    return _mix(x + (seed[1] ^ (tt * jnp.uint32(_GOLDEN))))
+
+
+def uniform(seed: jax.Array, t, shape: tuple[int, ...]) -> jax.Array:
+    """float32 uniforms in the open interval (0, 1), 24 random bits each."""
+    b = bits(seed, t, shape) >> 8
+    return (b.astype(jnp.float32) + 0.5) * jnp.float32(1.0 / (1 << 24))
+
+
+def gumbel(seed: jax.Array, t, shape: tuple[int, ...]) -> jax.Array:
+    """Standard Gumbel noise ``−log(−log U)`` (finite: U is never 0 or 1)."""
+    return -jnp.log(-jnp.log(uniform(seed, t, shape)))
