@@ -39,6 +39,23 @@ def _tours(prep, key, A=4):
     return t, tour_lengths(t, prep.arrays)
 
 
+def test_sparse_deposit_equals_dense(prep):
+    """``add_edges`` (scatter into τ) equals ``τ + edge_deposit`` (dense Δ + transpose), with a
+    per-edge factor, on constructed tours with padding; a 2-target tour deposits twice."""
+    from sine_jax.pheromone.base import add_edges, edge_deposit
+
+    t, L = _tours(prep, 3)
+    m, W = prep.cfg.n_robots, prep.cfg.width
+    tau = jax.random.uniform(jax.random.key(0), (m, W, W)) + 1.0
+    w = 1.0 / L
+    f = 1.0 + 2.5 * prep.arrays.backbone
+    np.testing.assert_allclose(add_edges(tau, t, w, f), tau + edge_deposit(t, w, W) * f, rtol=1e-6)
+    np.testing.assert_allclose(add_edges(tau, t, w), tau + edge_deposit(t, w, W), rtol=1e-6)
+    two = jnp.array([[[0, 1] + [-1] * (W - 2)]], jnp.int32)
+    d = add_edges(jnp.zeros((1, W, W)), two, jnp.ones((1, 1)))
+    assert float(d[0, 0, 1]) == 2.0 and float(d[0, 1, 0]) == 2.0 and float(d.sum()) == 4.0
+
+
 def test_acs_local_update_closed_form():
     """c ants on one edge in a step equal c sequential applications of τ ← (1−ξ)τ + ξτ0."""
     tau = jnp.full((1, 4, 4), 2.0)

@@ -7,7 +7,7 @@ from typing import Any, NamedTuple
 import jax
 import jax.numpy as jnp
 
-from ..pheromone.base import Batch, Rule, edge_deposit
+from ..pheromone.base import Batch, Rule, add_edges
 from .construct import construct, logits, tour_lengths
 from .types import ColonyConfig, Params, ProblemArrays, State
 
@@ -54,7 +54,7 @@ def init_tau(arrays: ProblemArrays, params: Params, cfg: ColonyConfig, spec: Spe
     tau = jnp.where(both, t0[:, None, None], 1.0)
     if spec.seed_deposit:
         w = params.seed_weight * params.Q / jnp.maximum(arrays.seed_lengths, 1e-12)
-        tau = tau + edge_deposit(arrays.seed_tours[None], w[None], cfg.width)
+        tau = add_edges(tau, arrays.seed_tours[None], w[None])
     return tau.astype(jnp.float32)
 
 

@@ -66,6 +66,36 @@ def chain(*rules: Rule) -> Rule:
     return Rule(init, update)
 
 
+def add_edges(tau: jax.Array, tours: jax.Array, weights: jax.Array, factor: jax.Array | None = None) -> jax.Array:
+    """``τ + Σ_t w_{t,k} · f_k(e) · E(tour_{t,k})``, symmetric, scattered straight into ``τ``.
+
+    The same sum as ``tau + edge_deposit(tours, weights, W)`` (times ``factor`` on each edge),
+    but it touches only the ``2·T·m·W`` deposited entries: no dense ``(m, W, W)`` Δ, no
+    transpose. At one robot on rl5915 that is 35 M entries per iteration not written.
+
+    Args:
+      tau: ``(m, W, W)`` pheromone.
+      tours: ``(T, m, W)`` local tours (``-1`` padding), closed implicitly.
+      weights: ``(T, m)`` deposit per tour.
+      factor: optional ``(m, W, W)`` multiplier read at each deposited edge (e.g. SINE's
+        ``1 + κ·1[(i,j) ∈ B_k]``); must be symmetric.
+    """
+    from ..colony.construct import closed_legs
+
+    T, m, W = tours.shape
+    u, v = closed_legs(tours)  # (T, m, W)
+    w = jnp.broadcast_to(weights[..., None], u.shape).astype(jnp.float32)
+    k = jnp.broadcast_to(jnp.arange(m)[None, :, None], u.shape)
+    if factor is not None:
+        w = w * factor[k, u, v]
+    w = jnp.where(u == v, 0.0, w)  # padding self-loops deposit nothing
+    fwd = (k * W + u) * W + v
+    bwd = (k * W + v) * W + u
+    idx = jnp.concatenate([fwd.reshape(-1), bwd.reshape(-1)])
+    ww = jnp.concatenate([w.reshape(-1), w.reshape(-1)])
+    return tau.reshape(-1).at[idx].add(ww).reshape(tau.shape)
+
+
 def edge_deposit(tours: jax.Array, weights: jax.Array, width: int) -> jax.Array:
     """Symmetric deposit ``Σ_t w_{t,k} · E(tour_{t,k})`` as ``(m, W, W)``, one scatter-add.
 

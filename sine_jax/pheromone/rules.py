@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from .base import Batch, Rule, edge_deposit, stateless
+from .base import Batch, Rule, add_edges, stateless
 
 TAU_FLOOR = 1e-30  # keeps log τ finite
 
@@ -29,10 +29,8 @@ def deposit_all(backbone_boost: bool = True) -> Rule:
 
     def f(tau, batch: Batch, arrays, params):
         w = params.Q / jnp.maximum(batch.lengths, 1e-12)
-        d = edge_deposit(batch.tours, w, tau.shape[-1])
-        if backbone_boost:
-            d = d * (1.0 + params.kappa * arrays.backbone)
-        return tau + d
+        factor = 1.0 + params.kappa * arrays.backbone if backbone_boost else None
+        return add_edges(tau, batch.tours, w, factor)
 
     return stateless(f)
 
@@ -43,6 +41,6 @@ def deposit_best() -> Rule:
 
     def f(tau, batch: Batch, arrays, params):
         w = params.elite * params.Q / jnp.maximum(batch.best_lengths, 1e-12)
-        return tau + edge_deposit(batch.best_tours[None], w[None], tau.shape[-1])
+        return add_edges(tau, batch.best_tours[None], w[None])
 
     return stateless(f)
