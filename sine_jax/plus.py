@@ -31,7 +31,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .colony.construct import construct, logits, tour_lengths
-from .colony.engine import init_state, masked_scan, objective
+from .colony.engine import init_state, lockstep, masked_scan, objective
 from .colony.types import ColonyConfig, Params, ProblemArrays, State, as_params
 from .local_search.core import LSArrays, _apply, local_search, route_lengths, score, topology
 from .pheromone import rules as R
@@ -266,7 +266,8 @@ def _init_b(keys, arrays, params, cfg):
 
 @partial(jax.jit, static_argnames=("cfg", "opt"), donate_argnums=(0,))
 def _colony_b(states, arrays, ls, params, n_iters, cfg, opt):
-    return jax.vmap(lambda s, p: _colony_chunk(s, arrays, ls, p, n_iters, cfg, opt))(states, params)
+    with lockstep():
+        return jax.vmap(lambda s, p: _colony_chunk(s, arrays, ls, p, n_iters, cfg, opt))(states, params)
 
 
 @partial(jax.jit, static_argnames=("cfg", "opt"))

@@ -208,7 +208,8 @@ def _init_batch(keys, arrays, params, cfg, spec):
 
 @partial(jax.jit, static_argnames=("cfg", "spec"), donate_argnums=(0,))
 def _chunk_batch(states, arrays, params, n_iters, cfg, spec):
-    return jax.vmap(lambda s, p: driver(spec).run_chunk(s, arrays, p, n_iters, cfg, spec))(states, params)
+    with engine.lockstep():
+        return jax.vmap(lambda s, p: driver(spec).run_chunk(s, arrays, p, n_iters, cfg, spec))(states, params)
 
 
 _SPECS: dict = {}

@@ -182,6 +182,23 @@ def test_one_candidate_is_nearest_neighbour(monkeypatch, fallback_len):
         assert tours[a, 0].tolist() == nn
 
 
+def test_vmapped_construction_folds_and_matches():
+    """``vmap`` (and nested ``vmap``) of construction — folded into one batch of rows by its
+    custom_vmap rule — gives exactly the tours of separate calls, with candidate lists on."""
+    rng = np.random.default_rng(3)
+    inst = sj.Instance.from_coords(rng.uniform(0, 100, (50, 2)), name="u50")
+    prep = prepare(sj.Problem.balanced(inst, 2), n_ants=5, candidates=3)
+    W = prep.cfg.width
+    tau = jax.random.uniform(jax.random.key(9), (2, 3, 2, W, W)) + 0.5
+    p = as_params(Params())
+    keys = jax.random.split(jax.random.key(4), 6).reshape(2, 3)
+    one = lambda k, t: _construct(k, _logits(t, prep.arrays, p), prep.cfg, prep.arrays)
+    out = jax.jit(jax.vmap(jax.vmap(one)))(keys, tau)
+    for i in range(2):
+        for j in range(3):
+            np.testing.assert_array_equal(out[i, j], jax.jit(one)(keys[i, j], tau[i, j]))
+
+
 def test_construction_stream():
     """The construction's counter-based uniforms: in (0, 1), uniform, distinct per step and seed."""
     from sine_jax.colony import rng as crng

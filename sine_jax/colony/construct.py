@@ -12,6 +12,8 @@ from ``softmax(logit)`` restricted to the unmasked entries, i.e. the paper's rou
 
 from __future__ import annotations
 
+import functools
+
 import jax
 import jax.numpy as jnp
 
@@ -41,20 +43,24 @@ def logits(tau: jax.Array, arrays: ProblemArrays, params: Params) -> jax.Array:
     return params.alpha * jnp.log(tau) + params.beta * arrays.log_eta + params.gamma * log_psi
 
 
-def _start(key, cfg: ColonyConfig, arrays: ProblemArrays):
-    """Start slot of every row: the depot slot, or a uniform random target of the subset."""
+def _start(key, cfg: ColonyConfig, arrays: ProblemArrays) -> jax.Array:
+    """``(B,)`` start slot of every row: the depot slot, or a uniform random target of the subset."""
     B = cfg.n_ants * cfg.n_robots
-    robot = jnp.arange(B) % cfg.n_robots
     if cfg.has_depot:
-        return jnp.full((B,), cfg.width - 1, jnp.int32), robot
+        return jnp.full((B,), cfg.width - 1, jnp.int32)
+    size = arrays.size[jnp.arange(B) % cfg.n_robots]
     u = jax.random.uniform(key, (B,))
-    size = arrays.size[robot]
-    start = jnp.minimum((u * size).astype(jnp.int32), size - 1)
-    return start, robot
+    return jnp.minimum((u * size).astype(jnp.int32), size - 1)
 
 
 def construct(key: jax.Array, logit: jax.Array, cfg: ColonyConfig, arrays: ProblemArrays, greedy_q0=0.0):
     """Build ``n_ants`` solutions of ``m`` tours each.
+
+    Under ``vmap`` (``solve_batch``'s seeds × λ × Params grid) the colonies of the batch are
+    folded into the rows of one construction (a ``custom_vmap`` rule), so the candidate
+    fallback's batch-level ``cond`` stays a ``cond`` instead of becoming a ``select`` that would
+    run the dense pass on every step. Each row's choices depend only on its own colony's key,
+    so a batched run gives exactly the tours of separate runs.
 
     Args:
       key: PRNG key for this iteration's construction.
@@ -69,56 +75,97 @@ def construct(key: jax.Array, logit: jax.Array, cfg: ColonyConfig, arrays: Probl
       depots), then the visited slots; ``-1`` after a robot's subset is exhausted.
     """
     A, m, W = cfg.n_ants, cfg.n_robots, cfg.width
-    B = A * m
     k_start, k_steps = jax.random.split(key)
-    start, robot = _start(k_start, cfg, arrays)
-    rows = jnp.arange(B)
+    start = _start(k_start, cfg, arrays)
+    seed = rng.seed_words(k_steps)
+    q0 = jnp.asarray(greedy_q0, jnp.float32)
+    tours = _folded(cfg)(seed[None], start[None], logit[None], q0[None], arrays)
+    return tours[0].reshape(A, m, W)
+
+
+@functools.lru_cache(maxsize=None)
+def _folded(cfg: ColonyConfig):
+    """``f(seed (C, 2), start (C, B), logit (C, m, W, W), q0 (C,), arrays) -> (C, B, W)`` whose
+    ``vmap`` folds the mapped axis into ``C`` (recursively, so nested ``vmap``s fold too)."""
+
+    @jax.custom_batching.custom_vmap
+    def f(seed, start, logit, q0, arrays):
+        return _rows(seed, start, logit, q0, arrays, cfg)
+
+    @f.def_vmap
+    def rule(axis_size, in_batched, seed, start, logit, q0, arrays):
+        *flags, a_flags = in_batched
+        if any(jax.tree.leaves(a_flags)):  # per-colony problem arrays: plain vmap (correct, slower)
+            axes = [0 if b else None for b in flags] + [jax.tree.map(lambda b: 0 if b else None, a_flags)]
+            out = jax.vmap(lambda *xs: _rows(*xs, cfg), in_axes=tuple(axes))(seed, start, logit, q0, arrays)
+            return out, True
+        xs = [x if b else jnp.broadcast_to(x, (axis_size,) + x.shape) for x, b in zip((seed, start, logit, q0), flags)]
+        C = xs[0].shape[1]
+        out = f(*[x.reshape((axis_size * C,) + x.shape[2:]) for x in xs], arrays)
+        return out.reshape((axis_size, C) + out.shape[1:]), True
+
+    return f
+
+
+def _rows(seed, start, logit, q0, arrays: ProblemArrays, cfg: ColonyConfig) -> jax.Array:
+    """The construction proper for ``C`` colonies at once: ``R = C·n_ants·m`` flat rows; row
+    ``r`` is robot ``r % m`` of colony ``r // (n_ants·m)``."""
+    A, m, W = cfg.n_ants, cfg.n_robots, cfg.width
+    C = seed.shape[0]
+    B = A * m
+    R = C * B
+    rows = jnp.arange(R)
+    robot = rows % m
+    block = rows // B * m + robot  # index into the per-colony (C·m) blocks
+    cur0 = start.reshape(R)
     visited = ~arrays.valid[robot]  # padding counts as visited
-    visited = visited.at[rows, start].set(True)
+    visited = visited.at[rows, cur0].set(True)
     n_todo = arrays.size[robot] - (0 if cfg.has_depot else 1)  # steps that move
+    q0 = jnp.repeat(q0, B)
 
     use_cand = cfg.n_cand > 0
-    seed = rng.seed_words(k_steps)
     if use_cand:
         K = cfg.n_cand
-        # Per-iteration tables, flattened so each step does plain row gathers:
-        # candidate slots and their log-desirabilities, row id = robot·W + slot.
+        # Per-iteration tables, flattened so each step does plain row gathers: candidate slots
+        # (shared, row id robot·W + slot) and their log-desirabilities (per colony, block·W + slot).
         cand = arrays.cand[..., :K]
         cand_f = cand.reshape(m * W, K)
-        cl_f = jnp.take_along_axis(logit, cand, axis=2).reshape(m * W, K)
+        cl_f = jnp.take_along_axis(logit, cand[None], axis=3).reshape(C * m * W, K)
         ext_f = arrays.cand.reshape(m * W, -1)
         leta_f = arrays.log_eta.reshape(m * W, W)
-        F = min(B, FALLBACK_ROWS)
-    # Gumbel noise for all steps in one fused kernel (cheaper than per step on the CPU), unless
-    # the buffer would be large (dense construction on big blocks): then per step.
-    width = cfg.n_cand if use_cand else W
-    bulk = cfg.n_steps * B * width <= BULK_NOISE_MAX
-    if bulk:
-        noise = rng.gumbel(seed, 0, (cfg.n_steps, B, width))
-        xs = (jnp.arange(cfg.n_steps), noise)
+        F = min(R, FALLBACK_ROWS)
+        width = K
     else:
-        xs = (jnp.arange(cfg.n_steps), jnp.zeros((cfg.n_steps, 0)))
+        logit_f = logit.reshape(C * m * W, W)
+        width = W
 
-    def noise_at(t, g):
-        return g if bulk else rng.gumbel(seed, t + 1, (B, width))
+    # Gumbel noise of step t: the colony's stream at step t, positions (row in colony, entry).
+    # Drawn for all steps in one fused kernel (cheaper on the CPU) unless the buffer would be
+    # large (dense construction on big blocks); the numbers are the same either way.
+    def noise(t):
+        g = jax.vmap(lambda s: rng.gumbel(s, t, (B, width)))(seed)  # (C, [S,] B, width)
+        return jnp.moveaxis(g, 0, -3).reshape(jnp.shape(t) + (R, width))
 
-    def rid_of(cur):
-        return cur if m == 1 else robot * W + cur
+    bulk = cfg.n_steps * R * width <= BULK_NOISE_MAX
+    steps = jnp.arange(cfg.n_steps)
+    xs = (steps, noise(steps) if bulk else jnp.zeros((cfg.n_steps, 0)))
+    greedy_seed = rng.substream(seed, 0)
 
     def step(carry, x):
         cur, visited = carry
         t, g = x
-        g = noise_at(t, g)
+        if not bulk:
+            g = noise(t)
         if cfg.greedy:
-            ug = rng.uniform(seed, t + cfg.n_steps + 1, (B,))
+            ug = jax.vmap(lambda s: rng.uniform(s, t, (B,)))(greedy_seed).reshape(R)
         if use_cand:
-            rid = rid_of(cur)
-            c = cand_f[rid]  # (B, K)
+            sid = robot * W + cur
+            c = cand_f[sid]  # (R, K)
             vc = jnp.take_along_axis(visited, c, axis=1)
-            lc = jnp.where(vc, NEG, cl_f[rid])
+            lc = jnp.where(vc, NEG, cl_f[block * W + cur])
             j = argmax_last(lc + g)
             if cfg.greedy:
-                j = jnp.where(ug < greedy_q0, argmax_last(lc), j)
+                j = jnp.where(ug < q0, argmax_last(lc), j)
             pick = jnp.take_along_axis(c, j[:, None], 1)[:, 0]
             stuck = jnp.all(vc, axis=-1) & (t < n_todo)
 
@@ -128,17 +175,18 @@ def construct(key: jax.Array, logit: jax.Array, cfg: ColonyConfig, arrays: Probl
             # ``arrays.cand`` (K2 ≥ K entries: F × K2 gathers). Only on steps where that leaves a
             # row unresolved (more than F stuck, or all K2 nearest visited) a cond runs the K2
             # lookup for every row and then a dense O(W) pass for the rows still without a slot.
+            # Every row gets the same slot whichever path serves it.
             def lookup(sel):
-                e = ext_f[rid[sel]]  # (R, K2)
+                e = ext_f[sid[sel]]  # (F or R, K2)
                 ve = visited[sel[:, None], e]
                 first = jnp.take_along_axis(e, argmax_last(~ve)[:, None], 1)[:, 0]
                 return first, jnp.all(ve, axis=-1)
 
             def dense_rows(sel):
-                return argmax_last(jnp.where(visited[sel], NEG, leta_f[rid[sel]]))
+                return argmax_last(jnp.where(visited[sel], NEG, leta_f[sid[sel]]))
 
-            idx = jnp.nonzero(stuck, size=F, fill_value=B)[0]
-            first, lost = lookup(jnp.minimum(idx, B - 1))
+            idx = jnp.nonzero(stuck, size=F, fill_value=R)[0]
+            first, lost = lookup(jnp.minimum(idx, R - 1))
             nxt = pick.at[idx].set(first, mode="drop")
             todo = stuck.at[idx].set(lost, mode="drop")
 
@@ -146,25 +194,26 @@ def construct(key: jax.Array, logit: jax.Array, cfg: ColonyConfig, arrays: Probl
                 first, lost = lookup(rows)
                 nxt = jnp.where(todo & ~lost, first, nxt)
                 rem = todo & lost
-                idx = jnp.nonzero(rem, size=F, fill_value=B)[0]
-                nxt = nxt.at[idx].set(dense_rows(jnp.minimum(idx, B - 1)), mode="drop")
+                idx = jnp.nonzero(rem, size=F, fill_value=R)[0]
+                nxt = nxt.at[idx].set(dense_rows(jnp.minimum(idx, R - 1)), mode="drop")
                 return jax.lax.cond(
                     rem.sum() > F, lambda n: jnp.where(rem, dense_rows(rows), n), lambda n: n, nxt
                 )
 
             nxt = jax.lax.cond(jnp.any(todo), slow, lambda n: n, nxt)
         else:
-            row = jnp.where(visited, NEG, logit[robot, cur])  # (B, W)
-            sampled, greedy = argmax_last(row + g), argmax_last(row)
-            nxt = jnp.where(ug < greedy_q0, greedy, sampled) if cfg.greedy else sampled
+            row = jnp.where(visited, NEG, logit_f[block * W + cur])  # (R, W)
+            nxt = argmax_last(row + g)
+            if cfg.greedy:
+                nxt = jnp.where(ug < q0, argmax_last(row), nxt)
         moves = t < n_todo
         nxt = jnp.where(moves, nxt, cur)
         visited = visited.at[rows, nxt].set(True)
         return (nxt, visited), jnp.where(moves, nxt, -1)
 
-    (_, _), seq = jax.lax.scan(step, (start, visited), xs, unroll=SCAN_UNROLL)
-    tours = jnp.concatenate([start[None], seq], axis=0).T  # (B, W)
-    return tours.reshape(A, m, W)
+    (_, _), seq = jax.lax.scan(step, (cur0, visited), xs, unroll=SCAN_UNROLL)
+    tours = jnp.concatenate([cur0[None], seq], axis=0).T  # (R, W)
+    return tours.reshape(C, B, W)
 
 
 def closed_legs(tours: jax.Array) -> tuple[jax.Array, jax.Array]:

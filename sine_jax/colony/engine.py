@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 from typing import Any, NamedTuple
 
 import jax
@@ -100,17 +102,40 @@ def iteration(state: State, arrays: ProblemArrays, params: Params, n_iters, cfg:
     return new, (best_obj, obj.mean(), obj[ib])
 
 
+_LOCKSTEP = contextvars.ContextVar("sine_jax_lockstep", default=False)
+
+
+@contextlib.contextmanager
+def lockstep():
+    """Trace-time switch for drivers ``vmap``-ed over a batch of runs that advance together
+    (``solve_batch``): :func:`masked_scan` then computes every step and keeps it with a
+    ``where`` instead of a ``cond``. Under ``vmap`` a ``cond`` with a batched predicate turns
+    into that same select anyway, but it also marks every value the step closes over (the
+    problem arrays) as batched, which defeats the construction's batch folding
+    (``construct._folded``) and every inner ``cond``."""
+    token = _LOCKSTEP.set(True)
+    try:
+        yield
+    finally:
+        _LOCKSTEP.reset(token)
+
+
 def masked_scan(step, state, n_iters, length: int):
     """``length`` calls of ``step(state) -> (state, (best, mean, iter_best))`` in one
     ``lax.scan``; calls once ``state.iteration >= n_iters`` are no-ops with NaN history, so one
     compiled chunk serves every budget. Shared by every driver (colonies, GA, SA, sine+)."""
+    nan = jnp.float32(jnp.nan)
+
+    def skip(s):
+        return s, (s.best_obj, nan, nan)
 
     def body(s, _):
-        def skip(s):
-            nan = jnp.float32(jnp.nan)
-            return s, (s.best_obj, nan, nan)
-
-        return jax.lax.cond(s.iteration < n_iters, step, skip, s)
+        if not _LOCKSTEP.get():
+            return jax.lax.cond(s.iteration < n_iters, step, skip, s)
+        active = s.iteration < n_iters
+        new, out = step(s)
+        keep = jax.tree.map(lambda a, b: jnp.where(active, a, b), (new, out), skip(s))
+        return keep
 
     return jax.lax.scan(body, state, None, length=length)
 

@@ -37,12 +37,16 @@ def seed_words(key: jax.Array) -> jax.Array:
 
 
 def bits(seed: jax.Array, t, shape: tuple[int, ...]) -> jax.Array:
-    """uint32 words for step ``t`` (any int scalar, traced or not) of the stream ``seed``."""
+    """uint32 words of the stream ``seed`` (two words) at step ``t`` and positions ``shape``.
+
+    ``t`` is an int scalar (traced or not) or a 1-D array of steps; the result has shape
+    ``t.shape + shape``, and step ``t`` gives the same words whether drawn alone or in bulk.
+    """
     n = 1
     for d in shape:
         n *= d
     pos = jax.lax.iota(jnp.uint32, n).reshape(shape)
-    tt = jnp.asarray(t).astype(jnp.uint32)
+    tt = jnp.asarray(t).astype(jnp.uint32).reshape(jnp.shape(t) + (1,) * len(shape))
     x = _mix(pos ^ seed[0])
     return _mix(x + (seed[1] ^ (tt * jnp.uint32(_GOLDEN))))
 
@@ -56,3 +60,12 @@ def uniform(seed: jax.Array, t, shape: tuple[int, ...]) -> jax.Array:
 def gumbel(seed: jax.Array, t, shape: tuple[int, ...]) -> jax.Array:
     """Standard Gumbel noise ``−log(−log U)`` (finite: U is never 0 or 1)."""
     return -jnp.log(-jnp.log(uniform(seed, t, shape)))
+
+
+def substream(seed: jax.Array, i: int) -> jax.Array:
+    """An independent stream ``i`` derived from ``seed``."""
+    # scalar literals only: a constant array would become a closed-over const of the jaxpr,
+    # which construction's custom_vmap rule must not capture
+    a = jnp.uint32((0x5BD1E995 * (i + 1)) & 0xFFFFFFFF)
+    b = jnp.uint32((0x27D4EB2F * (i + 1)) & 0xFFFFFFFF)
+    return jnp.stack([seed[..., 0] ^ a, seed[..., 1] ^ b], axis=-1)
