@@ -3,6 +3,7 @@
 Usage:
   python benchmarks/quality.py paper  [--instances eil51,st70 --iters 100 --ils 100 --time 60]
   python benchmarks/quality.py minmax [--time 20]     # vs best known and OR-Tools, same wall time
+  python benchmarks/quality.py minsum [--time 30]     # bounded min-sum vs mTSPLib values
   python benchmarks/quality.py front  [--instance pr1002 --robots 4 --out benchmarks/front.png]
 
 paper: free cycles, ⌊n/m⌋..⌈n/m⌉ targets per robot, m ∈ {2, 4, 8}; metric by metric, as the
@@ -45,6 +46,14 @@ BEST_MINMAX = {
     ("rat99", 3): 517.72,
     ("rat99", 5): 451.69,
     ("rat99", 7): 437.26,
+}
+
+
+#: mTSPLib bounded min-sum values (depot = node 1, every robot between lo and hi targets).
+BEST_MINSUM = {
+    ("eil51", 2, 23, 27): 442.32,
+    ("eil76", 3, 21, 30): 579.30,
+    ("rat99", 5, 13, 30): 1803.61,
 }
 
 
@@ -166,6 +175,31 @@ def minmax(args) -> None:
     print(f"mean gap {np.mean(gaps):.2f} %; sine+ better than OR-Tools in {wins}/{len(gaps)} cells")
 
 
+def minsum(args) -> None:
+    T = args.time or 30.0
+    print(f"# Bounded single-depot min-sum mTSP (mTSPLib) — {machine()}; sine+ at λ = 1, {args.iters} colony "
+          f"iterations × {args.ants} ants then ILS until T = {T:.0f} s (compilation counts against T), "
+          f"seed 0; {time.strftime('%Y-%m-%d')}")
+    print()
+    print("| instance | m | targets per robot | best known | sine+ total | gap % | sizes | s |")
+    print("|---|---|---|---|---|---|---|---|")
+    gaps = []
+    for (name, m, lo, hi), best in BEST_MINSUM.items():
+        prob = sj.Problem(sj.load_tsplib(name), m, depots=0, min_targets=lo, max_targets=hi)
+        t0 = time.perf_counter()
+        res = sj.solve_batch(prob, "sine+", seeds=[0], lams=[1.0], n_ants=args.ants, n_iters=args.iters,
+                             time_limit=T, ils_steps=10**6)
+        dt = time.perf_counter() - t0
+        r = min(res, key=lambda r: r.total)
+        ev = sj.evaluate(prob, r.routes)  # validates the bounds too
+        sizes = sorted(len(x) for x in r.routes)
+        gaps.append(100 * (ev.total / best - 1))
+        print(f"| {name} | {m} | [{lo}, {hi}] | {best} | {ev.total:.2f} | {gaps[-1]:.2f} | {sizes} | {dt:.0f} |",
+              flush=True)
+    print()
+    print(f"mean gap {np.mean(gaps):.2f} %")
+
+
 def front(args) -> None:
     import matplotlib
 
@@ -211,7 +245,7 @@ def front(args) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("part", choices=["paper", "minmax", "front"])
+    ap.add_argument("part", choices=["paper", "minmax", "minsum", "front"])
     ap.add_argument("--instances", default="")
     ap.add_argument("--instance", default="pr1002")
     ap.add_argument("--robots", type=int, default=4)
@@ -221,7 +255,7 @@ def main() -> None:
     ap.add_argument("--time", type=float, default=None)
     ap.add_argument("--out", default="benchmarks/front_pr1002.png")
     args = ap.parse_args()
-    {"paper": paper, "minmax": minmax, "front": front}[args.part](args)
+    {"paper": paper, "minmax": minmax, "minsum": minsum, "front": front}[args.part](args)
 
 
 if __name__ == "__main__":

@@ -74,3 +74,72 @@ def test_ls_respects_tight_bounds():
     out = from_ls(prob, s.routes, s.cnt)
     sj.evaluate(prob, out)
     assert all(5 <= len(r) <= 7 for r in out)
+
+
+@pytest.mark.parametrize("depots", [None, 0, (0, 1, 2)])
+def test_predicted_gain_equals_actual_change(depots):
+    """Every best move's predicted score change equals the change after applying it, for every
+    move family (2-opt, relocate, swap, Or-opt) — checked move by move from random solutions."""
+    from sine_jax.local_search.core import _apply, best_move, score
+
+    rng = np.random.default_rng(5)
+    inst = sj.Instance.from_coords(rng.uniform(0, 100, (36, 2)), name="u36")
+    prob = sj.Problem(inst, 3, depots=depots, min_targets=8, max_targets=14)
+    A = build_ls_arrays(prob, 6)
+    has_depot = prob.mode != "free"
+    bm = jax.jit(lambda R, c, lam: best_move(R, c, A, lam, has_depot, True))
+    ap = jax.jit(lambda R, c, mv: _apply(R, c, *mv))
+    kinds = set()
+    for lam in (0.0, 1.0):
+        R, c = (jnp.asarray(x) for x in to_ls(prob, _random_solution(prob, rng)))
+        for _ in range(60):
+            gain, cur, mv = bm(R, c, jnp.float32(lam))
+            if float(gain) >= 0:
+                break
+            R2, c2 = ap(R, c, mv)
+            new = float(score(route_lengths(A.D, R2, c2), lam))
+            assert new - float(cur) == pytest.approx(float(gain), rel=1e-3, abs=1e-3), [int(x) for x in mv]
+            sj.evaluate(prob, from_ls(prob, R2, c2))  # feasible, bounds kept
+            kinds.add((int(mv[0]), int(mv[7]), int(mv[8])))
+            R, c = R2, c2
+    assert any(k[0] == 4 for k in kinds), kinds
+
+
+def test_move_segment_matches_reference():
+    """Or-opt's array surgery against a list reference: intra/inter, forward/reversed."""
+    from sine_jax.local_search.core import _move_segment
+
+    rng = np.random.default_rng(0)
+    L = 12
+    for _ in range(200):
+        n0, n1 = rng.integers(4, 10), rng.integers(1, 8)
+        nodes = rng.permutation(40)
+        r0, r1 = list(nodes[:n0]), list(nodes[n0 : n0 + n1])
+        seg = int(rng.integers(2, 4))
+        i = int(rng.integers(0, n0 - seg + 1))
+        inter = bool(rng.integers(2))
+        rev = int(rng.integers(2))
+        block = r0[i : i + seg]
+        rest = r0[:i] + r0[i + seg :]
+        if inter:
+            if n1 + seg > L:
+                continue
+            j = int(rng.integers(0, n1))
+            anchor = r1[j]
+        else:
+            if not rest:
+                continue
+            anchor = rest[int(rng.integers(0, len(rest)))]
+            j = r0.index(anchor)
+        ins = block[::-1] if rev else block
+        ref0, ref1 = list(rest), list(r1)
+        tgt = ref1 if inter else ref0
+        k = tgt.index(anchor)
+        tgt[k + 1 : k + 1] = ins
+        routes = np.full((2, L), -1)
+        routes[0, :n0], routes[1, :n1] = r0, r1
+        cnt = np.array([n0, n1])
+        out, oc = _move_segment(jnp.asarray(routes), jnp.asarray(cnt), 0, 1 if inter else 0, i, j, seg, rev)
+        out, oc = np.asarray(out), np.asarray(oc)
+        assert out[0, : oc[0]].tolist() == ref0 and out[1, : oc[1]].tolist() == ref1
+        assert np.all(out[0, oc[0] :] == -1) and np.all(out[1, oc[1] :] == -1)

@@ -22,6 +22,7 @@ import jax
 import jax.numpy as jnp
 
 from ..pheromone.baselines import acs_tau0
+from . import rng
 from .types import ColonyConfig, Params, ProblemArrays, State
 
 NEG = -jnp.inf
@@ -67,16 +68,17 @@ def construct_acs(key, state: State, arrays: ProblemArrays, params: Params, cfg:
     visited = (~arrays.valid[robot]).at[rows, start].set(True)
     n_todo = arrays.size[robot] - (0 if cfg.has_depot else 1)
     tau0 = acs_tau0(arrays, params)
+    seed = rng.seed_words(k_steps)
+    q_seed = rng.substream(seed, 0)
 
     def step(carry, t):
         cur, visited, tau = carry
         row = params.alpha * jnp.log(tau[robot, cur]) + params.beta * arrays.log_eta[robot, cur]
         row = jnp.where(visited, NEG, row)
-        kt = jax.random.fold_in(k_steps, t)
-        g = jax.random.gumbel(kt, (B, W), jnp.float32)
+        g = rng.gumbel(seed, t, (B, W))  # the construction stream (colony/rng.py)
         sampled = jnp.argmax(row + g, axis=-1).astype(jnp.int32)
         greedy = jnp.argmax(row, axis=-1).astype(jnp.int32)
-        q = jax.random.uniform(jax.random.fold_in(kt, 1), (B,))
+        q = rng.uniform(q_seed, t, (B,))
         nxt = jnp.where(q < params.q0, greedy, sampled)
         moves = t < n_todo
         nxt = jnp.where(moves, nxt, cur)

@@ -1,4 +1,5 @@
-"""Local search on device: 2-opt and relocate inside a route, relocate and swap between robots.
+"""Local search on device: 2-opt, relocate and Or-opt (segments of 2–3, either orientation)
+inside a route; relocate, swap and Or-opt between robots.
 
 All moves are scored by the change of ``J = λ·Σ L_k + (1−λ)·max L_k`` (plus a tiny tie-break
 on the total, so that at λ = 0 shortening a robot that is not the longest still counts), are
@@ -22,6 +23,7 @@ import jax.numpy as jnp
 
 TIE = 1e-4  # weight of the total in the LS score (lexicographic tie-break at λ = 0)
 EPS = 1e-6  # relative improvement below which a move is not taken
+SEG_MAX = 3  # longest Or-opt segment
 
 
 class LSArrays(NamedTuple):
@@ -97,8 +99,29 @@ def _insert_after(row: jax.Array, j, v) -> jax.Array:
     return jnp.where(idx <= j, row, jnp.where(idx == j + 1, v, shifted))
 
 
-def _apply(routes, cnt, kind, r, r2, i, j, v, w):
-    """Apply one move (kind: 0 2-opt-succ, 1 2-opt-pred, 2 relocate, 3 swap)."""
+def _move_segment(routes, cnt, r, r2, i, j, seg, rev):
+    """Move the ``seg`` entries at positions ``i..i+seg−1`` of route ``r`` to right after
+    position ``j`` of route ``r2`` (``j`` as before the removal), reversed when ``rev``."""
+    m, L = routes.shape
+    idx = jnp.arange(L)
+    row = routes[r]
+    k = jnp.arange(SEG_MAX)
+    segv = row[jnp.minimum(i + jnp.where(rev > 0, seg - 1 - k, k), L - 1)]  # (SEG_MAX,) in new order
+    src = jnp.minimum(jnp.where(idx >= i, idx + seg, idx), L - 1)
+    removed = jnp.where(idx < cnt[r] - seg, row[src], -1)
+    rs = routes.at[r].set(removed)
+    c = cnt.at[r].add(-seg)
+    jj = jnp.where((r2 == r) & (j > i), j - seg, j)
+    row2 = rs[r2]
+    shifted = row2[jnp.maximum(idx - seg, 0)]
+    out = jnp.where(idx <= jj, row2, jnp.where(idx <= jj + seg, segv[jnp.clip(idx - jj - 1, 0, SEG_MAX - 1)], shifted))
+    out = jnp.where(idx < c[r2] + seg, out, -1)
+    return rs.at[r2].set(out), c.at[r2].add(seg)
+
+
+def _apply(routes, cnt, kind, r, r2, i, j, v, w, seg=1, rev=0):
+    """Apply one move (kind: 0 2-opt-succ, 1 2-opt-pred, 2 relocate, 3 swap, 4 Or-opt:
+    ``seg`` consecutive entries from position ``i`` of ``r`` to after ``j`` of ``r2``)."""
 
     def two_opt_succ(_):
         return routes.at[r].set(_reverse(routes[r], i + 1, j)), cnt
@@ -116,7 +139,10 @@ def _apply(routes, cnt, kind, r, r2, i, j, v, w):
     def swap(_):
         return routes.at[r, i].set(w).at[r2, j].set(v), cnt
 
-    return jax.lax.switch(kind, [two_opt_succ, two_opt_pred, relocate, swap], None)
+    def or_opt(_):
+        return _move_segment(routes, cnt, r, r2, i, j, seg, rev)
+
+    return jax.lax.switch(kind, [two_opt_succ, two_opt_pred, relocate, swap, or_opt], None)
 
 
 def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
@@ -183,27 +209,65 @@ def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
     g_after, anc_after = reloc(c)
     g_before, anc_before = reloc(pred[c])
 
-    gains = [g_succ, g_pred, g_after, g_before]
+    # (gain, kind, anchor, seg, rev) per move family; anchor None = the candidate c itself.
+    fams = [(g_succ, 0, None, 1, 0), (g_pred, 1, None, 1, 0), (g_after, 2, anc_after, 1, 0), (g_before, 2, anc_before, 1, 0)]
     if inter:
         # --- swap target a (robot ra) with target c (robot rc ≠ ra): a takes c's place.
         sc_, qc_ = succ[c], pred[c]
         d_a = D[qa_, c] + D[c, sa_] - D[qa_, a] - D[a, sa_]
         d_c = D[qc_, a] + D[a, sc_] - D[qc_, c] - D[c, sc_]
         ok_sw = routed & (ra != rc) & arrays.is_target[a] & arrays.is_target[c]
-        gains.append(jnp.where(ok_sw, new_score(ra, d_a, jnp.maximum(rc, 0), d_c), big))
-    G = jnp.stack(gains)  # (T, N, K)
+        fams.append((jnp.where(ok_sw, new_score(ra, d_a, jnp.maximum(rc, 0), d_c), big), 3, None, 1, 0))
+
+    # --- Or-opt: the segment a, succ(a)[, succ²(a)] (route order, no wrap past the route's
+    # end, targets only) moves next to c: right after c (a beside c), or right after pred(c)
+    # reversed (a beside c again); intra or, with inter, to c's robot.
+    nodes = [a]
+    inner = jnp.zeros_like(D[a, c])  # the segment's own edges (they move with it)
+    for seg in range(2, SEG_MAX + 1):
+        nodes.append(succ[nodes[-1]])
+        inner = inner + D[nodes[-2], nodes[-1]]
+        e = nodes[-1]
+        se = succ[e]
+        rm = D[qa_, a] + D[e, se] - D[qa_, se]
+        ok_seg = routed & arrays.is_target[a] & (pa + seg <= cnt[ra]) & (cnt[ra] >= seg + 1)
+        for anchor, rev in ((c, 0), (pred[c], 1)):
+            s_anc = succ[anchor]
+            r_anc = rid[anchor]
+            inside = anchor == qa_
+            for x in nodes:
+                inside = inside | (anchor == x)
+            ins = jnp.where(rev == 0, D[anchor, a] + D[e, s_anc], D[anchor, e] + D[a, s_anc]) - D[anchor, s_anc]
+            intra = r_anc == ra
+            ok = ok_seg & ~inside & (r_anc >= 0)
+            if inter:
+                room = (n_t[ra] - seg >= arrays.lo[ra]) & (n_t[jnp.maximum(r_anc, 0)] + seg <= arrays.hi[jnp.maximum(r_anc, 0)])
+                ok = ok & (intra | room)
+            else:
+                ok = ok & intra
+            g = jnp.where(
+                intra,
+                new_score(ra, ins - rm, ra, 0.0 * rm),
+                new_score(ra, -rm - inner, jnp.maximum(r_anc, 0), ins + inner),
+            )
+            fams.append((jnp.where(ok, g, big), 4, anchor, seg, rev))
+
+    G = jnp.stack([f[0] for f in fams])  # (T, N, K)
     flat = jnp.argmin(G)
     t, ia, kc = jnp.unravel_index(flat, G.shape)
     gain = G[t, ia, kc]
     av, cv = a[ia, kc], c[ia, kc]
-    # Decode per kind into (kind, r, r2, i, j, v, w).
-    anc = jnp.where(t == 2, anc_after[ia, kc], anc_before[ia, kc])
-    kind = jnp.select([t <= 1, t <= 3], [t, 2], 3).astype(jnp.int32)
+    # Decode the family into (kind, r, r2, i, j, v, w, seg, rev).
+    pick = lambda vals: jnp.asarray(vals)[t]  # noqa: E731
+    kind = pick([f[1] for f in fams]).astype(jnp.int32)
+    anc = jnp.stack([(cv if f[2] is None else f[2][ia, kc]) for f in fams])[t]
+    seg = pick([f[3] for f in fams]).astype(jnp.int32)
+    rev = pick([f[4] for f in fams]).astype(jnp.int32)
     r = rid[av]
-    r2 = jnp.where(kind == 2, rid[anc], rid[cv])
+    r2 = jnp.where(kind == 3, rid[cv], rid[anc])
     i = jnp.where(kind <= 1, jnp.minimum(pos[av], pos[cv]), pos[av])
-    j = jnp.select([kind <= 1, kind == 2], [jnp.maximum(pos[av], pos[cv]), pos[anc]], pos[cv])
-    return gain, cur, (kind, r, r2, i, j, av, cv)
+    j = jnp.select([kind <= 1, kind == 3], [jnp.maximum(pos[av], pos[cv]), pos[cv]], pos[anc])
+    return gain, cur, (kind, r, r2, i, j, av, cv, seg, rev)
 
 
 def local_search(
