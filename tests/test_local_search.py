@@ -79,7 +79,8 @@ def test_ls_respects_tight_bounds():
 @pytest.mark.parametrize("depots", [None, 0, (0, 1, 2)])
 def test_predicted_gain_equals_actual_change(depots):
     """Every best move's predicted score change equals the change after applying it, for every
-    move family (2-opt, relocate, swap, Or-opt) — checked move by move from random solutions."""
+    move family (2-opt, relocate, swap, Or-opt, 2-opt*) — checked move by move from random
+    solutions."""
     from sine_jax.local_search.core import _apply, best_move, score
 
     rng = np.random.default_rng(5)
@@ -102,7 +103,9 @@ def test_predicted_gain_equals_actual_change(depots):
             sj.evaluate(prob, from_ls(prob, R2, c2))  # feasible, bounds kept
             kinds.add((int(mv[0]), int(mv[7]), int(mv[8])))
             R, c = R2, c2
-    assert any(k[0] == 4 for k in kinds), kinds
+    assert any(k[0] == 4 for k in kinds), kinds  # Or-opt was taken
+    if depots is not None:
+        assert any(k[0] == 5 for k in kinds), kinds  # 2-opt* was taken
 
 
 def test_move_segment_matches_reference():

@@ -1,5 +1,5 @@
 """Local search on device: 2-opt, relocate and Or-opt (segments of 2–3, either orientation)
-inside a route; relocate, swap and Or-opt between robots.
+inside a route; relocate, swap, Or-opt and (with depots) 2-opt* between robots.
 
 All moves are scored by the change of ``J = λ·Σ L_k + (1−λ)·max L_k`` (plus a tiny tie-break
 on the total, so that at λ = 0 shortening a robot that is not the longest still counts), are
@@ -119,9 +119,25 @@ def _move_segment(routes, cnt, r, r2, i, j, seg, rev):
     return rs.at[r2].set(out), c.at[r2].add(seg)
 
 
+def _exchange_tails(routes, cnt, r, r2, i, j):
+    """2-opt*: route ``r`` keeps positions ``0..i`` and takes ``r2``'s positions ``j..``; route
+    ``r2`` keeps ``0..j−1`` and takes ``r``'s ``i+1..``."""
+    m, L = routes.shape
+    idx = jnp.arange(L)
+    a, b = routes[r], routes[r2]
+    n1 = i + 1 + cnt[r2] - j
+    n2 = j + cnt[r] - i - 1
+    new1 = jnp.where(idx <= i, a, b[jnp.clip(j + idx - i - 1, 0, L - 1)])
+    new2 = jnp.where(idx < j, b, a[jnp.clip(i + 1 + idx - j, 0, L - 1)])
+    new1 = jnp.where(idx < n1, new1, -1)
+    new2 = jnp.where(idx < n2, new2, -1)
+    return routes.at[r].set(new1).at[r2].set(new2), cnt.at[r].set(n1).at[r2].set(n2)
+
+
 def _apply(routes, cnt, kind, r, r2, i, j, v, w, seg=1, rev=0):
     """Apply one move (kind: 0 2-opt-succ, 1 2-opt-pred, 2 relocate, 3 swap, 4 Or-opt:
-    ``seg`` consecutive entries from position ``i`` of ``r`` to after ``j`` of ``r2``)."""
+    ``seg`` consecutive entries from position ``i`` of ``r`` to after ``j`` of ``r2``, 5 2-opt*:
+    ``r`` continues after position ``i`` with ``r2``'s tail from position ``j``)."""
 
     def two_opt_succ(_):
         return routes.at[r].set(_reverse(routes[r], i + 1, j)), cnt
@@ -142,7 +158,10 @@ def _apply(routes, cnt, kind, r, r2, i, j, v, w, seg=1, rev=0):
     def or_opt(_):
         return _move_segment(routes, cnt, r, r2, i, j, seg, rev)
 
-    return jax.lax.switch(kind, [two_opt_succ, two_opt_pred, relocate, swap, or_opt], None)
+    def two_opt_star(_):
+        return _exchange_tails(routes, cnt, r, r2, i, j)
+
+    return jax.lax.switch(kind, [two_opt_succ, two_opt_pred, relocate, swap, or_opt, two_opt_star], None)
 
 
 def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
@@ -218,6 +237,33 @@ def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
         d_c = D[qc_, a] + D[a, sc_] - D[qc_, c] - D[c, sc_]
         ok_sw = routed & (ra != rc) & arrays.is_target[a] & arrays.is_target[c]
         fams.append((jnp.where(ok_sw, new_score(ra, d_a, jnp.maximum(rc, 0), d_c), big), 3, None, 1, 0))
+
+    if inter and has_depot:
+        # --- 2-opt* between depot routes: a (robot ra) continues with c and the rest of c's
+        # route (robot rc ≠ ra); pred(c) continues with what followed a. New edges (a, c) and
+        # (pred c, succ a); each moved tail now closes at its new robot's depot.
+        Lw = routes.shape[1]
+        pp = jnp.arange(Lw)[None, :]
+        live = pp + 1 < cnt[:, None]
+        nxt_node = jnp.take_along_axis(routes, jnp.minimum(pp + 1, Lw - 1), 1)
+        legs = jnp.where(live, D[jnp.maximum(routes, 0), jnp.maximum(nxt_node, 0)], 0.0)
+        P = jnp.cumsum(legs, axis=1) - legs  # distance from the depot copy to slot p
+        node = jnp.where(pp < cnt[:, None], routes, N)
+        Pn = jnp.zeros(N + 1, D.dtype).at[node.ravel()].set(P.ravel())[:N]
+        end = routes[jnp.arange(m), jnp.maximum(cnt - 1, 0)]  # last node of each route
+        dep = routes[:, 0]
+        rA, rC = jnp.maximum(ra, 0), jnp.maximum(rc, 0)
+        qc = pred[c]
+        a_last = pa == cnt[rA] - 1
+        new_a = Pn[a] + D[a, c] + (L[rC] - Pn[c] - D[end[rC], dep[rC]]) + D[end[rC], dep[rA]]
+        tail_a = D[qc, sa_] + (L[rA] - Pn[sa_] - D[end[rA], dep[rA]]) + D[end[rA], dep[rC]]
+        new_c = Pn[qc] + jnp.where(a_last, D[qc, dep[rC]], tail_a)
+        nt_a = pa + cnt[rC] - pc
+        nt_c = pos[qc] + cnt[rA] - pa - 1
+        ok_st = routed & (ra != rc) & arrays.is_target[c]
+        ok_st = ok_st & (nt_a >= arrays.lo[rA]) & (nt_a <= arrays.hi[rA]) & (nt_c >= arrays.lo[rC]) & (nt_c <= arrays.hi[rC])
+        g_st = new_score(rA, new_a - L[rA], rC, new_c - L[rC])
+        fams.append((jnp.where(ok_st, g_st, big), 5, None, 1, 0))
 
     # --- Or-opt: the segment a, succ(a)[, succ²(a)] (route order, no wrap past the route's
     # end, targets only) moves next to c: right after c (a beside c), or right after pred(c)
