@@ -136,7 +136,7 @@ def plus_iteration(
     """One colony iteration with intra-route LS on the iteration's best ``n_ls`` ants."""
     W = cfg.width
     key = jax.random.fold_in(state.key, state.iteration)
-    tours = construct(key, logits(state.tau, arrays, params), cfg, arrays, params.q0)
+    tours = construct(key, logits(state.tau, arrays, params), cfg, arrays, params.q0, params.lam)
     lengths = tour_lengths(tours, arrays)
     obj = objective(lengths, params)
     if opt.n_ls > 0:

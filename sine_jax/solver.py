@@ -21,7 +21,7 @@ import numpy as np
 from . import algorithms as _alg
 from . import sharding
 from .colony import engine
-from .colony.prepare import Layout, build_arrays, build_layout
+from .colony.prepare import Layout, build_arrays, build_joint_layout, build_layout
 from .colony.types import ColonyConfig, Params, ProblemArrays, as_params
 from .objectives import Evaluation, check_lam_mu, evaluate
 from .problem.problem import Problem
@@ -101,8 +101,9 @@ def prepare(
     Args:
       problem: the problem.
       n_ants: ants per iteration.
-      partition: ``"angle"``, ``"kmeans"``, ``"mst"`` (see :func:`sine_jax.priors.partition`)
-        or an explicit ``(n,)`` label array (``-1`` on depots).
+      partition: ``"angle"``, ``"kmeans"``, ``"mst"`` (see :func:`sine_jax.priors.partition`),
+        an explicit ``(n,)`` label array (``-1`` on depots), or ``"joint"``: no fixed split,
+        the ants allocate targets while they build (:mod:`sine_jax.colony.construct_joint`).
       candidates: candidate-list length ``K`` (0 = dense), or ``"auto"``: ``K = 20`` when a
         robot block is wider than :data:`AUTO_CAND_WIDTH`.
       seed: partition seed (k-means initialisation).
@@ -115,14 +116,24 @@ def prepare(
     chunk = _check_int("chunk", chunk)
     mst = priors.mst(problem)
     ch = priors.christofides(problem)
-    if isinstance(partition, str):
-        labels = priors.partition(problem, method=partition, seed=seed)
+    joint = isinstance(partition, str) and partition == "joint"
+    if joint:
+        if problem.mode == "free" and problem.n_targets < problem.n_robots:
+            raise ValueError(
+                f"partition: 'joint' with free cycles needs at least one target per robot, "
+                f"got {problem.n_targets} targets for {problem.n_robots} robots"
+            )
+        labels = None
+        layout = build_joint_layout(problem, order=ch.tour)
     else:
-        labels = np.asarray(partition)
-        if labels.shape != (problem.n,):
-            raise ValueError(f"partition: expected {problem.n} labels, got shape {labels.shape}")
-    _check_labels(problem, labels)
-    layout = build_layout(problem, labels, order=ch.tour)
+        if isinstance(partition, str):
+            labels = priors.partition(problem, method=partition, seed=seed)
+        else:
+            labels = np.asarray(partition)
+            if labels.shape != (problem.n,):
+                raise ValueError(f"partition: expected {problem.n} labels, got shape {labels.shape}")
+        _check_labels(problem, labels)
+        layout = build_layout(problem, labels, order=ch.tour)
     if candidates == "auto":
         n_cand = DEFAULT_CAND if layout.width > AUTO_CAND_WIDTH else 0
     else:
@@ -136,8 +147,20 @@ def prepare(
         n_cand=min(n_cand, int(arrays.cand.shape[-1])) if n_cand > 0 else 0,
         chunk=chunk,
         greedy=greedy,
+        joint=joint,
     )
     return Prepared(problem, layout, arrays, cfg, {"mst": mst, "christofides": ch, "labels": labels})
+
+
+def _check_joint(spec: _alg.AlgorithmSpec, prep: Prepared) -> None:
+    """Joint allocation needs the shared construction (:func:`sine_jax.colony.construct`)."""
+    from .colony.construct_acs import construct_acs
+
+    if prep.cfg.joint and (spec.kind != "colony" or spec.construct is construct_acs):
+        raise ValueError(
+            f"partition: 'joint' is not supported by {spec.name!r} (its own construction "
+            f"or population search assumes a fixed split); use a partition method"
+        )
 
 
 def _check_labels(problem: Problem, labels: np.ndarray) -> None:
@@ -299,6 +322,7 @@ def solve(
     prep = prepared or prepare(
         problem, n_ants, partition, candidates, seed=seed, chunk=chunk, greedy=spec.greedy
     )
+    _check_joint(spec, prep)
     cfg, arrays, espec = prep.cfg, prep.arrays, engine_spec(spec)
     pj = as_params(p)
     key = jax.random.key(seed)
@@ -439,6 +463,7 @@ def solve_batch(
     prep = prepared or prepare(
         problem, n_ants, partition, candidates, seed=seeds[0], chunk=chunk, greedy=spec.greedy
     )
+    _check_joint(spec, prep)
     cfg, arrays, espec = prep.cfg, prep.arrays, engine_spec(spec)
     # Pad the batch to a multiple of the device count and shard it (one device: unchanged).
     n_pad = sharding.padded_size(len(combos)) - len(combos) if shard else 0

@@ -53,7 +53,7 @@ def _start(key, cfg: ColonyConfig, arrays: ProblemArrays) -> jax.Array:
     return jnp.minimum((u * size).astype(jnp.int32), size - 1)
 
 
-def construct(key: jax.Array, logit: jax.Array, cfg: ColonyConfig, arrays: ProblemArrays, greedy_q0=0.0):
+def construct(key: jax.Array, logit: jax.Array, cfg: ColonyConfig, arrays: ProblemArrays, greedy_q0=0.0, lam=1.0):
     """Build ``n_ants`` solutions of ``m`` tours each.
 
     Under ``vmap`` (``solve_batch``'s seeds × λ × Params grid) the colonies of the batch are
@@ -69,11 +69,16 @@ def construct(key: jax.Array, logit: jax.Array, cfg: ColonyConfig, arrays: Probl
       arrays: prepared problem arrays.
       greedy_q0: probability of the pseudo-random-proportional greedy choice (ACS); 0 = pure
         roulette wheel (the paper).
+      lam: λ, read only by joint allocation (``cfg.joint``: :mod:`.construct_joint`).
 
     Returns:
       ``(n_ants, m, W)`` int32 local visiting orders: slot 0 is the start (the depot slot with
       depots), then the visited slots; ``-1`` after a robot's subset is exhausted.
     """
+    if cfg.joint:
+        from .construct_joint import construct_joint
+
+        return construct_joint(key, logit, cfg, arrays, greedy_q0, lam)
     A, m, W = cfg.n_ants, cfg.n_robots, cfg.width
     k_start, k_steps = jax.random.split(key)
     start = _start(k_start, cfg, arrays)

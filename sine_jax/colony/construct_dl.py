@@ -48,7 +48,7 @@ def make_construct_dl(n_colonies: int = 2, two_opt_steps_per_width: int = 2):
         sub = dataclasses.replace(cfg, n_ants=A // C)
         parts = [
             construct(
-                jax.random.fold_in(key, c), logits(state.tau[c], arrays, params), sub, arrays, params.q0
+                jax.random.fold_in(key, c), logits(state.tau[c], arrays, params), sub, arrays, params.q0, params.lam
             )
             for c in range(C)
         ]

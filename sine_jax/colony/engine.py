@@ -85,7 +85,7 @@ def iteration(state: State, arrays: ProblemArrays, params: Params, n_iters, cfg:
     key = jax.random.fold_in(state.key, state.iteration)
     p = params if spec.schedule is None else spec.schedule(params, state, arrays, n_iters)
     if spec.construct is None:
-        tours = construct(key, logits(state.tau, arrays, p), cfg, arrays, p.q0)
+        tours = construct(key, logits(state.tau, arrays, p), cfg, arrays, p.q0, p.lam)
         tau = state.tau
     else:
         tours, tau = spec.construct(key, state, arrays, p, cfg, n_iters)

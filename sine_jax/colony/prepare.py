@@ -19,9 +19,11 @@ class Layout:
     """Host-side map between local block slots and global nodes."""
 
     members: np.ndarray  # (m, W) int64 global node of each slot, -1 on padding
-    size: np.ndarray  # (m,) targets per robot
+    size: np.ndarray  # (m,) targets per robot (joint: targets per block, i.e. all of them)
     width: int
     has_depot: bool
+    joint: bool = False  # every block holds all targets (partition="joint")
+    seed_sizes: np.ndarray | None = None  # joint: targets of each robot's seed tour
 
     def to_routes(self, local_tours: np.ndarray) -> list[np.ndarray]:
         """``(m, W)`` local tours → ``m`` global target routes (depot slot dropped)."""
@@ -59,6 +61,38 @@ def nearest_neighbour_length(d: np.ndarray, start: int = 0) -> float:
         seen[nxt] = True
         cur = nxt
     return total + float(d[cur, start])
+
+
+def build_joint_layout(problem: Problem, order: np.ndarray | None = None) -> Layout:
+    """Joint allocation: every robot's block holds all targets (in ``order``), plus its depot.
+
+    The seed solution cuts ``order`` into ``m`` consecutive pieces of balanced sizes clipped to
+    the problem's bounds (robot ``k`` takes piece ``k``).
+    """
+    m = problem.n_robots
+    t = problem.targets
+    if order is None:
+        order = np.arange(problem.n)
+    rank = np.empty(problem.n, dtype=np.int64)
+    rank[np.asarray(order)] = np.arange(problem.n)
+    g = t[np.argsort(rank[t], kind="stable")]
+    S = len(g)
+    has_depot = problem.mode != "free"
+    W = S + int(has_depot)
+    members = np.full((m, W), -1, dtype=np.int64)
+    members[:, :S] = g
+    if has_depot:
+        members[:, W - 1] = problem.robot_depots
+    lo, hi = problem.bounds
+    sizes = np.clip(np.full(m, S // m) + (np.arange(m) < S % m), lo, hi)
+    k = 0
+    while sizes.sum() != S:  # repair after clipping (bounds are feasible: Σlo ≤ S ≤ Σhi)
+        if sizes.sum() < S and sizes[k] < hi[k]:
+            sizes[k] += 1
+        elif sizes.sum() > S and sizes[k] > lo[k]:
+            sizes[k] -= 1
+        k = (k + 1) % m
+    return Layout(members, np.full(m, S), W, has_depot, joint=True, seed_sizes=sizes)
 
 
 def build_layout(problem: Problem, labels: np.ndarray, order: np.ndarray | None = None) -> Layout:
@@ -152,9 +186,11 @@ def build_arrays(problem: Problem, layout: Layout, mst_edges: np.ndarray, n_cand
     seed = np.full((m, W), -1, dtype=np.int32)
     seed_len = np.zeros(m)
     nn_len = np.zeros(m)
+    offsets = np.concatenate([[0], np.cumsum(layout.seed_sizes)]) if layout.joint else None
     for k in range(m):
         s = layout.size[k]
-        seq = ([W - 1] if layout.has_depot else []) + list(range(s))
+        own = range(offsets[k], offsets[k + 1]) if layout.joint else range(s)
+        seq = ([W - 1] if layout.has_depot else []) + list(own)
         seed[k, : len(seq)] = seq
         legs = np.array(seq + seq[:1])
         seed_len[k] = dist[k, legs[:-1], legs[1:]].sum()
@@ -170,4 +206,6 @@ def build_arrays(problem: Problem, layout: Layout, mst_edges: np.ndarray, n_cand
         seed_tours=jnp.asarray(seed),
         seed_lengths=jnp.asarray(seed_len, jnp.float32),
         nn_lengths=jnp.asarray(np.maximum(nn_len, tiny), jnp.float32),
+        lo=jnp.asarray(problem.bounds[0], jnp.int32),
+        hi=jnp.asarray(problem.bounds[1], jnp.int32),
     )

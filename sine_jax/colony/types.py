@@ -30,6 +30,8 @@ class ColonyConfig:
       n_cand: candidate-list length ``K``; 0 means dense construction.
       chunk: iterations per compiled ``lax.scan`` chunk.
       greedy: compile in the greedy choice with probability ``Params.q0`` (ACS, IE-ACO).
+      joint: joint allocation (``partition="joint"``): each block holds all targets and the
+        ants allocate them while they build (:mod:`sine_jax.colony.construct_joint`).
     """
 
     n_ants: int
@@ -39,6 +41,7 @@ class ColonyConfig:
     n_cand: int = 0
     chunk: int = 50
     greedy: bool = False  # pseudo-random-proportional rule (Params.q0) compiled in
+    joint: bool = False  # every block holds all targets; construction allocates (construct_joint)
 
     @property
     def n_steps(self) -> int:
@@ -105,6 +108,8 @@ class ProblemArrays(NamedTuple):
     seed_tours: jax.Array  # (m, W) int32 local Christofides seed cycle per robot, -1 padding
     seed_lengths: jax.Array  # (m,) float32
     nn_lengths: jax.Array  # (m,) float32 nearest-neighbour cycle per block (τ0 scale, C^nn)
+    lo: jax.Array  # (m,) int32 min targets per robot (joint allocation)
+    hi: jax.Array  # (m,) int32 max targets per robot (joint allocation)
 
 
 class State(NamedTuple):
