@@ -211,6 +211,9 @@ def test_construction_stream():
     w = np.asarray(crng.uniform(crng.seed_words(jax.random.key(1)), 0, (200_000,)), np.float64)
     assert abs(np.corrcoef(u, v)[0, 1]) < 0.01 and abs(np.corrcoef(u, w)[0, 1]) < 0.01
     assert abs(np.corrcoef(u[:-1], u[1:])[0, 1]) < 0.01  # neighbouring positions
+    ext = np.asarray(crng.to_unit(jnp.asarray([0, 0xFFFFFFFF], jnp.uint32)), np.float64)
+    assert 0 < ext[0] and ext[1] < 1  # the extreme words stay inside (0, 1) in float32
+    assert np.all(np.isfinite(-np.log(-np.log(ext))))
     g = np.asarray(crng.gumbel(seed, 5, (200_000,)), np.float64)
     assert np.all(np.isfinite(g))
     assert stats.kstest(g, "gumbel_r").pvalue > 1e-3

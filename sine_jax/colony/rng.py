@@ -51,10 +51,19 @@ def bits(seed: jax.Array, t, shape: tuple[int, ...]) -> jax.Array:
     return _mix(x + (seed[1] ^ (tt * jnp.uint32(_GOLDEN))))
 
 
+def to_unit(b: jax.Array) -> jax.Array:
+    """uint32 words → float32 in the open interval (0, 1): the top 23 bits, centred.
+
+    23, not 24: ``(2^24 − 1 + 0.5)·2^-24`` rounds to exactly 1.0 in float32, and a uniform of 1
+    makes the Gumbel transform +inf (an argmax over ``−inf + inf = nan`` then picks a masked
+    entry). With 23 bits the extremes are ``2^-24`` and ``1 − 2^-24``, both exact.
+    """
+    return ((b >> 9).astype(jnp.float32) + 0.5) * jnp.float32(1.0 / (1 << 23))
+
+
 def uniform(seed: jax.Array, t, shape: tuple[int, ...]) -> jax.Array:
-    """float32 uniforms in the open interval (0, 1), 24 random bits each."""
-    b = bits(seed, t, shape) >> 8
-    return (b.astype(jnp.float32) + 0.5) * jnp.float32(1.0 / (1 << 24))
+    """float32 uniforms in the open interval (0, 1), 23 random bits each (see :func:`to_unit`)."""
+    return to_unit(bits(seed, t, shape))
 
 
 def gumbel(seed: jax.Array, t, shape: tuple[int, ...]) -> jax.Array:
