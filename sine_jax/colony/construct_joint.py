@@ -21,8 +21,9 @@ between the penalty ``(1 − λ)·L_k`` on long robots grows linearly. Size boun
 ``hi`` never bids, and once the remaining targets only just cover the robots still below their
 ``lo``, only those bid. With candidate lists a robot whose candidates are all visited does not
 bid; if no eligible robot of an ant can bid, each takes its nearest unvisited target as its
-proposal (a dense pass, under a ``cond``). Free cycles: every robot first gets a distinct
-uniformly random start target.
+proposal (a dense pass, under a ``cond``). Free cycles: robot ``k`` starts at a uniformly random
+target of its seed piece (the ``k``-th of ``m`` consecutive stretches of the Christofides tour),
+so the starts are distinct and spread out.
 """
 
 from __future__ import annotations
@@ -59,9 +60,13 @@ def construct_joint(key, logit, cfg: ColonyConfig, arrays: ProblemArrays, greedy
         visited = jnp.zeros((A, W), bool).at[:, W - 1].set(True)
         n_moves = S
     else:
-        # m distinct random start targets per ant
-        u = jax.random.uniform(k_start, (A, S))
-        start = jnp.argsort(u, axis=1)[:, :m].reshape(B).astype(jnp.int32)
+        # robot k starts at a uniformly random target of its seed piece (the k-th stretch of
+        # the Christofides tour): distinct, and spread over the instance like the pieces
+        piece = arrays.seed_tours  # (m, W) slots of each piece, -1 padding
+        size = jnp.maximum((piece >= 0).sum(1), 1)
+        u = jax.random.uniform(k_start, (A, m))
+        pick = jnp.minimum((u * size).astype(jnp.int32), size - 1)
+        start = piece[jnp.arange(m)[None, :], pick].reshape(B).astype(jnp.int32)
         count = jnp.ones((B,), jnp.int32)
         visited = jnp.zeros((A, W), bool).at[ant, start].set(True)
         n_moves = S - m
