@@ -145,6 +145,15 @@ def _ortools_minmax(inst, m, seconds):
     return routes
 
 
+def _plus_until(prob, lam, args, T):
+    """sine+ for one λ until the wall time T (compilation included); ``(best result, seconds)``."""
+    t0 = time.perf_counter()
+    res = sj.solve_batch(prob, "sine+", seeds=[0], lams=[lam], n_ants=args.ants, n_iters=args.iters,
+                         time_limit=T, ils_steps=10**6)
+    key = (lambda r: r.total) if lam == 1.0 else (lambda r: r.max)
+    return min(res, key=key), time.perf_counter() - t0
+
+
 def minmax(args) -> None:
     T = args.time or 30.0
     print(f"# Single-depot min-max mTSP — {machine()}; the same wall time T = {T:.0f} s for each solver and cell: "
@@ -157,11 +166,8 @@ def minmax(args) -> None:
     for (name, m), best in BEST_MINMAX.items():
         inst = sj.load_tsplib(name)
         prob = sj.Problem(inst, m, depots=0)
-        t0 = time.perf_counter()
-        res = sj.solve_batch(prob, "sine+", seeds=[0], lams=[0.0], n_ants=args.ants, n_iters=args.iters,
-                             time_limit=T, ils_steps=10**6)
-        dt = time.perf_counter() - t0
-        ours = min(r.max for r in res)
+        r, dt = _plus_until(prob, 0.0, args, T)
+        ours = r.max
         try:
             ort = sj.evaluate(prob, _ortools_minmax(inst, m, T)).max
         except Exception as e:  # noqa: BLE001 - report, do not hide
@@ -186,11 +192,7 @@ def minsum(args) -> None:
     gaps = []
     for (name, m, lo, hi), best in BEST_MINSUM.items():
         prob = sj.Problem(sj.load_tsplib(name), m, depots=0, min_targets=lo, max_targets=hi)
-        t0 = time.perf_counter()
-        res = sj.solve_batch(prob, "sine+", seeds=[0], lams=[1.0], n_ants=args.ants, n_iters=args.iters,
-                             time_limit=T, ils_steps=10**6)
-        dt = time.perf_counter() - t0
-        r = min(res, key=lambda r: r.total)
+        r, dt = _plus_until(prob, 1.0, args, T)
         ev = sj.evaluate(prob, r.routes)  # validates the bounds too
         sizes = sorted(len(x) for x in r.routes)
         gaps.append(100 * (ev.total / best - 1))
