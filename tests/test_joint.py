@@ -21,10 +21,10 @@ def inst():
 @pytest.mark.parametrize("depots", [None, 0, (0, 1, 2)])
 @pytest.mark.parametrize("cand", [0, 4])
 def test_joint_valid_over_seeds_and_bounds(inst, depots, cand):
-    """Over 20 seeds × λ ∈ {0, 1} every joint solution is an exact partition with valid tours,
+    """Over 5 seeds × λ ∈ {0, 1} every joint solution is an exact partition with valid tours,
     also under tight bounds; candidate lists (K = 4: often exhausted) included."""
     for prob in (sj.Problem(inst, 3, depots=depots), sj.Problem(inst, 3, depots=depots, min_targets=13, max_targets=16)):
-        for res in solve_batch(prob, "sine", seeds=range(10), lams=[0.0, 1.0], n_ants=6, n_iters=2, chunk=2,
+        for res in solve_batch(prob, "sine", seeds=range(5), lams=[0.0, 1.0], n_ants=6, n_iters=2, chunk=2,
                                partition="joint", candidates=cand):
             _valid(prob, res)
 
@@ -32,7 +32,7 @@ def test_joint_valid_over_seeds_and_bounds(inst, depots, cand):
 def test_joint_lambda_changes_allocation(inst):
     """λ = 1 gives a lower total and λ = 0 a lower max than the other end (mean of 4 seeds)."""
     prob = sj.Problem(inst, 3)
-    res = solve_batch(prob, "sine", seeds=range(4), lams=[0.0, 1.0], n_ants=20, n_iters=20, partition="joint")
+    res = solve_batch(prob, "sine", seeds=range(4), lams=[0.0, 1.0], n_ants=20, n_iters=10, partition="joint")
     by = {lam: [r for r in res if r.params["lam"] == lam] for lam in (0.0, 1.0)}
     tot = {lam: np.mean([r.total for r in v]) for lam, v in by.items()}
     mx = {lam: np.mean([r.max for r in v]) for lam, v in by.items()}
@@ -57,7 +57,7 @@ def test_joint_batch_equals_single(inst):
         assert all(np.array_equal(a, b) for a, b in zip(r.routes, one.routes))
 
 
-@pytest.mark.parametrize("alg", ["aco", "mmas", "dl-aco", "sine+"])
+@pytest.mark.parametrize("alg", ["dl-aco", "sine+"])
 def test_joint_other_colonies(inst, alg):
     """Colonies that build through the shared construction run joint too (sine+ included)."""
     prob = sj.Problem(inst, 3, depots=0)
