@@ -152,15 +152,18 @@ def prepare(
     return Prepared(problem, layout, arrays, cfg, {"mst": mst, "christofides": ch, "labels": labels})
 
 
-def _check_joint(spec: _alg.AlgorithmSpec, prep: Prepared) -> None:
-    """Joint allocation needs the shared construction (:func:`sine_jax.colony.construct`)."""
+def _prepared_for(spec: _alg.AlgorithmSpec, prepared, problem, n_ants, partition, candidates, seed, chunk) -> Prepared:
+    """``prepared``, or a fresh :func:`prepare` for ``spec``; refuses joint allocation where
+    ``spec`` cannot build through the shared construction (:func:`sine_jax.colony.construct`)."""
     from .colony.construct_acs import construct_acs
 
+    prep = prepared or prepare(problem, n_ants, partition, candidates, seed=seed, chunk=chunk, greedy=spec.greedy)
     if prep.cfg.joint and (spec.kind != "colony" or spec.construct is construct_acs):
         raise ValueError(
             f"partition: 'joint' is not supported by {spec.name!r} (its own construction "
             f"or population search assumes a fixed split); use a partition method"
         )
+    return prep
 
 
 def _check_labels(problem: Problem, labels: np.ndarray) -> None:
@@ -319,10 +322,7 @@ def solve(
             **params,
         )[0]
     p = _params_for(spec, params)
-    prep = prepared or prepare(
-        problem, n_ants, partition, candidates, seed=seed, chunk=chunk, greedy=spec.greedy
-    )
-    _check_joint(spec, prep)
+    prep = _prepared_for(spec, prepared, problem, n_ants, partition, candidates, seed, chunk)
     cfg, arrays, espec = prep.cfg, prep.arrays, engine_spec(spec)
     pj = as_params(p)
     key = jax.random.key(seed)
@@ -460,10 +460,7 @@ def solve_batch(
             prepared=prepared,
             **opts,
         )
-    prep = prepared or prepare(
-        problem, n_ants, partition, candidates, seed=seeds[0], chunk=chunk, greedy=spec.greedy
-    )
-    _check_joint(spec, prep)
+    prep = _prepared_for(spec, prepared, problem, n_ants, partition, candidates, seeds[0], chunk)
     cfg, arrays, espec = prep.cfg, prep.arrays, engine_spec(spec)
     # Pad the batch to a multiple of the device count and shard it (one device: unchanged).
     n_pad = sharding.padded_size(len(combos)) - len(combos) if shard else 0

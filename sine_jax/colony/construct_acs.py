@@ -23,6 +23,7 @@ import jax.numpy as jnp
 
 from ..pheromone.baselines import acs_tau0
 from . import rng
+from .construct import _start
 from .types import ColonyConfig, Params, ProblemArrays, State
 
 NEG = -jnp.inf
@@ -58,12 +59,7 @@ def construct_acs(key, state: State, arrays: ProblemArrays, params: Params, cfg:
     B = A * m
     k_start, k_steps = jax.random.split(key)
     robot = jnp.arange(B) % m
-    if cfg.has_depot:
-        start = jnp.full((B,), W - 1, jnp.int32)
-    else:
-        size = arrays.size[robot]
-        u = jax.random.uniform(k_start, (B,))
-        start = jnp.minimum((u * size).astype(jnp.int32), size - 1)
+    start = _start(k_start, cfg, arrays)
     rows = jnp.arange(B)
     visited = (~arrays.valid[robot]).at[rows, start].set(True)
     n_todo = arrays.size[robot] - (0 if cfg.has_depot else 1)

@@ -32,13 +32,8 @@ import jax
 import jax.numpy as jnp
 
 from . import rng
+from .construct import NEG, argmax_last
 from .types import ColonyConfig, ProblemArrays
-
-NEG = -jnp.inf
-
-
-def _argmax(x):
-    return jnp.argmax(x, axis=-1).astype(jnp.int32)
 
 
 def construct_joint(key, logit, cfg: ColonyConfig, arrays: ProblemArrays, greedy_q0=0.0, lam=1.0):
@@ -91,16 +86,16 @@ def construct_joint(key, logit, cfg: ColonyConfig, arrays: ProblemArrays, greedy
             c = cand[robot, cur]  # (B, K)
             vc = visited[ant[:, None], c]
             lc = jnp.where(vc, NEG, cl[robot, cur])
-            j = _argmax(lc + g)
+            j = argmax_last(lc + g)
             if cfg.greedy:
-                j = jnp.where(rng.uniform(q_seed, t, (B,)) < greedy_q0, _argmax(lc), j)
+                j = jnp.where(rng.uniform(q_seed, t, (B,)) < greedy_q0, argmax_last(lc), j)
             prop = jnp.take_along_axis(c, j[:, None], 1)[:, 0]
             can = ~jnp.all(vc, axis=-1)
         else:
             row = jnp.where(visited[ant], NEG, logit[robot, cur])
-            prop = _argmax(row + g)
+            prop = argmax_last(row + g)
             if cfg.greedy:
-                prop = jnp.where(rng.uniform(q_seed, t, (B,)) < greedy_q0, _argmax(row), prop)
+                prop = jnp.where(rng.uniform(q_seed, t, (B,)) < greedy_q0, argmax_last(row), prop)
             can = jnp.ones((B,), bool)
         # eligibility under the size bounds (per ant)
         remaining = n_moves - t
@@ -112,7 +107,7 @@ def construct_joint(key, logit, cfg: ColonyConfig, arrays: ProblemArrays, greedy
             none = ~jnp.any((eligible & can).reshape(A, m), axis=1)[ant]
 
             def dense(prop):
-                near = _argmax(jnp.where(visited[ant], NEG, arrays.log_eta[robot, cur]))
+                near = argmax_last(jnp.where(visited[ant], NEG, arrays.log_eta[robot, cur]))
                 return jnp.where(none, near, prop)
 
             prop = jax.lax.cond(jnp.any(none & eligible), dense, lambda p: p, prop)

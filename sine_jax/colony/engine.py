@@ -134,8 +134,7 @@ def masked_scan(step, state, n_iters, length: int):
             return jax.lax.cond(s.iteration < n_iters, step, skip, s)
         active = s.iteration < n_iters
         new, out = step(s)
-        keep = jax.tree.map(lambda a, b: jnp.where(active, a, b), (new, out), skip(s))
-        return keep
+        return jax.tree.map(lambda a, b: jnp.where(active, a, b), (new, out), skip(s))
 
     return jax.lax.scan(body, state, None, length=length)
 

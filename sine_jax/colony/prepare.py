@@ -63,19 +63,25 @@ def nearest_neighbour_length(d: np.ndarray, start: int = 0) -> float:
     return total + float(d[cur, start])
 
 
+def _in_order(problem: Problem, nodes: np.ndarray, order: np.ndarray | None) -> np.ndarray:
+    """``nodes`` sorted by their position in ``order`` (a permutation of all nodes; None = ids)."""
+    if order is None:
+        return np.sort(nodes)
+    rank = np.empty(problem.n, dtype=np.int64)
+    rank[np.asarray(order)] = np.arange(problem.n)
+    return nodes[np.argsort(rank[nodes], kind="stable")]
+
+
 def build_joint_layout(problem: Problem, order: np.ndarray | None = None) -> Layout:
     """Joint allocation: every robot's block holds all targets (in ``order``), plus its depot.
 
-    The seed solution cuts ``order`` into ``m`` consecutive pieces of balanced sizes clipped to
-    the problem's bounds (robot ``k`` takes piece ``k``).
+    The seed solution cuts ``order`` into ``m`` consecutive pieces of
+    :func:`~sine_jax.priors.partitions.balanced_sizes` (robot ``k`` takes piece ``k``).
     """
+    from ..priors.partitions import balanced_sizes
+
     m = problem.n_robots
-    t = problem.targets
-    if order is None:
-        order = np.arange(problem.n)
-    rank = np.empty(problem.n, dtype=np.int64)
-    rank[np.asarray(order)] = np.arange(problem.n)
-    g = t[np.argsort(rank[t], kind="stable")]
+    g = _in_order(problem, problem.targets, order)
     S = len(g)
     has_depot = problem.mode != "free"
     W = S + int(has_depot)
@@ -83,16 +89,7 @@ def build_joint_layout(problem: Problem, order: np.ndarray | None = None) -> Lay
     members[:, :S] = g
     if has_depot:
         members[:, W - 1] = problem.robot_depots
-    lo, hi = problem.bounds
-    sizes = np.clip(np.full(m, S // m) + (np.arange(m) < S % m), lo, hi)
-    k = 0
-    while sizes.sum() != S:  # repair after clipping (bounds are feasible: Σlo ≤ S ≤ Σhi)
-        if sizes.sum() < S and sizes[k] < hi[k]:
-            sizes[k] += 1
-        elif sizes.sum() > S and sizes[k] > lo[k]:
-            sizes[k] -= 1
-        k = (k + 1) % m
-    return Layout(members, np.full(m, S), W, has_depot, joint=True, seed_sizes=sizes)
+    return Layout(members, np.full(m, S), W, has_depot, joint=True, seed_sizes=balanced_sizes(problem))
 
 
 def build_layout(problem: Problem, labels: np.ndarray, order: np.ndarray | None = None) -> Layout:
@@ -103,14 +100,7 @@ def build_layout(problem: Problem, labels: np.ndarray, order: np.ndarray | None 
     """
     m = problem.n_robots
     labels = np.asarray(labels)
-    if order is None:
-        order = np.arange(problem.n)
-    rank = np.empty(problem.n, dtype=np.int64)
-    rank[np.asarray(order)] = np.arange(problem.n)
-    groups = []
-    for k in range(m):
-        g = np.flatnonzero(labels == k)
-        groups.append(g[np.argsort(rank[g], kind="stable")])
+    groups = [_in_order(problem, np.flatnonzero(labels == k), order) for k in range(m)]
     S = max(len(g) for g in groups)
     has_depot = problem.mode != "free"
     W = S + int(has_depot)
