@@ -40,8 +40,9 @@ def _tours(prep, key, A=4):
 
 
 def test_sparse_deposit_equals_dense(prep):
-    """``add_edges`` (scatter into τ) equals ``τ + edge_deposit`` (dense Δ + transpose), with a
-    per-edge factor, on constructed tours with padding; a 2-target tour deposits twice."""
+    """``add_edges`` (scatter into τ) and ``edge_deposit`` (the Δ alone) equal a per-edge numpy
+    loop over the closed tours, with a per-edge factor, on constructed tours with padding; a
+    2-target tour deposits twice."""
     from sine_jax.pheromone.base import add_edges, edge_deposit
 
     t, L = _tours(prep, 3)
@@ -49,8 +50,18 @@ def test_sparse_deposit_equals_dense(prep):
     tau = jax.random.uniform(jax.random.key(0), (m, W, W)) + 1.0
     w = 1.0 / L
     f = 1.0 + 2.5 * prep.arrays.backbone
-    np.testing.assert_allclose(add_edges(tau, t, w, f), tau + edge_deposit(t, w, W) * f, rtol=1e-6)
-    np.testing.assert_allclose(add_edges(tau, t, w), tau + edge_deposit(t, w, W), rtol=1e-6)
+    ref = np.zeros((m, W, W))
+    tn, wn = np.asarray(t), np.asarray(w, np.float64)
+    for a in range(tn.shape[0]):
+        for k in range(m):
+            seq = tn[a, k][tn[a, k] >= 0]
+            for u, v in zip(seq, np.roll(seq, -1)):
+                if u != v:
+                    ref[k, u, v] += wn[a, k]
+                    ref[k, v, u] += wn[a, k]
+    np.testing.assert_allclose(edge_deposit(t, w, W), ref, rtol=1e-6)
+    np.testing.assert_allclose(add_edges(tau, t, w, f), np.asarray(tau) + ref * np.asarray(f), rtol=1e-6)
+    np.testing.assert_allclose(add_edges(tau, t, w), np.asarray(tau) + ref, rtol=1e-6)
     two = jnp.array([[[0, 1] + [-1] * (W - 2)]], jnp.int32)
     d = add_edges(jnp.zeros((1, W, W)), two, jnp.ones((1, 1)))
     assert float(d[0, 0, 1]) == 2.0 and float(d[0, 1, 0]) == 2.0 and float(d.sum()) == 4.0

@@ -65,15 +65,21 @@ def topology(routes: jax.Array, cnt: jax.Array, N: int):
     return succ, pred, pos, rid
 
 
-def route_lengths(D: jax.Array, routes: jax.Array, cnt: jax.Array) -> jax.Array:
-    """``(m,)`` closed lengths in LS form."""
+def route_legs(D: jax.Array, routes: jax.Array, cnt: jax.Array) -> jax.Array:
+    """``(m, L)`` length of the leg leaving each slot (the last real slot's leg closes the
+    cycle; 0 on padding)."""
     m, L = routes.shape
     p = jnp.arange(L)[None, :]
     valid = p < cnt[:, None]
     nxt = jnp.where(p + 1 < cnt[:, None], p + 1, 0)
     a = jnp.where(valid, routes, 0)
     b = jnp.where(valid, jnp.take_along_axis(routes, nxt, 1), 0)
-    return jnp.where(valid, D[a, b], 0.0).sum(-1)
+    return jnp.where(valid, D[a, b], 0.0)
+
+
+def route_lengths(D: jax.Array, routes: jax.Array, cnt: jax.Array) -> jax.Array:
+    """``(m,)`` closed lengths in LS form."""
+    return route_legs(D, routes, cnt).sum(-1)
 
 
 def score(lengths: jax.Array, lam) -> jax.Array:
@@ -173,7 +179,8 @@ def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
     N, K = arrays.cand.shape
     m = routes.shape[0]
     succ, pred, pos, rid = topology(routes, cnt, N)
-    L = route_lengths(D, routes, cnt)
+    legs = route_legs(D, routes, cnt)
+    L = legs.sum(-1)
     cur = score(L, lam)
     n_t = cnt - int(has_depot)
     a = jnp.broadcast_to(jnp.arange(N)[:, None], (N, K))
@@ -242,12 +249,9 @@ def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
         # --- 2-opt* between depot routes: a (robot ra) continues with c and the rest of c's
         # route (robot rc ≠ ra); pred(c) continues with what followed a. New edges (a, c) and
         # (pred c, succ a); each moved tail now closes at its new robot's depot.
-        Lw = routes.shape[1]
-        pp = jnp.arange(Lw)[None, :]
-        live = pp + 1 < cnt[:, None]
-        nxt_node = jnp.take_along_axis(routes, jnp.minimum(pp + 1, Lw - 1), 1)
-        legs = jnp.where(live, D[jnp.maximum(routes, 0), jnp.maximum(nxt_node, 0)], 0.0)
-        P = jnp.cumsum(legs, axis=1) - legs  # distance from the depot copy to slot p
+        pp = jnp.arange(routes.shape[1])[None, :]
+        # distance from the depot copy to slot p (the closing leg, at the last slot, never counts)
+        P = jnp.cumsum(legs, axis=1) - legs
         node = jnp.where(pp < cnt[:, None], routes, N)
         Pn = jnp.zeros(N + 1, D.dtype).at[node.ravel()].set(P.ravel())[:N]
         end = routes[jnp.arange(m), jnp.maximum(cnt - 1, 0)]  # last node of each route
@@ -283,7 +287,7 @@ def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
             inside = anchor == qa_
             for x in nodes:
                 inside = inside | (anchor == x)
-            ins = jnp.where(rev == 0, D[anchor, a] + D[e, s_anc], D[anchor, e] + D[a, s_anc]) - D[anchor, s_anc]
+            ins = (D[anchor, a] + D[e, s_anc] if rev == 0 else D[anchor, e] + D[a, s_anc]) - D[anchor, s_anc]
             intra = r_anc == ra
             ok = ok_seg & ~inside & (r_anc >= 0)
             if inter:

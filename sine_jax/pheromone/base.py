@@ -69,9 +69,9 @@ def chain(*rules: Rule) -> Rule:
 def add_edges(tau: jax.Array, tours: jax.Array, weights: jax.Array, factor: jax.Array | None = None) -> jax.Array:
     """``τ + Σ_t w_{t,k} · f_k(e) · E(tour_{t,k})``, symmetric, scattered straight into ``τ``.
 
-    The same sum as ``tau + edge_deposit(tours, weights, W)`` (times ``factor`` on each edge),
-    but it touches only the ``2·T·m·W`` deposited entries: no dense ``(m, W, W)`` Δ, no
-    transpose. At one robot on rl5915 that is 35 M entries per iteration not written.
+    It touches only the ``2·T·m·W`` deposited entries (no dense ``(m, W, W)`` Δ, no transpose:
+    at one robot on rl5915, 35 M entries per iteration not written); :func:`edge_deposit` is
+    the same scatter into zeros, for rules that need the Δ itself.
 
     Args:
       tau: ``(m, W, W)`` pheromone.
@@ -97,7 +97,8 @@ def add_edges(tau: jax.Array, tours: jax.Array, weights: jax.Array, factor: jax.
 
 
 def edge_deposit(tours: jax.Array, weights: jax.Array, width: int) -> jax.Array:
-    """Symmetric deposit ``Σ_t w_{t,k} · E(tour_{t,k})`` as ``(m, W, W)``, one scatter-add.
+    """Symmetric deposit ``Σ_t w_{t,k} · E(tour_{t,k})`` as a dense ``(m, W, W)`` Δ
+    (:func:`add_edges` into zeros).
 
     Args:
       tours: ``(T, m, W)`` local tours (``-1`` padding), closed implicitly.
@@ -107,14 +108,5 @@ def edge_deposit(tours: jax.Array, weights: jax.Array, width: int) -> jax.Array:
       ``(m, W, W)`` float32 with ``Δ_ij = Δ_ji`` and a zero diagonal (padding self-loops
       deposit nothing).
     """
-    from ..colony.construct import closed_legs
-
     T, m, W = tours.shape
-    u, v = closed_legs(tours)  # (T, m, W)
-    w = jnp.broadcast_to(weights[..., None], u.shape)
-    w = jnp.where(u == v, 0.0, w)
-    k = jnp.broadcast_to(jnp.arange(m)[None, :, None], u.shape)
-    flat = (k * W + u) * W + v
-    d = jnp.zeros(m * W * W, jnp.float32).at[flat.reshape(-1)].add(w.reshape(-1).astype(jnp.float32))
-    d = d.reshape(m, W, W)
-    return d + jnp.swapaxes(d, 1, 2)
+    return add_edges(jnp.zeros((m, W, W), jnp.float32), tours, weights)
