@@ -162,6 +162,14 @@ def _add_run_args(p: argparse.ArgumentParser, lam: bool = True) -> None:
         "--chunk", type=int, default=50, metavar="N", help="iterations per compiled chunk (default 50)"
     )
     g.add_argument(
+        "--local-search",
+        type=int,
+        default=0,
+        metavar="N",
+        help="improve the N best solutions of every iteration and the best-so-far by local search "
+        "(0 = off, the default; moves between robots with --partition joint)",
+    )
+    g.add_argument(
         "--param",
         action="append",
         default=[],
@@ -395,6 +403,10 @@ def _run_kwargs(args) -> dict[str, Any]:
     if args.time_limit is not None and not args.time_limit > 0:
         raise UsageError(f"time-limit: must be > 0 seconds, got {args.time_limit}")
     progress = args.progress if args.progress is not None else sys.stderr.isatty()
+    if args.local_search < 0:
+        raise UsageError(f"local-search: must be >= 0 solutions per iteration, got {args.local_search}")
+    if args.local_search:
+        params["local_search"] = args.local_search
     return dict(
         n_ants=args.ants,
         n_iters=args.iters,

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import itertools
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import partial
 from typing import Any, Sequence
 
@@ -152,9 +152,12 @@ def prepare(
     return Prepared(problem, layout, arrays, cfg, {"mst": mst, "christofides": ch, "labels": labels})
 
 
-def _prepared_for(spec: _alg.AlgorithmSpec, prepared, problem, n_ants, partition, candidates, seed, chunk) -> Prepared:
-    """``prepared``, or a fresh :func:`prepare` for ``spec``; refuses joint allocation where
-    ``spec`` cannot build through the shared construction (:func:`sine_jax.colony.construct`)."""
+def _prepared_for(
+    spec: _alg.AlgorithmSpec, prepared, problem, n_ants, partition, candidates, seed, chunk, local_search=None
+) -> Prepared:
+    """``prepared``, or a fresh :func:`prepare` for ``spec``, with the ``local_search`` option
+    attached; refuses joint allocation where ``spec`` cannot build through the shared
+    construction (:func:`sine_jax.colony.construct`)."""
     from .colony.construct_acs import construct_acs
 
     prep = prepared or prepare(problem, n_ants, partition, candidates, seed=seed, chunk=chunk, greedy=spec.greedy)
@@ -163,7 +166,63 @@ def _prepared_for(spec: _alg.AlgorithmSpec, prepared, problem, n_ants, partition
             f"partition: 'joint' is not supported by {spec.name!r} (its own construction "
             f"or population search assumes a fixed split); use a partition method"
         )
-    return prep
+    return with_local_search(prep, ls_options(local_search))
+
+
+#: ``local_search=True``: the iteration's 2 best solutions (and the best-so-far), ≤ 100 moves each.
+LS_DEFAULTS = {"ants": 2, "moves": 100}
+
+
+def ls_options(local_search) -> dict | None:
+    """Parse ``local_search=``: ``None`` / ``False`` (off), ``True`` (:data:`LS_DEFAULTS`), an
+    int (that many iteration-best solutions), or a dict with ``ants``, ``moves`` and ``inter``
+    (moves between robots; default: on with joint allocation, which it needs)."""
+    if local_search is None or local_search is False:
+        return None
+    if local_search is True:
+        return dict(LS_DEFAULTS)
+    if isinstance(local_search, (int, np.integer)):
+        return {**LS_DEFAULTS, "ants": _check_int("local_search", local_search)}
+    if isinstance(local_search, dict):
+        unknown = set(local_search) - {"ants", "moves", "inter"}
+        if unknown:
+            raise ValueError(f"local_search: unknown key(s) {sorted(unknown)}; known: ants, moves, inter")
+        out = dict(LS_DEFAULTS)
+        for k in ("ants", "moves"):
+            if k in local_search:
+                out[k] = _check_int(f"local_search.{k}", local_search[k])
+        if "inter" in local_search:
+            if not isinstance(local_search["inter"], (bool, np.bool_)):
+                raise ValueError(f"local_search.inter: must be a bool, got {local_search['inter']!r}")
+            out["inter"] = bool(local_search["inter"])
+        return out
+    raise ValueError(
+        f"local_search: expected None, a bool, an int (solutions per iteration) or a dict "
+        f"with ants / moves / inter, got {local_search!r}"
+    )
+
+
+def with_local_search(prep: Prepared, opts: dict | None) -> Prepared:
+    """``prep`` with the local-search switches in its config and, when on, the LS arrays
+    (:func:`sine_jax.local_search.form.build_colony_ls`) in its device arrays."""
+    if opts is None:
+        if prep.cfg.ls_ants == 0:
+            return prep
+        return replace(prep, cfg=replace(prep.cfg, ls_ants=0))
+    inter = opts.get("inter", prep.cfg.joint)
+    if inter and not prep.cfg.joint:
+        raise ValueError(
+            "local_search.inter: moves between robots need partition='joint' (a fixed "
+            "partition keeps each robot's targets)"
+        )
+    arrays = prep.arrays
+    if arrays.ls is None:
+        from .local_search.form import build_colony_ls
+
+        ls, ids, slot = build_colony_ls(prep.problem, prep.layout)
+        arrays = arrays._replace(ls=ls, ls_ids=jnp.asarray(ids), ls_slot=jnp.asarray(slot))
+    cfg = replace(prep.cfg, ls_ants=opts["ants"], ls_moves=opts["moves"], ls_inter=inter)
+    return replace(prep, arrays=arrays, cfg=cfg)
 
 
 def _check_labels(problem: Problem, labels: np.ndarray) -> None:
@@ -281,6 +340,7 @@ def solve(
     chunk: int = 50,
     progress: bool | None = None,
     prepared: Prepared | None = None,
+    local_search: bool | int | dict | None = None,
     **params: Any,
 ) -> Result:
     """Solve ``problem`` with a registered algorithm.
@@ -296,6 +356,11 @@ def solve(
         default (``"angle"`` for the paper's methods, ``"kmeans"`` for ``sine+``).
       progress: show a progress bar (default off).
       prepared: reuse a :func:`prepare` result (skips the host priors).
+      local_search: improve the iteration's best solutions and the best-so-far by local search
+        under J(λ) every iteration (:mod:`sine_jax.local_search.hook`): ``True``, a number of
+        solutions, or ``{"ants": 2, "moves": 100, "inter": ...}`` (see :func:`ls_options`).
+        Works with every registered algorithm; moves between robots need
+        ``partition="joint"``. Off by default (the paper's methods have none).
       **params: any :class:`~sine_jax.colony.Params` field (``lam``, ``alpha``, ``kappa`` …).
     Returns:
       a :class:`Result`.
@@ -319,10 +384,11 @@ def solve(
             candidates=candidates,
             progress=progress,
             prepared=prepared,
+            local_search=local_search,
             **params,
         )[0]
     p = _params_for(spec, params)
-    prep = _prepared_for(spec, prepared, problem, n_ants, partition, candidates, seed, chunk)
+    prep = _prepared_for(spec, prepared, problem, n_ants, partition, candidates, seed, chunk, local_search)
     cfg, arrays, espec = prep.cfg, prep.arrays, engine_spec(spec)
     pj = as_params(p)
     key = jax.random.key(seed)
@@ -411,6 +477,7 @@ def solve_batch(
     progress: bool | None = None,
     prepared: Prepared | None = None,
     shard: bool = True,
+    local_search: bool | int | dict | None = None,
     **params: Any,
 ) -> list[Result]:
     """Many runs in one compiled, ``vmap``-ed call: the grid seeds × lams × (any Params field
@@ -434,6 +501,9 @@ def solve_batch(
     opts = {}
     if spec.runner is not None:
         opts = {k: params.pop(k) for k in list(params) if k in spec.runner.options}
+        ls = ls_options(local_search)
+        if ls is not None:  # sine+: its per-iteration LS (its ILS always moves between robots)
+            opts = {"n_ls": ls["ants"], "ls_moves": ls["moves"], **opts}
     grid_names, grid_vals = [], []
     if lams is not None:
         grid_names.append("lam")
@@ -460,7 +530,7 @@ def solve_batch(
             prepared=prepared,
             **opts,
         )
-    prep = _prepared_for(spec, prepared, problem, n_ants, partition, candidates, seeds[0], chunk)
+    prep = _prepared_for(spec, prepared, problem, n_ants, partition, candidates, seeds[0], chunk, local_search)
     cfg, arrays, espec = prep.cfg, prep.arrays, engine_spec(spec)
     # Pad the batch to a multiple of the device count and shard it (one device: unchanged).
     n_pad = sharding.padded_size(len(combos)) - len(combos) if shard else 0

@@ -9,6 +9,7 @@ from typing import Any, NamedTuple
 import jax
 import jax.numpy as jnp
 
+from ..local_search.hook import improve_ants, polish_best
 from ..pheromone.base import Batch, Rule, add_edges
 from .construct import construct, logits, tour_lengths
 from .types import ColonyConfig, Params, ProblemArrays, State
@@ -78,7 +79,7 @@ def init_state(key: jax.Array, arrays: ProblemArrays, params: Params, cfg: Colon
 
 
 def iteration(state: State, arrays: ProblemArrays, params: Params, n_iters, cfg: ColonyConfig, spec: Spec):
-    """One iteration: construct, score by J(λ), keep the best-so-far, update τ.
+    """One iteration: construct, score by J(λ), (local search,) keep the best-so-far, update τ.
 
     Returns ``(state, (best_obj, mean_obj, iter_best_obj))``.
     """
@@ -91,11 +92,16 @@ def iteration(state: State, arrays: ProblemArrays, params: Params, n_iters, cfg:
         tours, tau = spec.construct(key, state, arrays, p, cfg, n_iters)
     lengths = tour_lengths(tours, arrays)  # (A, m)
     obj = objective(lengths, params)  # (A,)
+    if cfg.ls_ants > 0:  # local_search=: improve the best ants in place (they deposit)
+        tours, lengths, obj = improve_ants(tours, lengths, obj, arrays, params, cfg)
     ib = jnp.argmin(obj)
     improved = obj[ib] < state.best_obj
     best_tours = jnp.where(improved, tours[ib], state.best_tours)
     best_lengths = jnp.where(improved, lengths[ib], state.best_lengths)
     best_obj = jnp.where(improved, obj[ib], state.best_obj)
+    if cfg.ls_ants > 0:  # ... and the best-so-far (continues where a capped LS stopped)
+        best_tours, best_lengths, best_obj = polish_best(None, best_tours, best_lengths, best_obj, arrays, params, cfg)
+        improved = best_obj < state.best_obj
     batch = Batch(tours, lengths, obj, best_tours, best_lengths, best_obj, improved, state.iteration, n_iters)
     tau, rs = spec.rule.update(tau, state.rule_state, batch, arrays, p)
     new = State(tau, best_tours, best_lengths, best_obj, rs, state.iteration + 1, state.key)

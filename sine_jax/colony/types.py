@@ -12,7 +12,7 @@ memory.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -32,6 +32,10 @@ class ColonyConfig:
       greedy: compile in the greedy choice with probability ``Params.q0`` (ACS, IE-ACO).
       joint: joint allocation (``partition="joint"``): each block holds all targets and the
         ants allocate them while they build (:mod:`sine_jax.colony.construct_joint`).
+      ls_ants: ``local_search=``: the iteration's best ``ls_ants`` solutions (and the
+        best-so-far) get a local search every iteration (:mod:`sine_jax.local_search.hook`);
+        0 = off. ls_moves: move cap of each of those searches. ls_inter: moves between
+        robots too (joint allocation only).
     """
 
     n_ants: int
@@ -42,6 +46,9 @@ class ColonyConfig:
     chunk: int = 50
     greedy: bool = False  # pseudo-random-proportional rule (Params.q0) compiled in
     joint: bool = False  # every block holds all targets; construction allocates (construct_joint)
+    ls_ants: int = 0  # local_search=: solutions improved per iteration (0 = off)
+    ls_moves: int = 100  # move cap per local search
+    ls_inter: bool = False  # moves between robots (joint allocation)
 
     @property
     def n_steps(self) -> int:
@@ -110,6 +117,10 @@ class ProblemArrays(NamedTuple):
     nn_lengths: jax.Array  # (m,) float32 nearest-neighbour cycle per block (τ0 scale, C^nn)
     lo: jax.Array  # (m,) int32 min targets per robot (joint allocation)
     hi: jax.Array  # (m,) int32 max targets per robot (joint allocation)
+    # local_search= only (None otherwise; sine_jax.local_search.form.build_colony_ls):
+    ls: Any = None  # LSArrays over N LS nodes
+    ls_ids: Any = None  # (m, W) int32 LS node of each local slot, -1 on padding
+    ls_slot: Any = None  # (N,) int32 local slot of each LS node
 
 
 class State(NamedTuple):

@@ -69,3 +69,63 @@ def from_ls(problem: Problem, routes, cnt) -> list[np.ndarray]:
         r = routes[k, : cnt[k]].astype(np.int64)
         out.append(r[r < problem.n])
     return out
+
+
+def build_colony_ls(problem: Problem, layout, n_cand: int = 10):
+    """LS arrays over a colony layout's slots, for ``local_search=`` inside any algorithm.
+
+    Returns ``(ls, ids, slot)``: :class:`LSArrays` over ``N`` LS nodes, ``ids`` ``(m, W)``
+    int32 the LS node of every local slot (``-1`` on padding) and ``slot`` ``(N,)`` int32 the
+    local slot of every LS node, so a local tour maps to LS form and back elementwise.
+
+    * Fixed partition: LS node ``k·W + s`` = slot ``s`` of block ``k`` (``N = m·W``); robot
+      ``k`` can only ever hold its own block, so only moves inside a route make sense and the
+      candidates of a node are the nearest targets of its own block.
+    * Joint allocation (``layout.joint``): every block holds all ``S`` targets at the same
+      slots, so LS node ``s < S`` is target slot ``s`` for every robot and ``S + k`` robot
+      ``k``'s depot (``N = S + m`` with depots): moves between robots map back unchanged.
+    """
+    m, W = layout.members.shape
+    S = W - int(layout.has_depot)
+    if layout.joint:
+        N = S + (m if layout.has_depot else 0)
+        glob = np.concatenate([layout.members[0, :S], layout.members[:, W - 1] if layout.has_depot else []])
+        ids = np.broadcast_to(np.arange(W, dtype=np.int32), (m, W)).copy()
+        if layout.has_depot:
+            ids[:, W - 1] = S + np.arange(m)
+        slot = np.where(np.arange(N) < S, np.arange(N), W - 1).astype(np.int32)
+        block = np.zeros(N, np.int64)  # one shared block
+        is_target = np.arange(N) < S
+        valid = np.ones(N, bool)
+    else:
+        N = m * W
+        glob = layout.members.reshape(-1)
+        valid = glob >= 0
+        ids = np.where(layout.members >= 0, np.arange(N).reshape(m, W), -1).astype(np.int32)
+        slot = (np.arange(N) % W).astype(np.int32)
+        block = np.arange(N) // W
+        is_target = valid.copy()
+        if layout.has_depot:
+            is_target[np.arange(m) * W + W - 1] = False
+    glob = np.asarray(glob, dtype=np.int64)
+    safe = np.where(valid, glob, 0)
+    D = problem.instance.pair(safe[:, None], safe[None, :]).astype(np.float64)
+    D = np.where(valid[:, None] & valid[None, :], D, 0.0)
+    np.fill_diagonal(D, 0.0)
+    per_block = np.bincount(block[is_target], minlength=int(block.max()) + 1)
+    K = max(1, min(n_cand, int(per_block.max()) - 1))
+    Dm = np.where(is_target[None, :] & (block[:, None] == block[None, :]), D, np.inf)
+    np.fill_diagonal(Dm, np.inf)
+    cand = np.argsort(Dm, axis=1, kind="stable")[:, :K].astype(np.int32)
+    # a block with fewer than K + 1 targets: its missing candidates point to the node itself,
+    # which every move family rejects
+    cand = np.where(np.isfinite(np.take_along_axis(Dm, cand, 1)), cand, np.arange(N)[:, None]).astype(np.int32)
+    lo, hi = problem.bounds
+    ls = LSArrays(
+        D=jnp.asarray(D, jnp.float32),
+        cand=jnp.asarray(cand),
+        is_target=jnp.asarray(is_target),
+        lo=jnp.asarray(lo, jnp.int32),
+        hi=jnp.asarray(np.minimum(hi, S), jnp.int32),
+    )
+    return ls, ids, slot

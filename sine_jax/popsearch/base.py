@@ -8,9 +8,12 @@ import jax.numpy as jnp
 from ..colony.engine import objective
 
 
-def track_best(state, tours: jax.Array, lengths: jax.Array, params):
+def track_best(state, tours: jax.Array, lengths: jax.Array, params, arrays=None, cfg=None):
     """Score ``(P, m, W)`` tours by ``J(λ)`` and fold the best into ``state``'s best-so-far.
 
+    With ``local_search=`` (``cfg.ls_ants > 0``) the ``ls_ants`` best individuals and the
+    best-so-far are improved by local search first (the population itself is left as is; the
+    initial population is not searched, its best is at the first generation).
     Returns ``(best_tours, best_lengths, best_obj, (best_obj, mean_obj, iter_best_obj))``.
     """
     obj = objective(lengths, params)
@@ -19,6 +22,11 @@ def track_best(state, tours: jax.Array, lengths: jax.Array, params):
     bt = jnp.where(improved, tours[ib], state.best_tours)
     bl = jnp.where(improved, lengths[ib], state.best_lengths)
     bo = jnp.where(improved, obj[ib], state.best_obj)
+    if cfg is not None and cfg.ls_ants > 0:
+        from ..local_search.hook import polish_best
+
+        top = jnp.argsort(obj)[: min(cfg.ls_ants, obj.shape[0])]
+        bt, bl, bo = polish_best(tours[top], bt, bl, bo, arrays, params, cfg)
     return bt, bl, bo, (bo, obj.mean(), obj[ib])
 
 

@@ -88,7 +88,7 @@ class GADriver:
         child = jnp.where((jax.random.uniform(k_pm, (C, m)) < params.p_mut)[..., None], mut, child)
         pop = jnp.concatenate([elite, child], axis=0)
         tours, lengths = self._score(pop, arrays, cfg)
-        bt, bl, bo, h = base.track_best(state, tours, lengths, params)
+        bt, bl, bo, h = base.track_best(state, tours, lengths, params, arrays, cfg)
         return GAState(pop, lengths, bt, bl, bo, state.iteration + 1, state.key), h
 
     def run_chunk(self, state, arrays, params, n_iters, cfg, spec):

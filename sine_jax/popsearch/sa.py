@@ -139,7 +139,7 @@ class SADriver:
         flat, _ = jax.lax.scan(step, state.tours.reshape(B, W), jnp.arange(n_moves))
         tours = flat.reshape(A, m, W)
         lengths = tour_lengths(tours, arrays)
-        bt, bl, bo, h = base.track_best(state, tours, lengths, params)
+        bt, bl, bo, h = base.track_best(state, tours, lengths, params, arrays, cfg)
         return SAState(tours, lengths, state.temp0, bt, bl, bo, state.iteration + 1, state.key), h
 
     def run_chunk(self, state, arrays, params, n_iters, cfg, spec):
