@@ -5,6 +5,7 @@ Usage:
   python benchmarks/quality.py minmax [--time 20]     # vs best known and OR-Tools, same wall time
   python benchmarks/quality.py minsum [--time 30]     # bounded min-sum vs mTSPLib values
   python benchmarks/quality.py front  [--instance pr1002 --robots 4 --out benchmarks/front.png]
+  python benchmarks/quality.py replot [--instance pr1002 --robots 4 --out benchmarks/front.png]  # from its CSV
 
 paper: free cycles, ⌊n/m⌋..⌈n/m⌉ targets per robot, m ∈ {2, 4, 8}; metric by metric, as the
 paper reports them: the best total on our λ-front (λ ∈ {0, 0.5, 1}) against the paper's SINE
@@ -203,11 +204,6 @@ def minsum(args) -> None:
 
 
 def front(args) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     inst = sj.load_tsplib(args.instance)
     prob = sj.Problem(inst, args.robots)
     lams = [0.0, 0.1, 0.25, 0.5, 0.75, 0.9, 1.0]
@@ -234,20 +230,49 @@ def front(args) -> None:
     print()
     print("| λ | total | max | on front |")
     print("|---|---|---|---|")
+    rows = []
     for p in pts:
-        print(f"| {p.lam} | {p.total:.6g} | {p.max:.6g} | {'yes' if p in nd else 'no'} |")
-    fig, ax = plt.subplots(figsize=(6, 4.5))
-    sj.plotting.plot_pareto(nd, ax=ax) if hasattr(sj, "plotting") else ax.plot(
-        [p.total for p in nd], [p.max for p in nd], "o-"
-    )
-    ax.set_title(f"sine+ λ-front, {args.instance}, m={args.robots}")
-    fig.savefig(args.out, dpi=120, bbox_inches="tight")
-    print(f"\nplot: {args.out}")
+        on = any((p.lam, p.total, p.max) == (q.lam, q.total, q.max) for q in nd)
+        rows.append((float(p.lam), float(p.total), float(p.max), on))
+        print(f"| {p.lam} | {p.total:.6g} | {p.max:.6g} | {'yes' if on else 'no'} |")
+    csv = Path(args.out).with_suffix(".csv")
+    with open(csv, "w") as f:
+        f.write("lam,total,max,on_front\n")
+        for r in rows:
+            f.write(f"{r[0]},{r[1]:.6f},{r[2]:.6f},{int(r[3])}\n")
+    _plot_front(rows, f"sine+ λ-front, {args.instance}, m = {args.robots}", args.out)
+    print(f"\npoints: {csv}\nplot: {args.out}")
+
+
+def _plot_front(rows, title, out) -> None:
+    """Front (joined, λ written beside each point) and the dominated runs (grey)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from sine_jax.plotting import plot_pareto
+
+    pt = lambda r: {"total": r[1], "max": r[2], "lam": r[0]}  # noqa: E731
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    plot_pareto([pt(r) for r in rows if r[3]], ax=ax, dominated=[pt(r) for r in rows if not r[3]], title=title)
+    fig.savefig(out, dpi=120, bbox_inches="tight")
+
+
+def replot(args) -> None:
+    """Redraw a front plot from the CSV that ``front`` wrote (``--out`` names the PNG)."""
+    import csv
+
+    csv_path = Path(args.out).with_suffix(".csv")
+    with open(csv_path) as f:
+        rows = [(float(r["lam"]), float(r["total"]), float(r["max"]), r["on_front"] == "1") for r in csv.DictReader(f)]
+    _plot_front(rows, f"sine+ λ-front, {args.instance}, m = {args.robots}", args.out)
+    print(f"plot: {args.out}")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("part", choices=["paper", "minmax", "minsum", "front"])
+    ap.add_argument("part", choices=["paper", "minmax", "minsum", "front", "replot"])
     ap.add_argument("--instances", default="")
     ap.add_argument("--instance", default="pr1002")
     ap.add_argument("--robots", type=int, default=4)
@@ -257,7 +282,7 @@ def main() -> None:
     ap.add_argument("--time", type=float, default=None)
     ap.add_argument("--out", default="benchmarks/front_pr1002.png")
     args = ap.parse_args()
-    {"paper": paper, "minmax": minmax, "minsum": minsum, "front": front}[args.part](args)
+    {"paper": paper, "minmax": minmax, "minsum": minsum, "front": front, "replot": replot}[args.part](args)
 
 
 if __name__ == "__main__":

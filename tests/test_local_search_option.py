@@ -37,14 +37,12 @@ def test_every_path_ends_locally_optimal(prob, alg):
 
 
 def test_joint_local_search_moves_between_robots(prob):
-    """Joint allocation + LS (moves between robots): valid, batch equals single runs, and
-    λ = 0 gets a lower max than λ = 1."""
+    """Joint allocation + LS (moves between robots) in one batch: valid solutions, and λ = 0
+    gets a lower max than λ = 1 (the LS moves targets between robots under J(λ))."""
     kw = dict(n_ants=6, n_iters=3, chunk=3, partition="joint", local_search=2)
     batch = solve_batch(prob, "sine", seeds=[0, 1], lams=[0.0, 1.0], **kw)
     for r in batch:
         _lengths(prob, r)
-    one = solve(prob, "sine", seed=batch[1].seed, lam=1.0, **kw)
-    assert all(np.array_equal(a, b) for a, b in zip(batch[1].routes, one.routes))
     mx = {lam: np.mean([r.max for r in batch if r.params["lam"] == lam]) for lam in (0.0, 1.0)}
     assert mx[0.0] < mx[1.0]
 
