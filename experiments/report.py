@@ -86,6 +86,8 @@ def header_lines(recs: list, manifest: dict | None = None) -> list:
     gpu = "GPU" if mach.get("gpu") else "no GPU"
     used = mach.get("cores_used")
     ver = r0.get("versions", {})
+    gits = sorted({r.get("versions", {}).get("git", "?") for r in recs})
+    git = gits[0] if len(gits) == 1 else f"{len(gits)} commits: " + ", ".join(gits)
     lines = [
         f"Budget {'/'.join(budgets)}: {'/'.join(map(str, ants))} ants × {'/'.join(map(str, iters))} iterations, "
         f"{'/'.join(map(str, counts))} seeds per cell (seeds {seeds[0]}–{seeds[-1]}), {len(recs)} runs.",
@@ -94,7 +96,7 @@ def header_lines(recs: list, manifest: dict | None = None) -> list:
         + f", JAX {ver.get('jax', '?')} on {mach.get('backend', '?')}, {gpu}.",
         f"Runs finished {dates[0][:16].replace('T', ' ')} – {dates[-1][:16].replace('T', ' ')} UTC; "
         f"solver wall time {wall / 60:.1f} min (sum over batches, compilation included).",
-        f"sine_jax {ver.get('sine_jax', '?')} (git {ver.get('git', '?')}), numpy {ver.get('numpy', '?')}, scipy {ver.get('scipy', '?')}.",
+        f"sine_jax {ver.get('sine_jax', '?')} (git {git}; each run's own in its record), numpy {ver.get('numpy', '?')}, scipy {ver.get('scipy', '?')}.",
     ]
     if manifest:
         sk = manifest.get("skipped_algorithms") or []
