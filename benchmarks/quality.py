@@ -176,6 +176,9 @@ def minmax(args) -> None:
             ort = np.nan
         gaps.append(100 * (ours / best - 1))
         wins += int(ours < ort)
+        if args.save:  # the routes, so that a value below the best known can be checked
+            Path(args.save).mkdir(parents=True, exist_ok=True)
+            sj.write_solution_json(Path(args.save) / f"{name}_m{m}_minmax.json", prob, r.routes, lam=0.0)
         print(f"| {name} | {m} | {best} | {ours:.2f} | {100 * (ours / best - 1):.2f} | {ort:.2f} | "
               f"{100 * (ort / best - 1):.2f} | {dt:.0f} |", flush=True)
     print()
@@ -281,6 +284,7 @@ def main() -> None:
     ap.add_argument("--ants", type=int, default=50)
     ap.add_argument("--time", type=float, default=None)
     ap.add_argument("--out", default="benchmarks/front_pr1002.png")
+    ap.add_argument("--save", default=None, help="minmax: write each sine+ solution as JSON into this folder")
     args = ap.parse_args()
     {"paper": paper, "minmax": minmax, "minsum": minsum, "front": front, "replot": replot}[args.part](args)
 
