@@ -24,6 +24,7 @@ import sys
 import time
 from pathlib import Path
 
+import jax
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -74,6 +75,7 @@ def run(args) -> None:
         for name in names:
             inst = sj.load_tsplib(name)
             for m in robots:
+                jax.clear_caches()  # stay under the kernel memory-map limit in long runs (XLA CPU JIT)
                 prob = sj.Problem.balanced(inst, m)
                 preps = {}
                 for algo in algos:

@@ -23,6 +23,7 @@ import sys
 import time
 from pathlib import Path
 
+import jax
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -98,6 +99,7 @@ def paper(args) -> None:
             pm = table.get((name, m, "max", "SINE"), (np.nan,))[0]
             consistent = pm >= pt / m and pm <= pt
             both = any(r.total <= pt and r.max <= pm for r in res) if consistent else None
+            jax.clear_caches()  # keeps a long run under the kernel's memory-map limit (XLA CPU JIT)
             rt.append((prob.n_targets, bt / pt))
             rm.append((prob.n_targets, bm / pm))
             flag = "n/a (paper point inconsistent)" if both is None else ("yes" if both else "no")

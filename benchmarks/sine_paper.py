@@ -18,6 +18,7 @@ import sys
 import time
 from pathlib import Path
 
+import jax
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -41,6 +42,7 @@ def quality(args) -> None:
     for name in names:
         inst = sj.load_tsplib(name)
         for m in (2, 4, 8):
+            jax.clear_caches()  # stay under the kernel memory-map limit in long runs (XLA CPU JIT)
             prob = sj.Problem.balanced(inst, m)
             t0 = time.perf_counter()
             res = solve_batch(

@@ -172,6 +172,8 @@ def run(
     progress: bool = True,
 ) -> dict:
     """Run (or resume) a study. Returns a summary dict (also merged into ``DIR/manifest.json``)."""
+    import jax
+
     from sine_jax import algorithms as A
     from sine_jax.solver import solve_batch
 
@@ -220,11 +222,19 @@ def run(
         else:
             costs = [0.0] * len(todo)
         runs_done = 0
+        cell = None
         try:
             for (b, missing), cost in zip(todo, costs):
                 if max_minutes is not None and time.perf_counter() - t_start > 60 * max_minutes:
                     stop = f"max_minutes ({max_minutes}) reached"
                     break
+                if (b.spec["name"], b.robots) != cell:
+                    # A new instance × team: the last cell's programs (other shapes) are not
+                    # reused; dropping them keeps a long run under the kernel's memory-map limit
+                    # (XLA's CPU JIT maps memory per executable; ~65k maps crash the process).
+                    if cell is not None:
+                        jax.clear_caches()
+                    cell = (b.spec["name"], b.robots)
                 if bar is not None:
                     bar.set_postfix_str(
                         f"runs {runs_done}/{n_todo} · {b.spec['name']} m={b.robots} {b.algorithm}"
