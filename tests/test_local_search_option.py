@@ -20,8 +20,11 @@ def _lengths(prob, res, lam=0.5):
 
 
 # one algorithm per search path: plain colony, construction hook (ACS), GA driver, SA driver
-# (GA and SA compile the LS into their own drivers: slow, so behind -m slow)
-@pytest.mark.parametrize("alg", ["sine", "acs", pytest.param("ga", marks=pytest.mark.slow), pytest.param("sa", marks=pytest.mark.slow)])
+# The plain colony in the default suite; ACS (construction hook, same engine iteration), GA and
+# SA (their own drivers) compile the LS again each: behind -m slow.
+@pytest.mark.parametrize(
+    "alg", ["sine"] + [pytest.param(a, marks=pytest.mark.slow) for a in ("acs", "ga", "sa")]
+)
 def test_every_path_ends_locally_optimal(prob, alg):
     """With local_search on, each algorithm's result is valid and a local optimum of the same
     LS: the best-so-far is searched every iteration, so one more search changes nothing."""
