@@ -102,14 +102,10 @@ def header_lines(recs: list, manifest: dict | None = None) -> list:
         sk = manifest.get("skipped_algorithms") or []
         if sk:
             lines.append(f"Configured but not registered when run (so missing here): {', '.join(sk)}.")
-        if (
-            manifest.get("done_runs") is not None
-            and manifest.get("planned_runs")
-            and manifest["done_runs"] < manifest["planned_runs"]
-        ):
-            lines.append(
-                f"Incomplete: {manifest['done_runs']} of {manifest['planned_runs']} planned runs are done."
-            )
+        # done = the records themselves (a killed runner leaves its manifest behind them)
+        done = len({r["key"] for r in recs})
+        if manifest.get("planned_runs") and done < manifest["planned_runs"]:
+            lines.append(f"Incomplete: {done} of {manifest['planned_runs']} planned runs are done.")
     return lines
 
 
