@@ -34,6 +34,7 @@ from .colony.construct import construct, logits, tour_lengths
 from .colony.engine import init_state, lockstep, masked_scan, objective
 from .colony.types import ColonyConfig, Params, ProblemArrays, State, as_params
 from .local_search.core import LSArrays, _apply, local_search, route_lengths, score, topology
+from .local_search.form import flat_targets, slot_ls_arrays
 from .pheromone import rules as R
 from .pheromone.base import Batch, chain
 from .problem.problem import Problem
@@ -85,29 +86,9 @@ def prepare_plus(
 
     prep = prepare(problem, n_ants, partition, candidates, seed=seed, chunk=chunk)
     lay = prep.layout
-    m, W = lay.members.shape
     flat = lay.members.reshape(-1)
-    valid = flat >= 0
-    safe = np.where(valid, flat, 0)
-    D = problem.instance.pair(safe[:, None], safe[None, :]).astype(np.float64)
-    D = np.where(valid[:, None] & valid[None, :], D, 0.0)
-    np.fill_diagonal(D, 0.0)
-    is_target = valid.copy()
-    if lay.has_depot:
-        is_target[np.arange(m) * W + W - 1] = False
-    K = max(1, min(N_CAND_LS, int(is_target.sum()) - 1))
-    Dm = np.where(is_target[None, :], D, np.inf)
-    np.fill_diagonal(Dm, np.inf)
-    cand = np.argsort(Dm, axis=1, kind="stable")[:, :K].astype(np.int32)
-    lo, hi = problem.bounds
-    hi = np.minimum(hi, W - int(lay.has_depot))  # a route must fit its W slots
-    ls = LSArrays(
-        D=jnp.asarray(D, jnp.float32),
-        cand=jnp.asarray(cand),
-        is_target=jnp.asarray(is_target),
-        lo=jnp.asarray(lo, jnp.int32),
-        hi=jnp.asarray(hi, jnp.int32),
-    )
+    # one block: the ILS moves targets between robots (a route must fit its W slots)
+    ls = slot_ls_arrays(problem, flat, flat_targets(lay), n_cand=N_CAND_LS, max_route=lay.width - int(lay.has_depot))
     return PlusPrepared(prep, ls, flat)
 
 

@@ -16,27 +16,54 @@ def ext_nodes(problem: Problem) -> np.ndarray:
     return base if dep is None else np.concatenate([base, dep])
 
 
-def build_ls_arrays(problem: Problem, n_cand: int = 10) -> LSArrays:
-    """Distances with per-robot depot copies, candidate targets, bounds."""
-    orig = ext_nodes(problem)
-    N = orig.size
-    inst = problem.instance
-    D = inst.pair(orig[:, None], orig[None, :]).astype(np.float64)
+def slot_ls_arrays(
+    problem: Problem,
+    nodes: np.ndarray,
+    is_target: np.ndarray,
+    block: np.ndarray | None = None,
+    n_cand: int = 10,
+    max_route: int | None = None,
+) -> LSArrays:
+    """:class:`LSArrays` over LS nodes that stand for ``nodes`` (``(N,)`` original node of each,
+    ``-1`` = a padding slot: distance 0 to everything).
+
+    Candidates: the ``n_cand`` nearest targets of each node within its ``block`` (``(N,)``
+    labels; default one block), nearest first; where a block has too few, the node itself
+    (which every move family rejects). Size bounds from the problem, ``hi`` capped at
+    ``max_route`` targets when given.
+    """
+    nodes = np.asarray(nodes, dtype=np.int64)
+    N = nodes.size
+    block = np.zeros(N, np.int64) if block is None else np.asarray(block)
+    valid = nodes >= 0
+    safe = np.where(valid, nodes, 0)
+    D = problem.instance.pair(safe[:, None], safe[None, :]).astype(np.float64)
+    D = np.where(valid[:, None] & valid[None, :], D, 0.0)
     np.fill_diagonal(D, 0.0)
-    is_target = np.zeros(N, bool)
-    is_target[problem.targets] = True
-    K = max(1, min(n_cand, problem.n_targets - 1))
-    Dm = np.where(is_target[None, :], D, np.inf)
+    per_block = np.bincount(block[is_target], minlength=int(block.max()) + 1)
+    K = max(1, min(n_cand, int(per_block.max()) - 1))
+    Dm = np.where(is_target[None, :] & (block[:, None] == block[None, :]), D, np.inf)
     np.fill_diagonal(Dm, np.inf)
-    cand = np.argsort(Dm, axis=1, kind="stable")[:, :K].astype(np.int32)
+    cand = np.argsort(Dm, axis=1, kind="stable")[:, :K]
+    cand = np.where(np.isfinite(np.take_along_axis(Dm, cand, 1)), cand, np.arange(N)[:, None])
     lo, hi = problem.bounds
+    if max_route is not None:
+        hi = np.minimum(hi, max_route)
     return LSArrays(
         D=jnp.asarray(D, jnp.float32),
-        cand=jnp.asarray(cand),
+        cand=jnp.asarray(cand.astype(np.int32)),
         is_target=jnp.asarray(is_target),
         lo=jnp.asarray(lo, jnp.int32),
         hi=jnp.asarray(hi, jnp.int32),
     )
+
+
+def build_ls_arrays(problem: Problem, n_cand: int = 10) -> LSArrays:
+    """Distances with per-robot depot copies, candidate targets, bounds."""
+    orig = ext_nodes(problem)
+    is_target = np.zeros(orig.size, bool)
+    is_target[problem.targets] = True
+    return slot_ls_arrays(problem, orig, is_target, n_cand=n_cand)
 
 
 def ls_width(problem: Problem) -> int:
@@ -89,43 +116,27 @@ def build_colony_ls(problem: Problem, layout, n_cand: int = 10):
     S = W - int(layout.has_depot)
     if layout.joint:
         N = S + (m if layout.has_depot else 0)
-        glob = np.concatenate([layout.members[0, :S], layout.members[:, W - 1] if layout.has_depot else []])
+        nodes = np.concatenate([layout.members[0, :S], layout.members[:, W - 1] if layout.has_depot else []])
         ids = np.broadcast_to(np.arange(W, dtype=np.int32), (m, W)).copy()
         if layout.has_depot:
             ids[:, W - 1] = S + np.arange(m)
         slot = np.where(np.arange(N) < S, np.arange(N), W - 1).astype(np.int32)
-        block = np.zeros(N, np.int64)  # one shared block
+        block = None  # one shared block
         is_target = np.arange(N) < S
-        valid = np.ones(N, bool)
     else:
         N = m * W
-        glob = layout.members.reshape(-1)
-        valid = glob >= 0
+        nodes = layout.members.reshape(-1)
         ids = np.where(layout.members >= 0, np.arange(N).reshape(m, W), -1).astype(np.int32)
         slot = (np.arange(N) % W).astype(np.int32)
         block = np.arange(N) // W
-        is_target = valid.copy()
-        if layout.has_depot:
-            is_target[np.arange(m) * W + W - 1] = False
-    glob = np.asarray(glob, dtype=np.int64)
-    safe = np.where(valid, glob, 0)
-    D = problem.instance.pair(safe[:, None], safe[None, :]).astype(np.float64)
-    D = np.where(valid[:, None] & valid[None, :], D, 0.0)
-    np.fill_diagonal(D, 0.0)
-    per_block = np.bincount(block[is_target], minlength=int(block.max()) + 1)
-    K = max(1, min(n_cand, int(per_block.max()) - 1))
-    Dm = np.where(is_target[None, :] & (block[:, None] == block[None, :]), D, np.inf)
-    np.fill_diagonal(Dm, np.inf)
-    cand = np.argsort(Dm, axis=1, kind="stable")[:, :K].astype(np.int32)
-    # a block with fewer than K + 1 targets: its missing candidates point to the node itself,
-    # which every move family rejects
-    cand = np.where(np.isfinite(np.take_along_axis(Dm, cand, 1)), cand, np.arange(N)[:, None]).astype(np.int32)
-    lo, hi = problem.bounds
-    ls = LSArrays(
-        D=jnp.asarray(D, jnp.float32),
-        cand=jnp.asarray(cand),
-        is_target=jnp.asarray(is_target),
-        lo=jnp.asarray(lo, jnp.int32),
-        hi=jnp.asarray(np.minimum(hi, S), jnp.int32),
-    )
-    return ls, ids, slot
+        is_target = flat_targets(layout)
+    return slot_ls_arrays(problem, nodes, is_target, block, n_cand, max_route=S), ids, slot
+
+
+def flat_targets(layout) -> np.ndarray:
+    """``(m·W,)`` which flat slots ``k·W + s`` of a layout hold a target (not padding, not a depot)."""
+    m, W = layout.members.shape
+    is_target = layout.members.reshape(-1) >= 0
+    if layout.has_depot:
+        is_target[np.arange(m) * W + W - 1] = False
+    return is_target

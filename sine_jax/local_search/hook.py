@@ -35,17 +35,22 @@ def improve_tours(tours: jax.Array, arrays, lam, cfg) -> jax.Array:
     return jax.vmap(one)(tours)
 
 
-def improve_ants(tours, lengths, obj, arrays, params, cfg):
-    """Improve the ``cfg.ls_ants`` best of ``(A, m, W)`` tours in place; returns
-    ``(tours, lengths, obj)``."""
+def _searched(tours, arrays, params, cfg):
+    """``(B, m, W)`` tours after local search, with their lengths and J."""
     from ..colony.construct import tour_lengths
     from ..colony.engine import objective
 
+    better = improve_tours(tours, arrays, params.lam, cfg)
+    bl = tour_lengths(better, arrays)
+    return better, bl, objective(bl, params)
+
+
+def improve_ants(tours, lengths, obj, arrays, params, cfg):
+    """Improve the ``cfg.ls_ants`` best of ``(A, m, W)`` tours in place; returns
+    ``(tours, lengths, obj)``."""
     n = min(cfg.ls_ants, tours.shape[0])
     top = jnp.argsort(obj)[:n]
-    better = improve_tours(tours[top], arrays, params.lam, cfg)
-    bl = tour_lengths(better, arrays)
-    bo = objective(bl, params)
+    better, bl, bo = _searched(tours[top], arrays, params, cfg)
     keep = bo <= obj[top]  # the LS score carries a tiny tie-break on the total: guard J
     better = jnp.where(keep[:, None, None], better, tours[top])
     tours = tours.at[top].set(better)
@@ -57,13 +62,8 @@ def improve_ants(tours, lengths, obj, arrays, params, cfg):
 def polish_best(cands, best_tours, best_lengths, best_obj, arrays, params, cfg):
     """Local search on ``cands`` ``(B, m, W)`` (or ``None``) and the best-so-far; the best of them (by J)
     becomes the best-so-far if it is no worse. Returns ``(best_tours, best_lengths, best_obj)``."""
-    from ..colony.construct import tour_lengths
-    from ..colony.engine import objective
-
     pool = best_tours[None] if cands is None else jnp.concatenate([cands, best_tours[None]], axis=0)
-    better = improve_tours(pool, arrays, params.lam, cfg)
-    bl = tour_lengths(better, arrays)
-    bo = objective(bl, params)
+    better, bl, bo = _searched(pool, arrays, params, cfg)
     i = jnp.argmin(bo)
     take = bo[i] <= best_obj
     return (
