@@ -25,8 +25,15 @@ def track_best(state, tours: jax.Array, lengths: jax.Array, params, arrays=None,
     if cfg is not None and cfg.ls_ants > 0:
         from ..local_search.hook import polish_best
 
+        # The pool is the top individuals (the iteration best among them) and the previous
+        # best-so-far, each searched once; the raw iteration best still counts if the
+        # search made it worse (the LS score's tie-break on the total may trade a hair of J).
         top = jnp.argsort(obj)[: min(cfg.ls_ants, obj.shape[0])]
-        bt, bl, bo = polish_best(tours[top], bt, bl, bo, arrays, params, cfg)
+        pt, pl, po = polish_best(
+            tours[top], state.best_tours, state.best_lengths, state.best_obj, arrays, params, cfg
+        )
+        raw = bo < po
+        bt, bl, bo = jnp.where(raw, bt, pt), jnp.where(raw, bl, pl), jnp.where(raw, bo, po)
     return bt, bl, bo, (bo, obj.mean(), obj[ib])
 
 
