@@ -1,7 +1,7 @@
 """Quality of ``sine+`` (issue 6): the paper's setting, standard min-max mTSP, λ-fronts.
 
 Usage:
-  python benchmarks/quality.py paper  [--instances eil51,st70 --iters 100 --ils 100 --time 60]
+  python benchmarks/quality.py paper  [--instances eil51,st70 --teams 2,4 --iters 100 --ils 100 --time 60]
   python benchmarks/quality.py minmax [--time 20]     # vs best known and OR-Tools, same wall time
   python benchmarks/quality.py minsum [--time 30]     # bounded min-sum vs mTSPLib values
   python benchmarks/quality.py front  [--instance pr1002 --robots 4 --out benchmarks/front.png]
@@ -88,7 +88,7 @@ def paper(args) -> None:
     rt, rm = [], []
     for name in names:
         inst = sj.load_tsplib(name)
-        for m in (2, 4, 8):
+        for m in [int(x) for x in args.teams.split(",")]:
             prob = sj.Problem.balanced(inst, m)
             t0 = time.perf_counter()
             res = _plus(prob, [0.0, 0.5, 1.0], args)
@@ -281,6 +281,7 @@ def main() -> None:
     ap.add_argument("--instances", default="")
     ap.add_argument("--instance", default="pr1002")
     ap.add_argument("--robots", type=int, default=4)
+    ap.add_argument("--teams", default="2,4,8", help="paper: team sizes to run (default 2,4,8)")
     ap.add_argument("--iters", type=int, default=100)
     ap.add_argument("--ils", type=int, default=100)
     ap.add_argument("--ants", type=int, default=50)

@@ -50,6 +50,7 @@ class PlusOptions(NamedTuple):
     ils_steps: int = 100  # iterated-local-search rounds after the colony
     ils_moves: int = 400  # move cap of each full LS
     kick: int = 4  # random relocations per perturbation
+    kick_cross: int = 8  # longest segment of the cross-exchange kick between robots (0 = off)
 
 
 def plus_rule():
@@ -185,6 +186,33 @@ def _kick(key, routes, cnt, ls: LSArrays, has_depot: bool, n_kick: int):
     return jax.lax.fori_loop(0, n_kick, one, (routes, cnt))
 
 
+def _cross_kick(key, routes, cnt, ls: LSArrays, seg_max: int):
+    """A random segment of one robot trades places with an equally long segment of another
+    robot that starts at one of its candidate neighbours (1..``seg_max`` targets each). Sizes
+    stay, so under tight per-robot bounds (the paper's ⌊n/m⌋..⌈n/m⌉) this is the kick that
+    moves the allocation; the LS then repairs both routes. A no-op without such a neighbour."""
+    N, K = ls.cand.shape
+    m, L = routes.shape
+    k1, k2, k3 = jax.random.split(key, 3)
+    _, _, pos, rid = topology(routes, cnt, N)
+    w = ls.is_target & (rid >= 0)
+    a = jax.random.choice(k1, N, p=w / w.sum())
+    cands = ls.cand[a]
+    other = (rid[cands] != rid[a]) & (rid[cands] >= 0) & ls.is_target[cands]
+    c = cands[jnp.argmax(jnp.where(other, jax.random.uniform(k2, (K,)), -1.0))]
+    ra, rc = jnp.maximum(rid[a], 0), jnp.maximum(rid[c], 0)
+    i, j = pos[a], pos[c]
+    seg = 1 + jax.random.randint(k3, (), 0, seg_max)
+    seg = jnp.minimum(seg, jnp.minimum(cnt[ra] - i, cnt[rc] - j))  # no wrap past a route's end
+    k = jnp.arange(seg_max)
+    valid = (k < seg) & other.any()
+    A = routes[ra, jnp.minimum(i + k, L - 1)]
+    C = routes[rc, jnp.minimum(j + k, L - 1)]
+    ia = jnp.where(valid, i + k, L)
+    jc = jnp.where(valid, j + k, L)
+    return routes.at[ra, ia].set(C, mode="drop").at[rc, jc].set(A, mode="drop")
+
+
 def _double_bridge(key, routes, cnt, has_depot: bool):
     """The classic ILS kick on one random route: segments ``A B C D → A C B D`` (3 random
     cuts; slot 0 stays, so a depot never moves). Routes shorter than 8 entries are left as is."""
@@ -219,6 +247,8 @@ def ils_chunk(st: ILSState, ls: LSArrays, lam, n_steps, cfg: ColonyConfig, opt: 
             k = jax.random.fold_in(st.key, st.step)
             r = _double_bridge(jax.random.fold_in(k, 1), st.best_routes, st.best_cnt, cfg.has_depot)
             r, c = _kick(k, r, st.best_cnt, ls, cfg.has_depot, opt.kick)
+            if opt.kick_cross > 0:
+                r = _cross_kick(jax.random.fold_in(k, 2), r, c, ls, opt.kick_cross)
             s = local_search(r, c, ls, lam, cfg.has_depot, inter=True, max_moves=opt.ils_moves)
             sc = score(route_lengths(ls.D, s.routes, s.cnt), lam)
             take = sc < st.best_score
@@ -289,7 +319,7 @@ def run_plus(
     for k, v in opts.items():
         if k not in PlusOptions._fields:
             raise ValueError(f"{k}: unknown sine+ option; known: {', '.join(PlusOptions._fields)}")
-        lo = 0 if k == "kick" else 1
+        lo = 0 if k in ("kick", "kick_cross") else 1
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
             raise ValueError(f"{k}: must be an integer >= {lo}, got {v!r}")
     opt = opt._replace(**{k: int(v) for k, v in opts.items()})
@@ -391,7 +421,9 @@ def _register():
                 "sine+ (ours): SINE's ψ/κ backbone prior and Christofides seed on a balanced k-means "
                 "partition; colony with elitist deposit (elite·Q/L_bs) and intra-route LS on the "
                 "iteration's best ants; then iterated local search over the whole team (2-opt, "
-                "relocate, swap between robots) under J(λ) and the size bounds. Extra keywords: "
+                "relocate, swap between robots) under J(λ) and the size bounds; each ILS round kicks with a "
+                "double bridge, random relocations and a cross-exchange of segments between robots "
+                "(the move that changes the allocation when lo = hi). Extra keywords: "
                 + ", ".join(PlusOptions._fields)
                 + "."
             ),

@@ -43,3 +43,36 @@ def test_plus_bad_option(u30):
     prob = sj.Problem.balanced(u30, 2)
     with pytest.raises(ValueError, match="ils_steps"):
         sj.solve(prob, "sine+", n_iters=2, ils_steps=0)
+
+
+def test_cross_kick_keeps_sizes_and_targets():
+    """The cross-exchange kick permutes targets between robots without changing any robot's
+    size (so it works under lo = hi), keeps depot slots, and is a no-op for one robot."""
+    import jax
+    import jax.numpy as jnp
+
+    from sine_jax.local_search import build_ls_arrays, to_ls
+    from sine_jax.plus import _cross_kick
+
+    rng = np.random.default_rng(4)
+    inst = sj.Instance.from_coords(rng.uniform(0, 100, (41, 2)), name="u41")
+    moved = 0
+    for depots, m in ((None, 3), (0, 4), (None, 1)):
+        prob = sj.Problem.balanced(inst, m, depots=depots)
+        A = build_ls_arrays(prob, 6)
+        t = prob.targets.copy()
+        rng.shuffle(t)
+        R, c = (jnp.asarray(x) for x in to_ls(prob, np.array_split(t, m)))
+        kick = jax.jit(lambda k, R, c: _cross_kick(k, R, c, A, 8))
+        for s in range(20):
+            R2 = np.asarray(kick(jax.random.key(s), R, c))
+            R0 = np.asarray(R)
+            assert np.array_equal((R2 >= 0).sum(1), np.asarray(c))  # sizes kept
+            assert sorted(R2[R2 >= 0].tolist()) == sorted(R0[R0 >= 0].tolist())
+            if depots is not None:
+                assert np.array_equal(R2[:, 0], R0[:, 0])
+            changed = [set(a[a >= 0]) != set(b[b >= 0]) for a, b in zip(R2, R0)]
+            moved += sum(changed)
+            if m == 1:
+                assert np.array_equal(R2, R0)
+    assert moved > 0
