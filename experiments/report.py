@@ -534,6 +534,46 @@ def _plt():
     return plt
 
 
+def rank_figure(friedman_csv: str, path: Path, title: str) -> Path:
+    """Friedman average ranks as grouped bars (one group per team size and overall, one bar per
+    algorithm), total and max side by side; the paper's ranks, where it gives them, as hollow
+    diamonds on the bars."""
+    plt = _plt()
+    rows = list(csv.DictReader(io.StringIO(friedman_csv)))
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.2), squeeze=False)
+    for ax, metric in zip(axes[0], ("total", "max")):
+        rs = [r for r in rows if r["metric"] == metric]
+        groups = list(dict.fromkeys(r["group"] for r in rs))
+        algs = list(dict.fromkeys(r["algorithm"] for r in rs))
+        w = 0.8 / max(len(algs), 1)
+        for j, a in enumerate(algs):
+            xs, ys, px, py = [], [], [], []
+            for g_i, g in enumerate(groups):
+                hit = [r for r in rs if r["group"] == g and r["algorithm"] == a]
+                if not hit or hit[0]["avg_rank"] in ("", "nan"):
+                    continue
+                x = g_i - 0.4 + w * (j + 0.5)
+                xs.append(x)
+                ys.append(float(hit[0]["avg_rank"]))
+                if hit[0].get("paper_avg_rank") not in (None, "", "nan"):
+                    px.append(x)
+                    py.append(float(hit[0]["paper_avg_rank"]))
+            bars = ax.bar(xs, ys, width=w, label=a)
+            if px:
+                ax.plot(px, py, "D", mfc="none", mec=bars.patches[0].get_facecolor(), ms=5, mew=1.2)
+        ax.set_xticks(range(len(groups)))
+        ax.set_xticklabels(groups)
+        ax.set_ylabel("Friedman average rank (lower is better)")
+        ax.set_title(f"{'total' if metric == 'total' else 'maximum'} path length")
+    h, lab = axes[0, 0].get_legend_handles_labels()
+    fig.legend(h, lab, loc="lower center", ncol=max(len(lab), 1), fontsize=8, frameon=False)
+    fig.suptitle(title + " — bars: ours; ◇: the paper's rank where it gives one", fontsize=10)
+    fig.tight_layout(rect=(0, 0.07, 1, 0.97))
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
 def _problem(r):
     return build_problem(r["instance_spec"], r["robots"], r["mode"], r["bounds"], r.get("rounding", "exact"))
 
@@ -693,6 +733,8 @@ def report(directory, figures: bool = True) -> list[Path]:
     if kind == "tables":
         tables, md_extra, csvs = tables_report(recs, header, rep)
         mi = rep.get("map_instance")
+        if figures and csvs.get("friedman.csv"):
+            figs.append(rank_figure(csvs["friedman.csv"], d / "friedman.png", f"{title}: Friedman ranks"))
         if figures:
             geo = [r for r in recs if r["instance"] == mi] if mi else []
             for m in sorted({r["robots"] for r in geo}):

@@ -169,6 +169,10 @@ def test_smoke_report(smoke_run):
     cells = list(csv.DictReader(io.StringIO(text)))
     sine = [c for c in cells if c["column"] == "SINE" and c["row"] == "uniform-12"]
     assert len(sine) == 2 and all(float(c["mean"]) > 0 and c["marker"] for c in sine)  # total, max
+    from experiments.report import rank_figure
+
+    png = rank_figure((out / "friedman.csv").read_text(), out / "friedman.png", "smoke")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 5000
 
 
 def test_resume_after_truncated_line(smoke_run, tmp_path):
