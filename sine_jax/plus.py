@@ -33,6 +33,7 @@ import numpy as np
 from .colony.construct import construct, logits, tour_lengths
 from .colony.engine import init_state, lockstep, masked_scan, objective
 from .colony.types import ColonyConfig, Params, ProblemArrays, State, as_params
+from .interrupt import alive, deferred_interrupt
 from .local_search.core import LSArrays, _apply, local_search, route_lengths, score, topology
 from .local_search.form import flat_targets, slot_ls_arrays
 from .pheromone import rules as R
@@ -89,7 +90,9 @@ def prepare_plus(
     lay = prep.layout
     flat = lay.members.reshape(-1)
     # one block: the ILS moves targets between robots (a route must fit its W slots)
-    ls = slot_ls_arrays(problem, flat, flat_targets(lay), n_cand=N_CAND_LS, max_route=lay.width - int(lay.has_depot))
+    ls = slot_ls_arrays(
+        problem, flat, flat_targets(lay), n_cand=N_CAND_LS, max_route=lay.width - int(lay.has_depot)
+    )
     return PlusPrepared(prep, ls, flat)
 
 
@@ -341,35 +344,43 @@ def run_plus(
         from tqdm.auto import tqdm
 
         bar = tqdm(total=n_iters + opt.ils_steps, desc="sine+", unit="it", leave=False)
+    stop = deferred_interrupt()
+    ist, ils_hist = None, []
     try:
-        while done < n_iters:
-            states, h = _colony_b(states, arrays, ls, pj, jnp.int32(n_iters), cfg, opt)
-            h = np.stack([np.asarray(x) for x in h], axis=-1)
-            step = min(cfg.chunk, n_iters - done)
-            hist.append(h[:, :step])
-            done += step
-            if bar is not None:
-                bar.update(step)
-            if time_limit is not None and time.perf_counter() - t0 >= 0.5 * time_limit:
-                reason = "time_limit"
-                break
-        ils_keys = jax.vmap(lambda k: jax.random.fold_in(k, 7919))(keys)
-        ist = _ils_init_b(ils_keys, states.best_tours, ls, pj, cfg, opt)
-        ils_len = max(1, min(10, opt.ils_steps))
-        ils_done, ils_hist = 0, []
-        while ils_done < opt.ils_steps:
-            if time_limit is not None and time.perf_counter() - t0 >= time_limit:
-                reason = "time_limit"
-                break
-            ist, hs = _ils_b(ist, ls, pj, jnp.int32(opt.ils_steps), cfg, opt, ils_len)
-            step = min(ils_len, opt.ils_steps - ils_done)
-            ils_hist.append(np.asarray(hs)[:, :step])
-            ils_done += step
-            if bar is not None:
-                bar.update(step)
-    except KeyboardInterrupt:
+        with stop:
+            while done < n_iters and not stop.hit:
+                states, h = _colony_b(states, arrays, ls, pj, jnp.int32(n_iters), cfg, opt)
+                h = np.stack([np.asarray(x) for x in h], axis=-1)
+                step = min(cfg.chunk, n_iters - done)
+                hist.append(h[:, :step])
+                done += step
+                if bar is not None:
+                    bar.update(step)
+                if time_limit is not None and time.perf_counter() - t0 >= 0.5 * time_limit:
+                    reason = "time_limit"
+                    break
+            ils_keys = jax.vmap(lambda k: jax.random.fold_in(k, 7919))(keys)
+            ist = _ils_init_b(ils_keys, states.best_tours, ls, pj, cfg, opt)
+            ils_len = max(1, min(10, opt.ils_steps))
+            ils_done = 0
+            while ils_done < opt.ils_steps and not stop.hit:
+                if time_limit is not None and time.perf_counter() - t0 >= time_limit:
+                    reason = "time_limit"
+                    break
+                ist, hs = _ils_b(ist, ls, pj, jnp.int32(opt.ils_steps), cfg, opt, ils_len)
+                step = min(ils_len, opt.ils_steps - ils_done)
+                ils_hist.append(np.asarray(hs)[:, :step])
+                ils_done += step
+                if bar is not None:
+                    bar.update(step)
+        if stop.hit:
+            reason = "interrupted"
+    except KeyboardInterrupt:  # a second Ctrl-C while a chunk ran
         reason = "interrupted"
-        ist = None
+        if ist is not None and not alive(ist.best_routes):
+            ist = None
+        if ist is None and not alive(states.best_tours):
+            raise
     finally:
         if bar is not None:
             bar.close()

@@ -23,6 +23,7 @@ from . import sharding
 from .colony import engine
 from .colony.prepare import Layout, build_arrays, build_joint_layout, build_layout
 from .colony.types import ColonyConfig, Params, ProblemArrays, as_params
+from .interrupt import alive, deferred_interrupt
 from .objectives import Evaluation, check_lam_mu, evaluate
 from .problem.problem import Problem
 
@@ -160,7 +161,9 @@ def _prepared_for(
     construction (:func:`sine_jax.colony.construct`)."""
     from .colony.construct_acs import construct_acs
 
-    prep = prepared or prepare(problem, n_ants, partition, candidates, seed=seed, chunk=chunk, greedy=spec.greedy)
+    prep = prepared or prepare(
+        problem, n_ants, partition, candidates, seed=seed, chunk=chunk, greedy=spec.greedy
+    )
     if prep.cfg.joint and (spec.kind != "colony" or spec.construct is construct_acs):
         raise ValueError(
             f"partition: 'joint' is not supported by {spec.name!r} (its own construction "
@@ -398,30 +401,36 @@ def solve(
     bar = _progress(n_iters, progress, f"{algorithm}")
     tc = time.perf_counter()
     compile_time = 0.0
+    stop = deferred_interrupt()
     try:
-        while done < n_iters:
-            state, h = _chunk(state, arrays, pj, jnp.int32(n_iters), cfg, espec)
-            h = np.stack([np.asarray(x) for x in h], axis=1)  # (chunk, 3)
-            if not compile_time:
-                compile_time = time.perf_counter() - tc
-            step = min(cfg.chunk, n_iters - done)
-            h = h[:step]
-            hist.append(h)
-            for i, b in enumerate(h[:, 0]):
-                if b < best_seen - 1e-9 * abs(best_seen):
-                    best_seen, last_improve = b, done + i + 1
-            done += step
-            if bar is not None:
-                bar.update(step)
-                bar.set_postfix(best=f"{best_seen:.4g}")
-            if time_limit is not None and time.perf_counter() - t0 >= time_limit and done < n_iters:
-                reason = "time_limit"
-                break
-            if patience is not None and done - last_improve >= patience and done < n_iters:
-                reason = "patience"
-                break
-    except KeyboardInterrupt:
+        with stop:
+            while done < n_iters and not stop.hit:
+                state, h = _chunk(state, arrays, pj, jnp.int32(n_iters), cfg, espec)
+                h = np.stack([np.asarray(x) for x in h], axis=1)  # (chunk, 3)
+                if not compile_time:
+                    compile_time = time.perf_counter() - tc
+                step = min(cfg.chunk, n_iters - done)
+                h = h[:step]
+                hist.append(h)
+                for i, b in enumerate(h[:, 0]):
+                    if not np.isfinite(best_seen) or b < best_seen - 1e-9 * abs(best_seen):
+                        best_seen, last_improve = b, done + i + 1
+                done += step
+                if bar is not None:
+                    bar.update(step)
+                    bar.set_postfix(best=f"{best_seen:.4g}")
+                if time_limit is not None and time.perf_counter() - t0 >= time_limit and done < n_iters:
+                    reason = "time_limit"
+                    break
+                if patience is not None and done - last_improve >= patience and done < n_iters:
+                    reason = "patience"
+                    break
+        if stop.hit:
+            reason = "interrupted"
+    except KeyboardInterrupt:  # a second Ctrl-C while a chunk ran
         reason = "interrupted"
+        if not alive(state.best_tours):
+            raise
     finally:
         if bar is not None:
             bar.close()
@@ -530,7 +539,9 @@ def solve_batch(
             prepared=prepared,
             **opts,
         )
-    prep = _prepared_for(spec, prepared, problem, n_ants, partition, candidates, seeds[0], chunk, local_search)
+    prep = _prepared_for(
+        spec, prepared, problem, n_ants, partition, candidates, seeds[0], chunk, local_search
+    )
     cfg, arrays, espec = prep.cfg, prep.arrays, engine_spec(spec)
     # Pad the batch to a multiple of the device count and shard it (one device: unchanged).
     n_pad = sharding.padded_size(len(combos)) - len(combos) if shard else 0
@@ -547,22 +558,28 @@ def solve_batch(
     bar = _progress(n_iters, progress, f"{algorithm} ×{len(combos)}")
     tc = time.perf_counter()
     compile_time = 0.0
+    stop = deferred_interrupt()
     try:
-        while done < n_iters:
-            states, h = _chunk_batch(states, arrays, pj, jnp.int32(n_iters), cfg, espec)
-            h = np.stack([np.asarray(x) for x in h], axis=-1)  # (B, chunk, 3)
-            if not compile_time:
-                compile_time = time.perf_counter() - tc
-            step = min(cfg.chunk, n_iters - done)
-            hist.append(h[:, :step])
-            done += step
-            if bar is not None:
-                bar.update(step)
-            if time_limit is not None and time.perf_counter() - t0 >= time_limit and done < n_iters:
-                reason = "time_limit"
-                break
-    except KeyboardInterrupt:
+        with stop:
+            while done < n_iters and not stop.hit:
+                states, h = _chunk_batch(states, arrays, pj, jnp.int32(n_iters), cfg, espec)
+                h = np.stack([np.asarray(x) for x in h], axis=-1)  # (B, chunk, 3)
+                if not compile_time:
+                    compile_time = time.perf_counter() - tc
+                step = min(cfg.chunk, n_iters - done)
+                hist.append(h[:, :step])
+                done += step
+                if bar is not None:
+                    bar.update(step)
+                if time_limit is not None and time.perf_counter() - t0 >= time_limit and done < n_iters:
+                    reason = "time_limit"
+                    break
+        if stop.hit:
+            reason = "interrupted"
+    except KeyboardInterrupt:  # a second Ctrl-C while a chunk ran
         reason = "interrupted"
+        if not alive(states.best_tours):
+            raise
     finally:
         if bar is not None:
             bar.close()

@@ -242,3 +242,38 @@ def test_bad_params(small_problem):
         solve(small_problem, "nope", n_iters=1)
     with pytest.raises(ValueError, match="n_iters"):
         solve(small_problem, "sine", n_iters=0)
+
+
+def test_patience_counts_from_the_last_improvement():
+    """``patience=P`` stops P (up to one chunk more) iterations after the last improvement of
+    the best-so-far, not P iterations after the start."""
+    rng = np.random.default_rng(3)
+    prob = sj.Problem(sj.Instance.from_coords(rng.uniform(0, 100, (14, 2)), name="u14"), 2)
+    r = sj.solve(prob, "aco", seed=1, n_ants=4, n_iters=10_000, chunk=5, patience=30)
+    assert r.stop_reason == "patience"
+    best = np.asarray(r.history["best"])
+    assert len(best) == r.n_iters
+    last = int(np.flatnonzero(np.diff(np.concatenate([[np.inf], best])) < 0)[-1]) + 1
+    assert 30 <= r.n_iters - last < 35
+
+
+def test_ctrl_c_stops_at_a_chunk_and_keeps_the_best():
+    """SIGINT during solve stops the run after the current chunk (the donated device state is
+    never lost) with a feasible best-so-far and stop_reason "interrupted"."""
+    import os
+    import signal
+    import threading
+
+    rng = np.random.default_rng(4)
+    prob = sj.Problem(sj.Instance.from_coords(rng.uniform(0, 100, (12, 2)), name="u12"), 2)
+    timer = threading.Timer(5.0, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        r = sj.solve(prob, "sine", n_ants=4, n_iters=10**7, chunk=2, time_limit=300)
+    except KeyboardInterrupt:  # pragma: no cover - the signal came before the run loop
+        pytest.fail("SIGINT escaped the run loop")
+    finally:
+        timer.cancel()
+    assert r.stop_reason == "interrupted" and r.n_iters > 0
+    sj.evaluate(prob, r.routes)
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handler restored
