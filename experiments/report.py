@@ -558,16 +558,17 @@ def rank_figure(friedman_csv: str, path: Path, title: str) -> Path:
                 if hit[0].get("paper_avg_rank") not in (None, "", "nan"):
                     px.append(x)
                     py.append(float(hit[0]["paper_avg_rank"]))
-            bars = ax.bar(xs, ys, width=w, label=a)
+            col = plt.get_cmap("tab20")(j % 20)  # distinct colours for up to 20 algorithms
+            ax.bar(xs, ys, width=w, label=a, color=col)
             if px:
-                ax.plot(px, py, "D", mfc="none", mec=bars.patches[0].get_facecolor(), ms=5, mew=1.2)
+                ax.plot(px, py, "D", mfc=col, mec="black", ms=5, mew=1.0, ls="none")
         ax.set_xticks(range(len(groups)))
         ax.set_xticklabels(groups)
         ax.set_ylabel("Friedman average rank (lower is better)")
         ax.set_title(f"{'total' if metric == 'total' else 'maximum'} path length")
     h, lab = axes[0, 0].get_legend_handles_labels()
     fig.legend(h, lab, loc="lower center", ncol=max(len(lab), 1), fontsize=8, frameon=False)
-    fig.suptitle(title + " — bars: ours; ◇: the paper's rank where it gives one", fontsize=10)
+    fig.suptitle(title + " — bars: ours; ◆ (black edge): the paper's rank where it gives one", fontsize=10)
     fig.tight_layout(rect=(0, 0.07, 1, 0.97))
     fig.savefig(path, dpi=120)
     plt.close(fig)
