@@ -84,7 +84,8 @@ def header_lines(recs: list, manifest: dict | None = None) -> list:
         ] = r.get("batch_runtime") or 0.0
     wall = sum(batches.values())
     gpu = "GPU" if mach.get("gpu") else "no GPU"
-    used = mach.get("cores_used")
+    used_all = sorted({r.get("machine", {}).get("cores_used") for r in recs} - {None})
+    used = used_all[0] if len(used_all) == 1 else None
     ver = r0.get("versions", {})
     gits = sorted({r.get("versions", {}).get("git", "?") for r in recs})
     git = gits[0] if len(gits) == 1 else f"{len(gits)} commits: " + ", ".join(gits)
@@ -93,6 +94,7 @@ def header_lines(recs: list, manifest: dict | None = None) -> list:
         f"{'/'.join(map(str, counts))} seeds per cell (seeds {seeds[0]}–{seeds[-1]}), {len(recs)} runs.",
         f"Machine: {mach.get('cpu', '?')}, {mach.get('cores', '?')}-core CPU"
         + (f" ({used} core used by the runner)" if used == 1 else (f" ({used} cores used)" if used else ""))
+        + (f" ({' or '.join(map(str, used_all))} cores used by the runner; per run in its record)" if len(used_all) > 1 else "")
         + f", JAX {ver.get('jax', '?')} on {mach.get('backend', '?')}, {gpu}.",
         f"Runs finished {dates[0][:16].replace('T', ' ')} – {dates[-1][:16].replace('T', ' ')} UTC; "
         f"solver wall time {wall / 60:.1f} min (sum over batches, compilation included).",
