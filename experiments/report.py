@@ -84,17 +84,22 @@ def header_lines(recs: list, manifest: dict | None = None) -> list:
         ] = r.get("batch_runtime") or 0.0
     wall = sum(batches.values())
     gpu = "GPU" if mach.get("gpu") else "no GPU"
-    used_all = sorted({r.get("machine", {}).get("cores_used") for r in recs} - {None})
-    used = used_all[0] if len(used_all) == 1 else None
+    used = sorted({r.get("machine", {}).get("cores_used") for r in recs} - {None})
+    if used == [1]:
+        cores = " (1 core used by the runner)"
+    elif len(used) == 1:
+        cores = f" ({used[0]} cores used)"
+    elif used:
+        cores = f" ({' or '.join(map(str, used))} cores used by the runner; per run in its record)"
+    else:
+        cores = ""
     ver = r0.get("versions", {})
     gits = sorted({r.get("versions", {}).get("git", "?") for r in recs})
     git = gits[0] if len(gits) == 1 else f"{len(gits)} commits: " + ", ".join(gits)
     lines = [
         f"Budget {'/'.join(budgets)}: {'/'.join(map(str, ants))} ants × {'/'.join(map(str, iters))} iterations, "
         f"{'/'.join(map(str, counts))} seeds per cell (seeds {seeds[0]}–{seeds[-1]}), {len(recs)} runs.",
-        f"Machine: {mach.get('cpu', '?')}, {mach.get('cores', '?')}-core CPU"
-        + (f" ({used} core used by the runner)" if used == 1 else (f" ({used} cores used)" if used else ""))
-        + (f" ({' or '.join(map(str, used_all))} cores used by the runner; per run in its record)" if len(used_all) > 1 else "")
+        f"Machine: {mach.get('cpu', '?')}, {mach.get('cores', '?')}-core CPU{cores}"
         + f", JAX {ver.get('jax', '?')} on {mach.get('backend', '?')}, {gpu}.",
         f"Runs finished {dates[0][:16].replace('T', ' ')} – {dates[-1][:16].replace('T', ' ')} UTC; "
         f"solver wall time {wall / 60:.1f} min (sum over batches, compilation included).",
@@ -538,8 +543,8 @@ def _plt():
 
 def rank_figure(friedman_csv: str, path: Path, title: str) -> Path:
     """Friedman average ranks as grouped bars (one group per team size and overall, one bar per
-    algorithm), total and max side by side; the paper's ranks, where it gives them, as hollow
-    diamonds on the bars."""
+    algorithm), total and max side by side; the paper's ranks, where it gives them, as diamonds
+    (bar colour, black edge) at the bars' positions."""
     plt = _plt()
     rows = list(csv.DictReader(io.StringIO(friedman_csv)))
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.2), squeeze=False)

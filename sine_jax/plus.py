@@ -359,8 +359,9 @@ def run_plus(
                 if time_limit is not None and time.perf_counter() - t0 >= 0.5 * time_limit:
                     reason = "time_limit"
                     break
-            ils_keys = jax.vmap(lambda k: jax.random.fold_in(k, 7919))(keys)
-            ist = _ils_init_b(ils_keys, states.best_tours, ls, pj, cfg, opt)
+            if not stop.hit:  # (a Ctrl-C in the colony phase keeps the colony's best as is)
+                ils_keys = jax.vmap(lambda k: jax.random.fold_in(k, 7919))(keys)
+                ist = _ils_init_b(ils_keys, states.best_tours, ls, pj, cfg, opt)
             ils_len = max(1, min(10, opt.ils_steps))
             ils_done = 0
             while ils_done < opt.ils_steps and not stop.hit:

@@ -63,7 +63,7 @@ def test_cross_kick_keeps_sizes_and_targets():
         t = prob.targets.copy()
         rng.shuffle(t)
         R, c = (jnp.asarray(x) for x in to_ls(prob, np.array_split(t, m)))
-        kick = jax.jit(lambda k, R, c: _cross_kick(k, R, c, A, 8))
+        kick = jax.jit(lambda k, R, c, A=A: _cross_kick(k, R, c, A, 8))
         for s in range(20):
             R2 = np.asarray(kick(jax.random.key(s), R, c))
             R0 = np.asarray(R)
