@@ -77,7 +77,7 @@ def paper(args) -> None:
     names = args.instances.split(",") if args.instances else paper_instances()
     print(
         f"# sine+ in the paper's setting — {machine()}; {args.iters} colony iterations × {args.ants} ants + "
-        f"{args.ils} ILS rounds, λ ∈ {{0, 0.5, 1}} in one batch, time limit {args.time} s per cell, "
+        f"{args.ils} ILS rounds, λ ∈ {{0, 0.5, 1}} in one batch, time limit {args.time} s per cell, distances {args.rounding}, "
         f"{time.strftime('%Y-%m-%d')}"
     )
     print()
@@ -87,7 +87,7 @@ def paper(args) -> None:
     print("|---|---|---|---|---|---|---|---|---|---|")
     rt, rm = [], []
     for name in names:
-        inst = sj.load_tsplib(name)
+        inst = sj.load_tsplib(name, rounding=args.rounding)
         for m in [int(x) for x in args.teams.split(",")]:
             prob = sj.Problem.balanced(inst, m)
             t0 = time.perf_counter()
@@ -287,6 +287,7 @@ def main() -> None:
     ap.add_argument("--ants", type=int, default=50)
     ap.add_argument("--time", type=float, default=None)
     ap.add_argument("--out", default="benchmarks/front_pr1002.png")
+    ap.add_argument("--rounding", choices=["exact", "tsplib"], default="exact", help="paper: real-valued or TSPLIB integer distances")
     ap.add_argument("--save", default=None, help="minmax: write each sine+ solution as JSON into this folder")
     args = ap.parse_args()
     {"paper": paper, "minmax": minmax, "minsum": minsum, "front": front, "replot": replot}[args.part](args)

@@ -1,0 +1,333 @@
+"""Lower bounds and exact optima for free-cycle problems with size bounds (HOST: scipy, networkx).
+
+A feasible solution of a free-cycle :class:`~sine_jax.Problem` whose robots all take at least three
+targets is a *2-factor* of the complete graph on the targets — every target has two route edges —
+made of exactly ``m`` cycles whose sizes lie in the robots' ``[min_targets, max_targets]``. So
+
+* **the LP bound** (:func:`lower_bound`): minimise ``Σ d_e x_e`` over ``0 ≤ x ≤ 1`` with degree 2
+  at every target and ``x(δ(S)) ≥ 2`` for every target set ``S`` whose size cannot be a union of
+  whole routes (found by cutting planes: connected components and Gomory–Hu cuts of the LP's
+  support) is at most the smallest total of any feasible solution; and
+* **the exact optimum** (``exact=True``): the same model with integer ``x`` and a robot assignment
+  ``y``, route edges only inside one robot, size bounds on each robot, and lazy cuts
+  ``x(δ(C)) ≥ 2 (y_ik + y_jk − 1)`` for every extra cycle ``C`` a robot's edges close; a mixed
+  integer program (scipy's HiGHS) that is practical up to about 100 targets and 2–4 robots.
+
+Both answer "can any solution have a total below X?" — e.g. whether a published value is
+reachable at all under the bounds — and, divided by ``m``, bound the max as well
+(``max L_k ≥ Σ L_k / m``). The LP keeps the single Hamiltonian tour feasible, so it is never above
+the Held–Karp bound of the TSP; it is meant for up to a few hundred targets (dense, ``n²/2``
+variables).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import networkx as nx
+import numpy as np
+import scipy.sparse as sp
+from scipy.optimize import Bounds, LinearConstraint, linprog, milp
+
+from .problem import Problem
+
+__all__ = ["Bound", "lower_bound", "union_sizes"]
+
+MAX_LP_TARGETS = 450
+
+
+@dataclasses.dataclass(frozen=True)
+class Bound:
+    """What :func:`lower_bound` proved.
+
+    Attributes:
+      value: no feasible solution has a total route length below this.
+      optimal: ``value`` is the optimum (``exact=True`` finished); ``routes`` then attains it.
+      routes: the optimal routes (node ids, one array per robot) when ``optimal``, else ``None``.
+      n_cuts: cutting planes added.
+      rounds: LP / MIP solves.
+      seconds: wall time.
+    """
+
+    value: float
+    optimal: bool
+    routes: list[np.ndarray] | None
+    n_cuts: int
+    rounds: int
+    seconds: float
+
+    def max_bound(self, n_robots: int) -> float:
+        """A lower bound on ``max L_k``: the total bound over ``m``."""
+        return self.value / n_robots
+
+
+def union_sizes(n: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Boolean ``(n + 1,)``: ``s`` can be the size of a union of some (not all, not none) routes.
+
+    Uses each count ``k`` of routes with the smallest lower and largest upper bound, a superset of
+    the exact answer for per-robot bounds (so the cuts it allows stay valid).
+    """
+    m = len(lo)
+    lo_min, hi_max = int(np.min(lo)), int(np.max(hi))
+    ok = np.zeros(n + 1, dtype=bool)
+    for k in range(1, m):
+        a = max(k * lo_min, n - (m - k) * hi_max)
+        b = min(k * hi_max, n - (m - k) * lo_min)
+        if a <= b:
+            ok[a : b + 1] = True
+    return ok
+
+
+def _check(problem: Problem) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    if problem.mode != "free":
+        raise ValueError(f"depots: lower_bound handles free cycles only, got mode {problem.mode!r}")
+    lo, hi = problem.bounds
+    if int(lo.min()) < 3:
+        raise ValueError(
+            f"min_targets: lower_bound needs every robot to take at least 3 targets, got {int(lo.min())}"
+        )
+    n = problem.n_targets
+    if int(lo.sum()) > n or int(hi.sum()) < n:
+        raise ValueError(
+            f"min_targets/max_targets: no split of {n} targets fits bounds {lo.tolist()}..{hi.tolist()}"
+        )
+    return problem.targets, lo, hi
+
+
+def _edges(n: int) -> tuple[np.ndarray, np.ndarray]:
+    iu, ju = np.triu_indices(n, 1)
+    return iu, ju
+
+
+def _cut_row(S: np.ndarray, iu: np.ndarray, ju: np.ndarray, n: int) -> np.ndarray:
+    inS = np.zeros(n, dtype=bool)
+    inS[S] = True
+    return (inS[iu] != inS[ju]).astype(np.float64)
+
+
+def _lp_cuts(x: np.ndarray, iu, ju, n: int, feasible: np.ndarray, seen: set) -> list[np.ndarray]:
+    """Sets ``S`` with ``x(δ(S)) < 2`` whose size cannot be a union of routes."""
+    g = nx.Graph()
+    g.add_nodes_from(range(n))
+    sup = x > 1e-9
+    for i, j, w in zip(iu[sup], ju[sup], x[sup]):
+        g.add_edge(int(i), int(j), capacity=float(w))
+    found: list[np.ndarray] = []
+
+    def offer(S) -> None:
+        S = np.sort(np.fromiter(S, dtype=np.int64))
+        if len(S) > n // 2:  # the complement names the same cut
+            S = np.setdiff1d(np.arange(n), S)
+        key = S.tobytes()
+        if 0 < len(S) < n and not feasible[len(S)] and key not in seen:
+            seen.add(key)
+            found.append(S)
+
+    comps = list(nx.connected_components(g))
+    if len(comps) > 1:
+        for c in comps:
+            offer(c)
+        return found
+    tree = nx.gomory_hu_tree(g)
+    for u, v, w in list(tree.edges(data="weight")):
+        if w < 2 - 1e-6:
+            tree.remove_edge(u, v)
+            side = nx.node_connected_component(tree, u)
+            tree.add_edge(u, v, weight=w)
+            offer(side)
+    return found
+
+
+def _cycles(succ_edges: list[tuple[int, int]], nodes) -> list[list[int]]:
+    g = nx.Graph()
+    g.add_nodes_from(nodes)
+    g.add_edges_from(succ_edges)
+    return [list(c) for c in nx.connected_components(g)]
+
+
+def _route_order(nodes: list[int], edges: list[tuple[int, int]]) -> list[int]:
+    g = nx.Graph()
+    g.add_edges_from(edges)
+    start = nodes[0]
+    order, prev, cur = [start], None, start
+    while True:
+        nxt = [v for v in g.neighbors(cur) if v != prev]
+        if not nxt or nxt[0] == start:
+            break
+        prev, cur = cur, nxt[0]
+        order.append(cur)
+    return order
+
+
+def lower_bound(
+    problem: Problem,
+    *,
+    exact: bool = False,
+    max_rounds: int = 200,
+    time_limit: float | None = 600.0,
+    verbose: bool = False,
+) -> Bound:
+    """A lower bound on the total of any feasible solution of a free-cycle, size-bounded problem.
+
+    Args:
+      problem: free cycles (no depots) with every robot's ``min_targets ≥ 3`` (e.g.
+        :meth:`Problem.balanced`); at most ``MAX_LP_TARGETS`` targets.
+      exact: solve the mixed-integer model to optimality (returns the optimum and its routes;
+        small instances only). Otherwise the LP bound with cutting planes.
+      max_rounds: cutting-plane / lazy-cut rounds at most; stopping early still gives a valid
+        bound (``optimal`` is then ``False``).
+      time_limit: seconds for the whole call (MIP rounds get what is left), ``None`` for none.
+      verbose: print one line per round.
+    Raises:
+      ValueError: naming the field at fault (depots, min_targets, n_targets).
+    """
+    targets, lo, hi = _check(problem)
+    n, m = len(targets), problem.n_robots
+    if n > MAX_LP_TARGETS:
+        raise ValueError(f"n_targets: the dense LP bound handles up to {MAX_LP_TARGETS} targets, got {n}")
+    t0 = time.perf_counter()
+    d = problem.instance.distance_matrix()[np.ix_(targets, targets)]
+    iu, ju = _edges(n)
+    c = d[iu, ju].astype(np.float64)
+    ne = len(c)
+    feasible = union_sizes(n, lo, hi)
+    cols = np.arange(ne)
+    deg = sp.csr_matrix(
+        (np.ones(2 * ne), (np.concatenate([iu, ju]), np.concatenate([cols, cols]))), shape=(n, ne)
+    )
+    seen: set = set()
+    cuts: list[np.ndarray] = []
+    left = (
+        (lambda: None) if time_limit is None else (lambda: max(1.0, time_limit - (time.perf_counter() - t0)))
+    )
+
+    def out(msg: str) -> None:
+        if verbose:
+            print(f"[bound {time.perf_counter() - t0:6.1f}s] {msg}", flush=True)
+
+    # LP with cutting planes: a bound in its own right, and the warm set of cuts for the MIP.
+    value, rounds = -np.inf, 0
+    for rounds in range(1, max_rounds + 1):
+        A_ub = sp.vstack([sp.csr_matrix(-np.array(cuts))]) if cuts else None
+        res = linprog(
+            c,
+            A_ub=A_ub,
+            b_ub=-2.0 * np.ones(len(cuts)) if cuts else None,
+            A_eq=deg,
+            b_eq=2.0 * np.ones(n),
+            bounds=(0.0, 1.0),
+            method="highs",
+        )
+        if res.status != 0:
+            raise RuntimeError(f"LP bound failed: {res.message}")
+        value = float(res.fun)
+        new = _lp_cuts(res.x, iu, ju, n, feasible, seen)
+        out(f"LP round {rounds}: {value:.4f}, {len(new)} new cuts")
+        if not new or (time_limit is not None and time.perf_counter() - t0 > time_limit):
+            break
+        cuts.extend(_cut_row(S, iu, ju, n) for S in new)
+    if not exact:
+        return Bound(value, False, None, len(cuts), rounds, time.perf_counter() - t0)
+
+    # The exact model: x (edges), y (robot of each target, n × m); edges only inside one robot.
+    ny = n * m
+    nv = ne + ny
+
+    def yv(i, k):
+        return ne + i * m + k
+
+    rows, cols_, vals, lb_, ub_ = [], [], [], [], []
+
+    def add(coef: dict, lo_, hi_) -> None:
+        r = len(lb_)
+        for j, v in coef.items():
+            rows.append(r)
+            cols_.append(j)
+            vals.append(v)
+        lb_.append(lo_)
+        ub_.append(hi_)
+
+    for i in range(n):  # each target on one robot
+        add({yv(i, k): 1.0 for k in range(m)}, 1.0, 1.0)
+    for k in range(m):  # size bounds
+        add({yv(i, k): 1.0 for i in range(n)}, float(lo[k]), float(hi[k]))
+    for e in range(ne):  # x_e = 1 ⇒ both ends on the same robot
+        i, j = int(iu[e]), int(ju[e])
+        for k in range(m):
+            add({e: 1.0, yv(i, k): 1.0, yv(j, k): -1.0}, -np.inf, 1.0)
+            add({e: 1.0, yv(i, k): -1.0, yv(j, k): 1.0}, -np.inf, 1.0)
+    same = bool(np.all(lo == lo[0]) and np.all(hi == hi[0]))
+    if same:  # interchangeable robots: target i goes to one of the first i + 1 robots
+        for i in range(min(n, m - 1)):
+            add({yv(i, k): 1.0 for k in range(i + 1, m)}, 0.0, 0.0)
+    base = sp.csr_matrix((vals, (rows, cols_)), shape=(len(lb_), nv))
+    base_lo, base_hi = np.array(lb_), np.array(ub_)
+    deg_full = sp.hstack([deg, sp.csr_matrix((n, ny))]).tocsr()
+    cost = np.concatenate([c, np.zeros(ny)])
+    integrality = np.ones(nv)
+    lazy: list[np.ndarray] = [np.concatenate([r, np.zeros(ny)]) for r in cuts]
+    lazy_lo: list[float] = [2.0] * len(cuts)
+    best = value
+    for r2 in range(1, max_rounds + 1):
+        rounds += 1
+        mats = [base, deg_full] + ([sp.csr_matrix(np.array(lazy))] if lazy else [])
+        A = sp.vstack(mats).tocsr()
+        lo_all = np.concatenate([base_lo, 2.0 * np.ones(n), np.array(lazy_lo)])
+        hi_all = np.concatenate([base_hi, 2.0 * np.ones(n), np.full(len(lazy), np.inf)])
+        opts = {"disp": False}
+        if time_limit is not None:
+            opts["time_limit"] = left()
+        res = milp(
+            cost,
+            constraints=LinearConstraint(A, lo_all, hi_all),
+            integrality=integrality,
+            bounds=Bounds(0.0, 1.0),
+            options=opts,
+        )
+        if res.x is None:
+            out(f"MIP round {r2}: {res.message}")
+            break
+        bound_now = float(getattr(res, "mip_dual_bound", res.fun) or res.fun)
+        if res.status == 0:
+            bound_now = float(res.fun)
+        best = max(best, bound_now)
+        x = np.round(res.x[:ne]).astype(int)
+        y = np.round(res.x[ne:]).reshape(n, m).astype(int)
+        robot = y.argmax(axis=1)
+        chosen = [(int(iu[e]), int(ju[e])) for e in np.flatnonzero(x)]
+        new = 0
+        routes = []
+        for k in range(m):
+            members = [int(i) for i in np.flatnonzero(robot == k)]
+            ek = [(i, j) for i, j in chosen if robot[i] == k]
+            cyc = _cycles(ek, members)
+            if len(cyc) == 1:
+                routes.append(_route_order(members, ek))
+                continue
+            for C in cyc:
+                row = np.concatenate([_cut_row(np.array(C), iu, ju, n), np.zeros(ny)])
+                if not feasible[len(C)]:
+                    lazy.append(row)
+                    lazy_lo.append(2.0)
+                    new += 1
+                    continue
+                i = C[0]
+                for j in members:
+                    if j not in C:  # x(δ(C)) − 2 y_ik − 2 y_jk ≥ −2
+                        r = row.copy()
+                        r[yv(i, k)] -= 2.0
+                        r[yv(j, k)] -= 2.0
+                        lazy.append(r)
+                        lazy_lo.append(-2.0)
+                        new += 1
+                        break
+        out(f"MIP round {r2}: {res.fun:.4f} ({res.message.strip()}), {new} new cuts")
+        if res.status != 0:
+            break
+        if new == 0:
+            sol = [targets[np.array(rt)] for rt in routes]
+            return Bound(float(res.fun), True, sol, len(lazy), rounds, time.perf_counter() - t0)
+        if time_limit is not None and time.perf_counter() - t0 > time_limit:
+            break
+    return Bound(best, False, None, len(lazy), rounds, time.perf_counter() - t0)
