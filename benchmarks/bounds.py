@@ -1,9 +1,10 @@
 """Which of the paper's values can any solution reach at all? (issue 6)
 
-For every paper cell with at most ``sine_jax.bounds.MAX_LP_TARGETS`` targets — free cycles,
+For every paper cell (up to ``sine_jax.bounds.MAX_SPARSE_TARGETS`` targets) — free cycles,
 ⌊n/m⌋..⌈n/m⌉ targets per robot — prints the LP lower bound on the total route length
 (``sine_jax.bounds.lower_bound``: degree-2 LP with cutting planes for every target set whose size
-cannot be a union of whole routes), the bound it implies on the max (total / m), and whether the
+cannot be a union of whole routes; above 450 targets over nearest-neighbour edges with the other
+pairs priced in), the bound it implies on the max (total / m), and whether the
 paper's SINE mean lies below them, i.e. is unreachable by any solution under these bounds; for
 the cells with ≥ 198 targets also whether 0.9 × the paper's mean (issue 6's second target) is.
 ``--exact eil51:2,...`` also solves those cells to optimality (mixed-integer, small cells only).
@@ -23,7 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import machine, paper_instances, paper_table  # noqa: E402
 
 import sine_jax as sj  # noqa: E402
-from sine_jax.bounds import MAX_LP_TARGETS, lower_bound  # noqa: E402
+from sine_jax.bounds import MAX_SPARSE_TARGETS, lower_bound  # noqa: E402
 
 
 def main() -> None:
@@ -32,7 +33,9 @@ def main() -> None:
     ap.add_argument("--teams", default="2,4,8")
     ap.add_argument("--rounding", choices=["exact", "tsplib"], default="exact")
     ap.add_argument("--exact", default="", help="cells to solve to optimality, e.g. eil51:2,berlin52:2")
-    ap.add_argument("--time", type=float, default=600.0, help="seconds per exact cell")
+    ap.add_argument(
+        "--time", type=float, default=600.0, help="seconds per cell (a stopped LP still gives a bound)"
+    )
     args = ap.parse_args()
     table = paper_table()
     names = args.instances.split(",") if args.instances else paper_instances()
@@ -48,7 +51,7 @@ def main() -> None:
     below_t = below_m = cells = no90 = big = 0
     for name in names:
         inst = sj.load_tsplib(name, rounding=args.rounding)
-        if inst.n > MAX_LP_TARGETS:
+        if inst.n > MAX_SPARSE_TARGETS:
             continue
         for m in [int(x) for x in args.teams.split(",")]:
             prob = sj.Problem.balanced(inst, m)

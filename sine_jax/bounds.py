@@ -16,8 +16,9 @@ made of exactly ``m`` cycles whose sizes lie in the robots' ``[min_targets, max_
 Both answer "can any solution have a total below X?" — e.g. whether a published value is
 reachable at all under the bounds — and, divided by ``m``, bound the max as well
 (``max L_k ≥ Σ L_k / m``). The LP keeps the single Hamiltonian tour feasible, so it is never above
-the Held–Karp bound of the TSP; it is meant for up to a few hundred targets (dense, ``n²/2``
-variables).
+the Held–Karp bound of the TSP. Up to ``MAX_LP_TARGETS`` targets it keeps every pair as a column;
+above, it starts from 10 nearest neighbours and prices the other pairs in with the LP's duals
+(pr1002 with 2 robots: about 2 minutes on one CPU core).
 """
 
 from __future__ import annotations
@@ -34,7 +35,8 @@ from .problem import Problem
 
 __all__ = ["Bound", "lower_bound", "union_sizes"]
 
-MAX_LP_TARGETS = 450
+MAX_LP_TARGETS = 450  # dense LP (every pair an LP column); larger problems price columns in
+MAX_SPARSE_TARGETS = 5000
 
 
 @dataclasses.dataclass(frozen=True)
@@ -160,38 +162,135 @@ def _route_order(nodes: list[int], edges: list[tuple[int, int]]) -> list[int]:
     return order
 
 
+def _sparse_lp_bound(d, feasible, time_limit, t0, max_rounds, out, k=10):
+    """The same LP over a growing edge set (``k`` nearest neighbours first, then columns priced in).
+
+    Every round yields a valid bound from the duals (Lagrangian with the box ``0 ≤ x ≤ 1``):
+    ``2 Σ u + 2 Σ w + Σ_e min(0, c_e − u_i − u_j − Σ_{S ∋ e} w_S)`` over *all* pairs, so stopping
+    early (time, rounds) still gives a bound; once no column prices out it is the LP optimum.
+    """
+    n = d.shape[0]
+    nn = np.argsort(d + np.diag(np.full(n, np.inf)), axis=1)[:, :k]
+    a = np.repeat(np.arange(n), k)
+    b = nn.ravel()
+    key = np.unique(np.minimum(a, b) * n + np.maximum(a, b))
+    sets: list[np.ndarray] = []  # cut membership (bool, n)
+    seen: set = set()
+    best, rounds = -np.inf, 0
+    for rounds in range(1, max_rounds + 1):
+        iu, ju = key // n, key % n
+        c = d[iu, ju]
+        ne = len(c)
+        cols = np.arange(ne)
+        deg = sp.csr_matrix(
+            (np.ones(2 * ne), (np.concatenate([iu, ju]), np.concatenate([cols, cols]))), shape=(n, ne)
+        )
+        if sets:
+            M = np.array(sets)
+            A_ub = sp.csr_matrix(-(M[:, iu] != M[:, ju]).astype(np.float64))
+            b_ub = -2.0 * np.ones(len(sets))
+        else:
+            A_ub = b_ub = None
+        res = linprog(
+            c, A_ub=A_ub, b_ub=b_ub, A_eq=deg, b_eq=2.0 * np.ones(n), bounds=(0.0, 1.0), method="highs"
+        )
+        if res.status == 2:  # the sparse graph has no fractional 2-factor: widen it
+            k *= 2
+            nn = np.argsort(d + np.diag(np.full(n, np.inf)), axis=1)[:, :k]
+            key = np.union1d(
+                key,
+                np.unique(
+                    np.minimum(np.repeat(np.arange(n), k), nn.ravel()) * n
+                    + np.maximum(np.repeat(np.arange(n), k), nn.ravel())
+                ),
+            )
+            continue
+        if res.status != 0:
+            raise RuntimeError(f"LP bound failed: {res.message}")
+        u = np.asarray(res.eqlin.marginals)
+        w = -np.asarray(res.ineqlin.marginals) if sets else np.zeros(0)
+        w = np.maximum(w, 0.0)
+        # reduced costs of every pair: d_ij − u_i − u_j − (α_i + α_j − 2 G_ij), α = Mᵀw, G = Mᵀ diag(w) M
+        rc = d - u[:, None] - u[None, :]
+        if sets:
+            Mf = M.astype(np.float64)
+            alpha = Mf.T @ w
+            rc -= alpha[:, None] + alpha[None, :] - 2.0 * (Mf.T * w) @ Mf
+        np.fill_diagonal(rc, np.inf)
+        neg = np.triu(rc, 1)
+        lag = 2.0 * u.sum() + 2.0 * w.sum() + float(np.minimum(neg[np.triu_indices(n, 1)], 0.0).sum())
+        best = max(best, lag)
+        x = res.x
+        ri, rj = np.nonzero(np.triu(rc < -1e-7, 1))
+        fresh = ~np.isin(ri * n + rj, key)  # columns already in the LP may sit at x = 1
+        ri, rj = ri[fresh], rj[fresh]
+        new_cols = 0
+        if len(ri):
+            order = np.argsort(rc[ri, rj])[: 5 * n]
+            key = np.union1d(key, ri[order] * n + rj[order])
+            new_cols = len(order)
+        new_cuts = _lp_cuts(x, iu, ju, n, feasible, seen) if new_cols == 0 else []
+        for S in new_cuts:
+            mem = np.zeros(n, dtype=bool)
+            mem[S] = True
+            sets.append(mem)
+        out(
+            f"sparse LP round {rounds}: {res.fun:.4f} on {ne} edges, bound {best:.4f}, "
+            f"{new_cols} priced in, {len(new_cuts)} new cuts"
+        )
+        if new_cols == 0 and not new_cuts:
+            return float(res.fun), len(sets), rounds
+        if time_limit is not None and time.perf_counter() - t0 > time_limit:
+            break
+    return best, len(sets), rounds
+
+
 def lower_bound(
     problem: Problem,
     *,
     exact: bool = False,
     max_rounds: int = 200,
     time_limit: float | None = 600.0,
+    sparse="auto",
     verbose: bool = False,
 ) -> Bound:
     """A lower bound on the total of any feasible solution of a free-cycle, size-bounded problem.
 
     Args:
       problem: free cycles (no depots) with every robot's ``min_targets ≥ 3`` (e.g.
-        :meth:`Problem.balanced`); at most ``MAX_LP_TARGETS`` targets.
+        :meth:`Problem.balanced`); at most ``MAX_SPARSE_TARGETS`` targets (``MAX_LP_TARGETS``
+        with ``exact=True``).
       exact: solve the mixed-integer model to optimality (returns the optimum and its routes;
         small instances only). Otherwise the LP bound with cutting planes.
       max_rounds: cutting-plane / lazy-cut rounds at most; stopping early still gives a valid
         bound (``optimal`` is then ``False``).
       time_limit: seconds for the whole call (MIP rounds get what is left), ``None`` for none.
+      sparse: solve the LP over nearest-neighbour edges and price the other pairs in (``True``),
+        over all pairs (``False``), or ``"auto"``: sparse above ``MAX_LP_TARGETS`` targets (up to
+        ``MAX_SPARSE_TARGETS``). Stopped early, it returns the best dual (Lagrangian) bound.
       verbose: print one line per round.
     Raises:
       ValueError: naming the field at fault (depots, min_targets, n_targets).
     """
     targets, lo, hi = _check(problem)
     n, m = len(targets), problem.n_robots
-    if n > MAX_LP_TARGETS:
-        raise ValueError(f"n_targets: the dense LP bound handles up to {MAX_LP_TARGETS} targets, got {n}")
+    limit = MAX_LP_TARGETS if exact else MAX_SPARSE_TARGETS
+    if n > limit:
+        raise ValueError(f"n_targets: lower_bound(exact={exact}) handles up to {limit} targets, got {n}")
     t0 = time.perf_counter()
-    d = problem.instance.distance_matrix()[np.ix_(targets, targets)]
-    iu, ju = _edges(n)
-    c = d[iu, ju].astype(np.float64)
-    ne = len(c)
+    d = problem.instance.distance_matrix()[np.ix_(targets, targets)].astype(np.float64)
+
+    def out(msg: str) -> None:
+        if verbose:
+            print(f"[bound {time.perf_counter() - t0:6.1f}s] {msg}", flush=True)
+
     feasible = union_sizes(n, lo, hi)
+    if not exact and (sparse is True or (sparse == "auto" and n > MAX_LP_TARGETS)):
+        value, n_cuts, rounds = _sparse_lp_bound(d, feasible, time_limit, t0, max_rounds, out)
+        return Bound(value, False, None, n_cuts, rounds, time.perf_counter() - t0)
+    iu, ju = _edges(n)
+    c = d[iu, ju]
+    ne = len(c)
     cols = np.arange(ne)
     deg = sp.csr_matrix(
         (np.ones(2 * ne), (np.concatenate([iu, ju]), np.concatenate([cols, cols]))), shape=(n, ne)
@@ -201,10 +300,6 @@ def lower_bound(
     left = (
         (lambda: None) if time_limit is None else (lambda: max(1.0, time_limit - (time.perf_counter() - t0)))
     )
-
-    def out(msg: str) -> None:
-        if verbose:
-            print(f"[bound {time.perf_counter() - t0:6.1f}s] {msg}", flush=True)
 
     # LP with cutting planes: a bound in its own right, and the warm set of cuts for the MIP.
     value, rounds = -np.inf, 0

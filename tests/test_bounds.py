@@ -82,3 +82,13 @@ def test_bad_input_names_the_field():
         lower_bound(sj.Problem(inst, 2))
     with pytest.raises(ValueError, match="depots"):
         lower_bound(sj.Problem(inst, 2, depots=0, min_targets=3))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_sparse_pricing_reaches_the_dense_lp(seed):
+    # the nearest-neighbour LP with priced-in columns ends at the all-pairs LP optimum
+    xy = np.random.default_rng(seed).uniform(0, 100, (40, 2))
+    for m in (2, 4):
+        p = sj.Problem.balanced(sj.Instance.from_coords(xy), m)
+        dense, sparse = lower_bound(p, sparse=False), lower_bound(p, sparse=True)
+        assert sparse.value == pytest.approx(dense.value, rel=1e-7)
