@@ -69,6 +69,7 @@ def _plus(prob, lams, args, seed=0):
         n_iters=args.iters,
         time_limit=args.time,
         ils_steps=args.ils,
+        partition=args.partition,
     )
 
 
@@ -77,7 +78,7 @@ def paper(args) -> None:
     names = args.instances.split(",") if args.instances else paper_instances()
     print(
         f"# sine+ in the paper's setting — {machine()}; {args.iters} colony iterations × {args.ants} ants + "
-        f"{args.ils} ILS rounds, λ ∈ {{0, 0.5, 1}} in one batch, time limit {args.time} s per cell, distances {args.rounding}, "
+        f"{args.ils} ILS rounds, λ ∈ {{0, 0.5, 1}} in one batch, time limit {args.time} s per cell, distances {args.rounding}, partition {args.partition}, "
         f"{time.strftime('%Y-%m-%d')}"
     )
     print()
@@ -152,7 +153,7 @@ def _plus_until(prob, lam, args, T):
     """sine+ for one λ until the wall time T (compilation included); ``(best result, seconds)``."""
     t0 = time.perf_counter()
     res = sj.solve_batch(prob, "sine+", seeds=[0], lams=[lam], n_ants=args.ants, n_iters=args.iters,
-                         time_limit=T, ils_steps=10**6)
+                         time_limit=T, ils_steps=10**6, partition=args.partition)
     key = (lambda r: r.total) if lam == 1.0 else (lambda r: r.max)
     return min(res, key=key), time.perf_counter() - t0
 
@@ -161,7 +162,7 @@ def minmax(args) -> None:
     T = args.time or 30.0
     print(f"# Single-depot min-max mTSP — {machine()}; the same wall time T = {T:.0f} s for each solver and cell: "
           f"sine+ ({args.iters} colony iterations × {args.ants} ants, then ILS until T; compilation counts "
-          f"against T) and OR-Tools GLS; {time.strftime('%Y-%m-%d')}")
+          f"against T, partition {args.partition}) and OR-Tools GLS; {time.strftime('%Y-%m-%d')}")
     print()
     print("| instance | m | best known | sine+ | gap % | OR-Tools | gap % | sine+ s |")
     print("|---|---|---|---|---|---|---|---|")
@@ -191,7 +192,7 @@ def minsum(args) -> None:
     T = args.time or 30.0
     print(f"# Bounded single-depot min-sum mTSP (mTSPLib) — {machine()}; sine+ at λ = 1, {args.iters} colony "
           f"iterations × {args.ants} ants then ILS until T = {T:.0f} s (compilation counts against T), "
-          f"seed 0; {time.strftime('%Y-%m-%d')}")
+          f"seed 0, partition {args.partition}; {time.strftime('%Y-%m-%d')}")
     print()
     print("| instance | m | targets per robot | best known | sine+ total | gap % | sizes | s |")
     print("|---|---|---|---|---|---|---|---|")
@@ -287,6 +288,7 @@ def main() -> None:
     ap.add_argument("--ants", type=int, default=50)
     ap.add_argument("--time", type=float, default=None)
     ap.add_argument("--out", default="benchmarks/front_pr1002.png")
+    ap.add_argument("--partition", default="kmeans", help="sine+'s allocation: kmeans (its default), joint, angle, mst")
     ap.add_argument("--rounding", choices=["exact", "tsplib"], default="exact", help="paper: real-valued or TSPLIB integer distances")
     ap.add_argument("--save", default=None, help="minmax: write each sine+ solution as JSON into this folder")
     args = ap.parse_args()

@@ -16,7 +16,7 @@ made of exactly ``m`` cycles whose sizes lie in the robots' ``[min_targets, max_
 Both answer "can any solution have a total below X?" — e.g. whether a published value is
 reachable at all under the bounds — and, divided by ``m``, bound the max as well
 (``max L_k ≥ Σ L_k / m``). The LP keeps the single Hamiltonian tour feasible, so it is never above
-the Held–Karp bound of the TSP. Up to ``MAX_LP_TARGETS`` targets it keeps every pair as a column;
+the Held–Karp bound of the TSP. Up to 100 targets it keeps every pair as a column;
 above, it starts from 10 nearest neighbours and prices the other pairs in with the LP's duals
 (pr1002 with 2 robots: about 2 minutes on one CPU core).
 """
@@ -266,8 +266,8 @@ def lower_bound(
         bound (``optimal`` is then ``False``).
       time_limit: seconds for the whole call (MIP rounds get what is left), ``None`` for none.
       sparse: solve the LP over nearest-neighbour edges and price the other pairs in (``True``),
-        over all pairs (``False``), or ``"auto"``: sparse above ``MAX_LP_TARGETS`` targets (up to
-        ``MAX_SPARSE_TARGETS``). Stopped early, it returns the best dual (Lagrangian) bound.
+        over all pairs (``False``), or ``"auto"``: sparse above 100 targets (it reaches the same LP
+        optimum, faster: pcb442 26 s instead of 174 s). Stopped early, it returns the best dual (Lagrangian) bound.
       verbose: print one line per round.
     Raises:
       ValueError: naming the field at fault (depots, min_targets, n_targets).
@@ -285,7 +285,7 @@ def lower_bound(
             print(f"[bound {time.perf_counter() - t0:6.1f}s] {msg}", flush=True)
 
     feasible = union_sizes(n, lo, hi)
-    if not exact and (sparse is True or (sparse == "auto" and n > MAX_LP_TARGETS)):
+    if not exact and (sparse is True or (sparse == "auto" and n > 100)):
         value, n_cuts, rounds = _sparse_lp_bound(d, feasible, time_limit, t0, max_rounds, out)
         return Bound(value, False, None, n_cuts, rounds, time.perf_counter() - t0)
     iu, ju = _edges(n)
