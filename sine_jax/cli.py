@@ -297,6 +297,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--rounding", choices=("exact", "tsplib"), default="exact", help="distance rounding")
     p.add_argument("--no-christofides", action="store_true", help="skip the Christofides tour")
+    p.add_argument(
+        "--bound",
+        choices=("lp", "exact"),
+        default=None,
+        help="with --robots (free cycles, ≥ 3 targets each): a proven lower bound on the total "
+        "(lp), or the optimum and its routes (exact; small instances)",
+    )
     p.add_argument("--algorithms", action="store_true", help="list the registered algorithms and exit")
     p.add_argument("--json", metavar="OUT", help="also write the summary as JSON")
     p.set_defaults(func=cmd_info)
@@ -752,6 +759,15 @@ def cmd_info(args) -> int:
         info[f"partition_{args.partition}_sizes"] = np.bincount(
             labels[labels >= 0], minlength=problem.n_robots
         ).tolist()
+    if args.bound is not None:
+        if args.robots is None:
+            raise UsageError("bound: --bound needs --robots")
+        b = sj.lower_bound(problem, exact=args.bound == "exact")
+        info["total_lower_bound" if not b.optimal else "total_optimum"] = float(b.value)
+        info["max_lower_bound"] = float(b.max_bound(problem.n_robots))
+        info["bound_seconds"] = round(b.seconds, 3)
+        if b.routes is not None:
+            info["optimal_routes"] = [r.tolist() for r in b.routes]
     width = max(len(k) for k in info)
     for k, v in info.items():
         if isinstance(v, float):

@@ -200,6 +200,27 @@ def test_info(capsys):
     assert "sine" in out and "aco" in out
 
 
+def test_info_bound(capsys):
+    """info --bound lp prints sj.lower_bound's value; bad combinations are one-line errors (exit 2)."""
+    assert (
+        main(["info", "clustered-30", "--robots", "3", "--balanced", "--bound", "lp", "--no-christofides"])
+        == 0
+    )
+    out = capsys.readouterr().out
+    got = float(next(l for l in out.splitlines() if l.startswith("total_lower_bound")).split()[1])
+    prob = sj.Problem.balanced(sj.resolve_instance("clustered-30"), 3)
+    assert got == pytest.approx(sj.lower_bound(prob).value, rel=1e-4)
+    for argv in (
+        ["info", "clustered-30", "--bound", "lp"],
+        ["info", "clustered-30", "--robots", "2", "--depot", "0", "--bound", "lp"],
+    ):
+        with pytest.raises(SystemExit) as e:
+            main(argv)
+        assert e.value.code == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "error" in err[0]
+
+
 def test_experiment_delegates():
     """experiment hands its arguments to experiments.runner (plan needs no solving)."""
     if not (ROOT / "experiments" / "runner.py").is_file():
