@@ -647,3 +647,61 @@ def test_priors_never_import_jax():
             else:
                 continue
             assert not any(n == "jax" or n.startswith("jax.") for n in names), path.name
+
+
+# ---------------------------------------------------------------------------------- split partition
+def _split_cost(problem, labels):
+    """Sum of the stretches of the Christofides tour that split's labels cut, as routes."""
+    d = problem.instance.distance_matrix()
+    tour = priors.christofides(problem).tour
+    total = 0.0
+    for k in range(problem.n_robots):
+        nodes = [int(v) for v in tour if labels[v] == k]
+        if problem.mode == "shared":
+            nodes = [int(problem.depots), *nodes]
+        total += (
+            sum(d[nodes[i], nodes[(i + 1) % len(nodes)]] for i in range(len(nodes))) if len(nodes) > 1 else 0
+        )
+    return total
+
+
+def test_split_hand_checked_two_spokes():
+    # depot at the origin, 3 targets out on +x and 3 on -x: min-sum with 3 each serves one spoke per robot
+    xy = [[0, 0], [10, 0], [11, 0], [12, 0], [-10, 0], [-11, 0], [-12, 0]]
+    prob = sj.Problem(sj.Instance.from_coords(xy), 2, depots=0, min_targets=3, max_targets=3)
+    lab = priors.partition(prob, method="split")
+    assert lab[0] == -1
+    assert len(set(lab[1:4])) == 1 and len(set(lab[4:7])) == 1 and lab[1] != lab[4]
+    assert priors.partitions.partition_info()["split_total"] == pytest.approx(48.0)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_split_sizes_follow_bounds_and_beat_the_balanced_cut(seed):
+    xy = np.random.default_rng(seed).uniform(0, 100, (31, 2))
+    inst = sj.Instance.from_coords(xy)
+    prob = sj.Problem(inst, 3, depots=0, min_targets=4, max_targets=20)
+    lab = priors.partition(prob, method="split")
+    counts = np.bincount(lab[lab >= 0], minlength=3)
+    assert counts.sum() == 30 and counts.min() >= 4 and counts.max() <= 20
+    got = priors.partitions.partition_info()["split_total"]
+    assert got == pytest.approx(_split_cost(prob, lab))
+    # the balanced cut of the same tour (10 / 10 / 10 from the depot) is one of the DP's candidates
+    tour = priors.christofides(prob).tour
+    k0 = int(np.flatnonzero(tour == 0)[0])
+    order = np.roll(tour, -k0)[1:]
+    even = np.full(31, -1)
+    for k in range(3):
+        even[order[10 * k : 10 * k + 10]] = k
+    assert got <= _split_cost(prob, even) + 1e-9
+    # free cycles with exact sizes, over the tour's rotations
+    free = sj.Problem.balanced(inst, 3)
+    labf = priors.partition(free, method="split")
+    assert sorted(np.bincount(labf, minlength=3).tolist()) == [10, 10, 11]
+    assert priors.partitions.partition_info()["split_total"] == pytest.approx(_split_cost(free, labf))
+
+
+def test_split_refuses_per_robot_depots():
+    xy = np.random.default_rng(0).uniform(0, 1, (10, 2))
+    prob = sj.Problem(sj.Instance.from_coords(xy), 2, depots=(0, 1))
+    with pytest.raises(ValueError, match="method"):
+        priors.partition(prob, method="split")

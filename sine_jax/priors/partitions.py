@@ -31,6 +31,13 @@ the bounds. All methods are deterministic for a given ``seed``.
   nearest to an under-full part into it directly: the giving part stays connected, the receiving
   part may get an island next to it. ``partition_info()["disconnected_moves"]`` counts step 3
   (e.g. 0–10 on the paper's instances with 2–4 robots, a few dozen at 8 robots).
+* ``split``: route first, cluster second — the Christofides tour over all nodes is cut into ``m``
+  consecutive stretches by dynamic programming so that the *sum* of the resulting routes (each
+  stretch closed through the shared depot, or on itself for free cycles, over every rotation of
+  the tour) is smallest, with robot ``k``'s count anywhere in its ``[min_targets, max_targets]``
+  (or exactly ``sizes[k]`` when given). It is the one method whose sizes follow the objective
+  rather than :func:`balanced_sizes`: for min-sum with loose bounds the optimum gives most robots
+  the minimum and a few the maximum. Shared depot or free cycles only.
 
 Per-robot depots: the parts are built as above and then matched to robots by
 ``linear_sum_assignment`` on the mean distance from each robot's depot to each part (among parts
@@ -46,7 +53,7 @@ from ..problem.problem import Problem
 from ._geometry import planar_coords
 from .backbone import mst
 
-METHODS = ("angle", "kmeans", "mst")
+METHODS = ("angle", "kmeans", "mst", "split")
 #: Lloyd rounds of the balanced k-means.
 KMEANS_ROUNDS = 12
 
@@ -108,7 +115,7 @@ def partition(problem: Problem, method: str = "angle", seed: int = 0, sizes=None
 
     Args:
       problem: the :class:`~sine_jax.Problem`.
-      method: ``"angle"``, ``"kmeans"`` or ``"mst"`` (see the module docstring).
+      method: ``"angle"``, ``"kmeans"``, ``"mst"`` or ``"split"`` (see the module docstring).
       seed: seed of the k-means++ initialisation (the other methods are seed-free).
       sizes: optional ``(m,)`` target counts per robot (default :func:`balanced_sizes`).
     Returns:
@@ -120,10 +127,14 @@ def partition(problem: Problem, method: str = "angle", seed: int = 0, sizes=None
         raise ValueError(f"problem: expected a Problem, got {type(problem).__name__}")
     if method not in METHODS:
         raise ValueError(f"method: expected one of {METHODS}, got {method!r}")
-    s = _check_sizes(problem, sizes)
     targets = problem.targets
     _last_info.clear()
     _last_info.update(method=method, disconnected_moves=0)
+    if method == "split":
+        labels = np.full(problem.n, -1, dtype=np.int64)
+        labels[targets] = _split(problem, targets, None if sizes is None else _check_sizes(problem, sizes))
+        return labels
+    s = _check_sizes(problem, sizes)
     if method == "angle":
         local = _angle(problem, targets, s)
     elif method == "kmeans":
@@ -634,3 +645,79 @@ def _match_depots(problem: Problem, targets: np.ndarray, local: np.ndarray, s: n
     robot_of = np.empty(m, dtype=np.int64)
     robot_of[rows] = cols
     return robot_of[local]
+
+
+# ---------------------------------------------------------------------------------------- split
+#: free cycles try at most this many (rotation × DP) element operations before thinning rotations
+SPLIT_WORK = 5e7
+
+
+def _stretch_cost(i, j, pre, order, d, to_dep):
+    """Length of the stretches ``order[i..j-1]`` (arrays ``i``, ``j``) closed through the depot
+    (``to_dep`` = its distances to ``order``) or, without one, on themselves."""
+    path = pre[j - 1] - pre[i]
+    if to_dep is not None:
+        return to_dep[i] + path + to_dep[j - 1]
+    return path + d[order[j - 1], order[i]]
+
+
+def _split(problem: Problem, targets: np.ndarray, sizes) -> np.ndarray:
+    """Labels (over ``targets``) of the min-sum split of the Christofides tour (see module doc)."""
+    from .initial_tour import christofides
+
+    if problem.mode == "per_robot":
+        raise ValueError("method: 'split' needs free cycles or one shared depot, got per-robot depots")
+    m = problem.n_robots
+    if sizes is None:
+        lo, hi = problem.bounds
+    else:
+        lo = hi = np.asarray(sizes, dtype=np.int64)
+    lo, hi = np.maximum(lo, 1).astype(np.int64), hi.astype(np.int64)
+    tour = christofides(problem).tour
+    d = problem.instance.distance_matrix()
+    if problem.mode == "shared":
+        dep = int(problem.depots)
+        k0 = int(np.flatnonzero(tour == dep)[0])
+        orders = [np.roll(tour, -k0)[1:]]
+    else:
+        n = tour.size
+        w = int((hi - lo).max()) + 1
+        step = max(1, int(np.ceil(n * n * m * w / SPLIT_WORK)))
+        orders = [np.roll(tour, -r) for r in range(0, n, step)]
+    best, best_cut = np.inf, None
+    for order in orders:
+        n = order.size
+        pre = np.concatenate([[0.0], np.cumsum(d[order[:-1], order[1:]])])  # path length 0..j
+        to_dep = d[dep, order] if problem.mode == "shared" else None
+        f = np.full(n + 1, np.inf)
+        f[0] = 0.0
+        args = []
+        for k in range(m):
+            g = np.full(n + 1, np.inf)
+            a = np.zeros(n + 1, dtype=np.int64)
+            for size in range(int(lo[k]), int(hi[k]) + 1):
+                if size > n:
+                    break
+                j = np.arange(size, n + 1)
+                v = f[j - size] + _stretch_cost(j - size, j, pre, order, d, to_dep)
+                better = v < g[j]
+                g[j[better]] = v[better]
+                a[j[better]] = size
+            f = g
+            args.append(a)
+        if f[n] < best:
+            best, cut = f[n], []
+            j = n
+            for k in range(m - 1, -1, -1):
+                size = int(args[k][j])
+                cut.append((k, order[j - size : j]))
+                j -= size
+            best_cut = cut
+    if best_cut is None:
+        raise ValueError(f"sizes: no split of the tour fits bounds {lo.tolist()}..{hi.tolist()}")
+    pos = {int(t): i for i, t in enumerate(targets)}
+    local = np.full(targets.size, -1, dtype=np.int64)
+    for k, nodes in best_cut:
+        local[[pos[int(v)] for v in nodes]] = k
+    _last_info.update(split_total=float(best))
+    return local
