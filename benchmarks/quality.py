@@ -288,7 +288,7 @@ def main() -> None:
     ap.add_argument("--ants", type=int, default=50)
     ap.add_argument("--time", type=float, default=None)
     ap.add_argument("--out", default="benchmarks/front_pr1002.png")
-    ap.add_argument("--partition", default="kmeans", help="sine+'s allocation: kmeans (its default), split, joint, angle, mst")
+    ap.add_argument("--partition", default="kmeans", help="sine+'s allocation: kmeans (its default), split, split-max, joint, angle, mst")
     ap.add_argument("--rounding", choices=["exact", "tsplib"], default="exact", help="paper: real-valued or TSPLIB integer distances")
     ap.add_argument("--save", default=None, help="minmax: write each sine+ solution as JSON into this folder")
     args = ap.parse_args()

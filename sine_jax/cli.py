@@ -148,9 +148,9 @@ def _add_run_args(p: argparse.ArgumentParser, lam: bool = True) -> None:
     )
     g.add_argument(
         "--partition",
-        choices=("angle", "kmeans", "mst", "split", "joint"),
+        choices=("angle", "kmeans", "mst", "split", "split-max", "joint"),
         default="angle",
-        help="how targets are split among robots (default angle); split: min-sum cut of the Christofides tour; joint: the ants allocate them",
+        help="how targets are split among robots (default angle); split / split-max: min-sum / min-max cut of the Christofides tour; joint: the ants allocate them",
     )
     g.add_argument(
         "--candidates",

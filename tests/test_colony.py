@@ -266,14 +266,24 @@ def test_ctrl_c_stops_at_a_chunk_and_keeps_the_best():
 
     rng = np.random.default_rng(4)
     prob = sj.Problem(sj.Instance.from_coords(rng.uniform(0, 100, (12, 2)), name="u12"), 2)
-    timer = threading.Timer(5.0, lambda: os.kill(os.getpid(), signal.SIGINT))
-    timer.start()
+    stop = threading.Event()
+
+    def interrupt_once_the_loop_runs():
+        # the run loop installs its own SIGINT handler; a fixed delay raced slow compiles under load
+        while not stop.is_set() and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            stop.wait(0.05)
+        if not stop.wait(1.0):
+            os.kill(os.getpid(), signal.SIGINT)
+
+    thread = threading.Thread(target=interrupt_once_the_loop_runs, daemon=True)
+    thread.start()
     try:
         r = sj.solve(prob, "sine", n_ants=4, n_iters=10**7, chunk=2, time_limit=300)
     except KeyboardInterrupt:  # pragma: no cover - the signal came before the run loop
         pytest.fail("SIGINT escaped the run loop")
     finally:
-        timer.cancel()
+        stop.set()
+        thread.join()
     assert r.stop_reason == "interrupted" and r.n_iters > 0
     sj.evaluate(prob, r.routes)
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handler restored

@@ -700,6 +700,32 @@ def test_split_sizes_follow_bounds_and_beat_the_balanced_cut(seed):
     assert priors.partitions.partition_info()["split_total"] == pytest.approx(_split_cost(free, labf))
 
 
+def test_split_max_minimises_the_longest_stretch():
+    # depot at 0; spokes of lengths 3 and 1 targets far out on ±x: with 2 robots and bounds 1..3,
+    # min-max gives each spoke its own robot, and its longest route is no longer than min-sum's
+    xy = [[0, 0], [10, 0], [20, 0], [30, 0], [-10, 0]]
+    prob = sj.Problem(sj.Instance.from_coords(xy), 2, depots=0, min_targets=1, max_targets=3)
+    lab = priors.partition(prob, method="split-max")
+    assert lab[1] == lab[2] == lab[3] != lab[4]
+    assert priors.partitions.partition_info()["split_max"] == pytest.approx(60.0)
+    for seed in range(3):
+        xy = np.random.default_rng(seed).uniform(0, 100, (25, 2))
+        prob = sj.Problem(sj.Instance.from_coords(xy), 3, depots=0, min_targets=2, max_targets=20)
+        d = prob.instance.distance_matrix()
+        tour = priors.christofides(prob).tour
+
+        def longest(lab, tour=tour, d=d):
+            out = 0.0
+            for k in range(3):
+                nodes = [0, *[int(v) for v in tour if lab[v] == k]]
+                out = max(out, sum(d[nodes[i], nodes[(i + 1) % len(nodes)]] for i in range(len(nodes))))
+            return out
+
+        mm = priors.partition(prob, method="split-max")
+        assert priors.partitions.partition_info()["split_max"] == pytest.approx(longest(mm))
+        assert longest(mm) <= longest(priors.partition(prob, method="split")) + 1e-9
+
+
 def test_split_refuses_per_robot_depots():
     xy = np.random.default_rng(0).uniform(0, 1, (10, 2))
     prob = sj.Problem(sj.Instance.from_coords(xy), 2, depots=(0, 1))

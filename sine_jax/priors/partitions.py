@@ -37,7 +37,8 @@ the bounds. All methods are deterministic for a given ``seed``.
   the tour) is smallest, with robot ``k``'s count anywhere in its ``[min_targets, max_targets]``
   (or exactly ``sizes[k]`` when given). It is the one method whose sizes follow the objective
   rather than :func:`balanced_sizes`: for min-sum with loose bounds the optimum gives most robots
-  the minimum and a few the maximum. Shared depot or free cycles only.
+  the minimum and a few the maximum. Shared depot or free cycles only. ``split-max``: the same
+  cut minimising the *longest* route instead (min-max).
 
 Per-robot depots: the parts are built as above and then matched to robots by
 ``linear_sum_assignment`` on the mean distance from each robot's depot to each part (among parts
@@ -53,7 +54,7 @@ from ..problem.problem import Problem
 from ._geometry import planar_coords
 from .backbone import mst
 
-METHODS = ("angle", "kmeans", "mst", "split")
+METHODS = ("angle", "kmeans", "mst", "split", "split-max")
 #: Lloyd rounds of the balanced k-means.
 KMEANS_ROUNDS = 12
 
@@ -115,7 +116,8 @@ def partition(problem: Problem, method: str = "angle", seed: int = 0, sizes=None
 
     Args:
       problem: the :class:`~sine_jax.Problem`.
-      method: ``"angle"``, ``"kmeans"``, ``"mst"`` or ``"split"`` (see the module docstring).
+      method: ``"angle"``, ``"kmeans"``, ``"mst"``, ``"split"`` or ``"split-max"`` (see the
+        module docstring).
       seed: seed of the k-means++ initialisation (the other methods are seed-free).
       sizes: optional ``(m,)`` target counts per robot (default :func:`balanced_sizes`).
     Returns:
@@ -130,9 +132,10 @@ def partition(problem: Problem, method: str = "angle", seed: int = 0, sizes=None
     targets = problem.targets
     _last_info.clear()
     _last_info.update(method=method, disconnected_moves=0)
-    if method == "split":
+    if method in ("split", "split-max"):
         labels = np.full(problem.n, -1, dtype=np.int64)
-        labels[targets] = _split(problem, targets, None if sizes is None else _check_sizes(problem, sizes))
+        given = None if sizes is None else _check_sizes(problem, sizes)
+        labels[targets] = _split(problem, targets, given, minmax=method == "split-max")
         return labels
     s = _check_sizes(problem, sizes)
     if method == "angle":
@@ -661,12 +664,15 @@ def _stretch_cost(i, j, pre, order, d, to_dep):
     return path + d[order[j - 1], order[i]]
 
 
-def _split(problem: Problem, targets: np.ndarray, sizes) -> np.ndarray:
-    """Labels (over ``targets``) of the min-sum split of the Christofides tour (see module doc)."""
+def _split(problem: Problem, targets: np.ndarray, sizes, minmax: bool = False) -> np.ndarray:
+    """Labels (over ``targets``) of the min-sum (``minmax``: min-max) split of the Christofides
+    tour (see the module docstring)."""
     from .initial_tour import christofides
 
     if problem.mode == "per_robot":
-        raise ValueError("method: 'split' needs free cycles or one shared depot, got per-robot depots")
+        raise ValueError(
+            "method: 'split' / 'split-max' need free cycles or one shared depot, got per-robot depots"
+        )
     m = problem.n_robots
     if sizes is None:
         lo, hi = problem.bounds
@@ -699,7 +705,8 @@ def _split(problem: Problem, targets: np.ndarray, sizes) -> np.ndarray:
                 if size > n:
                     break
                 j = np.arange(size, n + 1)
-                v = f[j - size] + _stretch_cost(j - size, j, pre, order, d, to_dep)
+                c = _stretch_cost(j - size, j, pre, order, d, to_dep)
+                v = np.maximum(f[j - size], c) if minmax else f[j - size] + c
                 better = v < g[j]
                 g[j[better]] = v[better]
                 a[j[better]] = size
@@ -719,5 +726,5 @@ def _split(problem: Problem, targets: np.ndarray, sizes) -> np.ndarray:
     local = np.full(targets.size, -1, dtype=np.int64)
     for k, nodes in best_cut:
         local[[pos[int(v)] for v in nodes]] = k
-    _last_info.update(split_total=float(best))
+    _last_info.update({"split_max" if minmax else "split_total": float(best)})
     return local
