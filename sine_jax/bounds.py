@@ -18,7 +18,7 @@ reachable at all under the bounds — and, divided by ``m``, bound the max as we
 (``max L_k ≥ Σ L_k / m``). The LP keeps the single Hamiltonian tour feasible, so it is never above
 the Held–Karp bound of the TSP. Up to 100 targets it keeps every pair as a column;
 above, it starts from 10 nearest neighbours and prices the other pairs in with the LP's duals
-(pr1002 with 2 robots: about 2 minutes on one CPU core).
+(pr1002 with 2 robots: 1–2 minutes on one CPU core).
 """
 
 from __future__ import annotations

@@ -275,6 +275,8 @@ def test_ctrl_c_stops_at_a_chunk_and_keeps_the_best():
         if not stop.wait(1.0):
             os.kill(os.getpid(), signal.SIGINT)
 
+    # a shell that starts the suite in the background hands it SIGINT ignored: set Python's default
+    inherited = signal.signal(signal.SIGINT, signal.default_int_handler)
     thread = threading.Thread(target=interrupt_once_the_loop_runs, daemon=True)
     thread.start()
     try:
@@ -284,6 +286,8 @@ def test_ctrl_c_stops_at_a_chunk_and_keeps_the_best():
     finally:
         stop.set()
         thread.join()
+        restored = signal.getsignal(signal.SIGINT)
+        signal.signal(signal.SIGINT, inherited)
     assert r.stop_reason == "interrupted" and r.n_iters > 0
     sj.evaluate(prob, r.routes)
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handler restored
+    assert restored is signal.default_int_handler  # the run loop put the handler back
