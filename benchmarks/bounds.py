@@ -3,7 +3,7 @@
 For every paper cell (up to ``sine_jax.bounds.MAX_SPARSE_TARGETS`` targets) — free cycles,
 ⌊n/m⌋..⌈n/m⌉ targets per robot — prints the LP lower bound on the total route length
 (``sine_jax.bounds.lower_bound``: degree-2 LP with cutting planes for every target set whose size
-cannot be a union of whole routes; above 450 targets over nearest-neighbour edges with the other
+cannot be a union of whole routes; above 100 targets over nearest-neighbour edges with the other
 pairs priced in), the bound it implies on the max (total / m), and whether the
 paper's SINE mean lies below them, i.e. is unreachable by any solution under these bounds; for
 the cells with ≥ 198 targets also whether 0.9 × the paper's mean (issue 6's second target) is.

@@ -97,9 +97,21 @@ def _check(problem: Problem) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return problem.targets, lo, hi
 
 
-def _edges(n: int) -> tuple[np.ndarray, np.ndarray]:
-    iu, ju = np.triu_indices(n, 1)
-    return iu, ju
+def _degree_matrix(iu: np.ndarray, ju: np.ndarray, n: int) -> sp.csr_matrix:
+    """``(n, |E|)`` incidence of the edges ``(iu, ju)``: row ``i`` sums the edges at target ``i``."""
+    ne = len(iu)
+    cols = np.arange(ne)
+    return sp.csr_matrix(
+        (np.ones(2 * ne), (np.concatenate([iu, ju]), np.concatenate([cols, cols]))), shape=(n, ne)
+    )
+
+
+def _knn_keys(d: np.ndarray, k: int) -> np.ndarray:
+    """Sorted keys ``i·n + j`` (``i < j``) of the edges to each target's ``k`` nearest neighbours."""
+    n = d.shape[0]
+    nn = np.argsort(d + np.diag(np.full(n, np.inf)), axis=1)[:, :k]
+    a, b = np.repeat(np.arange(n), nn.shape[1]), nn.ravel()
+    return np.unique(np.minimum(a, b) * n + np.maximum(a, b))
 
 
 def _cut_row(S: np.ndarray, iu: np.ndarray, ju: np.ndarray, n: int) -> np.ndarray:
@@ -170,10 +182,7 @@ def _sparse_lp_bound(d, feasible, time_limit, t0, max_rounds, out, k=10):
     early (time, rounds) still gives a bound; once no column prices out it is the LP optimum.
     """
     n = d.shape[0]
-    nn = np.argsort(d + np.diag(np.full(n, np.inf)), axis=1)[:, :k]
-    a = np.repeat(np.arange(n), k)
-    b = nn.ravel()
-    key = np.unique(np.minimum(a, b) * n + np.maximum(a, b))
+    key = _knn_keys(d, k)
     sets: list[np.ndarray] = []  # cut membership (bool, n)
     seen: set = set()
     best, rounds = -np.inf, 0
@@ -181,10 +190,7 @@ def _sparse_lp_bound(d, feasible, time_limit, t0, max_rounds, out, k=10):
         iu, ju = key // n, key % n
         c = d[iu, ju]
         ne = len(c)
-        cols = np.arange(ne)
-        deg = sp.csr_matrix(
-            (np.ones(2 * ne), (np.concatenate([iu, ju]), np.concatenate([cols, cols]))), shape=(n, ne)
-        )
+        deg = _degree_matrix(iu, ju, n)
         if sets:
             M = np.array(sets)
             A_ub = sp.csr_matrix(-(M[:, iu] != M[:, ju]).astype(np.float64))
@@ -196,14 +202,7 @@ def _sparse_lp_bound(d, feasible, time_limit, t0, max_rounds, out, k=10):
         )
         if res.status == 2:  # the sparse graph has no fractional 2-factor: widen it
             k *= 2
-            nn = np.argsort(d + np.diag(np.full(n, np.inf)), axis=1)[:, :k]
-            key = np.union1d(
-                key,
-                np.unique(
-                    np.minimum(np.repeat(np.arange(n), k), nn.ravel()) * n
-                    + np.maximum(np.repeat(np.arange(n), k), nn.ravel())
-                ),
-            )
+            key = np.union1d(key, _knn_keys(d, k))
             continue
         if res.status != 0:
             raise RuntimeError(f"LP bound failed: {res.message}")
@@ -267,7 +266,8 @@ def lower_bound(
       time_limit: seconds for the whole call (MIP rounds get what is left), ``None`` for none.
       sparse: solve the LP over nearest-neighbour edges and price the other pairs in (``True``),
         over all pairs (``False``), or ``"auto"``: sparse above 100 targets (it reaches the same LP
-        optimum, faster: pcb442 26 s instead of 174 s). Stopped early, it returns the best dual (Lagrangian) bound.
+        optimum, faster: pcb442 26 s instead of 174 s). Stopped early, it returns the best dual
+        (Lagrangian) bound.
       verbose: print one line per round.
     Raises:
       ValueError: naming the field at fault (depots, min_targets, n_targets).
@@ -288,18 +288,12 @@ def lower_bound(
     if not exact and (sparse is True or (sparse == "auto" and n > 100)):
         value, n_cuts, rounds = _sparse_lp_bound(d, feasible, time_limit, t0, max_rounds, out)
         return Bound(value, False, None, n_cuts, rounds, time.perf_counter() - t0)
-    iu, ju = _edges(n)
+    iu, ju = np.triu_indices(n, 1)
     c = d[iu, ju]
     ne = len(c)
-    cols = np.arange(ne)
-    deg = sp.csr_matrix(
-        (np.ones(2 * ne), (np.concatenate([iu, ju]), np.concatenate([cols, cols]))), shape=(n, ne)
-    )
+    deg = _degree_matrix(iu, ju, n)
     seen: set = set()
     cuts: list[np.ndarray] = []
-    left = (
-        (lambda: None) if time_limit is None else (lambda: max(1.0, time_limit - (time.perf_counter() - t0)))
-    )
 
     # LP with cutting planes: a bound in its own right, and the warm set of cuts for the MIP.
     value, rounds = -np.inf, 0
@@ -371,8 +365,8 @@ def lower_bound(
         lo_all = np.concatenate([base_lo, 2.0 * np.ones(n), np.array(lazy_lo)])
         hi_all = np.concatenate([base_hi, 2.0 * np.ones(n), np.full(len(lazy), np.inf)])
         opts = {"disp": False}
-        if time_limit is not None:
-            opts["time_limit"] = left()
+        if time_limit is not None:  # what is left of the call's budget
+            opts["time_limit"] = max(1.0, time_limit - (time.perf_counter() - t0))
         res = milp(
             cost,
             constraints=LinearConstraint(A, lo_all, hi_all),
@@ -383,9 +377,9 @@ def lower_bound(
         if res.x is None:
             out(f"MIP round {r2}: {res.message}")
             break
-        bound_now = float(getattr(res, "mip_dual_bound", res.fun) or res.fun)
-        if res.status == 0:
-            bound_now = float(res.fun)
+        # solved: the relaxation's optimum; stopped early: its dual bound (never the incumbent)
+        dual = getattr(res, "mip_dual_bound", None)
+        bound_now = float(res.fun) if res.status == 0 else (float(dual) if dual is not None else best)
         best = max(best, bound_now)
         x = np.round(res.x[:ne]).astype(int)
         y = np.round(res.x[ne:]).reshape(n, m).astype(int)

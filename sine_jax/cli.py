@@ -726,6 +726,8 @@ def cmd_info(args) -> int:
         return 0
     if args.instance is None:
         raise UsageError("instance: INSTANCE is required (or use --algorithms)")
+    if args.bound is not None and args.robots is None:  # before any work
+        raise UsageError("bound: --bound needs --robots")
     import sine_jax as sj
 
     from . import priors
@@ -760,8 +762,6 @@ def cmd_info(args) -> int:
             labels[labels >= 0], minlength=problem.n_robots
         ).tolist()
     if args.bound is not None:
-        if args.robots is None:
-            raise UsageError("bound: --bound needs --robots")
         b = sj.lower_bound(problem, exact=args.bound == "exact")
         info["total_lower_bound" if not b.optimal else "total_optimum"] = float(b.value)
         info["max_lower_bound"] = float(b.max_bound(problem.n_robots))

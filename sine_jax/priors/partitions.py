@@ -132,20 +132,19 @@ def partition(problem: Problem, method: str = "angle", seed: int = 0, sizes=None
     targets = problem.targets
     _last_info.clear()
     _last_info.update(method=method, disconnected_moves=0)
-    if method in ("split", "split-max"):
-        labels = np.full(problem.n, -1, dtype=np.int64)
+    if method in ("split", "split-max"):  # sizes follow the objective unless given
         given = None if sizes is None else _check_sizes(problem, sizes)
-        labels[targets] = _split(problem, targets, given, minmax=method == "split-max")
-        return labels
-    s = _check_sizes(problem, sizes)
-    if method == "angle":
-        local = _angle(problem, targets, s)
-    elif method == "kmeans":
-        local = _kmeans(problem, targets, s, seed)
+        local = _split(problem, targets, given, minmax=method == "split-max")
     else:
-        local = _mst_cut(problem, targets, s)
-    if problem.mode == "per_robot":
-        local = _match_depots(problem, targets, local, s)
+        s = _check_sizes(problem, sizes)
+        if method == "angle":
+            local = _angle(problem, targets, s)
+        elif method == "kmeans":
+            local = _kmeans(problem, targets, s, seed)
+        else:
+            local = _mst_cut(problem, targets, s)
+        if problem.mode == "per_robot":
+            local = _match_depots(problem, targets, local, s)
     labels = np.full(problem.n, -1, dtype=np.int64)
     labels[targets] = local
     return labels
@@ -681,17 +680,15 @@ def _split(problem: Problem, targets: np.ndarray, sizes, minmax: bool = False) -
     lo, hi = np.maximum(lo, 1).astype(np.int64), hi.astype(np.int64)
     tour = christofides(problem).tour
     d = problem.instance.distance_matrix()
-    if problem.mode == "shared":
+    if problem.mode == "shared":  # one order: the tour read from the depot on
         dep = int(problem.depots)
-        k0 = int(np.flatnonzero(tour == dep)[0])
-        orders = [np.roll(tour, -k0)[1:]]
-    else:
-        n = tour.size
+        shifts = [int(np.flatnonzero(tour == dep)[0])]
+    else:  # every rotation, thinned when the DP over all of them would cost too much
         w = int((hi - lo).max()) + 1
-        step = max(1, int(np.ceil(n * n * m * w / SPLIT_WORK)))
-        orders = [np.roll(tour, -r) for r in range(0, n, step)]
+        shifts = range(0, tour.size, max(1, int(np.ceil(tour.size**2 * m * w / SPLIT_WORK))))
     best, best_cut = np.inf, None
-    for order in orders:
+    for r in shifts:
+        order = np.roll(tour, -r)[1:] if problem.mode == "shared" else np.roll(tour, -r)
         n = order.size
         pre = np.concatenate([[0.0], np.cumsum(d[order[:-1], order[1:]])])  # path length 0..j
         to_dep = d[dep, order] if problem.mode == "shared" else None
@@ -722,9 +719,8 @@ def _split(problem: Problem, targets: np.ndarray, sizes, minmax: bool = False) -
             best_cut = cut
     if best_cut is None:
         raise ValueError(f"sizes: no split of the tour fits bounds {lo.tolist()}..{hi.tolist()}")
-    pos = {int(t): i for i, t in enumerate(targets)}
-    local = np.full(targets.size, -1, dtype=np.int64)
-    for k, nodes in best_cut:
-        local[[pos[int(v)] for v in nodes]] = k
+    local = np.empty(targets.size, dtype=np.int64)
+    for k, nodes in best_cut:  # every target lies in exactly one stretch
+        local[np.searchsorted(targets, nodes)] = k
     _last_info.update({"split_max" if minmax else "split_total": float(best)})
     return local
