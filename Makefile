@@ -20,7 +20,7 @@ demo: $(STAMP)
 	$(BIN)/python -m sine_jax.demo --out out
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q --durations=20
+	$(BIN)/python -m pytest -q -n 2 --durations=20
 
 test-all: $(STAMP)
 	$(BIN)/python -m pytest -q -m ''
@@ -35,8 +35,10 @@ bench-gpu:
 	bash benchmarks/gpu.sh
 
 lint: $(STAMP)
-	$(BIN)/ruff check sine_jax tests benchmarks experiments
-	$(BIN)/ruff format --check sine_jax tests benchmarks experiments
+	$(BIN)/ruff check sine_jax tests benchmarks experiments notebooks
+	$(BIN)/ruff format --check sine_jax tests benchmarks experiments notebooks
+	$(BIN)/mypy
+	$(BIN)/lint-imports
 
 clean:
 	rm -rf $(VENV) out .pytest_cache

@@ -2,31 +2,20 @@
 
 from __future__ import annotations
 
-import csv
 import os
 import platform
+import sys
 from pathlib import Path
 
-PAPER_CSV = Path(__file__).resolve().parents[1].parent / "shared" / "paper" / "paper_results.csv"
-
-
-def paper_csv_path() -> Path:
-    env = os.environ.get("SINE_JAX_PAPER")
-    return Path(env) if env else PAPER_CSV
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository root: experiments
 
 
 def paper_table(scenario: str = "tsplib") -> dict:
-    """``{(instance, robots, metric, algorithm): (mean, std)}`` from paper_results.csv."""
-    out = {}
-    with open(paper_csv_path()) as f:
-        for row in csv.DictReader(f):
-            if row["scenario"] != scenario:
-                continue
-            out[(row["instance"], int(row["robots"]), row["metric"], row["algorithm"])] = (
-                float(row["mean"]),
-                float(row["std"]),
-            )
-    return out
+    """``{(instance, robots, metric, algorithm): (mean, std)}`` of the paper's tables (read by
+    :mod:`experiments.paper`, the one reader of ``paper_results.csv``)."""
+    from experiments.paper import load_results
+
+    return {k[1:]: v for k, v in load_results().items() if k[0] == scenario}
 
 
 def paper_instances(scenario: str = "tsplib") -> list[str]:

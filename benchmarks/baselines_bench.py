@@ -28,10 +28,10 @@ import jax
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine, paper_table  # noqa: E402
+from _common import machine, paper_table
 
-import sine_jax as sj  # noqa: E402
-from sine_jax.solver import prepare, solve_batch  # noqa: E402
+import sine_jax as sj
+from sine_jax.solver import prepare, solve_batch
 
 INSTANCES = ["eil51", "berlin52", "st70", "rat99", "d198", "lin318", "pcb442"]
 ALGOS = ["sine", "aco", "ar-aco", "dl-aco", "ie-aco", "smooth-aco", "mmas", "acs", "ga", "sa"]
@@ -42,7 +42,8 @@ from experiments.paper import PAPER_NAMES as PAPER_NAME  # noqa: E402
 
 #: the paper's Friedman "Overall" ranks by registry name, total and max metric
 PAPER_FRIEDMAN = {
-    metric: {a: _FRIEDMAN[metric][name]["all"] for a, name in PAPER_NAME.items()} for metric in ("total", "max")
+    metric: {a: _FRIEDMAN[metric][name]["all"] for a, name in PAPER_NAME.items()}
+    for metric in ("total", "max")
 }
 FIELDS = ["instance", "m", "algorithm", "iters", "seeds", "total", "total_std", "max", "max_std", "seconds"]
 DEFAULT_CSV = Path(__file__).resolve().parent / "baselines_results.csv"
@@ -66,7 +67,8 @@ def run(args) -> None:
     robots = [int(x) for x in args.robots.split(",")]
     algos = args.algorithms.split(",")
     print(
-        f"# baselines — {machine()}; {args.iters} iterations × 50 ants, {args.seeds} seeds, {time.strftime('%Y-%m-%d')}"
+        f"# baselines — {machine()}; {args.iters} iterations × 50 ants, {args.seeds} seeds, "
+        f"{time.strftime('%Y-%m-%d')}"
     )
     with open(path, "a", newline="") as f:
         w = csv.DictWriter(f, FIELDS)
@@ -111,7 +113,7 @@ def _load(path: Path, iters: int | None, seeds: int | None) -> dict:
     out = {}
     with open(path) as f:
         for r in csv.DictReader(f):
-            if iters and int(r["iters"]) != iters or seeds and int(r["seeds"]) != seeds:
+            if (iters and int(r["iters"]) != iters) or (seeds and int(r["seeds"]) != seeds):
                 continue
             out[(r["instance"], int(r["m"]), r["algorithm"])] = r
     return out
@@ -162,7 +164,8 @@ def report(args) -> None:
     for i, a in enumerate(six):
         (ot, tt), (om, tm) = ranks["total"], ranks["max"]
         print(
-            f"| {PAPER_NAME[a]} | {ot.avg_ranks[i]:.2f} | {tt.avg_ranks[i]:.2f} | {PAPER_FRIEDMAN['total'][a]:.2f} "
+            f"| {PAPER_NAME[a]} | {ot.avg_ranks[i]:.2f} | {tt.avg_ranks[i]:.2f} "
+            f"| {PAPER_FRIEDMAN['total'][a]:.2f} "
             f"| {om.avg_ranks[i]:.2f} | {tm.avg_ranks[i]:.2f} | {PAPER_FRIEDMAN['max'][a]:.2f} |"
         )
     for metric in ("total", "max"):

@@ -1,4 +1,4 @@
-"""Which of the paper's values can any solution reach at all? (issue 6)
+"""Which of the paper's values can any solution reach at all?
 
 For every paper cell (up to ``sine_jax.bounds.MAX_SPARSE_TARGETS`` targets) — free cycles,
 ⌊n/m⌋..⌈n/m⌉ targets per robot — prints the LP lower bound on the total route length
@@ -6,7 +6,7 @@ For every paper cell (up to ``sine_jax.bounds.MAX_SPARSE_TARGETS`` targets) — 
 cannot be a union of whole routes; above 100 targets over nearest-neighbour edges with the other
 pairs priced in), the bound it implies on the max (total / m), and whether the
 paper's SINE mean lies below them, i.e. is unreachable by any solution under these bounds; for
-the cells with ≥ 198 targets also whether 0.9 × the paper's mean (issue 6's second target) is.
+the cells with ≥ 198 targets also whether 0.9 × the paper's mean (the second paper-setting target) is.
 ``--exact eil51:2,...`` also solves those cells to optimality (mixed-integer, small cells only).
 
 Usage:
@@ -21,10 +21,10 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine, paper_instances, paper_table  # noqa: E402
+from _common import machine, paper_instances, paper_table
 
-import sine_jax as sj  # noqa: E402
-from sine_jax.bounds import MAX_SPARSE_TARGETS, lower_bound  # noqa: E402
+import sine_jax as sj
+from sine_jax.bounds import MAX_SPARSE_TARGETS, lower_bound
 
 
 def main() -> None:
@@ -41,11 +41,13 @@ def main() -> None:
     names = args.instances.split(",") if args.instances else paper_instances()
     exact = {(s.split(":")[0], int(s.split(":")[1])) for s in args.exact.split(",") if s}
     print(
-        f"# lower bounds in the paper's setting — {machine()}; distances {args.rounding}; {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}"
+        f"# lower bounds in the paper's setting — {machine()}; distances {args.rounding}; "
+        f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}"
     )
     print()
     print(
-        "| instance | m | bound on total | paper total | paper total reachable | bound on max | paper max | paper max reachable | 0.9 × paper on both reachable | s |"
+        "| instance | m | bound on total | paper total | paper total reachable "
+        "| bound on max | paper max | paper max reachable | 0.9 × paper on both reachable | s |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|")
     below_t = below_m = cells = no90 = big = 0
@@ -71,12 +73,14 @@ def main() -> None:
                 r90 = "–"
             print(
                 f"| {name} | {m} | {b.value:.2f}{tag} | {pt:.4g} | {'**no**' if pt < b.value else 'yes'} "
-                f"| {b.max_bound(m):.2f} | {pm:.4g} | {'**no**' if pm < b.max_bound(m) else 'yes'} | {r90} | {b.seconds:.1f} |",
+                f"| {b.max_bound(m):.2f} | {pm:.4g} | {'**no**' if pm < b.max_bound(m) else 'yes'} "
+                f"| {r90} | {b.seconds:.1f} |",
                 flush=True,
             )
     print()
     print(
-        f"paper values below the bound (unreachable by any solution): total {below_t}/{cells}, max {below_m}/{cells}"
+        "paper values below the bound (unreachable by any solution): "
+        f"total {below_t}/{cells}, max {below_m}/{cells}"
     )
     print(f"cells with ≥ 198 targets where 0.9 × the paper on both metrics is unreachable: {no90}/{big}")
 

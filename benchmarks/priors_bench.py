@@ -19,11 +19,11 @@ import time
 
 os.environ["SINE_JAX_NO_CACHE"] = "1"
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-import sine_jax as sj  # noqa: E402
-from sine_jax import priors  # noqa: E402
-from sine_jax.problem.tsplib import find_file  # noqa: E402
+import sine_jax as sj
+from sine_jax import priors
+from sine_jax.problem.tsplib import find_file
 
 DEFAULT = ["eil51", "eil101", "d198", "pcb442", "pr1002", "fl1577"]
 
@@ -70,7 +70,8 @@ def main(argv=None) -> None:
         f"Python {platform.python_version()}, numpy {np.__version__}"
     )
     print(
-        f"# partitions: {args.robots} robots, free cycles, balanced sizes; candidates k=20; times in seconds\n"
+        f"# partitions: {args.robots} robots, free cycles, balanced sizes; "
+        "candidates k=20; times in seconds\n"
     )
     head = [
         "instance",

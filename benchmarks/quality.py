@@ -1,11 +1,12 @@
-"""Quality of ``sine+`` (issue 6): the paper's setting, standard min-max mTSP, λ-fronts.
+"""Quality of ``sine+``: the paper's setting, standard min-max mTSP, λ-fronts.
 
 Usage:
   python benchmarks/quality.py paper  [--instances eil51,st70 --teams 2,4 --iters 100 --ils 100 --time 60]
   python benchmarks/quality.py minmax [--time 20]     # vs best known and OR-Tools, same wall time
   python benchmarks/quality.py minsum [--time 30]     # bounded min-sum vs mTSPLib values
   python benchmarks/quality.py front  [--instance pr1002 --robots 4 --out benchmarks/front.png]
-  python benchmarks/quality.py replot [--instance pr1002 --robots 4 --out benchmarks/front.png]  # from its CSV
+  python benchmarks/quality.py replot [--instance pr1002 --robots 4 --out benchmarks/front.png]  \
+# from its CSV
 
 paper: free cycles, ⌊n/m⌋..⌈n/m⌉ targets per robot, m ∈ {2, 4, 8}; metric by metric, as the
 paper reports them: the best total on our λ-front (λ ∈ {0, 0.5, 1}) against the paper's SINE
@@ -27,9 +28,9 @@ import jax
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine, paper_instances, paper_table  # noqa: E402
+from _common import machine, paper_instances, paper_table
 
-import sine_jax as sj  # noqa: E402
+import sine_jax as sj
 
 BEST_MINMAX = {
     ("eil51", 2): 222.73,
@@ -78,12 +79,14 @@ def paper(args) -> None:
     names = args.instances.split(",") if args.instances else paper_instances()
     print(
         f"# sine+ in the paper's setting — {machine()}; {args.iters} colony iterations × {args.ants} ants + "
-        f"{args.ils} ILS rounds, λ ∈ {{0, 0.5, 1}} in one batch, time limit {args.time} s per cell, distances {args.rounding}, partition {args.partition}, "
+        f"{args.ils} ILS rounds, λ ∈ {{0, 0.5, 1}} in one batch, time limit {args.time} s per cell, "
+        f"distances {args.rounding}, partition {args.partition}, "
         f"{time.strftime('%Y-%m-%d')}"
     )
     print()
     print(
-        "| instance | m | best total | paper total | ratio | best max | paper max | ratio | one solution beats paper on both | s |"
+        "| instance | m | best total | paper total | ratio | best max | paper max | ratio "
+        "| one solution beats paper on both | s |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|")
     rt, rm = [], []
@@ -105,7 +108,8 @@ def paper(args) -> None:
             rm.append((prob.n_targets, bm / pm))
             flag = "n/a (paper point inconsistent)" if both is None else ("yes" if both else "no")
             print(
-                f"| {name} | {m} | {bt:.5g} | {pt:.4g} | {bt / pt:.3f} | {bm:.5g} | {pm:.4g} | {bm / pm:.3f} | {flag} | {dt:.0f} |",
+                f"| {name} | {m} | {bt:.5g} | {pt:.4g} | {bt / pt:.3f} "
+                f"| {bm:.5g} | {pm:.4g} | {bm / pm:.3f} | {flag} | {dt:.0f} |",
                 flush=True,
             )
     t = np.array([r for _, r in rt])
@@ -113,10 +117,12 @@ def paper(args) -> None:
     big = np.array([n >= 198 for n, _ in rt])
     print()
     print(
-        f"cells at or below the paper: total {int((t <= 1).sum())}/{t.size}, max {int((mx <= 1).sum())}/{mx.size}"
+        f"cells at or below the paper: total {int((t <= 1).sum())}/{t.size}, "
+        f"max {int((mx <= 1).sum())}/{mx.size}"
     )
     print(
-        f"cells with ≥198 targets at ≤ 0.9 × paper on both: {int(((t <= 0.9) & (mx <= 0.9) & big).sum())}/{int(big.sum())}"
+        "cells with ≥198 targets at ≤ 0.9 × paper on both: "
+        f"{int(((t <= 0.9) & (mx <= 0.9) & big).sum())}/{int(big.sum())}"
     )
     print(f"median ratio: total {np.median(t):.3f}, max {np.median(mx):.3f}")
 
@@ -152,17 +158,29 @@ def _ortools_minmax(inst, m, seconds):
 def _plus_until(prob, lam, args, T):
     """sine+ for one λ until the wall time T (compilation included); ``(best result, seconds)``."""
     t0 = time.perf_counter()
-    res = sj.solve_batch(prob, "sine+", seeds=[0], lams=[lam], n_ants=args.ants, n_iters=args.iters,
-                         time_limit=T, ils_steps=10**6, partition=args.partition)
+    res = sj.solve_batch(
+        prob,
+        "sine+",
+        seeds=[0],
+        lams=[lam],
+        n_ants=args.ants,
+        n_iters=args.iters,
+        time_limit=T,
+        ils_steps=10**6,
+        partition=args.partition,
+    )
     key = (lambda r: r.total) if lam == 1.0 else (lambda r: r.max)
     return min(res, key=key), time.perf_counter() - t0
 
 
 def minmax(args) -> None:
     T = args.time or 30.0
-    print(f"# Single-depot min-max mTSP — {machine()}; the same wall time T = {T:.0f} s for each solver and cell: "
-          f"sine+ ({args.iters} colony iterations × {args.ants} ants, then ILS until T; compilation counts "
-          f"against T, partition {args.partition}) and OR-Tools GLS; {time.strftime('%Y-%m-%d')}")
+    print(
+        f"# Single-depot min-max mTSP — {machine()}; "
+        f"the same wall time T = {T:.0f} s for each solver and cell: "
+        f"sine+ ({args.iters} colony iterations × {args.ants} ants, then ILS until T; compilation counts "
+        f"against T, partition {args.partition}) and OR-Tools GLS; {time.strftime('%Y-%m-%d')}"
+    )
     print()
     print("| instance | m | best known | sine+ | gap % | OR-Tools | gap % | sine+ s |")
     print("|---|---|---|---|---|---|---|---|")
@@ -174,7 +192,7 @@ def minmax(args) -> None:
         ours = r.max
         try:
             ort = sj.evaluate(prob, _ortools_minmax(inst, m, T)).max
-        except Exception as e:  # noqa: BLE001 - report, do not hide
+        except Exception as e:
             print(f"OR-Tools failed on {name} m={m}: {e}", file=sys.stderr)
             ort = np.nan
         gaps.append(100 * (ours / best - 1))
@@ -182,17 +200,22 @@ def minmax(args) -> None:
         if args.save:  # the routes, so that a value below the best known can be checked
             Path(args.save).mkdir(parents=True, exist_ok=True)
             sj.write_solution_json(Path(args.save) / f"{name}_m{m}_minmax.json", prob, r.routes, lam=0.0)
-        print(f"| {name} | {m} | {best} | {ours:.2f} | {100 * (ours / best - 1):.2f} | {ort:.2f} | "
-              f"{100 * (ort / best - 1):.2f} | {dt:.0f} |", flush=True)
+        print(
+            f"| {name} | {m} | {best} | {ours:.2f} | {100 * (ours / best - 1):.2f} | {ort:.2f} | "
+            f"{100 * (ort / best - 1):.2f} | {dt:.0f} |",
+            flush=True,
+        )
     print()
     print(f"mean gap {np.mean(gaps):.2f} %; sine+ better than OR-Tools in {wins}/{len(gaps)} cells")
 
 
 def minsum(args) -> None:
     T = args.time or 30.0
-    print(f"# Bounded single-depot min-sum mTSP (mTSPLib) — {machine()}; sine+ at λ = 1, {args.iters} colony "
-          f"iterations × {args.ants} ants then ILS until T = {T:.0f} s (compilation counts against T), "
-          f"seed 0, partition {args.partition}; {time.strftime('%Y-%m-%d')}")
+    print(
+        f"# Bounded single-depot min-sum mTSP (mTSPLib) — {machine()}; sine+ at λ = 1, {args.iters} colony "
+        f"iterations × {args.ants} ants then ILS until T = {T:.0f} s (compilation counts against T), "
+        f"seed 0, partition {args.partition}; {time.strftime('%Y-%m-%d')}"
+    )
     print()
     print("| instance | m | targets per robot | best known | sine+ total | gap % | sizes | s |")
     print("|---|---|---|---|---|---|---|---|")
@@ -203,8 +226,11 @@ def minsum(args) -> None:
         ev = sj.evaluate(prob, r.routes)  # validates the bounds too
         sizes = sorted(len(x) for x in r.routes)
         gaps.append(100 * (ev.total / best - 1))
-        print(f"| {name} | {m} | [{lo}, {hi}] | {best} | {ev.total:.2f} | {gaps[-1]:.2f} | {sizes} | {dt:.0f} |",
-              flush=True)
+        print(
+            f"| {name} | {m} | [{lo}, {hi}] | {best} | {ev.total:.2f} | {gaps[-1]:.2f} "
+            f"| {sizes} | {dt:.0f} |",
+            flush=True,
+        )
     print()
     print(f"mean gap {np.mean(gaps):.2f} %")
 
@@ -230,7 +256,8 @@ def front(args) -> None:
 
     nd = non_dominated(pts)
     print(
-        f"# λ-front of sine+ on {args.instance}, {args.robots} robots (free cycles, no bounds) — {machine()}; "
+        f"# λ-front of sine+ on {args.instance}, {args.robots} robots (free cycles, no bounds) "
+        f"— {machine()}; "
         f"{args.iters} it × {args.ants} ants + {args.ils} ILS, {len(lams)} λ in one batch, {dt:.0f} s"
     )
     print()
@@ -261,7 +288,9 @@ def _plot_front(rows, title, out) -> None:
 
     pt = lambda r: {"total": r[1], "max": r[2], "lam": r[0]}  # noqa: E731
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    plot_pareto([pt(r) for r in rows if r[3]], ax=ax, dominated=[pt(r) for r in rows if not r[3]], title=title)
+    plot_pareto(
+        [pt(r) for r in rows if r[3]], ax=ax, dominated=[pt(r) for r in rows if not r[3]], title=title
+    )
     fig.savefig(out, dpi=120, bbox_inches="tight")
 
 
@@ -271,7 +300,10 @@ def replot(args) -> None:
 
     csv_path = Path(args.out).with_suffix(".csv")
     with open(csv_path) as f:
-        rows = [(float(r["lam"]), float(r["total"]), float(r["max"]), r["on_front"] == "1") for r in csv.DictReader(f)]
+        rows = [
+            (float(r["lam"]), float(r["total"]), float(r["max"]), r["on_front"] == "1")
+            for r in csv.DictReader(f)
+        ]
     _plot_front(rows, f"sine+ λ-front, {args.instance}, m = {args.robots}", args.out)
     print(f"plot: {args.out}")
 
@@ -288,8 +320,17 @@ def main() -> None:
     ap.add_argument("--ants", type=int, default=50)
     ap.add_argument("--time", type=float, default=None)
     ap.add_argument("--out", default="benchmarks/front_pr1002.png")
-    ap.add_argument("--partition", default="kmeans", help="sine+'s allocation: kmeans (its default), split, split-max, joint, angle, mst")
-    ap.add_argument("--rounding", choices=["exact", "tsplib"], default="exact", help="paper: real-valued or TSPLIB integer distances")
+    ap.add_argument(
+        "--partition",
+        default="kmeans",
+        help="sine+'s allocation: kmeans (its default), split, split-max, joint, angle, mst",
+    )
+    ap.add_argument(
+        "--rounding",
+        choices=["exact", "tsplib"],
+        default="exact",
+        help="paper: real-valued or TSPLIB integer distances",
+    )
     ap.add_argument("--save", default=None, help="minmax: write each sine+ solution as JSON into this folder")
     args = ap.parse_args()
     {"paper": paper, "minmax": minmax, "minsum": minsum, "front": front, "replot": replot}[args.part](args)

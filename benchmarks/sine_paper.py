@@ -22,10 +22,10 @@ import jax
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine, paper_instances, paper_table  # noqa: E402
+from _common import machine, paper_instances, paper_table
 
-import sine_jax as sj  # noqa: E402
-from sine_jax.solver import prepare, solve, solve_batch  # noqa: E402
+import sine_jax as sj
+from sine_jax.solver import prepare, solve, solve_batch
 
 
 def quality(args) -> None:
@@ -62,7 +62,8 @@ def quality(args) -> None:
             ratios_t.append(tot / pt)
             ratios_m.append(mx / pm)
             print(
-                f"| {name} | {m} | {tot:.4g} | {pt:.4g} | {tot / pt:.3f} | {mx:.4g} | {pm:.4g} | {mx / pm:.3f} | {dt:.0f} |",
+                f"| {name} | {m} | {tot:.4g} | {pt:.4g} | {tot / pt:.3f} "
+                f"| {mx:.4g} | {pm:.4g} | {mx / pm:.3f} | {dt:.0f} |",
                 flush=True,
             )
     print()
@@ -88,13 +89,11 @@ def speed(args) -> None:
         for m in (1, 2, 8):
             prob = sj.Problem.balanced(inst, m)
             for cand in (0, 20):
-                if name == "pr1002" and m == 1 and cand == 0:
-                    iters_ = 2
-                else:
-                    iters_ = iters
+                iters_ = 2 if name == "pr1002" and m == 1 and cand == 0 else iters
                 sps, per = _steps_per_s(prob, 50, iters_, cand)
                 print(
-                    f"| {name} | {m} | {'dense' if cand == 0 else f'{cand} candidates'} | {sps:.3g} | {per * 1e3:.1f} |",
+                    f"| {name} | {m} | {'dense' if cand == 0 else f'{cand} candidates'} "
+                    f"| {sps:.3g} | {per * 1e3:.1f} |",
                     flush=True,
                 )
     try:

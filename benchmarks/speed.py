@@ -1,4 +1,4 @@
-"""Speed and scale of the colony (issue 9), with scikit-opt and a plain numpy Ant System.
+"""Speed and scale of the colony, with scikit-opt and a plain numpy Ant System.
 
 Usage:
   python benchmarks/speed.py [--sizes 51,200,1002,1577,5915] [--ants 50,400] [--batches 1,8,32]
@@ -24,12 +24,12 @@ import jax.numpy as jnp
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine  # noqa: E402
+from _common import machine
 
-import sine_jax as sj  # noqa: E402
-from sine_jax.colony.construct import construct, logits  # noqa: E402
-from sine_jax.colony.types import Params, as_params  # noqa: E402
-from sine_jax.solver import prepare, solve, solve_batch  # noqa: E402
+import sine_jax as sj
+from sine_jax.colony.construct import construct, logits
+from sine_jax.colony.types import Params, as_params
+from sine_jax.solver import prepare, solve, solve_batch
 
 NAMES = {51: "eil51", 200: "kroA200", 1002: "pr1002", 1577: "fl1577", 5915: "rl5915", 11849: "rl11849"}
 
@@ -102,7 +102,8 @@ def main() -> None:
     )
     print()
     print(
-        "| n | ants | compile s | construction ant-steps/s | full iteration s | ant-steps/s (iteration) | peak MB |"
+        "| n | ants | compile s | construction ant-steps/s | full iteration s "
+        "| ant-steps/s (iteration) | peak MB |"
     )
     print("|---|---|---|---|---|---|---|")
     for n in sizes:

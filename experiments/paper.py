@@ -88,6 +88,17 @@ def load_results(path: str | None = None) -> dict:
     return out
 
 
+def reference(instance: str, robots: int, path: str | None = None) -> dict[str, tuple[float, float]]:
+    """The paper's published ``(mean total, mean max)`` per paper algorithm name for one
+    instance and team (any scenario), for :func:`sine_jax.plotting.plot_pareto`'s
+    ``reference``; empty when the file is missing or has no such cell."""
+    vals: dict[str, dict[str, float]] = {}
+    for k, v in load_results(path).items():
+        if k[0] != "id" and k[1] == instance and k[2] == int(robots):
+            vals.setdefault(k[4], {})[k[3]] = v[0]
+    return {a: (v["total"], v["max"]) for a, v in vals.items() if "total" in v and "max" in v}
+
+
 def value(scenario: str, instance: str, robots: int, metric: str, algorithm: str, path: str | None = None):
     """The paper's ``(mean, std)`` for a cell, or ``None`` (``algorithm``: registry name)."""
     name = PAPER_NAMES.get(algorithm)

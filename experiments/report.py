@@ -97,13 +97,15 @@ def header_lines(recs: list, manifest: dict | None = None) -> list:
     gits = sorted({r.get("versions", {}).get("git", "?") for r in recs})
     git = gits[0] if len(gits) == 1 else f"{len(gits)} commits: " + ", ".join(gits)
     lines = [
-        f"Budget {'/'.join(budgets)}: {'/'.join(map(str, ants))} ants × {'/'.join(map(str, iters))} iterations, "
+        f"Budget {'/'.join(budgets)}: {'/'.join(map(str, ants))} ants × "
+        f"{'/'.join(map(str, iters))} iterations, "
         f"{'/'.join(map(str, counts))} seeds per cell (seeds {seeds[0]}–{seeds[-1]}), {len(recs)} runs.",
         f"Machine: {mach.get('cpu', '?')}, {mach.get('cores', '?')}-core CPU{cores}"
         + f", JAX {ver.get('jax', '?')} on {mach.get('backend', '?')}, {gpu}.",
         f"Runs finished {dates[0][:16].replace('T', ' ')} – {dates[-1][:16].replace('T', ' ')} UTC; "
         f"solver wall time {wall / 60:.1f} min (sum over batches, compilation included).",
-        f"sine_jax {ver.get('sine_jax', '?')} (git {git}; each run's own in its record), numpy {ver.get('numpy', '?')}, scipy {ver.get('scipy', '?')}.",
+        f"sine_jax {ver.get('sine_jax', '?')} (git {git}; each run's own in its record), "
+        f"numpy {ver.get('numpy', '?')}, scipy {ver.get('scipy', '?')}.",
     ]
     if manifest:
         sk = manifest.get("skipped_algorithms") or []
@@ -217,13 +219,15 @@ def tables_report(recs, header, rep: dict) -> tuple[list, list, dict]:
             t.notes = [MARKER_NOTE]
             if partial:
                 t.notes.append(
-                    "(incomplete): the run stopped before every algorithm had this cell; its markers compare only "
-                    "the algorithms present, and the Friedman tables leave the cell out."
+                    "(incomplete): the run stopped before every algorithm had this cell; "
+                    "its markers compare only the algorithms present, "
+                    "and the Friedman tables leave the cell out."
                 )
             if any(c.note for row in t.rows for c in row):
                 t.notes.append(
-                    "Small print: the paper's mean ± std for the same cell. † the paper's mean max and mean total of "
-                    "this cell cannot both come from one set of runs (max < total/m or max > total)."
+                    "Small print: the paper's mean ± std for the same cell. "
+                    "† the paper's mean max and mean total of this cell "
+                    "cannot both come from one set of runs (max < total/m or max > total)."
                 )
             tables.append(t)
     fr_tables, fr_csv = friedman_tables(recs, algs, robots, header, scenario)
@@ -278,7 +282,8 @@ def friedman_tables(recs, algs, robots, header, scenario) -> tuple[list, str]:
         for gname, _, _ in results:
             cols += [f"{gname}: rank", "place"] + (["paper"] if show_paper else [])
         t = S.Table(
-            f"Friedman average rank of the {'total' if metric == 'total' else 'maximum'} path length (lower is better)",
+            f"Friedman average rank of the {'total' if metric == 'total' else 'maximum'} path length "
+            "(lower is better)",
             cols,
         )
         t.header = list(header)
@@ -334,11 +339,13 @@ def friedman_tables(recs, algs, robots, header, scenario) -> tuple[list, str]:
                     ]
                 )
         t.notes.append(
-            "* rejected at α = 0.05 after Holm's correction. Blocks are instance cells (mean over seeds); ties share ranks."
+            "* rejected at α = 0.05 after Holm's correction. "
+            "Blocks are instance cells (mean over seeds); ties share ranks."
         )
         if show_paper:
             t.notes.append(
-                "paper: the paper's Friedman score (its Tables friedman_ranking_combined / max_friedman_ranking_combined)."
+                "paper: the paper's Friedman score "
+                "(its Tables friedman_ranking_combined / max_friedman_ranking_combined)."
             )
         out_tables.append(t)
     return out_tables, buf.getvalue()
@@ -355,16 +362,20 @@ def _inconsistent_section(scenario: str, used: set) -> str:
     lines = [
         f"### Paper cells that cannot come from one set of runs ({scenario})",
         "",
-        f"{len(cells)} of the paper's {scenario} cells have mean max < mean total / m or mean max > mean total "
-        f"(impossible when both are averaged over the same runs; {len(paper.inconsistent_cells())} such cells "
-        "in the whole paper). They are marked † where our tables print them; we did not tune towards any paper value.",
+        f"{len(cells)} of the paper's {scenario} cells have mean max < mean total / m "
+        "or mean max > mean total "
+        "(impossible when both are averaged over the same runs; "
+        f"{len(paper.inconsistent_cells())} such cells "
+        "in the whole paper). They are marked † where our tables print them; "
+        "we did not tune towards any paper value.",
         "",
         "| Instance | m | Algorithm | paper total | paper max | why |",
         "|---|---|---|---|---|---|",
     ]
     for c in cells:
         lines.append(
-            f"| {c['instance']} | {c['robots']} | {c['algorithm']} | {c['total']:.4g} | {c['max']:.4g} | {c['reason']} |"
+            f"| {c['instance']} | {c['robots']} | {c['algorithm']} "
+            f"| {c['total']:.4g} | {c['max']:.4g} | {c['reason']} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -425,7 +436,8 @@ def ablation_report(recs, header, rep: dict) -> tuple[list, list, dict]:
             ]
             if inst in pn:
                 t.notes.append(
-                    f"Small print: the paper's value for its {pn[inst]}-city instance (a different, unnamed instance)."
+                    f"Small print: the paper's value for its {pn[inst]}-city instance "
+                    "(a different, unnamed instance)."
                 )
             tables.append(t)
     return tables, [], {}
@@ -433,7 +445,7 @@ def ablation_report(recs, header, rep: dict) -> tuple[list, list, dict]:
 
 # ------------------------------------------------------------------------------ pareto kind
 class _Pt:
-    __slots__ = ("lam", "seed", "total", "max")
+    __slots__ = ("lam", "max", "seed", "total")
 
     def __init__(self, lam, seed, total, mx):
         self.lam, self.seed, self.total, self.max = lam, seed, total, mx
@@ -478,7 +490,9 @@ def pareto_report(recs, header, rep: dict) -> tuple[list, list, dict, dict]:
                     mx = np.mean([r["max"] for r in sel])
                     row.append(
                         S.Cell(
-                            text=f"{S.fmt_mean_std(tot, None, 'plain')} / {S.fmt_mean_std(mx, None, 'plain')}",
+                            text=(
+                                f"{S.fmt_mean_std(tot, None, 'plain')} / {S.fmt_mean_std(mx, None, 'plain')}"
+                            ),
                             extra={"total": tot, "max": mx, "n": len(sel)},
                         )
                     )
@@ -497,7 +511,7 @@ def pareto_report(recs, header, rep: dict) -> tuple[list, list, dict, dict]:
                     f"{name(a)}: {len(fr)} non-dominated of {len(pts)} runs — "
                     + ", ".join(f"(λ={p.lam:g}, s{p.seed}: {p.total:.4g}, {p.max:.4g})" for p in fr)
                 )
-            t.notes = ["Non-dominated (total, max) runs over all λ and seeds:"] + summary
+            t.notes = ["Non-dominated (total, max) runs over all λ and seeds:", *summary]
             tables.append(t)
     return tables, [], {"front.csv": buf.getvalue()}, fronts
 
@@ -779,7 +793,8 @@ def report(directory, figures: bool = True) -> list[Path]:
     md = [f"# {title}", ""]
     if manifest and manifest.get("config"):
         md += [
-            f"Config: `{Path(manifest['config']).name}` (copy: `config.toml`); results: `results.jsonl` ({len(recs)} runs).",
+            f"Config: `{Path(manifest['config']).name}` (copy: `config.toml`); "
+            f"results: `results.jsonl` ({len(recs)} runs).",
             "",
         ]
     for f in figs:

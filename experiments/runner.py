@@ -200,7 +200,8 @@ def run(
         n_todo = sum(len(m) for _, m in todo)
         print(
             f"{study.name} [{budget}: {study.n_ants} ants × {study.n_iters} it, {len(study.seeds)} seeds] "
-            f"→ {out}: {planned} runs planned, {planned - n_todo} done, {n_todo} to do in {len(todo)} batches",
+            f"→ {out}: {planned} runs planned, {planned - n_todo} done, "
+            f"{n_todo} to do in {len(todo)} batches",
             file=sys.stderr,
         )
         bar = None

@@ -57,13 +57,16 @@ NB = {
         ),
         new_markdown_cell("## Two algorithms, same budget"),
         new_code_cell(
-            "runs = {a: solve(problem, a, seed=0, n_ants=20, n_iters=60, lam=1.0) for a in ('sine', 'aco')}\n"
+            "runs = {a: solve(problem, a, seed=0, n_ants=20, n_iters=60, lam=1.0) "
+            "for a in ('sine', 'aco')}\n"
             "for a, r in runs.items():\n"
-            "    print(f'{a:6s} total={r.total:8.1f} max={r.max:7.1f} J={r.objective:8.1f} time={r.runtime:5.1f}s')\n"
+            "    print(f'{a:6s} total={r.total:8.1f} max={r.max:7.1f} "
+            "J={r.objective:8.1f} time={r.runtime:5.1f}s')\n"
             "plotting.plot_convergence(runs);"
         ),
         new_markdown_cell(
-            "The same from a shell: `sine-jax compare eil51 --robots 4 --balanced -a sine,aco --iters 60 --ants 20`; "
+            "The same from a shell: "
+            "`sine-jax compare eil51 --robots 4 --balanced -a sine,aco --iters 60 --ants 20`; "
             "`sine-jax solve ... --json out.json --plot routes.png` writes the solution and the picture."
         ),
         new_code_cell(
@@ -84,12 +87,14 @@ NB = {
             "tree = priors.mst(problem)\n"
             "tour = priors.christofides(problem)\n"
             "print(f'MST weight {tree.weight:.1f} ({len(tree.edges)} edges)')\n"
-            "print(f'Christofides tour {tour.length:.1f}  (≤ 1.5 × optimum; ratio to the MST {tour.length / tree.weight:.2f})')"
+            "print(f'Christofides tour {tour.length:.1f}  "
+            "(≤ 1.5 × optimum; ratio to the MST {tour.length / tree.weight:.2f})')"
         ),
         new_code_cell(
             "one = sj.Problem(inst, 1)\n"
             "fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))\n"
-            "plotting.plot_routes(one, [tour.tour], ax=axes[0], backbone=tree, title='Christofides tour over the MST')\n"
+            "plotting.plot_routes(one, [tour.tour], ax=axes[0], backbone=tree, "
+            "title='Christofides tour over the MST')\n"
             "bias = priors.backbone_log_bias(problem, omega=2.0)\n"
             "axes[1].imshow(bias, cmap='Greys')\n"
             "axes[1].set_title('log ψ: log ω on backbone edges');"
@@ -111,7 +116,8 @@ NB = {
             "rows = []\n"
             "for method in ('angle', 'kmeans', 'mst'):\n"
             "    for g in (0.0, 1.0):\n"
-            "        r = solve(problem, 'sine', seed=0, n_ants=10, n_iters=40, lam=1.0, partition=method, gamma=g, kappa=g)\n"
+            "        r = solve(problem, 'sine', seed=0, n_ants=10, n_iters=40, lam=1.0, "
+            "partition=method, gamma=g, kappa=g)\n"
             "        rows.append((method, g, r.total, r.max))\n"
             "for m, g, t, mx in rows:\n"
             "    print(f'{m:7s} gamma=kappa={g:.0f}  total={t:8.1f}  max={mx:7.1f}')"
@@ -119,13 +125,14 @@ NB = {
     ],
     "03_pareto.ipynb": [
         new_markdown_cell(
-            "# The total-vs-max trade-off\n\n`J = λ·Σ L_k + (1−λ)·max L_k`. Sweeping λ traces the Pareto front of "
+            "# The total-vs-max trade-off\n\n"
+            "`J = λ·Σ L_k + (1−λ)·max L_k`. Sweeping λ traces the Pareto front of "
             "the two objectives; `sine_jax.pareto` runs the whole sweep as **one** `vmap`-ed call "
             "(`solve_batch`) and keeps the non-dominated points."
         ),
         new_code_cell(
             LOAD
-            + "\nfrom sine_jax.pareto import pareto, non_dominated, paper_reference\nproblem = sj.Problem.balanced(inst, 4)"
+            + "\nfrom sine_jax.pareto import pareto, non_dominated\nproblem = sj.Problem.balanced(inst, 4)"
         ),
         new_code_cell(
             "lams = np.linspace(0.0, 1.0, 5)\n"
@@ -140,7 +147,8 @@ NB = {
             "one more batched run, and all runs compete."
         ),
         new_code_cell(
-            "runs2 = pareto(problem, 'sine', lams=lams, seed=0, n_ants=10, n_iters=40, partition=['angle', 'kmeans', 'mst'], all_points=True)\n"
+            "runs2 = pareto(problem, 'sine', lams=lams, seed=0, n_ants=10, n_iters=40, "
+            "partition=['angle', 'kmeans', 'mst'], all_points=True)\n"
             "front2 = non_dominated(runs2)\n"
             "[(p.lam, p.partition, round(p.total, 1), round(p.max, 1)) for p in front2]"
         ),
@@ -149,9 +157,14 @@ NB = {
             "is beside the checkout) go on the same axes."
         ),
         new_code_cell(
+            "import sys, pathlib\n"
+            "sys.path.insert(0, str(pathlib.Path(sj.__file__).resolve().parents[1]))  "
+            "# the checkout: experiments/\n"
+            "from experiments.paper import reference as paper_reference\n\n"
             "ref = paper_reference(inst.name, problem.n_robots)\n"
             "ax = plotting.plot_pareto(front2, reference={f'paper {k}': v for k, v in ref.items()} or None,\n"
-            "                          dominated=[p for p in runs2 if p not in front2], label='sine λ × partition front')\n"
+            "                          dominated=[p for p in runs2 if p not in front2], "
+            "label='sine λ × partition front')\n"
             "ref"
         ),
     ],

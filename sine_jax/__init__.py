@@ -1,6 +1,7 @@
 """sine_jax — a JAX-vectorised solver for multi-robot path planning (SINE and beyond)."""
 
-from . import plus as plus  # registers "sine+"
+from importlib.metadata import PackageNotFoundError, version
+
 from . import priors as priors
 from .algorithms import ALGORITHMS
 from .bounds import Bound, lower_bound
@@ -15,17 +16,18 @@ from .problem import (
     read_csv_coords,
     read_csv_latlon,
     read_csv_matrix,
-    read_solution_json,
     resolve_instance,
-    write_solution_json,
-    write_tours,
 )
+from .solution_io import read_solution_json, write_solution_json, write_tours
 from .solver import Result, solve, solve_batch
 
-__version__ = "0.1.0"
+try:
+    __version__ = version("sine_jax")
+except PackageNotFoundError:  # a source tree that was never installed
+    __version__ = "0+unknown"
 
-__all__ = ["Instance", "Problem", "Evaluation", "evaluate", "validate", "__version__"]
-__all__ += ["generators", "load_tsplib", "load_tour", "resolve_instance", "write_solution_json"]
-__all__ += ["write_tours", "read_solution_json", "read_csv_coords", "read_csv_latlon", "read_csv_matrix"]
+__all__ = ["Evaluation", "Instance", "Problem", "__version__", "evaluate", "validate"]
+__all__ += ["generators", "load_tour", "load_tsplib", "resolve_instance", "write_solution_json"]
+__all__ += ["read_csv_coords", "read_csv_latlon", "read_csv_matrix", "read_solution_json", "write_tours"]
 __all__ += ["Bound", "lower_bound"]
-__all__ += ["ALGORITHMS", "Result", "solve", "solve_batch", "pareto", "plus", "priors"]
+__all__ += ["ALGORITHMS", "Result", "pareto", "priors", "solve", "solve_batch"]

@@ -1,4 +1,4 @@
-"""The ``sine-jax`` command line: solve, pareto, compare, info, experiment.
+"""The ``sine-jax`` command line: solve, pareto, compare, info.
 
 Run ``sine-jax --help`` or ``sine-jax COMMAND --help``. Every command takes an INSTANCE: a
 TSPLIB name found in ``$SINE_JAX_DATA`` (``eil51``), a path (``.tsp``, ``.tsp.gz``, ``.csv``)
@@ -17,8 +17,11 @@ import json
 import os
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
+
+from .stats import text_table
 
 PROG = "sine-jax"
 EXIT_USAGE = 2
@@ -40,7 +43,7 @@ class UsageError(ValueError):
 class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors (no usage block), so every bad input is one stderr line."""
 
-    def error(self, message: str):  # type: ignore[override]
+    def error(self, message: str):  # type: ignore[override,unused-ignore]
         _fail(message)
 
 
@@ -150,7 +153,8 @@ def _add_run_args(p: argparse.ArgumentParser, lam: bool = True) -> None:
         "--partition",
         choices=("angle", "kmeans", "mst", "split", "split-max", "joint"),
         default="angle",
-        help="how targets are split among robots (default angle); split / split-max: min-sum / min-max cut of the Christofides tour; joint: the ants allocate them",
+        help="how targets are split among robots (default angle); split / split-max: min-sum / "
+        "min-max cut of the Christofides tour; joint: the ants allocate them",
     )
     g.add_argument(
         "--candidates",
@@ -193,7 +197,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = _Parser(
         prog=PROG,
-        description="Multi-robot path planning with SINE (structural-prior ant colony) and baselines, in JAX.",
+        description="Multi-robot path planning with SINE (structural-prior ant colony) and baselines, "
+        "in JAX.",
         epilog="Run 'sine-jax COMMAND --help' for a command's options. Node ids are 0-based.",
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
@@ -202,7 +207,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "solve",
         help="solve one problem with one algorithm",
-        description="Solve one multi-robot problem; print the routes' lengths and optionally write JSON, TSPLIB tours and a plot.",
+        description="Solve one multi-robot problem; print the routes' lengths and optionally write JSON, "
+        "TSPLIB tours and a plot.",
     )
     _add_problem_args(p)
     p.add_argument(
@@ -244,17 +250,13 @@ def build_parser() -> argparse.ArgumentParser:
     o = p.add_argument_group("output")
     o.add_argument("--json", metavar="OUT", help="write the front as JSON")
     o.add_argument("--plot", metavar="PNG", help="plot the front to an image file")
-    o.add_argument(
-        "--paper",
-        action="store_true",
-        help="add the paper's published (total, max) points to --plot, when it has this instance and team size",
-    )
     p.set_defaults(func=cmd_pareto)
 
     p = sub.add_parser(
         "compare",
         help="run several algorithms on one problem",
-        description="Run several algorithms on one problem (same budget, same seeds) and print total / max / J / time.",
+        description="Run several algorithms on one problem (same budget, same seeds) and print "
+        "total / max / J / time.",
     )
     _add_problem_args(p)
     p.add_argument(
@@ -277,7 +279,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "info",
         help="summarise an instance (n, metric, bbox, MST weight, Christofides length)",
-        description="Print an instance summary; with --robots also the problem's targets, bounds and partition sizes.",
+        description="Print an instance summary; with --robots also the problem's targets, bounds and "
+        "partition sizes.",
     )
     p.add_argument("instance", metavar="INSTANCE", nargs="?", help="as for solve (omit with --algorithms)")
     p.add_argument(
@@ -307,61 +310,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--algorithms", action="store_true", help="list the registered algorithms and exit")
     p.add_argument("--json", metavar="OUT", help="also write the summary as JSON")
     p.set_defaults(func=cmd_info)
-
-    p = sub.add_parser(
-        "experiment",
-        help="run an experiment config (delegates to experiments.runner)",
-        description="Delegate to the experiments package: 'sine-jax experiment run CONFIG' equals "
-        "'python -m experiments run CONFIG' (a bare CONFIG path means 'run CONFIG').",
-    )
-    p.add_argument(
-        "args",
-        nargs=argparse.REMAINDER,
-        metavar="ARGS",
-        help="arguments for experiments.runner, e.g. run CONFIG",
-    )
-    p.set_defaults(func=cmd_experiment)
     return parser
 
 
 # ------------------------------------------------------------------------------ helpers
-#: Modules that register algorithms when imported (beyond sine_jax.algorithms itself).
-REGISTERING_MODULES = {"sine+": "sine_jax.plus"}
-
-
-def load_algorithms(name: str | None = None) -> dict:
-    """The algorithm registry, with the modules that register more entries imported.
-
-    Args:
-      name: the one algorithm needed: its module is imported only when it is not registered
-        yet, and a failure is a ``ValueError`` naming it. ``None`` (listing every algorithm):
-        each missing module is tried, and one that fails to import is skipped with a warning.
-    Returns:
-      :data:`sine_jax.ALGORITHMS`.
-    """
-    import importlib
-    import importlib.util
-    import warnings
-
-    from .algorithms import ALGORITHMS
-
-    wanted = REGISTERING_MODULES if name is None else {name: REGISTERING_MODULES.get(name)}
-    for alg, mod in wanted.items():
-        if mod is None or alg in ALGORITHMS or importlib.util.find_spec(mod) is None:
-            continue
-        try:
-            importlib.import_module(mod)
-        except Exception as e:  # noqa: BLE001 - a broken optional module must not break the rest
-            if name is not None:
-                raise ValueError(
-                    f"algorithm: {alg!r} could not be loaded from {mod} ({type(e).__name__}: {e})"
-                ) from None
-            warnings.warn(
-                f"{mod} failed to import ({type(e).__name__}: {e}); {alg!r} is not available", stacklevel=2
-            )
-    return ALGORITHMS
-
-
 def _bounds(text: str | None, what: str):
     if text is None:
         return None
@@ -388,13 +340,14 @@ def make_problem(args) -> Any:
 
 
 def _run_kwargs(args) -> dict[str, Any]:
-    from .colony.types import Params
+    from .algorithms import ALGORITHMS
     from .objectives import check_lam_mu
 
     params = _params(args.param)
-    unknown = sorted(set(params) - set(Params._fields))
+    known = sorted({f for spec in ALGORITHMS.values() for f in spec.params._fields})
+    unknown = sorted(set(params) - set(known))
     if unknown:
-        raise UsageError(f"param: unknown parameter {unknown[0]!r}; known: {', '.join(Params._fields)}")
+        raise UsageError(f"param: unknown parameter {unknown[0]!r}; known: {', '.join(known)}")
     lam = getattr(args, "lam", None)
     if lam is not None:
         params["lam"] = lam
@@ -451,14 +404,25 @@ def _fmt(x: float) -> str:
     return f"{x:.6g}" if abs(x) < 1e6 else f"{x:.4e}"
 
 
-def _table(rows: list[list[str]], header: list[str], left: tuple[int, ...] = (0,)) -> str:
-    """A plain-text table; columns in ``left`` are left-aligned, the others right-aligned."""
-    w = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(header)]
+def _for_algorithm(name: str, kw: dict) -> dict:
+    """``kw`` with only the Params fields that ``name``'s family has (``--param`` values given
+    to a ``compare`` apply to the algorithms that know them)."""
+    from .algorithms import ALGORITHMS
 
-    def fmt(cells):
-        return "  ".join(c.ljust(w[i]) if i in left else c.rjust(w[i]) for i, c in enumerate(cells)).rstrip()
-
-    return "\n".join([fmt(header), "  ".join("-" * x for x in w)] + [fmt(r) for r in rows])
+    fields = set(ALGORITHMS[name].params._fields) | {"lam", "mu"}
+    run_keys = {
+        "n_ants",
+        "n_iters",
+        "time_limit",
+        "partition",
+        "candidates",
+        "chunk",
+        "progress",
+        "local_search",
+    }
+    opts = ALGORITHMS[name].options
+    keep = fields | run_keys | (set(opts._fields) if opts is not None else set())
+    return {k: v for k, v in kw.items() if k in keep}
 
 
 def _short(doc: str, width: int = 72) -> str:
@@ -468,7 +432,7 @@ def _short(doc: str, width: int = 72) -> str:
 
 def _result_record(problem, res) -> dict:
     """A JSON-able record of a Result (solution format fields plus run information)."""
-    from .problem.io import solution_dict
+    from .solution_io import solution_dict
 
     return solution_dict(
         problem,
@@ -498,7 +462,6 @@ def cmd_solve(args) -> int:
     from .algorithms import get
     from .solver import solve
 
-    load_algorithms(args.algorithm)
     problem = make_problem(args)
     get(args.algorithm)  # unknown names fail before any work
     kw = _run_kwargs(args)
@@ -511,7 +474,7 @@ def cmd_solve(args) -> int:
     res = solve(problem, args.algorithm, seed=args.seed, patience=args.patience, **kw)
     if not args.quiet:
         rows = [[str(k), str(len(r)), _fmt(float(res.lengths[k]))] for k, r in enumerate(res.routes)]
-        print(_table(rows, ["robot", "targets", "length"]))
+        print(text_table(rows, ["robot", "targets", "length"]))
     print(res.summary())
     if res.stop_reason == "interrupted":
         _note_interrupt()
@@ -521,7 +484,7 @@ def cmd_solve(args) -> int:
         _write_json(args.json, rec)
         print(f"wrote {args.json}")
     if args.tour_dir:
-        from .problem.io import write_tours
+        from .solution_io import write_tours
 
         paths = write_tours(args.tour_dir, problem, res.routes)
         print(f"wrote {len(paths)} tour files to {args.tour_dir}")
@@ -551,9 +514,8 @@ def _routes_ax(problem, routes, ax=None, backbone=None, title=None):
 def cmd_pareto(args) -> int:
     """``sine-jax pareto``: a batched λ-sweep, its non-dominated points as a table / JSON / plot."""
     from .algorithms import get
-    from .pareto import non_dominated, paper_reference, pareto
+    from .pareto import non_dominated, pareto
 
-    load_algorithms(args.algorithm)
     problem = make_problem(args)
     get(args.algorithm)
     lams = parse_lams(args.lams)
@@ -570,7 +532,7 @@ def cmd_pareto(args) -> int:
         for p in shown
     ]
     print(f"{problem!r}  algorithm={args.algorithm}  {len(pts)} runs, {len(front)} non-dominated")
-    print(_table(rows, ["lam", "seed", "total", "max", "J(lam)"] + (["front"] if args.all else [])))
+    print(text_table(rows, ["lam", "seed", "total", "max", "J(lam)"] + (["front"] if args.all else [])))
     stop = {p.result.stop_reason for p in pts if p.result is not None}
     if "interrupted" in stop:
         _note_interrupt()
@@ -592,16 +554,8 @@ def cmd_pareto(args) -> int:
         _agg()
         from . import plotting
 
-        ref = paper_reference(problem.instance.name, problem.n_robots) if args.paper else None
-        if args.paper and not ref:
-            print(
-                f"no published points for {problem.instance.name} with {problem.n_robots} robots",
-                file=sys.stderr,
-            )
-        ref = {f"paper {k}": v for k, v in ref.items()} if ref else None
         ax = plotting.plot_pareto(
             front,
-            reference=ref,
             label=f"{args.algorithm} front",
             title=f"{problem.instance.name}, {problem.n_robots} robots",
             dominated=[p for p in pts if id(p) not in on] if args.all else None,
@@ -612,7 +566,7 @@ def cmd_pareto(args) -> int:
 
 
 def _point_record(p) -> dict:
-    from .problem.io import _jsonable
+    from .solution_io import _jsonable
 
     return _jsonable(
         {
@@ -630,17 +584,16 @@ def cmd_compare(args) -> int:
     """``sine-jax compare``: several algorithms, same problem, budget and seeds; one table."""
     import numpy as np
 
-    from .algorithms import get
+    from .algorithms import ALGORITHMS, get
     from .solver import solve, solve_batch
 
     problem = make_problem(args)
     algs = [a.strip() for a in args.algorithms.split(",") if a.strip()] if args.algorithms else None
     if algs is None:
-        algs = list(load_algorithms())
+        algs = list(ALGORITHMS)
     if not algs:
         raise UsageError("algorithms: expected at least one name")
     for a in algs:
-        load_algorithms(a)
         get(a)
     seeds = _int_list(args.seeds, "seeds")
     kw = _run_kwargs(args)
@@ -650,10 +603,11 @@ def cmd_compare(args) -> int:
     interrupted = False
     for a in algs:
         try:
+            kwa = _for_algorithm(a, kw)
             if len(seeds) == 1:
-                runs = [solve(problem, a, seed=seeds[0], **kw)]
+                runs = [solve(problem, a, seed=seeds[0], **kwa)]
             else:
-                runs = solve_batch(problem, a, seeds=seeds, **kw)
+                runs = solve_batch(problem, a, seeds=seeds, **kwa)
         except KeyboardInterrupt:
             interrupted = True
             break
@@ -672,7 +626,7 @@ def cmd_compare(args) -> int:
             return _fmt(float(x.mean())) if x.size == 1 else f"{x.mean():.6g} ± {x.std(ddof=1):.3g}"
 
         rows.append([a, ms(tot), ms(mx), ms(J), f"{t:.1f}", str(runs[0].n_iters), runs[0].stop_reason])
-    print(_table(rows, ["algorithm", "total", "max", "J", "time(s)", "iters", "stop"]))
+    print(text_table(rows, ["algorithm", "total", "max", "J", "time(s)", "iters", "stop"]))
     if interrupted:
         _note_interrupt()
         print(f"interrupted: {len(done)} of {len(algs)} algorithms finished or partly run", file=sys.stderr)
@@ -702,7 +656,7 @@ def cmd_compare(args) -> int:
 
         from . import plotting
 
-        fig, axes = plt.subplots(1, len(done), figsize=(5 * len(done), 5), squeeze=False)
+        _fig, axes = plt.subplots(1, len(done), figsize=(5 * len(done), 5), squeeze=False)
         for ax, (a, runs) in zip(axes[0], done.items()):
             best = min(runs, key=lambda r: r.objective)
             _routes_ax(problem, best.routes, ax=ax, title=f"{a}: total {best.total:.5g}, max {best.max:.5g}")
@@ -719,10 +673,11 @@ def cmd_info(args) -> int:
     """``sine-jax info``: instance summary (and the m-robot problem with ``--robots``)."""
     import numpy as np
 
-    ALGORITHMS = load_algorithms()
+    from .algorithms import ALGORITHMS
+
     if args.algorithms:
         rows = [[name, spec.faithful, _short(spec.doc)] for name, spec in ALGORITHMS.items()]
-        print(_table(rows, ["algorithm", "faithful", "description"], left=(0, 1, 2)))
+        print(text_table(rows, ["algorithm", "faithful", "description"], left=(0, 1, 2)))
         return 0
     if args.instance is None:
         raise UsageError("instance: INSTANCE is required (or use --algorithms)")
@@ -776,38 +731,10 @@ def cmd_info(args) -> int:
             v = ", ".join(f"{a} [{_fmt(b[0])}, {_fmt(b[1])}]" for a, b in v.items())
         print(f"{k.ljust(width)}  {v}")
     if args.json:
-        from .problem.io import _jsonable
+        from .solution_io import _jsonable
 
         _write_json(args.json, _jsonable(info))
     return 0
-
-
-def cmd_experiment(args) -> int:
-    """``sine-jax experiment``: hand the arguments to ``experiments.runner.main``."""
-    argv = list(args.args)
-    if argv and argv[0] == "--":
-        argv = argv[1:]
-    if argv and os.path.isfile(argv[0]):
-        argv = ["run", *argv]
-    try:
-        runner = _import_runner()
-    except ImportError as e:
-        _fail(f"experiment: the experiments package is not available ({e}); run from the repository root")
-    rc = runner.main(argv)
-    return int(rc or 0)
-
-
-def _import_runner():
-    import importlib
-
-    try:
-        return importlib.import_module("experiments.runner")
-    except ImportError:
-        cwd = os.getcwd()
-        if cwd in sys.path:
-            raise
-        sys.path.insert(0, cwd)  # console scripts do not put the working folder on sys.path
-        return importlib.import_module("experiments.runner")
 
 
 # ------------------------------------------------------------------------------ entry point

@@ -67,7 +67,7 @@ def run(
     import matplotlib.pyplot as plt
 
     from . import plotting, priors
-    from .cli import load_algorithms
+    from .algorithms import ALGORITHMS
     from .pareto import non_dominated, pareto
     from .solver import solve
 
@@ -79,7 +79,7 @@ def run(
     out.mkdir(parents=True, exist_ok=True)
     problem = demo_problem()
     say(f"{problem!r}: {n_ants} ants × {n_iters} iterations per algorithm")
-    algs = [a for a in ("sine", "sine+") if a in load_algorithms()]
+    algs = [a for a in ("sine", "sine+") if a in ALGORITHMS]
     results = {}
     for a in algs:
         results[a] = solve(problem, a, seed=0, n_ants=n_ants, n_iters=n_iters, lam=0.5)
@@ -89,12 +89,12 @@ def run(
         [a, f"{r.total:.1f}", f"{r.max:.1f}", f"{r.objective:.1f}", f"{r.runtime:.1f}"]
         for a, r in results.items()
     ]
-    from .cli import _table
+    from .stats import text_table
 
-    say(_table(rows, ["algorithm", "total", "max", "J(0.5)", "time(s)"]))
+    say(text_table(rows, ["algorithm", "total", "max", "J(0.5)", "time(s)"]))
 
     tree = priors.mst(problem)
-    fig, axes = plt.subplots(1, len(results), figsize=(6 * len(results), 6), squeeze=False)
+    _fig, axes = plt.subplots(1, len(results), figsize=(6 * len(results), 6), squeeze=False)
     for ax, (a, r) in zip(axes[0], results.items()):
         plotting.plot_routes(
             problem, r.routes, ax=ax, backbone=tree, title=f"{a}: total {r.total:.0f}, max {r.max:.0f}"

@@ -1,17 +1,27 @@
-"""HOST: turn a Problem, a partition and the structural priors into device arrays.
+"""HOST → DEVICE bridge: turn a Problem, a partition and the structural priors into the
+colony's block layout and device arrays (:func:`prepare`).
 
-Uses only numpy (the priors themselves are computed in :mod:`sine_jax.priors`).
+Uses numpy for the arrays; the priors themselves are computed in :mod:`sine_jax.priors`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
+import chex
 import jax.numpy as jnp
 import numpy as np
 
-from ..problem.problem import Problem
-from .types import ProblemArrays
+from . import priors
+from .colony.types import ColonyConfig, ProblemArrays
+from .local_search.form import build_colony_ls
+from .priors.partitions import balanced_sizes
+from .problem.problem import Problem
+
+#: Candidate lists are switched on automatically when a robot block is wider than this
+#: (measured: see benchmarks/RESULTS.md, "construction modes").
+AUTO_CAND_WIDTH = 128
+DEFAULT_CAND = 20
 
 
 @dataclass(frozen=True)
@@ -78,8 +88,6 @@ def build_joint_layout(problem: Problem, order: np.ndarray | None = None) -> Lay
     The seed solution cuts ``order`` into ``m`` consecutive pieces of
     :func:`~sine_jax.priors.partitions.balanced_sizes` (robot ``k`` takes piece ``k``).
     """
-    from ..priors.partitions import balanced_sizes
-
     m = problem.n_robots
     g = _in_order(problem, problem.targets, order)
     S = len(g)
@@ -199,3 +207,164 @@ def build_arrays(problem: Problem, layout: Layout, mst_edges: np.ndarray, n_cand
         lo=jnp.asarray(problem.bounds[0], jnp.int32),
         hi=jnp.asarray(problem.bounds[1], jnp.int32),
     )
+
+
+# ------------------------------------------------------------------------------ preparation
+@dataclass(frozen=True)
+class Prepared:
+    """A problem made ready for the device: layout, arrays, static config."""
+
+    problem: Problem
+    layout: Layout
+    arrays: ProblemArrays
+    cfg: ColonyConfig
+    priors: dict
+
+
+def check_int(name: str, v, lo: int = 1) -> int:
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
+        raise ValueError(f"{name}: must be an integer >= {lo}, got {v!r}")
+    return int(v)
+
+
+def prepare(
+    problem: Problem,
+    n_ants: int = 50,
+    partition: str | np.ndarray = "angle",
+    candidates: int | str = "auto",
+    seed: int = 0,
+    chunk: int = 50,
+    greedy: bool = False,
+) -> Prepared:
+    """Compute the host priors and build the device arrays.
+
+    Args:
+      problem: the problem.
+      n_ants: ants per iteration.
+      partition: ``"angle"``, ``"kmeans"``, ``"mst"`` (see :func:`sine_jax.priors.partition`),
+        an explicit ``(n,)`` label array (``-1`` on depots), or ``"joint"``: no fixed split,
+        the ants allocate targets while they build (:mod:`sine_jax.colony.construct_joint`).
+      candidates: candidate-list length ``K`` (0 = dense), or ``"auto"``: ``K = 20`` when a
+        robot block is wider than :data:`AUTO_CAND_WIDTH`.
+      seed: partition seed (k-means initialisation).
+      chunk: iterations per compiled scan chunk.
+      greedy: compile in the greedy choice (``Params.q0``).
+    """
+    n_ants = check_int("n_ants", n_ants)
+    chunk = check_int("chunk", chunk)
+    mst = priors.mst(problem)
+    ch = priors.christofides(problem)
+    joint = isinstance(partition, str) and partition == "joint"
+    if joint:
+        if problem.mode == "free" and problem.n_targets < problem.n_robots:
+            raise ValueError(
+                f"partition: 'joint' with free cycles needs at least one target per robot, "
+                f"got {problem.n_targets} targets for {problem.n_robots} robots"
+            )
+        labels = None
+        layout = build_joint_layout(problem, order=ch.tour)
+    else:
+        if isinstance(partition, str):
+            labels = priors.partition(problem, method=partition, seed=seed)
+        else:
+            labels = np.asarray(partition)
+            if labels.shape != (problem.n,):
+                raise ValueError(f"partition: expected {problem.n} labels, got shape {labels.shape}")
+        _check_labels(problem, labels)
+        layout = build_layout(problem, labels, order=ch.tour)
+    if candidates == "auto":
+        n_cand = DEFAULT_CAND if layout.width > AUTO_CAND_WIDTH else 0
+    else:
+        n_cand = check_int("candidates", candidates, lo=0)
+    arrays = build_arrays(problem, layout, mst.edges, n_cand)
+    cfg = ColonyConfig(
+        n_ants=n_ants,
+        n_robots=problem.n_robots,
+        width=layout.width,
+        has_depot=layout.has_depot,
+        n_cand=min(n_cand, int(arrays.cand.shape[-1])) if n_cand > 0 else 0,
+        chunk=chunk,
+        greedy=greedy,
+        joint=joint,
+    )
+    _check_arrays(arrays, problem.n_robots, layout.width)
+    return Prepared(problem, layout, arrays, cfg, {"mst": mst, "christofides": ch, "labels": labels})
+
+
+def _check_arrays(arrays: ProblemArrays, m: int, W: int) -> None:
+    """Shapes and dtypes the device code relies on (chex asserts; a mismatch is a bug here)."""
+    chex.assert_shape([arrays.dist, arrays.log_eta, arrays.backbone], (m, W, W))
+    chex.assert_shape([arrays.valid, arrays.seed_tours], (m, W))
+    chex.assert_shape([arrays.size, arrays.seed_lengths, arrays.nn_lengths, arrays.lo, arrays.hi], (m,))
+    chex.assert_type([arrays.dist, arrays.log_eta, arrays.seed_lengths], jnp.float32)
+    chex.assert_type([arrays.seed_tours, arrays.size, arrays.cand], jnp.int32)
+
+
+#: ``local_search=True``: the iteration's 2 best solutions (and the best-so-far), ≤ 100 moves each.
+LS_DEFAULTS = {"ants": 2, "moves": 100}
+
+
+def ls_options(local_search) -> dict | None:
+    """Parse ``local_search=``: ``None`` / ``False`` (off), ``True`` (:data:`LS_DEFAULTS`), an
+    int (that many iteration-best solutions), or a dict with ``ants``, ``moves`` and ``inter``
+    (moves between robots; default: on with joint allocation, which it needs)."""
+    if local_search is None or local_search is False:
+        return None
+    if local_search is True:
+        return dict(LS_DEFAULTS)
+    if isinstance(local_search, (int, np.integer)):
+        return {**LS_DEFAULTS, "ants": check_int("local_search", local_search)}
+    if isinstance(local_search, dict):
+        unknown = set(local_search) - {"ants", "moves", "inter"}
+        if unknown:
+            raise ValueError(f"local_search: unknown key(s) {sorted(unknown)}; known: ants, moves, inter")
+        out = dict(LS_DEFAULTS)
+        for k in ("ants", "moves"):
+            if k in local_search:
+                out[k] = check_int(f"local_search.{k}", local_search[k])
+        if "inter" in local_search:
+            if not isinstance(local_search["inter"], (bool, np.bool_)):
+                raise ValueError(f"local_search.inter: must be a bool, got {local_search['inter']!r}")
+            out["inter"] = bool(local_search["inter"])
+        return out
+    raise ValueError(
+        f"local_search: expected None, a bool, an int (solutions per iteration) or a dict "
+        f"with ants / moves / inter, got {local_search!r}"
+    )
+
+
+def with_local_search(prep: Prepared, opts: dict | None) -> Prepared:
+    """``prep`` with the local-search switches in its config and, when on, the LS arrays
+    (:func:`sine_jax.local_search.form.build_colony_ls`) in its device arrays."""
+    if opts is None:
+        if prep.cfg.ls_ants == 0:
+            return prep
+        return replace(prep, cfg=replace(prep.cfg, ls_ants=0))
+    inter = opts.get("inter", prep.cfg.joint)
+    if inter and not prep.cfg.joint:
+        raise ValueError(
+            "local_search.inter: moves between robots need partition='joint' (a fixed "
+            "partition keeps each robot's targets)"
+        )
+    arrays = prep.arrays
+    if arrays.ls is None:
+        ls, ids, slot = build_colony_ls(prep.problem, prep.layout)
+        arrays = arrays._replace(ls=ls, ls_ids=jnp.asarray(ids), ls_slot=jnp.asarray(slot))
+    cfg = replace(prep.cfg, ls_ants=opts["ants"], ls_moves=opts["moves"], ls_inter=inter)
+    return replace(prep, arrays=arrays, cfg=cfg)
+
+
+def _check_labels(problem: Problem, labels: np.ndarray) -> None:
+    m = problem.n_robots
+    t = problem.targets
+    lab = labels[t]
+    if np.any((lab < 0) | (lab >= m)):
+        bad = int(t[np.argmax((lab < 0) | (lab >= m))])
+        raise ValueError(f"partition: target {bad} has label {labels[bad]}, expected 0..{m - 1}")
+    counts = np.bincount(lab, minlength=m)
+    lo, hi = problem.bounds
+    for k in range(m):
+        if not lo[k] <= counts[k] <= hi[k]:
+            raise ValueError(
+                f"partition: robot {k} gets {counts[k]} targets, outside the bounds [{lo[k]}, {hi[k]}]"
+            )

@@ -1,10 +1,8 @@
 """Route lengths, total, max, the load-aware objective J(λ, μ), overlap and validation.
 
-Host versions work on a list of ``m`` numpy route arrays; device versions (``*_padded``) work
-on the fixed-shape representation used by the colony:
-
-* ``routes``: ``(m, L)`` int32 node ids, ``-1`` in unused slots (slots ``>= count[k]``);
-* ``anchor``: ``(m,)`` int32 — the robot's depot, or ``-1`` for free cycles.
+Host versions work on a list of ``m`` numpy route arrays; the device versions
+(:func:`tour_lengths`, :func:`device_objective`) on the colony's block form of local tours.
+:func:`j_lambda` is the one formula of the trade-off, used by both and by the local search.
 
 A route's length is ``d(a, r_0) + Σ d(r_t, r_{t+1}) + d(r_last, a)`` with ``a`` the depot;
 a free cycle closes ``r_last → r_0``. The objective of the paper (eq. J') is
@@ -14,8 +12,8 @@ edges two routes share (depot edges included, self-loops excluded).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import jax
 import jax.numpy as jnp
@@ -120,12 +118,20 @@ def overlap(problem: Problem, routes: Sequence) -> int:
     return int(sum(len(sets[k] & sets[l]) for k in range(len(sets)) for l in range(k + 1, len(sets))))
 
 
+def j_lambda(lengths, lam):
+    """``J(λ) = λ·Σ_k L_k + (1−λ)·max_k L_k`` over the last axis — the one place the trade-off
+    is written; numpy (host, float64) and jax (device, float32) arrays alike."""
+    return lam * lengths.sum(-1) + (1.0 - lam) * lengths.max(-1)
+
+
 def objective(lengths, lam: float = 1.0, mu: float = 0.0, overlap_count=0.0):
     """``J = λ·Σ L + (1−λ)·max L + μ·S`` for ``lengths`` with robots on the last axis."""
-    return lam * lengths.sum(-1) + (1.0 - lam) * lengths.max(-1) + mu * overlap_count
+    return j_lambda(lengths, lam) + mu * overlap_count
 
 
-def evaluate(problem: Problem, routes: Sequence, lam: float = 1.0, mu: float = 0.0, check: bool = True) -> Evaluation:
+def evaluate(
+    problem: Problem, routes: Sequence, lam: float = 1.0, mu: float = 0.0, check: bool = True
+) -> Evaluation:
     """Score a solution: lengths, total, max, objective ``J(λ, μ)`` and overlap.
 
     Args:
@@ -153,66 +159,29 @@ def evaluate(problem: Problem, routes: Sequence, lam: float = 1.0, mu: float = 0
 
 
 # ---------------------------------------------------------------------------------- device
-def pad_routes(problem: Problem, routes: Sequence, width: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Host routes → ``(routes (m, L) int32 with -1 padding, anchor (m,) int32)``."""
-    rs = as_routes(routes)
-    width = width or max(1, max(r.size for r in rs))
-    out = np.full((len(rs), width), -1, dtype=np.int32)
-    for k, r in enumerate(rs):
-        out[k, : r.size] = r
-    dep = problem.robot_depots
-    anchor = np.full(len(rs), -1, dtype=np.int32) if dep is None else dep.astype(np.int32)
-    return out, anchor
+# The colony's block form: ``tours (..., m, W)`` int32 local slots, ``-1`` padding, closed
+# implicitly; ``arrays.dist (m, W, W)`` the block distances (see :mod:`sine_jax.layout`).
+def closed_legs(tours: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """Edge endpoints ``(u, v)`` of the closed cycles of local tours ``(..., W)``.
 
-
-def unpad_routes(routes) -> list[np.ndarray]:
-    """``(m, L)`` padded routes → list of ``m`` int64 arrays."""
-    r = np.asarray(routes)
-    return [row[row >= 0].astype(np.int64) for row in r]
-
-
-def _filled(routes: jax.Array, anchor: jax.Array) -> tuple[jax.Array, jax.Array]:
-    """Replace padding by the anchor (depot, or the first node of a free cycle)."""
-    a = jnp.where(anchor >= 0, anchor, jnp.maximum(routes[:, 0], 0))  # (m,)
-    filled = jnp.where(routes >= 0, routes, a[:, None])  # (m, L)
-    return filled, a
-
-
-def route_lengths_padded(dist: jax.Array, routes: jax.Array, anchor: jax.Array) -> jax.Array:
-    """``(m,)`` lengths of padded routes on device. ``dist`` is ``(n, n)``.
-
-    Padding is replaced by the anchor, so padded slots contribute ``d(a, a) = 0``; an empty
-    route has length 0.
+    Padding (``-1``) is replaced by the start slot, so padded legs are self-loops
+    ``(s, s)`` of length 0, and the last real slot closes back to the start.
     """
-    filled, a = _filled(routes, anchor)
-    closed = jnp.concatenate([a[:, None], filled, a[:, None]], axis=1)  # (m, L + 2)
-    legs = dist[closed[:, :-1], closed[:, 1:]]  # (m, L + 1)
-    return legs.sum(-1)
+    first = tours[..., :1]
+    f = jnp.where(tours >= 0, tours, first)
+    return f, jnp.concatenate([f[..., 1:], first], axis=-1)
 
 
-def overlap_padded(routes: jax.Array, anchor: jax.Array, n: int) -> jax.Array:
-    """``Σ_{k<l} S(P_k, P_l)`` on device for padded routes (int32 scalar)."""
-    m = routes.shape[0]
-    filled, a = _filled(routes, anchor)
-    closed = jnp.concatenate([a[:, None], filled, a[:, None]], axis=1)
-    u, v = closed[:, :-1], closed[:, 1:]
-    key = jnp.minimum(u, v) * n + jnp.maximum(u, v)  # (m, L + 1)
-    big = jnp.iinfo(jnp.int32).max
-    key = jnp.where(u == v, big, key)  # self-loops (padding) never count
-    key = jnp.sort(key, axis=1)
-    dup = jnp.concatenate([jnp.zeros((m, 1), bool), key[:, 1:] == key[:, :-1]], axis=1)
-    key = jnp.where(dup, big, key).reshape(-1)  # each robot's edges counted once
-    key = jnp.sort(key)
-    idx = jnp.arange(key.shape[0])
-    start = jnp.concatenate([jnp.array([True]), key[1:] != key[:-1]])
-    run_start = jax.lax.cummax(jnp.where(start, idx, 0))
-    within = jnp.where(key == big, 0, idx - run_start)  # earlier equal keys in the run
-    return within.sum().astype(jnp.int32)
+def tour_lengths(tours: jax.Array, arrays) -> jax.Array:
+    """``(..., m)`` closed lengths of local tours ``(..., m, W)`` (depot legs included);
+    ``arrays`` is anything with the block distances ``dist (m, W, W)``."""
+    u, v = closed_legs(tours)
+    m = tours.shape[-2]
+    k = jnp.arange(m)[:, None]
+    return arrays.dist[k, u, v].sum(-1)
 
 
-def evaluate_padded(dist, routes, anchor, lam=1.0, mu=0.0):
-    """Device scores: ``(lengths (m,), total, max, objective, overlap)``."""
-    lengths = route_lengths_padded(dist, routes, anchor)
-    ov = overlap_padded(routes, anchor, dist.shape[0])
-    obj = objective(lengths, lam, mu, ov)
-    return lengths, lengths.sum(), lengths.max(), obj, ov
+def device_objective(lengths: jax.Array, params) -> jax.Array:
+    """J(λ) of ``lengths`` (robots on the last axis) with ``λ = params.lam`` (overlap is 0 by
+    construction on device: partitioned tours share no target, so they share no edge)."""
+    return j_lambda(lengths, params.lam)

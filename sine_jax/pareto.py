@@ -8,15 +8,14 @@ point dominates.
 
 from __future__ import annotations
 
-import csv
-import os
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
 from .objectives import check_lam_mu
+from .solver import solve_batch
 
 
 @dataclass(frozen=True, eq=False)
@@ -106,8 +105,6 @@ def pareto(
     Returns:
       the front as :class:`Point` s sorted by increasing total (so decreasing max).
     """
-    from .solver import solve_batch
-
     lam_vals = _check_lams(lams)
     seed_list = [seed] if seeds is None else list(seeds)
     parts = partition if isinstance(partition, (list, tuple)) else [partition]
@@ -136,45 +133,3 @@ def pareto(
     if all_points:
         return sorted(pts, key=lambda p: (p.total, p.max))
     return non_dominated(pts)
-
-
-def _default_results_csv() -> Path | None:
-    env = os.environ.get("SINE_JAX_PAPER_RESULTS")
-    if env:
-        return Path(env)
-    here = Path(__file__).resolve().parent.parent  # the repository root in a checkout
-    for cand in (
-        here.parent / "shared" / "paper" / "paper_results.csv",
-        here / "shared" / "paper" / "paper_results.csv",
-    ):
-        if cand.is_file():
-            return cand
-    return None
-
-
-def paper_reference(
-    instance: str, robots: int, path: str | os.PathLike | None = None
-) -> dict[str, tuple[float, float]]:
-    """The paper's published ``(mean total, mean max)`` per algorithm for one instance and team.
-
-    Args:
-      instance: instance name as in the paper's tables (``"eil51"``, ``"antarctica50"``).
-      robots: team size.
-      path: the ``paper_results.csv`` (default: ``$SINE_JAX_PAPER_RESULTS``, else
-        ``../shared/paper/paper_results.csv`` beside the checkout).
-    Returns:
-      ``{algorithm: (total, max)}`` for the algorithms with both numbers (empty when the file
-      is missing or has no such row).
-    """
-    p = Path(path) if path is not None else _default_results_csv()
-    if p is None or not p.is_file():
-        return {}
-    vals: dict[str, dict[str, float]] = {}
-    with open(p, newline="") as f:
-        for row in csv.DictReader(f):
-            if row.get("instance") == instance and str(row.get("robots")) == str(robots):
-                try:
-                    vals.setdefault(row["algorithm"], {})[row["metric"]] = float(row["mean"])
-                except (KeyError, ValueError):
-                    continue
-    return {a: (v["total"], v["max"]) for a, v in vals.items() if "total" in v and "max" in v}

@@ -25,8 +25,8 @@ import csv
 import io
 import math
 import warnings
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Mapping, Sequence
 
 import numpy as np
 from scipy import stats as _st
@@ -504,3 +504,13 @@ def comparison_table(
     if counts:
         t.add_row([Cell(text="▲/▼/◆")] + [Cell(text=marker_counts(tally[c])) for c in columns])
     return t
+
+
+def text_table(rows: list[list[str]], header: list[str], left: tuple[int, ...] = (0,)) -> str:
+    """A plain-text table; columns in ``left`` are left-aligned, the others right-aligned."""
+    w = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(header)]
+
+    def fmt(cells):
+        return "  ".join(c.ljust(w[i]) if i in left else c.rjust(w[i]) for i, c in enumerate(cells)).rstrip()
+
+    return "\n".join([fmt(header), "  ".join("-" * x for x in w)] + [fmt(r) for r in rows])

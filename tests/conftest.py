@@ -1,5 +1,6 @@
 """Shared fixtures: tiny hand-checkable instances."""
 
+import contextlib
 import os
 
 import numpy as np
@@ -14,7 +15,7 @@ os.environ.setdefault("JAX_PLATFORMS", "cpu")
 def two_squares():
     """Two unit squares 100 apart: with 2 robots the optimum is the two perimeters (8)."""
     sq = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
-    xy = np.concatenate([sq, sq + [100, 0]])
+    xy = np.concatenate([sq, sq + np.array([100.0, 0.0])])
     return sj.Problem.balanced(sj.Instance.from_coords(xy, name="two-squares"), 2)
 
 
@@ -24,3 +25,23 @@ def small_problem():
     rng = np.random.default_rng(7)
     inst = sj.Instance.from_coords(rng.uniform(0, 100, (24, 2)), name="u24")
     return sj.Problem.balanced(inst, 3)
+
+
+@contextlib.contextmanager
+def max_traces(n: int):
+    """Within the block, the solver's compiled chunk may be traced at most ``n`` times
+    (``chex.assert_max_traces`` around the function ``solve`` jits; a retrace raises)."""
+    import chex
+    import jax
+
+    from sine_jax.solver import api as S
+
+    orig = S._chunk
+    S._chunk = jax.jit(
+        chex.assert_max_traces(orig.__wrapped__, n=n), static_argnames=("cfg", "spec"), donate_argnums=(0,)
+    )
+    try:
+        yield
+    finally:
+        S._chunk = orig
+        chex.clear_trace_counter()

@@ -8,12 +8,15 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from conftest import max_traces
 
 import sine_jax as sj
 from sine_jax import algorithms
 from sine_jax.algorithms import ALGORITHMS
-from sine_jax.colony.types import Params, as_params
-from sine_jax.solver import _chunk, _init, driver, engine_spec, prepare, solve, solve_batch
+from sine_jax.colony.types import as_params
+from sine_jax.layout import prepare
+from sine_jax.solver import solve, solve_batch
+from sine_jax.solver.api import _chunk, _init, driver
 
 NAMES = list(ALGORITHMS)
 KW = dict(n_ants=20, chunk=10)  # one compiled chunk shape shared by the tests below
@@ -40,10 +43,10 @@ PER_ROBOT = sj.Problem(sj.Instance.from_coords(_XY, name="u18"), 3, depots=(0, 5
 
 
 def _compiled_loop(name):
-    """Skip entries that are host pipelines (``runner``, e.g. ``sine+``: tested in test_plus.py)
-    in the tests that look inside the compiled chunk."""
-    if getattr(ALGORITHMS[name], "runner", None) is not None:
-        pytest.skip(f"{name} is a host pipeline, not one compiled loop")
+    """Skip entries that run several phases (``sine+``: tested in test_plus.py) in the tests
+    that look inside the single-run compiled chunk."""
+    if ALGORITHMS[name].phases is not None:
+        pytest.skip(f"{name} runs several phases as a batch, not one compiled loop")
 
 
 def _check(problem, res):
@@ -110,11 +113,29 @@ def test_compile_once(name):
     """Other Params values, λ and seeds reuse the compiled chunk (no retrace)."""
     _compiled_loop(name)
     prep = prepare(CIRCLES, greedy=ALGORITHMS[name].greedy, **KW)
-    solve(CIRCLES, name, seed=0, n_iters=10, prepared=prep)
-    before = _chunk._cache_size()
-    solve(CIRCLES, name, seed=1, n_iters=20, prepared=prep, lam=0.2, rho=0.3, alpha=2.0, q0=0.5, p_cross=0.5)
-    solve(CIRCLES, name, seed=2, n_iters=10, prepared=prep, beta=3.0, stall=5.0, temp_end=0.1, elite=3.0)
-    assert _chunk._cache_size() == before
+    fields = set(ALGORITHMS[name].params._fields)
+
+    def only(**kw):  # the knobs this algorithm's family has
+        return {k: v for k, v in kw.items() if k in fields}
+
+    with max_traces(1):
+        solve(CIRCLES, name, seed=0, n_iters=10, prepared=prep)
+        solve(
+            CIRCLES,
+            name,
+            seed=1,
+            n_iters=20,
+            prepared=prep,
+            **only(lam=0.2, rho=0.3, alpha=2.0, q0=0.5, p_cross=0.5),
+        )
+        solve(
+            CIRCLES,
+            name,
+            seed=2,
+            n_iters=10,
+            prepared=prep,
+            **only(beta=3.0, stall=5.0, temp_end=0.1, elite=3.0),
+        )
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -122,9 +143,9 @@ def test_scan_equals_python_loop(name):
     """A compiled chunk (lax.scan) equals a Python loop of single jitted iterations."""
     _compiled_loop(name)
     prep = prepare(CIRCLES, greedy=ALGORITHMS[name].greedy, **KW)
-    spec = engine_spec(ALGORITHMS[name])
+    spec = ALGORITHMS[name].engine
     drv = driver(spec)
-    p = as_params(Params(**{**ALGORITHMS[name].defaults, "lam": 0.3}))
+    p = as_params(ALGORITHMS[name].params(**{**ALGORITHMS[name].defaults, "lam": 0.3}))
     n = jnp.int32(prep.cfg.chunk)
     key = jax.random.key(5)
     s0 = _init(key, prep.arrays, p, prep.cfg, spec)

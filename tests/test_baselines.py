@@ -8,10 +8,11 @@ import pytest
 import sine_jax as sj
 from sine_jax.colony.construct_acs import _local_update
 from sine_jax.colony.types import Params, as_params
+from sine_jax.layout import prepare
+from sine_jax.local_search import moves as TM
 from sine_jax.pheromone import baselines as B
 from sine_jax.pheromone.base import Batch
 from sine_jax.popsearch import moves as M
-from sine_jax.solver import prepare
 
 
 @pytest.fixture(scope="module")
@@ -22,7 +23,7 @@ def prep():
 
 
 def _batch(tours, lengths, it=0, n=10):
-    A, m, W = tours.shape
+    _A, _m, _W = tours.shape
     obj = lengths.sum(-1)
     i = int(np.argmin(obj))
     return Batch(
@@ -34,7 +35,7 @@ def _tours(prep, key, A=4):
     W = prep.cfg.width
     g = M.random_genomes(jax.random.key(key), prep.arrays.size, A, W)
     t = M.genomes_to_tours(g, prep.arrays.size, False)
-    from sine_jax.colony.construct import tour_lengths
+    from sine_jax.objectives import tour_lengths
 
     return t, tour_lengths(t, prep.arrays)
 
@@ -88,7 +89,7 @@ def test_rank_deposit_weights(prep):
     p = as_params(Params(n_rank=3.0, Q=1.0))
     rule = B.rank_deposit()
     tau = jnp.zeros((2, prep.cfg.width, prep.cfg.width))
-    out, bs = rule.update(tau, rule.init(tau, prep.arrays, p), _batch(tours, lengths), prep.arrays, p)
+    out, _bs = rule.update(tau, rule.init(tau, prep.arrays, p), _batch(tours, lengths), prep.arrays, p)
     want = np.zeros_like(np.asarray(out))
     for k in range(2):
         order = np.argsort(np.asarray(lengths[:, k]), kind="stable")
@@ -119,10 +120,10 @@ def test_mmas_keeps_trails_in_bounds():
     """After MMAS iterations every real trail lies in [τ_min, τ_max] of its robot's best-so-far."""
     xy = np.random.default_rng(4).uniform(0, 100, (20, 2))
     prob = sj.Problem.balanced(sj.Instance.from_coords(xy, name="u20"), 2)
-    from sine_jax.solver import _chunk, _init, engine_spec
+    from sine_jax.solver.api import _chunk, _init
 
     pr = prepare(prob, n_ants=6, chunk=15)
-    spec = engine_spec(sj.ALGORITHMS["mmas"])
+    spec = sj.ALGORITHMS["mmas"].engine
     p = as_params(Params(**sj.ALGORITHMS["mmas"].defaults))
     s, _ = _chunk(
         _init(jax.random.key(0), pr.arrays, p, pr.cfg, spec), pr.arrays, p, jnp.int32(15), pr.cfg, spec
@@ -157,10 +158,10 @@ def test_dl_aco_colonies_merge_in_layer_two():
     """DL-ACO keeps one τ per colony in layer 1; from T/2 on the colonies share one τ."""
     xy = np.random.default_rng(5).uniform(0, 100, (16, 2))
     prob = sj.Problem.balanced(sj.Instance.from_coords(xy, name="u16"), 2)
-    from sine_jax.solver import _chunk, _init, engine_spec
+    from sine_jax.solver.api import _chunk, _init
 
     pr = prepare(prob, n_ants=6, chunk=4)
-    spec = engine_spec(sj.ALGORITHMS["dl-aco"])
+    spec = sj.ALGORITHMS["dl-aco"].engine
     p = as_params(Params(**sj.ALGORITHMS["dl-aco"].defaults))
     s = _init(jax.random.key(0), pr.arrays, p, pr.cfg, spec)
     assert s.tau.shape == (2, 2, pr.cfg.width, pr.cfg.width)
@@ -213,13 +214,15 @@ def test_move_deltas_match_lengths():
         t[:L] = rng.permutation(W)[:L]
         tj = jnp.asarray(t, jnp.int32)
         i, j = sorted(rng.choice(np.arange(1, L), 2, replace=False))
-        nt = np.asarray(M.two_opt_apply(tj, i, j))
-        assert _len(d, nt) - _len(d, t) == pytest.approx(float(M.two_opt_delta(tj, dist, i, j, L)), abs=1e-3)
+        nt = np.asarray(TM.two_opt_apply(tj, i, j))
+        assert _len(d, nt) - _len(d, t) == pytest.approx(float(TM.two_opt_delta(tj, dist, i, j, L)), abs=1e-3)
         i = int(rng.integers(1, L))
         j = int(rng.choice([x for x in range(L) if x not in (i - 1, i)]))
-        nt = np.asarray(M.relocate_apply(tj, i, j))
+        nt = np.asarray(TM.relocate_apply(tj, i, j))
         assert nt[0] == t[0] and sorted(nt[:L].tolist()) == sorted(t[:L].tolist())
-        assert _len(d, nt) - _len(d, t) == pytest.approx(float(M.relocate_delta(tj, dist, i, j, L)), abs=1e-3)
+        assert _len(d, nt) - _len(d, t) == pytest.approx(
+            float(TM.relocate_delta(tj, dist, i, j, L)), abs=1e-3
+        )
 
 
 def test_two_opt_descent_reaches_local_optimum():
@@ -229,9 +232,9 @@ def test_two_opt_descent_reaches_local_optimum():
     xy = rng.uniform(0, 10, (W, 2))
     d = np.hypot(*(xy[:, None] - xy[None]).transpose(2, 0, 1)).astype(np.float32)
     t = jnp.asarray(rng.permutation(W), jnp.int32)
-    o = np.asarray(M.two_opt_descent(t, jnp.asarray(d), 200))
+    o = np.asarray(TM.two_opt_descent(t, jnp.asarray(d), 200))
     assert o[0] == int(t[0]) and sorted(o.tolist()) == list(range(W))
     assert _len(d, o) <= _len(d, np.asarray(t)) + 1e-4
     for i in range(1, W - 1):
         for j in range(i + 1, W):
-            assert float(M.two_opt_delta(jnp.asarray(o), lambda a, b: jnp.asarray(d)[a, b], i, j, W)) > -1e-3
+            assert float(TM.two_opt_delta(jnp.asarray(o), lambda a, b: jnp.asarray(d)[a, b], i, j, W)) > -1e-3

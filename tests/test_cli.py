@@ -50,9 +50,9 @@ def _ok(p):
 def test_help_lists_commands(capsys):
     """--help exits 0 and names every command; solve --help lists the documented options."""
     p = _ok(cli("--help"))
-    for c in ("solve", "pareto", "compare", "info", "experiment"):
+    for c in ("solve", "pareto", "compare", "info"):
         assert c in p.stdout
-    for c in ("solve", "pareto", "compare", "info", "experiment"):
+    for c in ("solve", "pareto", "compare", "info"):
         with pytest.raises(SystemExit) as e:
             main([c, "--help"])
         assert e.value.code == 0
@@ -221,23 +221,17 @@ def test_info_bound(capsys):
         assert len(err) == 1 and "error" in err[0]
 
 
-def test_experiment_delegates():
-    """experiment hands its arguments to experiments.runner (plan needs no solving)."""
-    if not (ROOT / "experiments" / "runner.py").is_file():
-        pytest.skip("experiments/ not in this checkout")
+def test_experiments_run_as_a_module():
+    """The experiments package runs as ``python -m experiments`` (the CLI does not import it:
+    nothing in sine_jax imports experiments); ``plan`` needs no solving."""
     cfgs = sorted((ROOT / "experiments" / "configs").glob("*.toml"))
     if not cfgs:
         pytest.skip("no experiment configs")
-    p = cli("experiment", "plan", str(cfgs[0]))
+    p = subprocess.run(
+        [sys.executable, "-m", "experiments", "plan", str(cfgs[0])], cwd=ROOT, capture_output=True, text=True
+    )
     assert p.returncode == 0, p.stderr
-
-
-def test_experiment_missing_package(tmp_path):
-    """Outside the repository, experiment says in one line that experiments is missing (exit 2)."""
-    p = cli("experiment", "run", "x.toml", cwd=tmp_path)
-    assert p.returncode == 2
-    assert p.stderr.strip().splitlines() == [p.stderr.strip()]
-    assert p.stderr.startswith("sine-jax: error: experiment")
+    assert cli("experiment", "plan", str(cfgs[0])).returncode == 2  # no such subcommand
 
 
 BAD = {

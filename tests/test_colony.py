@@ -4,15 +4,17 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from conftest import max_traces
 from scipy import stats
 
 import sine_jax as sj
+from sine_jax import algorithms
+from sine_jax.colony import engine
 from sine_jax.colony.construct import construct as _construct
 from sine_jax.colony.construct import logits as _logits
-from sine_jax.colony import engine
 from sine_jax.colony.types import ColonyConfig, Params, as_params
-from sine_jax.solver import _chunk, engine_spec, prepare, solve, solve_batch
-from sine_jax import algorithms
+from sine_jax.layout import prepare
+from sine_jax.solver import solve, solve_batch
 
 
 def _check_solution(problem, res):
@@ -61,17 +63,23 @@ def test_history_monotone_and_budget(small_problem):
 def test_compile_once(small_problem):
     """Changing Params values (λ, κ, ρ) and the seed reuses the compiled chunk."""
     prep = prepare(small_problem, n_ants=6, chunk=7)
-    solve(small_problem, "sine", seed=0, n_iters=7, prepared=prep)
-    before = _chunk._cache_size()
-    solve(small_problem, "sine", seed=1, n_iters=14, prepared=prep, lam=0.2, kappa=3.0, rho=0.3)
-    solve(small_problem, "sine", seed=2, n_iters=7, prepared=prep, alpha=2.0, omega=5.0)
-    assert _chunk._cache_size() == before
+    with max_traces(1):
+        solve(small_problem, "sine", seed=0, n_iters=7, prepared=prep)
+        solve(small_problem, "sine", seed=1, n_iters=14, prepared=prep, lam=0.2, kappa=3.0, rho=0.3)
+        solve(small_problem, "sine", seed=2, n_iters=7, prepared=prep, alpha=2.0, omega=5.0)
+
+
+def test_max_traces_catches_a_retrace(small_problem):
+    """The compile-once check fails when a call does recompile (another chunk length)."""
+    with pytest.raises(AssertionError), max_traces(1):
+        solve(small_problem, "sine", seed=0, n_iters=7, n_ants=6, chunk=7)
+        solve(small_problem, "sine", seed=0, n_iters=7, n_ants=6, chunk=5)
 
 
 def test_scan_equals_python_loop(small_problem):
     """A chunked lax.scan and a Python loop of single iterations give the same run."""
     prep = prepare(small_problem, n_ants=6, chunk=12)
-    spec = engine_spec(algorithms.get("sine"))
+    spec = algorithms.get("sine").engine
     p = as_params(Params(lam=0.3))
     key = jax.random.key(5)
     s0 = engine.init_state(key, prep.arrays, p, prep.cfg, spec)
@@ -100,10 +108,15 @@ def test_batch_equals_separate_solves(small_problem):
 
 def test_batch_grid_over_params(small_problem):
     """solve_batch grids seeds × lams × list-valued Params, seeds varying slowest."""
-    res = solve_batch(small_problem, "sine", seeds=[0, 1], lams=[0.0, 1.0], kappa=[0.0, 2.0], n_ants=4, n_iters=3)
+    res = solve_batch(
+        small_problem, "sine", seeds=[0, 1], lams=[0.0, 1.0], kappa=[0.0, 2.0], n_ants=4, n_iters=3
+    )
     assert len(res) == 8
     assert [(r.seed, r.params["lam"], r.params["kappa"]) for r in res[:4]] == [
-        (0, 0.0, 0.0), (0, 0.0, 2.0), (0, 1.0, 0.0), (0, 1.0, 2.0)
+        (0, 0.0, 0.0),
+        (0, 0.0, 2.0),
+        (0, 1.0, 0.0),
+        (0, 1.0, 2.0),
     ]
 
 
@@ -160,7 +173,7 @@ def test_one_candidate_is_nearest_neighbour(monkeypatch, fallback_len):
     unvisited slot — through the longer sorted list or, when that is exhausted too (short
     ``FALLBACK_CAND``), the dense pass. Either way the tour is the greedy NN tour from the start.
     """
-    from sine_jax.colony import prepare as prep_mod
+    from sine_jax import layout as prep_mod
 
     monkeypatch.setattr(prep_mod, "FALLBACK_CAND", fallback_len)
     rng = np.random.default_rng(7)
@@ -192,7 +205,10 @@ def test_vmapped_construction_folds_and_matches():
     tau = jax.random.uniform(jax.random.key(9), (2, 3, 2, W, W)) + 0.5
     p = as_params(Params())
     keys = jax.random.split(jax.random.key(4), 6).reshape(2, 3)
-    one = lambda k, t: _construct(k, _logits(t, prep.arrays, p), prep.cfg, prep.arrays)
+
+    def one(k, t):
+        return _construct(k, _logits(t, prep.arrays, p), prep.cfg, prep.arrays)
+
     out = jax.jit(jax.vmap(jax.vmap(one)))(keys, tau)
     for i in range(2):
         for j in range(3):
@@ -201,7 +217,7 @@ def test_vmapped_construction_folds_and_matches():
 
 def test_construction_stream():
     """The construction's counter-based uniforms: in (0, 1), uniform, distinct per step and seed."""
-    from sine_jax.colony import rng as crng
+    from sine_jax.colony import sampling as crng
 
     seed = crng.seed_words(jax.random.key(0))
     u = np.asarray(crng.uniform(seed, 0, (200_000,)), np.float64)
@@ -212,7 +228,7 @@ def test_construction_stream():
     assert abs(np.corrcoef(u, v)[0, 1]) < 0.01 and abs(np.corrcoef(u, w)[0, 1]) < 0.01
     assert abs(np.corrcoef(u[:-1], u[1:])[0, 1]) < 0.01  # neighbouring positions
     ext = np.asarray(crng.to_unit(jnp.asarray([0, 0xFFFFFFFF], jnp.uint32)), np.float64)
-    assert 0 < ext[0] and ext[1] < 1  # the extreme words stay inside (0, 1) in float32
+    assert ext[0] > 0 and ext[1] < 1  # the extreme words stay inside (0, 1) in float32
     assert np.all(np.isfinite(-np.log(-np.log(ext))))
     g = np.asarray(crng.gumbel(seed, 5, (200_000,)), np.float64)
     assert np.all(np.isfinite(g))
@@ -222,7 +238,7 @@ def test_construction_stream():
 def test_tau_stays_finite(small_problem):
     """Pheromone stays finite and positive after many iterations with a strong boost."""
     prep = prepare(small_problem, n_ants=6, chunk=50)
-    spec = engine_spec(algorithms.get("sine"))
+    spec = algorithms.get("sine").engine
     p = as_params(Params(kappa=10.0, rho=0.9))
     s = engine.init_state(jax.random.key(0), prep.arrays, p, prep.cfg, spec)
     s, _ = jax.jit(lambda s: engine.run_chunk(s, prep.arrays, p, jnp.int32(50), prep.cfg, spec))(s)

@@ -6,11 +6,11 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.image as mpimg  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
+import matplotlib.image as mpimg
+import numpy as np
+import pytest
 
-from sine_jax import demo  # noqa: E402
+from sine_jax import demo
 
 
 def test_demo_problem():

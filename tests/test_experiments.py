@@ -71,7 +71,8 @@ def test_expand_keys_grid_and_skips(tmp_path):
     algorithms skipped; budget overrides apply."""
     cfg = tmp_path / "c.toml"
     cfg.write_text(
-        'study = "x"\nkind = "ablation"\ninstances = ["eil51"]\nrobots = [2, 4]\nalgorithms = ["sine", "nope"]\n'
+        'study = "x"\nkind = "ablation"\ninstances = ["eil51"]\nrobots = [2, 4]\n'
+        'algorithms = ["sine", "nope"]\n'
         "lams = [0.0, 1.0]\n[params.sine]\nkappa = [0.0, 5.0]\nalpha = 1.0\n[budget.quick]\nseeds = [3, 7]\n"
     )
     st = C.load(cfg, "quick")
@@ -108,10 +109,8 @@ def test_store_repairs_truncated_tail(tmp_path):
 
 def test_store_lock(tmp_path):
     """Two runners on one folder: the second is refused."""
-    with store.Store(tmp_path):
-        with pytest.raises(RuntimeError, match="another runner"):
-            with store.Store(tmp_path):
-                pass
+    with store.Store(tmp_path), pytest.raises(RuntimeError, match="another runner"), store.Store(tmp_path):
+        pass
 
 
 def test_smoke_run_end_to_end(smoke_run):

@@ -9,7 +9,6 @@ import pytest
 
 import sine_jax as sj
 import sine_jax.problem.instance as instance_mod
-from sine_jax.objectives import evaluate_padded, pad_routes
 
 
 def _routes(prob: sj.Problem, rng: np.random.Generator) -> list[np.ndarray]:
@@ -157,34 +156,32 @@ def test_evaluate_respects_size_bounds(inst):
 # ----------------------------------------------------------------------------- host vs device
 @pytest.mark.parametrize("depots", [None, 0, [0, 4, 9]], ids=["free", "shared", "per_robot"])
 def test_host_and_device_evaluate_agree(inst, depots):
-    """sj.evaluate and evaluate_padded agree on lengths, objective and overlap for random solutions."""
+    """sj.evaluate and the device lengths / J of the colony's block form agree for random
+    solutions inside a partition's blocks."""
+    from sine_jax.colony.types import Params
+    from sine_jax.layout import build_arrays, build_layout
+    from sine_jax.objectives import device_objective, j_lambda, tour_lengths
+
     prob = sj.Problem(inst, 3, depots=depots)
-    dist = jnp.asarray(inst.dist)
-    ev_dev = jax.jit(evaluate_padded)
+    lab = sj.priors.partition(prob, "angle")
+    layout = build_layout(prob, lab)
+    arrays = build_arrays(prob, layout, sj.priors.mst(prob).edges, 0)
+    dev = jax.jit(lambda t, lam: device_objective(tour_lengths(t, arrays), Params(lam=lam)))
     rng = np.random.default_rng(0)
-    for trial in range(20):
-        lam, mu = float(rng.uniform()), float(rng.uniform(0, 3))
-        if trial % 2:  # infeasible on purpose (shared edges), so the overlap term is exercised
-            routes = [rng.choice(prob.targets, size=rng.integers(1, 6)) for _ in range(3)]
-            host = sj.evaluate(prob, routes, lam=lam, mu=mu, check=False)
-        else:
-            routes = _routes(prob, rng)
-            host = sj.evaluate(prob, routes, lam=lam, mu=mu)
-        padded, anchor = pad_routes(prob, routes, width=inst.n)
-        lengths, total, mx, obj, ov = ev_dev(dist, jnp.asarray(padded), jnp.asarray(anchor), lam, mu)
-        np.testing.assert_allclose(np.asarray(lengths), host.lengths, rtol=1e-5)
-        np.testing.assert_allclose(
-            [float(total), float(mx), float(obj)], [host.total, host.max, host.objective], rtol=1e-5
-        )
-        assert int(ov) == host.overlap
+    for _ in range(20):
+        lam = float(rng.uniform())
+        routes = [rng.permutation(layout.members[k][: layout.size[k]]) for k in range(3)]
+        host = sj.evaluate(prob, routes, lam=lam)
+        local = jnp.asarray(layout.to_local(routes))
+        np.testing.assert_allclose(np.asarray(tour_lengths(local, arrays)), host.lengths, rtol=1e-5)
+        np.testing.assert_allclose(float(dev(local, lam)), host.objective, rtol=1e-5)
+        assert j_lambda(host.lengths, lam) == pytest.approx(host.objective, rel=1e-12)
 
 
 def test_overlap_counts_shared_edges(inst):
-    """Two routes that share an edge (check=False) have overlap 1 on host and device."""
+    """Two routes that share an edge (check=False) have overlap 1 and pay μ once."""
     prob = sj.Problem(inst, 2)
     routes = [[1, 2, 3], [2, 1, 4]]
     host = sj.evaluate(prob, routes, mu=2.0, check=False)
-    padded, anchor = pad_routes(prob, routes)
-    *_, obj, ov = evaluate_padded(jnp.asarray(inst.dist), jnp.asarray(padded), jnp.asarray(anchor), 1.0, 2.0)
-    assert host.overlap == int(ov) == 1
-    np.testing.assert_allclose(float(obj), host.total + 2.0, rtol=1e-5)
+    assert host.overlap == 1
+    np.testing.assert_allclose(host.objective, host.total + 2.0, rtol=1e-12)

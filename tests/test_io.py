@@ -9,7 +9,7 @@ import pytest
 
 import sine_jax as sj
 from sine_jax.problem import generators
-from sine_jax.problem.io import read_csv
+from sine_jax.problem.csv import read_csv
 
 
 def _routes(prob: sj.Problem, seed: int = 0) -> list[np.ndarray]:
@@ -58,16 +58,16 @@ def test_solution_json_rejects_bad_input(tmp_path):
     prob = sj.Problem(sj.generators.uniform(10), 2)
     routes = _routes(prob)
     with pytest.raises(ValueError, match="not visited"):
-        sj.write_solution_json(tmp_path / "a.json", prob, [routes[0]] + [routes[1][1:]])
+        sj.write_solution_json(tmp_path / "a.json", prob, [routes[0], routes[1][1:]])
     with pytest.raises(ValueError, match="reserved"):
         sj.write_solution_json(tmp_path / "a.json", prob, routes, total=3)
     (tmp_path / "b.json").write_text(json.dumps({"format": "other"}))
     with pytest.raises(ValueError, match="format"):
         sj.read_solution_json(tmp_path / "b.json")
     sj.write_solution_json(tmp_path / "c.json", prob, routes)
-    with pytest.raises(ValueError, match="instance.n"):
+    with pytest.raises(ValueError, match=r"instance.n"):
         sj.read_solution_json(tmp_path / "c.json", problem=sj.Problem(sj.generators.uniform(11), 2))
-    with pytest.raises(ValueError, match="instance.hash"):
+    with pytest.raises(ValueError, match=r"instance.hash"):
         sj.read_solution_json(tmp_path / "c.json", problem=sj.Problem(sj.generators.uniform(10, seed=4), 2))
 
 
@@ -91,7 +91,7 @@ def test_write_tours_round_trip(tmp_path, mode):
     for k, (p, r) in enumerate(zip(paths, routes, strict=True)):
         text = p.read_text()
         assert text.rstrip().endswith("-1\nEOF") and "TYPE : TOUR" in text
-        want = r.tolist() if dep is None else [int(dep[k])] + r.tolist()
+        want = r.tolist() if dep is None else [int(dep[k]), *r.tolist()]
         assert sj.load_tour(p).tolist() == want
         assert text.split("TOUR_SECTION\n")[1].split("\n")[0] == str(want[0] + 1)  # 1-based
 
@@ -173,7 +173,7 @@ def test_generators_are_seeded_and_named():
     assert np.bincount(k.meta["labels"]).size == k.meta["n_clusters"] == generators.default_clusters(200)
     assert generators.clustered(30, n_clusters=4).name == "clustered-30-k4"
     g = generators.geographic(20, seed=2)
-    assert g.metric == "haversine" and (-80 <= g.coords[:, 0]).all() and (g.coords[:, 0] <= -65).all()
+    assert g.metric == "haversine" and (g.coords[:, 0] >= -80).all() and (g.coords[:, 0] <= -65).all()
 
 
 def test_clustered_points_are_clustered():

@@ -23,9 +23,21 @@ def inst():
 def test_joint_valid_over_seeds_and_bounds(inst, depots, cand):
     """Over 5 seeds × λ ∈ {0, 1} every joint solution is an exact partition with valid tours,
     also under tight bounds; candidate lists (K = 4: often exhausted) included."""
-    for prob in (sj.Problem(inst, 3, depots=depots), sj.Problem(inst, 3, depots=depots, min_targets=13, max_targets=16)):
-        for res in solve_batch(prob, "sine", seeds=range(5), lams=[0.0, 1.0], n_ants=6, n_iters=2, chunk=2,
-                               partition="joint", candidates=cand):
+    for prob in (
+        sj.Problem(inst, 3, depots=depots),
+        sj.Problem(inst, 3, depots=depots, min_targets=13, max_targets=16),
+    ):
+        for res in solve_batch(
+            prob,
+            "sine",
+            seeds=range(5),
+            lams=[0.0, 1.0],
+            n_ants=6,
+            n_iters=2,
+            chunk=2,
+            partition="joint",
+            candidates=cand,
+        ):
             _valid(prob, res)
 
 

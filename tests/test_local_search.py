@@ -12,7 +12,7 @@ from sine_jax.local_search import build_ls_arrays, from_ls, local_search, route_
 def _random_solution(prob, rng):
     t = prob.targets.copy()
     rng.shuffle(t)
-    lo, hi = prob.bounds
+    _lo, _hi = prob.bounds
     sizes = np.full(prob.n_robots, len(t) // prob.n_robots)
     sizes[: len(t) - sizes.sum()] += 1
     return np.split(t, np.cumsum(sizes)[:-1])
@@ -81,7 +81,8 @@ def test_predicted_gain_equals_actual_change(depots):
     """Every best move's predicted score change equals the change after applying it, for every
     move family (2-opt, relocate, swap, Or-opt, 2-opt*) — checked move by move from random
     solutions."""
-    from sine_jax.local_search.core import _apply, best_move, score
+    from sine_jax.local_search.core import best_move, score
+    from sine_jax.local_search.moves import apply_move as _apply
 
     rng = np.random.default_rng(5)
     inst = sj.Instance.from_coords(rng.uniform(0, 100, (36, 2)), name="u36")
@@ -110,7 +111,7 @@ def test_predicted_gain_equals_actual_change(depots):
 
 def test_move_segment_matches_reference():
     """Or-opt's array surgery against a list reference: intra/inter, forward/reversed."""
-    from sine_jax.local_search.core import _move_segment
+    from sine_jax.local_search.moves import move_segment as _move_segment
 
     rng = np.random.default_rng(0)
     L = 12

@@ -4,9 +4,11 @@ import numpy as np
 import pytest
 
 import sine_jax as sj
-from sine_jax.local_search.hook import improve_tours
-from sine_jax.solver import _prepared_for, ls_options, solve, solve_batch
 from sine_jax import algorithms as _alg
+from sine_jax.layout import ls_options
+from sine_jax.local_search.hook import improve_tours
+from sine_jax.solver import solve, solve_batch
+from sine_jax.solver.api import _prepared_for
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +55,9 @@ def test_joint_local_search_moves_between_robots(prob):
 def test_two_squares_in_two_iterations(two_squares):
     """The hand-made two squares: the LS takes a poor colony (2 ants, 2 iterations, α = β =
     0: a random walk) to both perimeters."""
-    res = solve(two_squares, "aco", seed=0, n_ants=2, n_iters=2, alpha=0.0, beta=0.0, local_search=True, lam=1.0)
+    res = solve(
+        two_squares, "aco", seed=0, n_ants=2, n_iters=2, alpha=0.0, beta=0.0, local_search=True, lam=1.0
+    )
     assert res.total == pytest.approx(8.0)
 
 
@@ -65,8 +69,13 @@ def test_sine_plus_maps_the_option():
 
 @pytest.mark.parametrize(
     "bad, field",
-    [("yes", "local_search"), (0, "local_search"), ({"ant": 1}, "local_search"),
-     ({"moves": 0}, "local_search.moves"), ({"inter": 1}, "local_search.inter")],
+    [
+        ("yes", "local_search"),
+        (0, "local_search"),
+        ({"ant": 1}, "local_search"),
+        ({"moves": 0}, "local_search.moves"),
+        ({"inter": 1}, "local_search.inter"),
+    ],
 )
 def test_bad_options(bad, field):
     with pytest.raises(ValueError, match=field):
@@ -74,5 +83,5 @@ def test_bad_options(bad, field):
 
 
 def test_inter_needs_joint(prob):
-    with pytest.raises(ValueError, match="local_search.inter"):
+    with pytest.raises(ValueError, match=r"local_search.inter"):
         solve(prob, "sine", n_iters=1, n_ants=2, local_search={"inter": True})

@@ -6,14 +6,14 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.image as mpimg  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
+import matplotlib.image as mpimg
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
 
-import sine_jax as sj  # noqa: E402
-from sine_jax import plotting, priors  # noqa: E402
-from sine_jax.pareto import Point, non_dominated  # noqa: E402
+import sine_jax as sj
+from sine_jax import plotting, priors
+from sine_jax.pareto import Point, non_dominated
 
 DPI = 50
 SIZE = (4.0, 3.0)  # inches → 200 × 150 pixels
@@ -53,7 +53,7 @@ class _FakeResult:
 def test_plot_routes_free(tmp_path):
     """Free-cycle routes with the MST overlay render, on a given ax which is returned."""
     prob = _square_problem()
-    fig, ax = plt.subplots()
+    _fig, ax = plt.subplots()
     out = plotting.plot_routes(prob, [[0, 1, 2, 3], [4, 5, 6, 7]], ax=ax, backbone=True, title="t")
     assert out is ax
     assert len(ax.get_lines()) == 2 and ax.get_title() == "t"
@@ -123,7 +123,7 @@ def test_plot_map_background(tmp_path):
     rng = np.random.default_rng(0)
     ll = np.c_[rng.uniform(-75.5, -73.5, 12), rng.uniform(160, 168, 12)]
     prob = sj.Problem(sj.Instance.from_latlon(ll, name="ant12"), 2, depots=[0, 1])
-    fig, ax = plt.subplots()
+    _fig, ax = plt.subplots()
     bbox = plotting.latlon_bbox(prob)
     assert (
         bbox[0] < ll[:, 0].min()

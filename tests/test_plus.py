@@ -52,7 +52,7 @@ def test_cross_kick_keeps_sizes_and_targets():
     import jax.numpy as jnp
 
     from sine_jax.local_search import build_ls_arrays, to_ls
-    from sine_jax.plus import _cross_kick
+    from sine_jax.local_search.perturb import cross_kick as _cross_kick
 
     rng = np.random.default_rng(4)
     inst = sj.Instance.from_coords(rng.uniform(0, 100, (41, 2)), name="u41")

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import ast
-import csv
 import itertools
 import os
 import subprocess
 import sys
 import threading
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import networkx as nx
@@ -18,7 +17,7 @@ import pytest
 from scipy.optimize import linear_sum_assignment
 
 import sine_jax as sj
-from sine_jax import priors
+from sine_jax import plotting, priors
 from sine_jax.priors import cache as pcache
 
 SHARED = Path(__file__).resolve().parents[2] / "shared"
@@ -34,13 +33,14 @@ def _data_dir() -> Path:
 
 
 DATA = _data_dir()
-PAPER_CSV = SHARED / "paper" / "paper_results.csv"
 PKG = Path(priors.__file__).resolve().parent
 
 
 def _paper_instances() -> list[str]:
-    with open(PAPER_CSV) as f:
-        names = {r["instance"] for r in csv.DictReader(f) if r["scenario"] == "tsplib"}
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the checkout: experiments/
+    from experiments.paper import load_results
+
+    names = {k[1] for k in load_results() if k[0] == "tsplib"}
     # The tables also list an instance without a TSPLIB file ("unknown500"); keep real files.
     return sorted((n for n in names if (DATA / f"{n}.tsp").exists()), key=lambda n: (_dim(n), n))
 
@@ -63,12 +63,12 @@ def _best() -> dict[str, float]:
     return out
 
 
-PAPER = _paper_instances() if PAPER_CSV.exists() and DATA.exists() else []
+PAPER = _paper_instances() if DATA.exists() else []
 BEST = _best() if (DATA / "bestSolutions.txt").exists() else {}
 needs_data = pytest.mark.skipif(len(PAPER) < 20, reason="TSPLIB data or paper tables missing")
 
 
-@lru_cache(maxsize=None)
+@cache
 def load(name: str, rounding: str = "exact") -> sj.Instance:
     return sj.load_tsplib(str(DATA / f"{name}.tsp"), rounding=rounding)
 
@@ -494,7 +494,7 @@ def test_plot_partition_draws_with_agg():
 
     prob = _problems()["shared"]
     fig, ax = plt.subplots()
-    out = priors.plot_partition(prob, priors.partition(prob, "angle"), ax=ax)
+    out = plotting.plot_partition(prob, priors.partition(prob, "angle"), ax=ax)
     assert out is ax and len(ax.collections) == prob.n_robots + 1
     plt.close(fig)
 

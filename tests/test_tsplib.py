@@ -75,7 +75,8 @@ def _held_karp(d: np.ndarray) -> float:
 @needs_data
 @pytest.mark.parametrize("tour_path", TOUR_FILES, ids=lambda p: p.name)
 def test_opt_tour_length_equals_published_optimum(tour_path):
-    """Every .opt.tour, measured with rounding='tsplib' via Instance.pair, has the optimum of bestSolutions.txt."""
+    """Every .opt.tour, measured with rounding='tsplib' via Instance.pair, has the optimum of
+    bestSolutions.txt."""
     name = tour_path.name[: -len(".opt.tour")]
     best = _best()
     if name not in best:
@@ -128,7 +129,10 @@ def test_missing_file_names_searched_folders(monkeypatch, tmp_path):
 
 def test_gzip_and_header_without_space(tmp_path):
     """A gzip file with 'KEY: value' headers (no space before the colon) and CRLF line ends parses."""
-    text = "NAME: g\r\nTYPE: TSP\r\nDIMENSION: 2\r\nEDGE_WEIGHT_TYPE: EUC_2D\r\nNODE_COORD_SECTION\r\n1 0 0\r\n2 3 4\r\nEOF\r\n"
+    text = (
+        "NAME: g\r\nTYPE: TSP\r\nDIMENSION: 2\r\nEDGE_WEIGHT_TYPE: EUC_2D\r\n"
+        "NODE_COORD_SECTION\r\n1 0 0\r\n2 3 4\r\nEOF\r\n"
+    )
     p = tmp_path / "g.tsp.gz"
     p.write_bytes(gzip.compress(text.encode()))
     inst = load_tsplib(p)

@@ -17,21 +17,17 @@ import functools
 import jax
 import jax.numpy as jnp
 
-from . import rng
+from . import sampling as rng
+from .construct_joint import construct_joint
+from .sampling import NEG, argmax_last
 from .types import ColonyConfig, Params, ProblemArrays
 
-NEG = -jnp.inf
 #: Stuck rows (every candidate visited) handled per step without a dense pass over all rows.
 FALLBACK_ROWS = 8
 #: Construction steps per loop trip (fewer loop overheads on CPU).
 SCAN_UNROLL = 4
 #: Largest Gumbel-noise buffer (steps × rows × width entries) drawn in bulk per iteration.
 BULK_NOISE_MAX = 1 << 23
-
-
-def argmax_last(x: jax.Array) -> jax.Array:
-    """int32 index of the maximum along the last axis (first one on ties)."""
-    return jnp.argmax(x, axis=-1).astype(jnp.int32)
 
 
 def logits(tau: jax.Array, arrays: ProblemArrays, params: Params) -> jax.Array:
@@ -53,7 +49,9 @@ def _start(key, cfg: ColonyConfig, arrays: ProblemArrays) -> jax.Array:
     return jnp.minimum((u * size).astype(jnp.int32), size - 1)
 
 
-def construct(key: jax.Array, logit: jax.Array, cfg: ColonyConfig, arrays: ProblemArrays, greedy_q0=0.0, lam=1.0):
+def construct(
+    key: jax.Array, logit: jax.Array, cfg: ColonyConfig, arrays: ProblemArrays, greedy_q0=0.0, lam=1.0
+):
     """Build ``n_ants`` solutions of ``m`` tours each.
 
     Under ``vmap`` (``solve_batch``'s seeds × λ × Params grid) the colonies of the batch are
@@ -76,8 +74,6 @@ def construct(key: jax.Array, logit: jax.Array, cfg: ColonyConfig, arrays: Probl
       depots), then the visited slots; ``-1`` after a robot's subset is exhausted.
     """
     if cfg.joint:
-        from .construct_joint import construct_joint
-
         return construct_joint(key, logit, cfg, arrays, greedy_q0, lam)
     A, m, W = cfg.n_ants, cfg.n_robots, cfg.width
     k_start, k_steps = jax.random.split(key)
@@ -88,7 +84,7 @@ def construct(key: jax.Array, logit: jax.Array, cfg: ColonyConfig, arrays: Probl
     return tours[0].reshape(A, m, W)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _folded(cfg: ColonyConfig):
     """``f(seed (C, 2), start (C, B), logit (C, m, W, W), q0 (C,), arrays) -> (C, B, W)`` whose
     ``vmap`` folds the mapped axis into ``C`` (recursively, so nested ``vmap``s fold too)."""
@@ -104,10 +100,13 @@ def _folded(cfg: ColonyConfig):
             axes = [0 if b else None for b in flags] + [jax.tree.map(lambda b: 0 if b else None, a_flags)]
             out = jax.vmap(lambda *xs: _rows(*xs, cfg), in_axes=tuple(axes))(seed, start, logit, q0, arrays)
             return out, True
-        xs = [x if b else jnp.broadcast_to(x, (axis_size,) + x.shape) for x, b in zip((seed, start, logit, q0), flags)]
+        xs = [
+            x if b else jnp.broadcast_to(x, (axis_size, *x.shape))
+            for x, b in zip((seed, start, logit, q0), flags)
+        ]
         C = xs[0].shape[1]
-        out = f(*[x.reshape((axis_size * C,) + x.shape[2:]) for x in xs], arrays)
-        return out.reshape((axis_size, C) + out.shape[1:]), True
+        out = f(*[x.reshape((axis_size * C, *x.shape[2:])) for x in xs], arrays)
+        return out.reshape((axis_size, C, *out.shape[1:])), True
 
     return f
 
@@ -149,7 +148,7 @@ def _rows(seed, start, logit, q0, arrays: ProblemArrays, cfg: ColonyConfig) -> j
     # large (dense construction on big blocks); the numbers are the same either way.
     def noise(t):
         g = jax.vmap(lambda s: rng.gumbel(s, t, (B, width)))(seed)  # (C, [S,] B, width)
-        return jnp.moveaxis(g, 0, -3).reshape(jnp.shape(t) + (R, width))
+        return jnp.moveaxis(g, 0, -3).reshape((*jnp.shape(t), R, width))
 
     bulk = cfg.n_steps * R * width <= BULK_NOISE_MAX
     steps = jnp.arange(cfg.n_steps)
@@ -219,22 +218,3 @@ def _rows(seed, start, logit, q0, arrays: ProblemArrays, cfg: ColonyConfig) -> j
     (_, _), seq = jax.lax.scan(step, (cur0, visited), xs, unroll=SCAN_UNROLL)
     tours = jnp.concatenate([cur0[None], seq], axis=0).T  # (R, W)
     return tours.reshape(C, B, W)
-
-
-def closed_legs(tours: jax.Array) -> tuple[jax.Array, jax.Array]:
-    """Edge endpoints ``(u, v)`` of the closed cycles of local tours ``(..., W)``.
-
-    Padding (``-1``) is replaced by the start slot, so padded legs are self-loops
-    ``(s, s)`` of length 0, and the last real slot closes back to the start.
-    """
-    first = tours[..., :1]
-    f = jnp.where(tours >= 0, tours, first)
-    return f, jnp.concatenate([f[..., 1:], first], axis=-1)
-
-
-def tour_lengths(tours: jax.Array, arrays: ProblemArrays) -> jax.Array:
-    """``(..., m)`` closed lengths of local tours ``(..., m, W)`` (depot legs included)."""
-    u, v = closed_legs(tours)
-    m = tours.shape[-2]
-    k = jnp.arange(m)[:, None]
-    return arrays.dist[k, u, v].sum(-1)

@@ -22,11 +22,10 @@ import jax
 import jax.numpy as jnp
 
 from ..pheromone.baselines import acs_tau0
-from . import rng
+from . import sampling as rng
 from .construct import _start
+from .sampling import NEG
 from .types import ColonyConfig, Params, ProblemArrays, State
-
-NEG = -jnp.inf
 
 
 def _local_update(tau, robot, u, v, active, tau0, xi):
@@ -71,7 +70,7 @@ def construct_acs(key, state: State, arrays: ProblemArrays, params: Params, cfg:
         cur, visited, tau = carry
         row = params.alpha * jnp.log(tau[robot, cur]) + params.beta * arrays.log_eta[robot, cur]
         row = jnp.where(visited, NEG, row)
-        g = rng.gumbel(seed, t, (B, W))  # the construction stream (colony/rng.py)
+        g = rng.gumbel(seed, t, (B, W))  # the construction stream (colony/sampling.py)
         sampled = jnp.argmax(row + g, axis=-1).astype(jnp.int32)
         greedy = jnp.argmax(row, axis=-1).astype(jnp.int32)
         q = rng.uniform(q_seed, t, (B,))

@@ -1,4 +1,4 @@
-"""DL-ACO construction: parallel sub-colonies, then 2-opt on the iteration-best (note 7.2).
+"""DL-ACO construction: parallel sub-colonies, then 2-opt on the iteration-best.
 
 Design: the pheromone carries a leading colony axis, ``τ (C, m, W, W)``; the ``n_ants`` ants
 are split into ``C`` equal groups, group ``c`` (ants ``c·A/C … (c+1)·A/C − 1``) building its
@@ -16,19 +16,16 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
-from ..popsearch.moves import two_opt_descent
-from .construct import construct, logits, tour_lengths
+from ..local_search.moves import two_opt_descent
+from ..objectives import tour_lengths
+from ..pheromone.baselines import layer2_start
+from .construct import construct, logits
 from .types import ColonyConfig, Params, ProblemArrays, State
-
-
-def layer2_start(n_iters) -> jax.Array:
-    """First iteration of DL-ACO's second layer: ``⌊T/2⌋``."""
-    return n_iters // 2
 
 
 def improve_iteration_best(tours: jax.Array, arrays: ProblemArrays, max_steps: int) -> jax.Array:
     """Replace robot ``k``'s tour of its iteration-best ant by its 2-opt local optimum."""
-    A, m, W = tours.shape
+    _A, m, _W = tours.shape
     lengths = tour_lengths(tours, arrays)
     ib = jnp.argmin(lengths, axis=0)  # (m,)
     r = jnp.arange(m)
@@ -48,7 +45,12 @@ def make_construct_dl(n_colonies: int = 2, two_opt_steps_per_width: int = 2):
         sub = dataclasses.replace(cfg, n_ants=A // C)
         parts = [
             construct(
-                jax.random.fold_in(key, c), logits(state.tau[c], arrays, params), sub, arrays, params.q0, params.lam
+                jax.random.fold_in(key, c),
+                logits(state.tau[c], arrays, params),
+                sub,
+                arrays,
+                params.q0,
+                params.lam,
             )
             for c in range(C)
         ]

@@ -31,8 +31,8 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from . import rng
-from .construct import NEG, argmax_last
+from . import sampling as rng
+from .sampling import NEG, argmax_last
 from .types import ColonyConfig, ProblemArrays
 
 

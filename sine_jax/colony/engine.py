@@ -2,16 +2,15 @@
 
 from __future__ import annotations
 
-import contextlib
-import contextvars
 from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
 
 from ..local_search.hook import improve_ants, polish_best
+from ..objectives import device_objective, tour_lengths
 from ..pheromone.base import Batch, Rule, add_edges
-from .construct import construct, logits, tour_lengths
+from .construct import construct, logits
 from .types import ColonyConfig, Params, ProblemArrays, State
 
 
@@ -30,6 +29,13 @@ class Spec(NamedTuple):
       and update see (scheduled α, β, ε-greedy q0, entropy-controlled ρ); J uses the original.
     * ``driver``: an object with ``init_state``, ``iteration`` and ``run_chunk`` of the same
       signatures as this module's, for searches that are not colonies (GA, SA).
+    * ``improve(tours, lengths, obj, arrays, params, cfg) -> (tours, lengths, obj)``: a local
+      search on the iteration's ants before they are scored into the best-so-far and deposit
+      (sine+'s intra-route LS); ``None`` keeps the ``local_search=`` option's
+      (:mod:`sine_jax.local_search.hook`).
+
+    Every field is a value created once per registered algorithm, so a Spec is hashable and
+    serves as a static argument of the compiled chunk.
     """
 
     rule: Rule
@@ -39,12 +45,23 @@ class Spec(NamedTuple):
     tau_init: Any = None
     schedule: Any = None
     driver: Any = None
+    improve: Any = None
 
 
-def objective(lengths: jax.Array, params: Params) -> jax.Array:
-    """``J = λ·Σ_k L_k + (1−λ)·max_k L_k`` over the last axis (overlap is 0 by construction:
-    partitioned tours share no target, so they share no edge)."""
-    return params.lam * lengths.sum(-1) + (1.0 - params.lam) * lengths.max(-1)
+def keep_best(best_tours, best_lengths, best_obj, tours, lengths, obj):
+    """Fold a batch of solutions ``(B, m, W)`` scored ``obj (B,)`` into the best-so-far.
+
+    Returns ``(best_tours, best_lengths, best_obj, improved, ib)`` with ``ib`` the batch's best
+    (strict improvement only: ties keep the earlier solution). Every driver uses it."""
+    ib = jnp.argmin(obj)
+    improved = obj[ib] < best_obj
+    return (
+        jnp.where(improved, tours[ib], best_tours),
+        jnp.where(improved, lengths[ib], best_lengths),
+        jnp.where(improved, obj[ib], best_obj),
+        improved,
+        ib,
+    )
 
 
 def init_tau(arrays: ProblemArrays, params: Params, cfg: ColonyConfig, spec: Spec) -> jax.Array:
@@ -66,7 +83,7 @@ def init_state(key: jax.Array, arrays: ProblemArrays, params: Params, cfg: Colon
     tau = init_tau(arrays, params, cfg, spec)
     if spec.tau_init is not None:
         tau = spec.tau_init(tau, arrays, params, cfg)
-    best_obj = objective(arrays.seed_lengths, params) if spec.seed_best else jnp.float32(jnp.inf)
+    best_obj = device_objective(arrays.seed_lengths, params) if spec.seed_best else jnp.float32(jnp.inf)
     return State(
         tau=tau,
         best_tours=arrays.seed_tours,
@@ -91,16 +108,18 @@ def iteration(state: State, arrays: ProblemArrays, params: Params, n_iters, cfg:
     else:
         tours, tau = spec.construct(key, state, arrays, p, cfg, n_iters)
     lengths = tour_lengths(tours, arrays)  # (A, m)
-    obj = objective(lengths, params)  # (A,)
-    if cfg.ls_ants > 0:  # local_search=: improve the best ants in place (they deposit)
+    obj = device_objective(lengths, params)  # (A,)
+    if spec.improve is not None:
+        tours, lengths, obj = spec.improve(tours, lengths, obj, arrays, params, cfg)
+    elif cfg.ls_ants > 0:  # local_search=: improve the best ants in place (they deposit)
         tours, lengths, obj = improve_ants(tours, lengths, obj, arrays, params, cfg)
-    ib = jnp.argmin(obj)
-    improved = obj[ib] < state.best_obj
-    best_tours = jnp.where(improved, tours[ib], state.best_tours)
-    best_lengths = jnp.where(improved, lengths[ib], state.best_lengths)
-    best_obj = jnp.where(improved, obj[ib], state.best_obj)
+    best_tours, best_lengths, best_obj, improved, ib = keep_best(
+        state.best_tours, state.best_lengths, state.best_obj, tours, lengths, obj
+    )
     if cfg.ls_ants > 0:  # ... and the best-so-far (continues where a capped LS stopped)
-        best_tours, best_lengths, best_obj = polish_best(None, best_tours, best_lengths, best_obj, arrays, params, cfg)
+        best_tours, best_lengths, best_obj = polish_best(
+            None, best_tours, best_lengths, best_obj, arrays, params, cfg
+        )
         improved = best_obj < state.best_obj
     batch = Batch(tours, lengths, obj, best_tours, best_lengths, best_obj, improved, state.iteration, n_iters)
     tau, rs = spec.rule.update(tau, state.rule_state, batch, arrays, p)
@@ -108,35 +127,24 @@ def iteration(state: State, arrays: ProblemArrays, params: Params, n_iters, cfg:
     return new, (best_obj, obj.mean(), obj[ib])
 
 
-_LOCKSTEP = contextvars.ContextVar("sine_jax_lockstep", default=False)
-
-
-@contextlib.contextmanager
-def lockstep():
-    """Trace-time switch for drivers ``vmap``-ed over a batch of runs that advance together
-    (``solve_batch``): :func:`masked_scan` then computes every step and keeps it with a
-    ``where`` instead of a ``cond``. Under ``vmap`` a ``cond`` with a batched predicate turns
-    into that same select anyway, but it also marks every value the step closes over (the
-    problem arrays) as batched, which defeats the construction's batch folding
-    (``construct._folded``) and every inner ``cond``."""
-    token = _LOCKSTEP.set(True)
-    try:
-        yield
-    finally:
-        _LOCKSTEP.reset(token)
-
-
-def masked_scan(step, state, n_iters, length: int):
+def masked_scan(step, state, n_iters, length: int, lockstep: bool = False):
     """``length`` calls of ``step(state) -> (state, (best, mean, iter_best))`` in one
     ``lax.scan``; calls once ``state.iteration >= n_iters`` are no-ops with NaN history, so one
-    compiled chunk serves every budget. Shared by every driver (colonies, GA, SA, sine+)."""
+    compiled chunk serves every budget. Shared by every driver (colonies, GA, SA, sine+).
+
+    ``lockstep`` (static; ``ColonyConfig.lockstep``, set by ``solve_batch``): the runs of a
+    ``vmap``-ed batch advance together, so every step is computed and kept with a ``where``
+    instead of a ``cond``. Under ``vmap`` a ``cond`` with a batched predicate turns into that
+    same select anyway, but it also marks every value the step closes over (the problem
+    arrays) as batched, which defeats the construction's batch folding
+    (``construct._folded``) and every inner ``cond``."""
     nan = jnp.float32(jnp.nan)
 
     def skip(s):
         return s, (s.best_obj, nan, nan)
 
     def body(s, _):
-        if not _LOCKSTEP.get():
+        if not lockstep:
             return jax.lax.cond(s.iteration < n_iters, step, skip, s)
         active = s.iteration < n_iters
         new, out = step(s)
@@ -147,4 +155,5 @@ def masked_scan(step, state, n_iters, length: int):
 
 def run_chunk(state: State, arrays: ProblemArrays, params: Params, n_iters, cfg: ColonyConfig, spec: Spec):
     """``cfg.chunk`` iterations in one ``lax.scan`` (see :func:`masked_scan`)."""
-    return masked_scan(lambda s: iteration(s, arrays, params, n_iters, cfg, spec), state, n_iters, cfg.chunk)
+    step = lambda s: iteration(s, arrays, params, n_iters, cfg, spec)  # noqa: E731
+    return masked_scan(step, state, n_iters, cfg.chunk, cfg.lockstep)

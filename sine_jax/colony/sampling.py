@@ -78,3 +78,12 @@ def substream(seed: jax.Array, i: int) -> jax.Array:
     a = jnp.uint32((0x5BD1E995 * (i + 1)) & 0xFFFFFFFF)
     b = jnp.uint32((0x27D4EB2F * (i + 1)) & 0xFFFFFFFF)
     return jnp.stack([seed[..., 0] ^ a, seed[..., 1] ^ b], axis=-1)
+
+
+NEG = -jnp.inf  # logit of a masked (visited) slot
+
+
+def argmax_last(x: jax.Array) -> jax.Array:
+    """int32 index of the maximum along the last axis (first one on ties): with Gumbel noise
+    added to the logits, an exact draw from their softmax (Gumbel-max)."""
+    return jnp.argmax(x, axis=-1).astype(jnp.int32)

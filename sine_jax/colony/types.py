@@ -36,6 +36,8 @@ class ColonyConfig:
         best-so-far) get a local search every iteration (:mod:`sine_jax.local_search.hook`);
         0 = off. ls_moves: move cap of each of those searches. ls_inter: moves between
         robots too (joint allocation only).
+      lockstep: set by ``solve_batch`` for its ``vmap``-ed runs (see
+        :func:`sine_jax.colony.engine.masked_scan`).
     """
 
     n_ants: int
@@ -49,6 +51,7 @@ class ColonyConfig:
     ls_ants: int = 0  # local_search=: solutions improved per iteration (0 = off)
     ls_moves: int = 100  # move cap per local search
     ls_inter: bool = False  # moves between robots (joint allocation)
+    lockstep: bool = False  # a vmap-ed batch whose runs advance together (engine.masked_scan)
 
     @property
     def n_steps(self) -> int:
@@ -57,7 +60,8 @@ class ColonyConfig:
 
 
 class Params(NamedTuple):
-    """Tunable numbers (a pytree of scalars: vmap over any of them without recompiling).
+    """Tunable numbers of the colonies (a pytree of scalars: vmap over any of them without
+    recompiling). GA and SA have their own (:mod:`sine_jax.popsearch`).
 
     Defaults are the paper's Table of parameters (α = 1, β = 2, ρ = 0.1) and our documented
     choices for what it leaves open (γ, ω, κ, Q, τ0 scale): see README "faithfulness".
@@ -74,13 +78,12 @@ class Params(NamedTuple):
     seed_weight: jax.Array | float = 1.0  # one-off deposit of the Christofides seed (0 = off)
     lam: jax.Array | float = 0.5  # λ of J = λ·Σ L + (1−λ)·max L
     mu: jax.Array | float = 0.0  # μ (overlap penalty; structurally 0 for partitioned tours)
-    # Baseline knobs (unused by SINE's rule chain; see sine_jax.algorithms).
+    # Knobs of the colony baselines (unused by SINE's rule chain; see sine_jax.algorithms).
     q0: jax.Array | float = 0.0  # pseudo-random-proportional greedy probability (ACS, IE-ACO)
     xi: jax.Array | float = 0.1  # ACS local evaporation
     n_rank: jax.Array | float = 6.0  # AS_rank w
     elite: jax.Array | float = 0.0  # elitist weight e on the best-so-far tour
     delta: jax.Array | float = 0.5  # trail-smoothing strength
-    # Baseline knobs added for issue 5 (sine_jax.pheromone.baselines, sine_jax.popsearch).
     p_best: jax.Array | float = 0.05  # MMAS: probability of building the best tour at convergence
     stall: jax.Array | float = 50.0  # iterations without improvement before smoothing / restart
     eps_start: jax.Array | float = 0.9  # IE-ACO ε-greedy: exploration share ε at t = 0 ...
@@ -91,18 +94,10 @@ class Params(NamedTuple):
     rho_max: jax.Array | float = 0.2
     knn_boost: jax.Array | float = 1.0  # IE-ACO initial τ factor (1 + c) on k-nearest-neighbour edges
     migrate: jax.Array | float = 20.0  # DL-ACO: iterations between migrations of the best tour
-    p_cross: jax.Array | float = 0.8  # GA crossover (OX1) probability
-    p_mut: jax.Array | float = 0.2  # GA inversion-mutation probability per child and robot
-    temp_end: jax.Array | float = 1e-3  # SA: final / initial temperature (geometric cooling)
-    accept0: jax.Array | float = 0.8  # SA: initial acceptance rate of uphill moves (sets T0)
-
-
-def params_fields() -> tuple[str, ...]:
-    return Params._fields
 
 
 class ProblemArrays(NamedTuple):
-    """Device arrays of one prepared problem (built on the host by ``colony.prepare``)."""
+    """Device arrays of one prepared problem (built on the host by :func:`sine_jax.layout.prepare`)."""
 
     dist: jax.Array  # (m, W, W) float32 local distances (0 on padding)
     log_eta: jax.Array  # (m, W, W) float32 log(1/d), duplicate points get a tiny d
@@ -135,6 +130,6 @@ class State(NamedTuple):
     key: jax.Array  # PRNG key of the run
 
 
-def as_params(params: Params) -> Params:
-    """Cast every field to a float32 array."""
-    return Params(*[jnp.asarray(v, jnp.float32) for v in params])
+def as_params(params):
+    """Cast every field of a Params NamedTuple (any family's) to a float32 array."""
+    return type(params)(*[jnp.asarray(v, jnp.float32) for v in params])

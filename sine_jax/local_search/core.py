@@ -21,9 +21,11 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
+from ..objectives import j_lambda
+from .moves import SEG_MAX, apply_move
+
 TIE = 1e-4  # weight of the total in the LS score (lexicographic tie-break at λ = 0)
 EPS = 1e-6  # relative improvement below which a move is not taken
-SEG_MAX = 3  # longest Or-opt segment
 
 
 class LSArrays(NamedTuple):
@@ -68,7 +70,7 @@ def topology(routes: jax.Array, cnt: jax.Array, N: int):
 def route_legs(D: jax.Array, routes: jax.Array, cnt: jax.Array) -> jax.Array:
     """``(m, L)`` length of the leg leaving each slot (the last real slot's leg closes the
     cycle; 0 on padding)."""
-    m, L = routes.shape
+    _m, L = routes.shape
     p = jnp.arange(L)[None, :]
     valid = p < cnt[:, None]
     nxt = jnp.where(p + 1 < cnt[:, None], p + 1, 0)
@@ -84,90 +86,7 @@ def route_lengths(D: jax.Array, routes: jax.Array, cnt: jax.Array) -> jax.Array:
 
 def score(lengths: jax.Array, lam) -> jax.Array:
     """LS score over the last axis: ``J(λ) + TIE·Σ L``."""
-    return lam * lengths.sum(-1) + (1.0 - lam) * lengths.max(-1) + TIE * lengths.sum(-1)
-
-
-def _reverse(row: jax.Array, s, e) -> jax.Array:
-    idx = jnp.arange(row.shape[0])
-    return row[jnp.where((idx >= s) & (idx <= e), s + e - idx, idx)]
-
-
-def _remove(row: jax.Array, i) -> jax.Array:
-    idx = jnp.arange(row.shape[0])
-    src = jnp.minimum(jnp.where(idx >= i, idx + 1, idx), row.shape[0] - 1)
-    out = row[src]
-    return out.at[-1].set(jnp.where(i <= row.shape[0] - 1, -1, out[-1]))
-
-
-def _insert_after(row: jax.Array, j, v) -> jax.Array:
-    idx = jnp.arange(row.shape[0])
-    shifted = row[jnp.maximum(idx - 1, 0)]
-    return jnp.where(idx <= j, row, jnp.where(idx == j + 1, v, shifted))
-
-
-def _move_segment(routes, cnt, r, r2, i, j, seg, rev):
-    """Move the ``seg`` entries at positions ``i..i+seg−1`` of route ``r`` to right after
-    position ``j`` of route ``r2`` (``j`` as before the removal), reversed when ``rev``."""
-    m, L = routes.shape
-    idx = jnp.arange(L)
-    row = routes[r]
-    k = jnp.arange(SEG_MAX)
-    segv = row[jnp.minimum(i + jnp.where(rev > 0, seg - 1 - k, k), L - 1)]  # (SEG_MAX,) in new order
-    src = jnp.minimum(jnp.where(idx >= i, idx + seg, idx), L - 1)
-    removed = jnp.where(idx < cnt[r] - seg, row[src], -1)
-    rs = routes.at[r].set(removed)
-    c = cnt.at[r].add(-seg)
-    jj = jnp.where((r2 == r) & (j > i), j - seg, j)
-    row2 = rs[r2]
-    shifted = row2[jnp.maximum(idx - seg, 0)]
-    out = jnp.where(idx <= jj, row2, jnp.where(idx <= jj + seg, segv[jnp.clip(idx - jj - 1, 0, SEG_MAX - 1)], shifted))
-    out = jnp.where(idx < c[r2] + seg, out, -1)
-    return rs.at[r2].set(out), c.at[r2].add(seg)
-
-
-def _exchange_tails(routes, cnt, r, r2, i, j):
-    """2-opt*: route ``r`` keeps positions ``0..i`` and takes ``r2``'s positions ``j..``; route
-    ``r2`` keeps ``0..j−1`` and takes ``r``'s ``i+1..``."""
-    m, L = routes.shape
-    idx = jnp.arange(L)
-    a, b = routes[r], routes[r2]
-    n1 = i + 1 + cnt[r2] - j
-    n2 = j + cnt[r] - i - 1
-    new1 = jnp.where(idx <= i, a, b[jnp.clip(j + idx - i - 1, 0, L - 1)])
-    new2 = jnp.where(idx < j, b, a[jnp.clip(i + 1 + idx - j, 0, L - 1)])
-    new1 = jnp.where(idx < n1, new1, -1)
-    new2 = jnp.where(idx < n2, new2, -1)
-    return routes.at[r].set(new1).at[r2].set(new2), cnt.at[r].set(n1).at[r2].set(n2)
-
-
-def _apply(routes, cnt, kind, r, r2, i, j, v, w, seg=1, rev=0):
-    """Apply one move (kind: 0 2-opt-succ, 1 2-opt-pred, 2 relocate, 3 swap, 4 Or-opt:
-    ``seg`` consecutive entries from position ``i`` of ``r`` to after ``j`` of ``r2``, 5 2-opt*:
-    ``r`` continues after position ``i`` with ``r2``'s tail from position ``j``)."""
-
-    def two_opt_succ(_):
-        return routes.at[r].set(_reverse(routes[r], i + 1, j)), cnt
-
-    def two_opt_pred(_):
-        return routes.at[r].set(_reverse(routes[r], i, j - 1)), cnt
-
-    def relocate(_):
-        rs = routes.at[r].set(_remove(routes[r], i))
-        c = cnt.at[r].add(-1)
-        jj = jnp.where((r2 == r) & (j > i), j - 1, j)
-        rs = rs.at[r2].set(_insert_after(rs[r2], jj, v))
-        return rs, c.at[r2].add(1)
-
-    def swap(_):
-        return routes.at[r, i].set(w).at[r2, j].set(v), cnt
-
-    def or_opt(_):
-        return _move_segment(routes, cnt, r, r2, i, j, seg, rev)
-
-    def two_opt_star(_):
-        return _exchange_tails(routes, cnt, r, r2, i, j)
-
-    return jax.lax.switch(kind, [two_opt_succ, two_opt_pred, relocate, swap, or_opt, two_opt_star], None)
+    return j_lambda(lengths, lam) + TIE * lengths.sum(-1)
 
 
 def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
@@ -236,7 +155,12 @@ def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
     g_before, anc_before = reloc(pred[c])
 
     # (gain, kind, anchor, seg, rev) per move family; anchor None = the candidate c itself.
-    fams = [(g_succ, 0, None, 1, 0), (g_pred, 1, None, 1, 0), (g_after, 2, anc_after, 1, 0), (g_before, 2, anc_before, 1, 0)]
+    fams = [
+        (g_succ, 0, None, 1, 0),
+        (g_pred, 1, None, 1, 0),
+        (g_after, 2, anc_after, 1, 0),
+        (g_before, 2, anc_before, 1, 0),
+    ]
     if inter:
         # --- swap target a (robot ra) with target c (robot rc ≠ ra): a takes c's place.
         sc_, qc_ = succ[c], pred[c]
@@ -265,7 +189,13 @@ def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
         nt_a = pa + cnt[rC] - pc
         nt_c = pos[qc] + cnt[rA] - pa - 1
         ok_st = routed & (ra != rc) & arrays.is_target[c]
-        ok_st = ok_st & (nt_a >= arrays.lo[rA]) & (nt_a <= arrays.hi[rA]) & (nt_c >= arrays.lo[rC]) & (nt_c <= arrays.hi[rC])
+        ok_st = (
+            ok_st
+            & (nt_a >= arrays.lo[rA])
+            & (nt_a <= arrays.hi[rA])
+            & (nt_c >= arrays.lo[rC])
+            & (nt_c <= arrays.hi[rC])
+        )
         g_st = new_score(rA, new_a - L[rA], rC, new_c - L[rC])
         fams.append((jnp.where(ok_st, g_st, big), 5, None, 1, 0))
 
@@ -291,7 +221,9 @@ def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
             intra = r_anc == ra
             ok = ok_seg & ~inside & (r_anc >= 0)
             if inter:
-                room = (n_t[ra] - seg >= arrays.lo[ra]) & (n_t[jnp.maximum(r_anc, 0)] + seg <= arrays.hi[jnp.maximum(r_anc, 0)])
+                room = (n_t[ra] - seg >= arrays.lo[ra]) & (
+                    n_t[jnp.maximum(r_anc, 0)] + seg <= arrays.hi[jnp.maximum(r_anc, 0)]
+                )
                 ok = ok & (intra | room)
             else:
                 ok = ok & intra
@@ -342,7 +274,7 @@ def local_search(
     def body(s: LSState):
         gain, cur, mv = best_move(s.routes, s.cnt, arrays, lam, has_depot, inter)
         take = gain < -EPS * jnp.maximum(jnp.abs(cur), 1e-9)
-        nr, nc = _apply(s.routes, s.cnt, *mv)
+        nr, nc = apply_move(s.routes, s.cnt, *mv)
         routes = jnp.where(take, nr, s.routes)
         cnt = jnp.where(take, nc, s.cnt)
         return LSState(routes, cnt, s.moves + take.astype(jnp.int32), jnp.where(take, gain, 0.0))

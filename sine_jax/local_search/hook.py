@@ -19,6 +19,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
+from ..objectives import device_objective, tour_lengths
 from .core import local_search
 
 
@@ -37,12 +38,9 @@ def improve_tours(tours: jax.Array, arrays, lam, cfg) -> jax.Array:
 
 def _searched(tours, arrays, params, cfg):
     """``(B, m, W)`` tours after local search, with their lengths and J."""
-    from ..colony.construct import tour_lengths
-    from ..colony.engine import objective
-
     better = improve_tours(tours, arrays, params.lam, cfg)
     bl = tour_lengths(better, arrays)
-    return better, bl, objective(bl, params)
+    return better, bl, device_objective(bl, params)
 
 
 def improve_ants(tours, lengths, obj, arrays, params, cfg):

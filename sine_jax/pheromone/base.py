@@ -7,10 +7,13 @@ pure update ``(tau, state, batch, arrays, params) -> (tau, state)``; a named alg
 
 from __future__ import annotations
 
-from typing import Any, Callable, NamedTuple
+from collections.abc import Callable
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
+
+from ..objectives import closed_legs
 
 
 class Batch(NamedTuple):
@@ -66,7 +69,9 @@ def chain(*rules: Rule) -> Rule:
     return Rule(init, update)
 
 
-def add_edges(tau: jax.Array, tours: jax.Array, weights: jax.Array, factor: jax.Array | None = None) -> jax.Array:
+def add_edges(
+    tau: jax.Array, tours: jax.Array, weights: jax.Array, factor: jax.Array | None = None
+) -> jax.Array:
     """``τ + Σ_t w_{t,k} · f_k(e) · E(tour_{t,k})``, symmetric, scattered straight into ``τ``.
 
     It touches only the ``2·T·m·W`` deposited entries (no dense ``(m, W, W)`` Δ, no transpose:
@@ -80,9 +85,7 @@ def add_edges(tau: jax.Array, tours: jax.Array, weights: jax.Array, factor: jax.
       factor: optional ``(m, W, W)`` multiplier read at each deposited edge (e.g. SINE's
         ``1 + κ·1[(i,j) ∈ B_k]``); must be symmetric.
     """
-    from ..colony.construct import closed_legs
-
-    T, m, W = tours.shape
+    _T, m, W = tours.shape
     u, v = closed_legs(tours)  # (T, m, W)
     w = jnp.broadcast_to(weights[..., None], u.shape).astype(jnp.float32)
     k = jnp.broadcast_to(jnp.arange(m)[None, :, None], u.shape)
@@ -108,5 +111,5 @@ def edge_deposit(tours: jax.Array, weights: jax.Array, width: int) -> jax.Array:
       ``(m, W, W)`` float32 with ``Δ_ij = Δ_ji`` and a zero diagonal (padding self-loops
       deposit nothing).
     """
-    T, m, W = tours.shape
+    _T, m, W = tours.shape
     return add_edges(jnp.zeros((m, W, W), jnp.float32), tours, weights)

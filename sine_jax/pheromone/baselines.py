@@ -1,4 +1,4 @@
-"""Pheromone rules and engine hooks of the paper's baselines (issue 5).
+"""Pheromone rules and engine hooks of the paper's baselines.
 
 Every rule works on the local-block pheromone ``τ (m, W, W)`` (DL-ACO: ``(C, m, W, W)``, one
 block set per sub-colony) and is *per robot*: with a fixed partition the ``m`` sub-TSPs are
@@ -7,8 +7,7 @@ best", "worst" and "best-so-far" are taken per robot by ``L_k`` (the view SINE's
 ``Q/L_k`` takes). Each rule keeps its own per-robot best-so-far (:class:`BestSoFar`); the
 engine's best-so-far (by ``J``, the reported solution) is unchanged.
 
-Formulas and sources are in each docstring; the research note is
-``shared/research/baselines.md`` (section numbers below refer to it). ``ρ`` is always the
+Formulas and sources are in each docstring and in ``docs/baselines.md``. ``ρ`` is always the
 rate that is *lost* ("(1 − ρ) is kept").
 """
 
@@ -33,6 +32,11 @@ class BestSoFar(NamedTuple):
     lengths: jax.Array  # (m,) float32 (+inf before the first iteration)
 
 
+def layer2_start(n_iters) -> jax.Array:
+    """First iteration of DL-ACO's second layer: ``⌊T/2⌋``."""
+    return n_iters // 2
+
+
 def best_init(arrays) -> BestSoFar:
     """Empty tracker (the seed tours are only placeholders; their length is +inf)."""
     return BestSoFar(arrays.seed_tours, jnp.full(arrays.size.shape, jnp.inf, jnp.float32))
@@ -46,7 +50,8 @@ def best_update(bs: BestSoFar, tours: jax.Array, lengths: jax.Array) -> tuple[Be
 
 
 def pick(tours: jax.Array, lengths: jax.Array, idx: jax.Array) -> tuple[jax.Array, jax.Array]:
-    """Robot ``k``'s tour of ant ``idx[k]``: ``tours (A, m, W)``, ``lengths (A, m)`` → ``(m, W)``, ``(m,)``."""
+    """Robot ``k``'s tour of ant ``idx[k]``: ``tours (A, m, W)``, ``lengths (A, m)`` →
+    ``(m, W)``, ``(m,)``."""
     m = idx.shape[0]
     r = jnp.arange(m)
     return tours[idx, r], lengths[idx, r]
@@ -130,7 +135,7 @@ def row_entropy(tau: jax.Array, arrays) -> jax.Array:
 
     ``p_ij = τ_ij / Σ_{l≠i} τ_il`` over the real ``j ≠ i`` of the block,
     ``H_i = −Σ_j p_ij log p_ij / log(n − 1)``; blocks with fewer than 3 real nodes (no choice)
-    are left out. Research note 7.3 item 5 (the "information entropy" of the paper's label).
+    are left out. (The "information entropy" of the paper's label.)
     """
     real = real_edges(arrays)
     t = jnp.where(real, tau, 0.0)
@@ -180,7 +185,7 @@ def knn_mask(arrays, k: int = 10) -> jax.Array:
 
 
 def tau_init_ieaco(tau, arrays, params, cfg):
-    """IE-ACO non-uniform start (research note 7.3 item 1, our TSP form):
+    """IE-ACO non-uniform start (our TSP form):
     ``τ0_ij = τ_base·(1 + c·1[j ∈ kNN_10(i) or i ∈ kNN_10(j)])``, ``τ_base = Q/(ρ·L_nn)``,
     ``c = Params.knn_boost``."""
     base = params.Q / (params.rho * safe_len(arrays.nn_lengths))
@@ -195,7 +200,7 @@ def progress(iteration, n_iters) -> jax.Array:
 
 
 def schedule_ieaco(params, state, arrays, n_iters):
-    """IE-ACO schedules (research note 7.3 items 2, 3, 5; Li, Wei & Wu 2025 name the strategies,
+    """IE-ACO schedules (Li, Wei & Wu 2025 name the strategies,
     the closed forms are ours):
 
     * ε-greedy: ``ε_t = ε_s + (ε_e − ε_s)·t/(T−1)``, greedy share ``q0_t = 1 − ε_t``;
@@ -302,7 +307,7 @@ def acs_global() -> Rule:
 
 
 def ieaco_update() -> Rule:
-    """IE-ACO dynamic global update, our TSP form of Li, Wei & Wu (2025) strategy 5 (note 7.3):
+    """IE-ACO dynamic global update, our TSP form of Li, Wei & Wu (2025) strategy 5:
 
     after evaporation with the entropy-controlled ``ρ_t`` (:func:`schedule_ieaco`),
     ``τ ← τ + Q/L_ib·E_ib + Q/L_bs·E_bs``; then the Best–Worst AS penalty (Cordón et al. 2000,
@@ -341,7 +346,7 @@ class SmoothState(NamedTuple):
 
 def smooth_bounds() -> Rule:
     """Bounded trails with pheromone-trail smoothing (PTS, Stützle & Hoos 2000) grafted on the
-    AS deposit — our substitute for "Smooth ACO" (note 7.4; the cited rule was not found).
+    AS deposit — our substitute for "Smooth ACO" (the cited rule was not found).
 
     After the AS update, clip to ``[τ_min, τ_max]`` with ``τ_max = A·Q/(ρ·L_bs)`` (the MMAS
     bound scaled to ``A`` depositing ants: the limit of a trail every ant deposits ``Q/L_bs``
@@ -386,7 +391,7 @@ class DLState(NamedTuple):
 
 
 def dl_aco() -> Rule:
-    """DL-ACO, our substitute built from documented parts (note 7.2; the cited paper, Yang et
+    """DL-ACO, our substitute built from documented parts (the cited paper, Yang et
     al. 2018, names the two layers but its equations were not found). Works on
     ``τ (C, m, W, W)``, ants split into ``C`` colonies (:mod:`sine_jax.colony.construct_dl`).
 
@@ -402,7 +407,6 @@ def dl_aco() -> Rule:
 
     All bests are per robot.
     """
-    from ..colony.construct_dl import layer2_start
 
     def init(tau, arrays, params):
         C = tau.shape[0]

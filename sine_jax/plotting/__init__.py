@@ -5,10 +5,10 @@ the ``Axes``; nothing calls ``plt.show()``, so the module works under the ``Agg`
 matplotlib is imported lazily.
 """
 
-from ..priors.plot import plot_partition
 from .convergence import plot_convergence
 from .geo import land_mask, latlon_bbox, plot_map_background
 from .pareto import plot_pareto
+from .partition import plot_partition
 from .routes import display_coords, plot_routes, route_colors
 
 __all__ = [

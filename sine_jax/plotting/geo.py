@@ -77,7 +77,8 @@ def plot_map_background(ax, latlon_bbox, *, resolution: int = 300, land="#d9cfb8
     if mask is None:
         if not _warned:
             warnings.warn(
-                "plot_map_background: global-land-mask is not installed (pip install 'sine_jax[geo]'); no background drawn",
+                "plot_map_background: global-land-mask is not installed "
+                "(pip install 'sine_jax[geo]'); no background drawn",
                 stacklevel=2,
             )
             _warned = True

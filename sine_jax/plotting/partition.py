@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._geometry import planar_coords
+from ..priors._geometry import planar_coords
 
 
 def plot_partition(problem, labels, ax=None, *, tours=None, title: str | None = None, s: float = 12.0):

@@ -7,7 +7,7 @@ stopping, history and :class:`~sine_jax.solver.Result`). They work on the same f
 and local-block arrays as the colonies.
 """
 
-from .ga import GADriver
-from .sa import SADriver
+from .ga import GADriver, GAParams
+from .sa import SADriver, SAParams
 
-__all__ = ["GADriver", "SADriver"]
+__all__ = ["GADriver", "GAParams", "SADriver", "SAParams"]

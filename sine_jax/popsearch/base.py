@@ -5,7 +5,9 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from ..colony.engine import objective
+from ..colony.engine import keep_best, masked_scan
+from ..local_search.hook import polish_best
+from ..objectives import device_objective
 
 
 def track_best(state, tours: jax.Array, lengths: jax.Array, params, arrays=None, cfg=None):
@@ -16,15 +18,9 @@ def track_best(state, tours: jax.Array, lengths: jax.Array, params, arrays=None,
     initial population is not searched, its best is at the first generation).
     Returns ``(best_tours, best_lengths, best_obj, (best_obj, mean_obj, iter_best_obj))``.
     """
-    obj = objective(lengths, params)
-    ib = jnp.argmin(obj)
-    improved = obj[ib] < state.best_obj
-    bt = jnp.where(improved, tours[ib], state.best_tours)
-    bl = jnp.where(improved, lengths[ib], state.best_lengths)
-    bo = jnp.where(improved, obj[ib], state.best_obj)
+    obj = device_objective(lengths, params)
+    bt, bl, bo, _, ib = keep_best(state.best_tours, state.best_lengths, state.best_obj, tours, lengths, obj)
     if cfg is not None and cfg.ls_ants > 0:
-        from ..local_search.hook import polish_best
-
         # The pool is the top individuals (the iteration best among them) and the previous
         # best-so-far, each searched once; the raw iteration best still counts if the
         # search made it worse (the LS score's tie-break on the total may trade a hair of J).
@@ -40,6 +36,5 @@ def track_best(state, tours: jax.Array, lengths: jax.Array, params, arrays=None,
 def run_chunk(iteration, state, arrays, params, n_iters, cfg, spec):
     """``cfg.chunk`` iterations of ``iteration`` in one ``lax.scan``; iterations at or past
     ``n_iters`` are no-ops (:func:`sine_jax.colony.engine.masked_scan`)."""
-    from ..colony.engine import masked_scan
-
-    return masked_scan(lambda s: iteration(s, arrays, params, n_iters, cfg, spec), state, n_iters, cfg.chunk)
+    step = lambda s: iteration(s, arrays, params, n_iters, cfg, spec)  # noqa: E731
+    return masked_scan(step, state, n_iters, cfg.chunk, cfg.lockstep)

@@ -1,4 +1,4 @@
-"""Genetic algorithm on per-robot permutation genomes, batched on device (research note 7.5).
+"""Genetic algorithm on per-robot permutation genomes, batched on device.
 
 Population ``P = n_ants`` (the paper: 50). On the fixed partition every robot's tour is its own
 permutation genome, and since ``J`` is monotone in every ``L_k`` each robot's genomes are
@@ -23,9 +23,18 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from ..colony.construct import tour_lengths
+from ..objectives import tour_lengths
 from . import base
 from .moves import genomes_to_tours, inversion, ox1, random_genomes
+
+
+class GAParams(NamedTuple):
+    """Tunable numbers of the GA (a pytree of scalars)."""
+
+    lam: jax.Array | float = 0.5  # λ of J = λ·Σ L + (1−λ)·max L
+    mu: jax.Array | float = 0.0  # μ (overlap penalty; structurally 0 for partitioned tours)
+    p_cross: jax.Array | float = 0.8  # OX1 crossover probability
+    p_mut: jax.Array | float = 0.2  # inversion-mutation probability per child and robot
 
 
 class GAState(NamedTuple):
@@ -70,7 +79,7 @@ class GADriver:
 
     def iteration(self, state: GAState, arrays, params, n_iters, cfg, spec):
         """One generation. Returns ``(state, (best_obj, mean_obj, gen_best_obj))``."""
-        P, m, S = state.pop.shape
+        P, m, _S = state.pop.shape
         E, C, k = self.elites, P - self.elites, self.tournament
         key = jax.random.fold_in(state.key, state.iteration)
         k_sel, k_cx, k_pc, k_mut, k_pm = jax.random.split(key, 5)

@@ -33,7 +33,7 @@ def genomes_to_tours(genomes: jax.Array, size: jax.Array, has_depot: bool) -> ja
     pos = jnp.arange(S)
     t = jnp.where(pos < size[:, None], genomes, -1)
     if has_depot:
-        dep = jnp.full(t.shape[:-1] + (1,), S, jnp.int32)
+        dep = jnp.full((*t.shape[:-1], 1), S, jnp.int32)
         t = jnp.concatenate([dep, t], axis=-1)
     return t.astype(jnp.int32)
 
@@ -75,80 +75,3 @@ def inversion(key, g: jax.Array, s) -> jax.Array:
     a, b = jnp.minimum(x, y), jnp.maximum(x, y)
     pos = jnp.arange(S)
     return g[jnp.where((pos >= a) & (pos <= b), a + b - pos, pos)]
-
-
-# --------------------------------------------------------------------------- tour moves
-def n_real(tour: jax.Array) -> jax.Array:
-    """Real positions ``L`` of a local tour row."""
-    return (tour >= 0).sum()
-
-
-def two_opt_delta(tour, d, i, j, L):
-    """Length change of reversing positions ``i..j`` (``1 ≤ i < j ≤ L−1``) of a closed tour;
-    ``d(a, b)`` returns the distance between slots (a callable, so no matrix is gathered)."""
-    a, b = tour[i - 1], tour[i]
-    c, e = tour[j], tour[(j + 1) % L]
-    return d(a, c) + d(b, e) - d(a, b) - d(c, e)
-
-
-def two_opt_apply(tour, i, j):
-    """Reverse positions ``i..j`` (index remap)."""
-    pos = jnp.arange(tour.shape[0])
-    return tour[jnp.where((pos >= i) & (pos <= j), i + j - pos, pos)]
-
-
-def relocate_delta(tour, d, i, j, L):
-    """Length change of moving the node at position ``i`` (``≥ 1``) to just after position
-    ``j ∉ {i−1, i}`` (positions of the tour before the move); ``d`` as in :func:`two_opt_delta`."""
-    x, p, q = tour[i], tour[i - 1], tour[(i + 1) % L]
-    u, v = tour[j], tour[(j + 1) % L]
-    return d(p, q) - d(p, x) - d(x, q) + d(u, x) + d(x, v) - d(u, v)
-
-
-def relocate_apply(tour, i, j):
-    """Move position ``i`` to just after position ``j`` (index remap)."""
-    pos = jnp.arange(tour.shape[0])
-    fwd = jnp.where((pos >= i) & (pos < j), pos + 1, jnp.where(pos == j, i, pos))  # j > i
-    bwd = jnp.where(pos == j + 1, i, jnp.where((pos >= j + 2) & (pos <= i), pos - 1, pos))  # j < i
-    return tour[jnp.where(j > i, fwd, bwd)]
-
-
-def two_opt_descent(tour: jax.Array, d: jax.Array, max_steps: int) -> jax.Array:
-    """Best-improvement 2-opt on one closed local tour until no move gains more than a relative
-    1e-6 or ``max_steps`` moves were made. ``d`` is the block's ``(W, W)`` distance matrix."""
-    W = tour.shape[0]
-    L = n_real(tour)
-    pos = jnp.arange(W)
-    ii, jj = pos[:, None], pos[None, :]
-    ok = (ii >= 1) & (jj > ii) & (jj <= L - 1)
-
-    def gains(t):
-        f = jnp.where(t >= 0, t, t[0])
-        prev = f[jnp.maximum(pos - 1, 0)]
-        nxt = f[(pos + 1) % jnp.maximum(L, 1)]
-        g = (
-            d[prev[:, None], f[None, :]]
-            + d[f[:, None], nxt[None, :]]
-            - d[prev, f][:, None]
-            - d[f, nxt][None, :]
-        )
-        return jnp.where(ok, g, jnp.inf)
-
-    def length(t):
-        f = jnp.where(t >= 0, t, t[0])
-        return d[f, jnp.roll(f, -1)].sum()
-
-    def cond(c):
-        t, k, go = c
-        return go & (k < max_steps)
-
-    def body(c):
-        t, k, _ = c
-        g = gains(t)
-        flat = jnp.argmin(g)
-        i, j = flat // W, flat % W
-        better = g[i, j] < -1e-6 * jnp.maximum(length(t), 1e-12)
-        return jnp.where(better, two_opt_apply(t, i, j), t), k + 1, better
-
-    t, _, _ = jax.lax.while_loop(cond, body, (tour, jnp.int32(0), L >= 4))
-    return t

@@ -1,4 +1,4 @@
-"""Simulated annealing, ``n_ants`` independent chains batched on device (research note 7.6).
+"""Simulated annealing, ``n_ants`` independent chains batched on device.
 
 Kirkpatrick, Gelatt & Vecchi (1983). Each chain is a full solution on the fixed partition;
 every (chain, robot) pair anneals its own tour. One solver *iteration* is one temperature
@@ -27,16 +27,10 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from ..colony.construct import tour_lengths
+from ..local_search.moves import relocate_apply, relocate_delta, two_opt_apply, two_opt_delta
+from ..objectives import tour_lengths
 from . import base
-from .moves import (
-    genomes_to_tours,
-    random_genomes,
-    relocate_apply,
-    relocate_delta,
-    two_opt_apply,
-    two_opt_delta,
-)
+from .moves import genomes_to_tours, random_genomes
 
 PILOT = 100
 
@@ -77,6 +71,15 @@ def _propose(key, tour, dist, k, L):
     delta = jnp.where(use_2opt, two_opt_delta(tour, d, i2, j2, Ls), relocate_delta(tour, d, ir, jr, Ls))
     new = jnp.where(use_2opt, two_opt_apply(tour, i2, j2), relocate_apply(tour, ir, jr))
     return jnp.where(valid, delta, 0.0), new, valid
+
+
+class SAParams(NamedTuple):
+    """Tunable numbers of simulated annealing (a pytree of scalars)."""
+
+    lam: jax.Array | float = 0.5  # λ of J = λ·Σ L + (1−λ)·max L
+    mu: jax.Array | float = 0.0  # μ (overlap penalty; structurally 0 for partitioned tours)
+    temp_end: jax.Array | float = 1e-3  # final / initial temperature (geometric cooling)
+    accept0: jax.Array | float = 0.8  # initial acceptance rate of uphill moves (sets T0)
 
 
 @dataclass(frozen=True)

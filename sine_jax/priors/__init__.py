@@ -5,7 +5,7 @@
 * :func:`backbone_log_bias`, :func:`restricted_backbone`, :func:`tour_edges`, :func:`shortcut_tour`;
 * :func:`partition` — ``angle`` / ``kmeans`` / ``mst`` target subsets, :func:`balanced_sizes`;
 * :func:`candidates` — nearest-neighbour lists;
-* :mod:`~sine_jax.priors.cache` — the on-disk cache; :func:`plot_partition`.
+* :mod:`~sine_jax.priors.cache` — the on-disk cache (plots: :func:`sine_jax.plotting.plot_partition`).
 """
 
 from . import cache
@@ -14,7 +14,6 @@ from .bias import backbone_log_bias, restricted_backbone, shortcut_tour, tour_ed
 from .initial_tour import AUTO_EXACT_MAX_ODD, ChristofidesTour, christofides, cycle_length, greedy_matching
 from .neighbors import candidates
 from .partitions import balanced_assignment, balanced_sizes, partition, partition_info
-from .plot import plot_partition
 
 __all__ = [
     "AUTO_EXACT_MAX_ODD",
@@ -32,7 +31,6 @@ __all__ = [
     "mst",
     "partition",
     "partition_info",
-    "plot_partition",
     "restricted_backbone",
     "shortcut_tour",
     "tour_edges",

@@ -187,7 +187,7 @@ def _dense_edges(inst, sub: np.ndarray):
         return np.zeros((0, 2), dtype=np.int64), "dense", True
     if N > MAX_DENSE_NODES:
         raise ValueError(f"nodes: {N} nodes exceed the dense limit {MAX_DENSE_NODES}; use method='sparse'")
-    if N == inst.n:
+    if inst.n == N:
         d = np.array(inst.dist)
     else:
         d = np.array(inst.pair(sub[:, None], sub[None, :]), dtype=np.float64)

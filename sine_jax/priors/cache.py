@@ -13,12 +13,14 @@ This module depends only on the standard library and numpy, on purpose: it can b
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -85,10 +87,8 @@ def save(key: str, arrays: dict[str, Any]) -> Path:
             os.fsync(f.fileno())
         os.replace(tmp, path)
     except BaseException:
-        try:
+        with contextlib.suppress(OSError):
             os.unlink(tmp)
-        except OSError:
-            pass
         raise
     return path
 
@@ -101,10 +101,8 @@ def cached(key: str, compute: Callable[[], dict[str, Any]], use_cache: bool = Tr
     if hit is not None:
         return hit
     out = {k: np.asarray(v) for k, v in compute().items()}
-    try:
+    with contextlib.suppress(OSError):  # a read-only or full disk must not break the solver
         save(key, out)
-    except OSError:
-        pass  # a read-only or full disk must not break the solver
     return out
 
 

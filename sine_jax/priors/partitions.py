@@ -47,6 +47,8 @@ of the robot's size), so robot ``k``'s targets lie near its depot.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
@@ -226,7 +228,7 @@ def _regret_greedy(cost: np.ndarray, s: np.ndarray) -> np.ndarray:
     """Feasible start: rows keep their cheapest column while it has room; in over-full columns
     the rows with the largest regret (second-best minus best cost) stay, the others then pick,
     by decreasing regret, their cheapest column with room left."""
-    N, m = cost.shape
+    _N, m = cost.shape
     srt = np.sort(cost, axis=1)
     regret = srt[:, 1] - srt[:, 0]
     lab = np.argmin(cost, axis=1)
@@ -313,7 +315,7 @@ def _column_prices(cost: np.ndarray, s: np.ndarray, rounds: int | None = None) -
     (smallest margins to their second choice) to leave. A heuristic start, not needed for
     optimality.
     """
-    N, m = cost.shape
+    _N, m = cost.shape
     p = np.zeros(m)
     scale = 1e-9 * max(1.0, float(np.abs(cost).max()))
     red = cost.copy()
@@ -413,7 +415,7 @@ def _mst_cut(problem: Problem, targets: np.ndarray, s: np.ndarray) -> np.ndarray
         # Spread the error of earlier cuts over the parts still to cut, so it does not all land
         # on the last one.
         carry = tot - int(s[k:].sum())
-        want = int(s[k]) + int(round(carry / (m - k)))
+        want = int(s[k]) + round(carry / (m - k))
         best = None  # (error, prefer-subtree, node)
         for v in pre[1:]:
             for side, sz in ((0, size[v]), (1, tot - size[v])):
@@ -486,7 +488,7 @@ def _rebalance(inst, targets, edges, lab, s):
         moves = _leaf_moves(edges, lab, m)  # (part p, part q) -> node movable from p into q
         path = _part_path(moves, set(over.tolist()), set(under.tolist()), m)
         if path is not None:
-            for p, q in zip(path[:-1], path[1:]):
+            for p, q in itertools.pairwise(path):
                 v = _leaf_moves(edges, lab, m).get((p, q))
                 if v is None:
                     break  # structure changed along the path; recompute from scratch

@@ -13,7 +13,9 @@ import re
 
 import numpy as np
 
+from .csv import read_csv
 from .instance import Instance
+from .tsplib import load_tsplib
 
 _SPEC = re.compile(r"^(uniform|clustered|geographic)-(\d+)((?:-[a-z]\d+)*)$")
 _OPTION_NAMES = {"s": "seed", "k": "n_clusters"}
@@ -65,7 +67,7 @@ def uniform(
 
 def default_clusters(n: int) -> int:
     """Default cluster count of :func:`clustered`: about ``√n / 2``, at least 2 (at most n)."""
-    return max(1, min(n, max(2, int(round(np.sqrt(n) / 2)))))
+    return max(1, min(n, max(2, round(np.sqrt(n) / 2))))
 
 
 def clustered(
@@ -172,7 +174,7 @@ def resolve_instance(spec, rounding: str = "exact") -> Instance:
     Args:
       spec: an :class:`Instance` (returned unchanged); ``"uniform-N[-sS]"``,
         ``"clustered-N[-kK][-sS]"``, ``"geographic-N[-sS]"``; a ``.csv`` path (see
-        :func:`sine_jax.problem.io.read_csv`); anything else goes to
+        :func:`sine_jax.problem.csv.read_csv`); anything else goes to
         :func:`sine_jax.load_tsplib`.
       rounding: distance rounding for TSPLIB files and planar generators.
     Returns:
@@ -190,9 +192,5 @@ def resolve_instance(spec, rounding: str = "exact") -> Instance:
             kwargs["rounding"] = rounding
         return GENERATORS[kind](**kwargs)
     if s.lower().endswith(".csv"):
-        from .io import read_csv
-
         return read_csv(s)
-    from .tsplib import load_tsplib
-
     return load_tsplib(s, rounding=rounding)

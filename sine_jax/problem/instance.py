@@ -19,7 +19,7 @@ MAX_DENSE_NODES = 20_000
 
 #: Metrics computed from coordinates. ``explicit`` uses the stored weight matrix.
 COORD_METRICS = ("euclidean", "ceil", "manhattan", "max", "geo", "att", "haversine")
-METRICS = COORD_METRICS + ("explicit",)
+METRICS = (*COORD_METRICS, "explicit")
 ROUNDINGS = ("exact", "tsplib")
 
 EARTH_RADIUS_M = 6_371_008.8  # mean Earth radius (IUGG), metres, for haversine
@@ -101,9 +101,7 @@ def pair_distances(
 
 
 def _haversine_angle(lat_a, lon_a, lat_b, lon_b):
-    h = np.sin((lat_b - lat_a) / 2) ** 2 + np.cos(lat_a) * np.cos(lat_b) * np.sin(
-        (lon_b - lon_a) / 2
-    ) ** 2
+    h = np.sin((lat_b - lat_a) / 2) ** 2 + np.cos(lat_a) * np.cos(lat_b) * np.sin((lon_b - lon_a) / 2) ** 2
     return 2.0 * np.arcsin(np.sqrt(np.clip(h, 0.0, 1.0)))
 
 
@@ -155,9 +153,7 @@ class Instance:
             w.setflags(write=False)
             object.__setattr__(self, "weights", w)
             if self.coords is not None and self.coords.shape[0] != w.shape[0]:
-                raise ValueError(
-                    f"coords: {self.coords.shape[0]} display coordinates for {w.shape[0]} nodes"
-                )
+                raise ValueError(f"coords: {self.coords.shape[0]} display coordinates for {w.shape[0]} nodes")
         else:
             if self.coords is None:
                 raise ValueError(f"coords: metric {self.metric!r} needs coordinates, got None")
@@ -183,7 +179,13 @@ class Instance:
         """
         if metric not in COORD_METRICS:
             raise ValueError(f"metric: unknown coordinate metric {metric!r}; expected one of {COORD_METRICS}")
-        return cls(name=name, coords=np.asarray(xy, dtype=np.float64), metric=metric, rounding=rounding, meta=dict(meta))
+        return cls(
+            name=name,
+            coords=np.asarray(xy, dtype=np.float64),
+            metric=metric,
+            rounding=rounding,
+            meta=dict(meta),
+        )
 
     @classmethod
     def from_latlon(cls, latlon, name: str = "latlon", **meta) -> Instance:
@@ -201,7 +203,13 @@ class Instance:
     @classmethod
     def from_matrix(cls, d, name: str = "matrix", coords=None, **meta) -> Instance:
         """Instance from an explicit symmetric, non-negative ``(n, n)`` distance matrix."""
-        return cls(name=name, coords=coords, metric="explicit", weights=np.asarray(d, dtype=np.float64), meta=dict(meta))
+        return cls(
+            name=name,
+            coords=coords,
+            metric="explicit",
+            weights=np.asarray(d, dtype=np.float64),
+            meta=dict(meta),
+        )
 
     def replace(self, **changes) -> Instance:
         """A validated copy with some fields changed."""
@@ -213,15 +221,15 @@ class Instance:
         """Number of nodes."""
         if self.weights is not None:
             return int(self.weights.shape[0])
-        return int(self.coords.shape[0])  # type: ignore[union-attr]
+        return int(self.coords.shape[0])
 
     def pair(self, i, j) -> np.ndarray:
         """Distances between node index arrays ``i`` and ``j`` (broadcast), no dense matrix."""
         i = np.asarray(i)
         j = np.asarray(j)
         if self.metric == "explicit":
-            return self.weights[i, j]  # type: ignore[index]
-        return pair_distances(self.coords, i, j, self.metric, self.rounding)  # type: ignore[arg-type]
+            return self.weights[i, j]
+        return pair_distances(self.coords, i, j, self.metric, self.rounding)
 
     def distance_matrix(self, max_nodes: int | None = None) -> np.ndarray:
         """Dense ``(n, n)`` float64 distance matrix (a new array).
@@ -281,9 +289,7 @@ def _validate_matrix(w: np.ndarray) -> None:
     asym = np.abs(w - w.T)
     if np.any(asym > 1e-9 * np.maximum(1.0, np.abs(w))):
         i, j = np.argwhere(asym > 1e-9 * np.maximum(1.0, np.abs(w)))[0]
-        raise ValueError(
-            f"weights: matrix is asymmetric at ({i}, {j}): {w[i, j]} vs {w[j, i]}"
-        )
+        raise ValueError(f"weights: matrix is asymmetric at ({i}, {j}): {w[i, j]} vs {w[j, i]}")
     if np.any(np.diag(w) != 0):
         i = int(np.argmax(np.diag(w) != 0))
         raise ValueError(f"weights: diagonal entry ({i}, {i}) is {w[i, i]}, expected 0")

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 
@@ -117,7 +117,9 @@ class Problem:
         """The paper's setting: every robot gets ``⌊n_t/m⌋`` or ``⌈n_t/m⌉`` targets."""
         n_t = instance.n - len(set(cls.depot_list(depots)))
         if isinstance(n_robots, (int, np.integer)) and n_robots >= 1:
-            return cls(instance, n_robots, depots, min_targets=n_t // n_robots, max_targets=-(-n_t // n_robots))
+            return cls(
+                instance, n_robots, depots, min_targets=n_t // n_robots, max_targets=-(-n_t // n_robots)
+            )
         return cls(instance, n_robots, depots)
 
     @property
@@ -185,8 +187,7 @@ def as_routes(routes: Sequence) -> list[np.ndarray]:
             a = a.astype(np.int64).reshape(0)
         if a.ndim != 1:
             raise ValueError(f"routes[{k}]: expected a 1-D sequence of node ids, got shape {a.shape}")
-        if a.size and not np.issubdtype(a.dtype, np.integer):
-            if not np.all(np.equal(np.mod(a, 1), 0)):
-                raise ValueError(f"routes[{k}]: node ids must be integers, got {a.dtype}")
+        if a.size and not np.issubdtype(a.dtype, np.integer) and not np.all(np.equal(np.mod(a, 1), 0)):
+            raise ValueError(f"routes[{k}]: node ids must be integers, got {a.dtype}")
         out.append(a.astype(np.int64))
     return out

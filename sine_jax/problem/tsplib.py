@@ -260,7 +260,8 @@ def _weights(header, sections, n: int, source: str) -> np.ndarray:
         raise TSPLIBError(f"{source}: EDGE_WEIGHT_FORMAT: missing (required for EDGE_WEIGHT_TYPE EXPLICIT)")
     if fmt not in EDGE_WEIGHT_FORMATS:
         raise TSPLIBError(
-            f"{source}: EDGE_WEIGHT_FORMAT: unknown format {fmt!r}; expected one of {list(EDGE_WEIGHT_FORMATS)}"
+            f"{source}: EDGE_WEIGHT_FORMAT: unknown format {fmt!r}; "
+            f"expected one of {list(EDGE_WEIGHT_FORMATS)}"
         )
     if "EDGE_WEIGHT_SECTION" not in sections:
         raise TSPLIBError(f"{source}: EDGE_WEIGHT_SECTION: missing (required for EDGE_WEIGHT_TYPE EXPLICIT)")
@@ -296,7 +297,8 @@ def _weights(header, sections, n: int, source: str) -> np.ndarray:
     if np.any(w < 0):
         i, j = np.argwhere(w < 0)[0]
         raise TSPLIBError(
-            f"{source}: EDGE_WEIGHT_SECTION: negative weight {w[i, j]:g} between nodes {i + 1} and {j + 1} (1-based)"
+            f"{source}: EDGE_WEIGHT_SECTION: negative weight {w[i, j]:g} between nodes "
+            f"{i + 1} and {j + 1} (1-based)"
         )
     return w
 
@@ -459,7 +461,7 @@ def format_tsplib(inst: Instance, comment: str | None = None) -> str:
         if inst.coords is not None:
             lines.append("DISPLAY_DATA_TYPE : TWOD_DISPLAY")
         lines.append("EDGE_WEIGHT_SECTION")
-        lines += [" ".join(f"{v:.17g}" for v in row) for row in inst.weights]  # type: ignore[union-attr]
+        lines += [" ".join(f"{v:.17g}" for v in row) for row in inst.weights]
         section = "DISPLAY_DATA_SECTION"
     else:
         section = "NODE_COORD_SECTION"

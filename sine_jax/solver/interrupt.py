@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import signal
 import threading
+from typing import Any, Literal
 
 
 class deferred_interrupt:
@@ -20,7 +21,7 @@ class deferred_interrupt:
 
     def __init__(self) -> None:
         self.hit = False
-        self._old = None
+        self._old: Any = None
         self._installed = False
 
     def _handler(self, signum, frame):
@@ -29,7 +30,7 @@ class deferred_interrupt:
             raise KeyboardInterrupt
         self.hit = True
 
-    def __enter__(self) -> "deferred_interrupt":
+    def __enter__(self) -> deferred_interrupt:
         if threading.current_thread() is threading.main_thread():
             old = signal.getsignal(signal.SIGINT)
             if old is signal.default_int_handler:
@@ -38,7 +39,7 @@ class deferred_interrupt:
                 self._installed = True
         return self
 
-    def __exit__(self, *exc) -> bool:
+    def __exit__(self, *exc) -> Literal[False]:
         if self._installed:
             signal.signal(signal.SIGINT, self._old)
         return False

@@ -1,0 +1,91 @@
+"""What a registered algorithm is: :class:`AlgorithmSpec` (static data, created once)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+from ..colony.engine import Spec
+
+
+@dataclass(frozen=True, eq=False)
+class AlgorithmSpec:
+    """One registered algorithm: a configuration of shared pieces.
+
+    Attributes:
+      name: registry key.
+      engine: the hashable engine :class:`~sine_jax.colony.engine.Spec` (pheromone rule chain,
+        seeding, construction / τ0 / schedule / improve hooks, or a population ``driver``);
+        built once, so the jit cache hits on every later call.
+      params: the family's Params class (:class:`~sine_jax.colony.types.Params` for colonies,
+        :class:`~sine_jax.popsearch.ga.GAParams`, :class:`~sine_jax.popsearch.sa.SAParams`).
+      defaults: overrides of that class's defaults.
+      greedy: compile in the pseudo-random-proportional choice (``Params.q0``).
+      faithful: ``"paper"`` (the paper's own method), ``"source"`` (from the cited source),
+        ``"substitute"`` (documented stand-in where the cited rule could not be found),
+        ``"ours"``.
+      doc: one paragraph with the formula and source.
+      kind: ``"colony"``, ``"ga"`` or ``"sa"`` (population searches with their own driver).
+      partition: default partition method when ``solve(partition=None)``.
+      chunk: default iterations per compiled chunk.
+      options: a NamedTuple class of extra static keywords (sine+'s phases), or ``None``.
+      prepare: ``prepare(problem, n_ants, partition, candidates, seed, chunk) -> Prepared``
+        replacing :func:`sine_jax.layout.prepare` (sine+ adds its LS arrays), or ``None``.
+      phases: ``phases(prepared, params, keys, options) -> [Phase]``: the stages after the
+        colony phase (sine+'s iterated local search), run by the same loop; ``None`` for one.
+      engine_for: ``engine_for(options) -> Spec``: the engine spec under given options
+        (sine+'s improve hook carries its LS settings); ``None`` keeps :attr:`engine`.
+    """
+
+    name: str
+    engine: Spec
+    params: Any  # a NamedTuple class
+    defaults: Mapping[str, float] = field(default_factory=dict)
+    greedy: bool = False
+    faithful: str = "source"
+    doc: str = ""
+    kind: str = "colony"
+    partition: str = "angle"
+    chunk: int = 50
+    options: Any = None  # a NamedTuple class
+    prepare: Callable[..., Any] | None = None
+    phases: Callable[..., list] | None = None
+    engine_for: Callable[..., Spec] | None = None
+
+    def __post_init__(self):
+        unknown = set(self.defaults) - set(self.params._fields)
+        if unknown:
+            raise ValueError(f"defaults: {sorted(unknown)} are not fields of {self.params.__name__}")
+        object.__setattr__(self, "defaults", MappingProxyType(dict(self.defaults)))
+
+
+@dataclass(frozen=True)
+class Phase:
+    """One stage of a run, driven by the solver's loop (:func:`sine_jax.solver.loop.run`).
+
+    Attributes:
+      run: ``state -> (state, history)``: one compiled chunk of ``length`` iterations over the
+        batch; ``history`` a numpy array ``(B, length, ...)`` (iterations past the budget are
+        no-ops inside the chunk and are cut by the loop).
+      budget: iterations (rounds) of this phase.
+      length: iterations per chunk.
+      routes: ``(state, b) -> [routes]``: batch member ``b``'s best solution as host routes.
+      best: ``state -> array`` holding the best solution (checked alive after a Ctrl-C that hit
+        a chunk with donated buffers).
+      start: ``previous phase's state -> this phase's first state`` (``None``: the first phase,
+        whose state the solver initialises).
+      time_share: the phase ends once this share of ``time_limit`` is spent.
+      history: the key of its history in ``Result.history`` (``"best"``: the main
+        ``best / mean / iter_best`` columns).
+    """
+
+    run: Callable[[Any], tuple[Any, Any]]
+    budget: int
+    length: int
+    routes: Callable[[Any, int], list]
+    best: Callable[[Any], Any]
+    start: Callable[[Any], Any] | None = None
+    time_share: float = 1.0
+    history: str = "best"

@@ -1,0 +1,177 @@
+"""The one move set on device, on fixed-shape route rows (``-1`` padding).
+
+Row primitives (reverse a segment, remove, insert, move a segment, exchange tails) and
+:func:`apply_move`, which the local search (:mod:`.core`), the ILS kicks (:mod:`.perturb`)
+and simulated annealing use; the single-tour deltas and the best-improvement 2-opt descent on
+one closed tour of a colony block (:func:`two_opt_descent`, DL-ACO's and SA's moves) are the
+same moves scored on a ``(W, W)`` block distance matrix.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+SEG_MAX = 3  # longest Or-opt segment
+
+
+def reverse(row: jax.Array, s, e) -> jax.Array:
+    """Reverse positions ``s..e`` of a row (index remap)."""
+    idx = jnp.arange(row.shape[0])
+    return row[jnp.where((idx >= s) & (idx <= e), s + e - idx, idx)]
+
+
+def remove(row: jax.Array, i) -> jax.Array:
+    idx = jnp.arange(row.shape[0])
+    src = jnp.minimum(jnp.where(idx >= i, idx + 1, idx), row.shape[0] - 1)
+    out = row[src]
+    return out.at[-1].set(jnp.where(i <= row.shape[0] - 1, -1, out[-1]))
+
+
+def insert_after(row: jax.Array, j, v) -> jax.Array:
+    idx = jnp.arange(row.shape[0])
+    shifted = row[jnp.maximum(idx - 1, 0)]
+    return jnp.where(idx <= j, row, jnp.where(idx == j + 1, v, shifted))
+
+
+def move_segment(routes, cnt, r, r2, i, j, seg, rev):
+    """Move the ``seg`` entries at positions ``i..i+seg−1`` of route ``r`` to right after
+    position ``j`` of route ``r2`` (``j`` as before the removal), reversed when ``rev``."""
+    _m, L = routes.shape
+    idx = jnp.arange(L)
+    row = routes[r]
+    k = jnp.arange(SEG_MAX)
+    segv = row[jnp.minimum(i + jnp.where(rev > 0, seg - 1 - k, k), L - 1)]  # (SEG_MAX,) in new order
+    src = jnp.minimum(jnp.where(idx >= i, idx + seg, idx), L - 1)
+    removed = jnp.where(idx < cnt[r] - seg, row[src], -1)
+    rs = routes.at[r].set(removed)
+    c = cnt.at[r].add(-seg)
+    jj = jnp.where((r2 == r) & (j > i), j - seg, j)
+    row2 = rs[r2]
+    shifted = row2[jnp.maximum(idx - seg, 0)]
+    out = jnp.where(
+        idx <= jj, row2, jnp.where(idx <= jj + seg, segv[jnp.clip(idx - jj - 1, 0, SEG_MAX - 1)], shifted)
+    )
+    out = jnp.where(idx < c[r2] + seg, out, -1)
+    return rs.at[r2].set(out), c.at[r2].add(seg)
+
+
+def exchange_tails(routes, cnt, r, r2, i, j):
+    """2-opt*: route ``r`` keeps positions ``0..i`` and takes ``r2``'s positions ``j..``; route
+    ``r2`` keeps ``0..j−1`` and takes ``r``'s ``i+1..``."""
+    _m, L = routes.shape
+    idx = jnp.arange(L)
+    a, b = routes[r], routes[r2]
+    n1 = i + 1 + cnt[r2] - j
+    n2 = j + cnt[r] - i - 1
+    new1 = jnp.where(idx <= i, a, b[jnp.clip(j + idx - i - 1, 0, L - 1)])
+    new2 = jnp.where(idx < j, b, a[jnp.clip(i + 1 + idx - j, 0, L - 1)])
+    new1 = jnp.where(idx < n1, new1, -1)
+    new2 = jnp.where(idx < n2, new2, -1)
+    return routes.at[r].set(new1).at[r2].set(new2), cnt.at[r].set(n1).at[r2].set(n2)
+
+
+def apply_move(routes, cnt, kind, r, r2, i, j, v, w, seg=1, rev=0):
+    """Apply one move (kind: 0 2-opt-succ, 1 2-opt-pred, 2 relocate, 3 swap, 4 Or-opt:
+    ``seg`` consecutive entries from position ``i`` of ``r`` to after ``j`` of ``r2``, 5 2-opt*:
+    ``r`` continues after position ``i`` with ``r2``'s tail from position ``j``)."""
+
+    def two_opt_succ(_):
+        return routes.at[r].set(reverse(routes[r], i + 1, j)), cnt
+
+    def two_opt_pred(_):
+        return routes.at[r].set(reverse(routes[r], i, j - 1)), cnt
+
+    def relocate(_):
+        rs = routes.at[r].set(remove(routes[r], i))
+        c = cnt.at[r].add(-1)
+        jj = jnp.where((r2 == r) & (j > i), j - 1, j)
+        rs = rs.at[r2].set(insert_after(rs[r2], jj, v))
+        return rs, c.at[r2].add(1)
+
+    def swap(_):
+        return routes.at[r, i].set(w).at[r2, j].set(v), cnt
+
+    def or_opt(_):
+        return move_segment(routes, cnt, r, r2, i, j, seg, rev)
+
+    def two_opt_star(_):
+        return exchange_tails(routes, cnt, r, r2, i, j)
+
+    return jax.lax.switch(kind, [two_opt_succ, two_opt_pred, relocate, swap, or_opt, two_opt_star], None)
+
+
+# --------------------------------------------------------------------------- tour moves
+def n_real(tour: jax.Array) -> jax.Array:
+    """Real positions ``L`` of a local tour row."""
+    return (tour >= 0).sum()
+
+
+def two_opt_delta(tour, d, i, j, L):
+    """Length change of reversing positions ``i..j`` (``1 ≤ i < j ≤ L−1``) of a closed tour;
+    ``d(a, b)`` returns the distance between slots (a callable, so no matrix is gathered)."""
+    a, b = tour[i - 1], tour[i]
+    c, e = tour[j], tour[(j + 1) % L]
+    return d(a, c) + d(b, e) - d(a, b) - d(c, e)
+
+
+def two_opt_apply(tour, i, j):
+    """Reverse positions ``i..j`` of one tour row (the 2-opt move: :func:`reverse`)."""
+    return reverse(tour, i, j)
+
+
+def relocate_delta(tour, d, i, j, L):
+    """Length change of moving the node at position ``i`` (``≥ 1``) to just after position
+    ``j ∉ {i−1, i}`` (positions of the tour before the move); ``d`` as in :func:`two_opt_delta`."""
+    x, p, q = tour[i], tour[i - 1], tour[(i + 1) % L]
+    u, v = tour[j], tour[(j + 1) % L]
+    return d(p, q) - d(p, x) - d(x, q) + d(u, x) + d(x, v) - d(u, v)
+
+
+def relocate_apply(tour, i, j):
+    """Move position ``i`` to just after position ``j`` (index remap)."""
+    pos = jnp.arange(tour.shape[0])
+    fwd = jnp.where((pos >= i) & (pos < j), pos + 1, jnp.where(pos == j, i, pos))  # j > i
+    bwd = jnp.where(pos == j + 1, i, jnp.where((pos >= j + 2) & (pos <= i), pos - 1, pos))  # j < i
+    return tour[jnp.where(j > i, fwd, bwd)]
+
+
+def two_opt_descent(tour: jax.Array, d: jax.Array, max_steps: int) -> jax.Array:
+    """Best-improvement 2-opt on one closed local tour until no move gains more than a relative
+    1e-6 or ``max_steps`` moves were made. ``d`` is the block's ``(W, W)`` distance matrix."""
+    W = tour.shape[0]
+    L = n_real(tour)
+    pos = jnp.arange(W)
+    ii, jj = pos[:, None], pos[None, :]
+    ok = (ii >= 1) & (jj > ii) & (jj <= L - 1)
+
+    def gains(t):
+        f = jnp.where(t >= 0, t, t[0])
+        prev = f[jnp.maximum(pos - 1, 0)]
+        nxt = f[(pos + 1) % jnp.maximum(L, 1)]
+        g = (
+            d[prev[:, None], f[None, :]]
+            + d[f[:, None], nxt[None, :]]
+            - d[prev, f][:, None]
+            - d[f, nxt][None, :]
+        )
+        return jnp.where(ok, g, jnp.inf)
+
+    def length(t):
+        f = jnp.where(t >= 0, t, t[0])
+        return d[f, jnp.roll(f, -1)].sum()
+
+    def cond(c):
+        _t, k, go = c
+        return go & (k < max_steps)
+
+    def body(c):
+        t, k, _ = c
+        g = gains(t)
+        flat = jnp.argmin(g)
+        i, j = flat // W, flat % W
+        better = g[i, j] < -1e-6 * jnp.maximum(length(t), 1e-12)
+        return jnp.where(better, two_opt_apply(t, i, j), t), k + 1, better
+
+    t, _, _ = jax.lax.while_loop(cond, body, (tour, jnp.int32(0), L >= 4))
+    return t

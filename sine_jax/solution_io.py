@@ -1,0 +1,198 @@
+"""Solution writers/readers: JSON and TSPLIB tours per robot.
+
+The JSON solution format (``"format": "sine_jax.solution/1"``) holds 0-based routes as the
+package uses them (depots excluded), the scores of :func:`sine_jax.objectives.evaluate`, and
+whatever run information the caller passes (parameters, seed, algorithm, runtime, ...).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .objectives import evaluate, validate
+from .problem.problem import Problem, as_routes
+
+SOLUTION_FORMAT = "sine_jax.solution/1"
+
+
+# ----------------------------------------------------------------------------- JSON
+def _jsonable(x: Any) -> Any:
+    """numpy / tuples / non-finite floats → plain JSON values (NaN and ±inf become ``None``)."""
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    if isinstance(x, (int, np.integer)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        f = float(x)
+        return f if math.isfinite(f) else None
+    if x is None or isinstance(x, str):
+        return x
+    if isinstance(x, os.PathLike):
+        return os.fspath(x)
+    if hasattr(x, "_asdict"):  # NamedTuple (e.g. a Params pytree)
+        return _jsonable(x._asdict())
+    try:
+        return _jsonable(np.asarray(x).tolist())  # jax arrays and other array-likes
+    except Exception:
+        return repr(x)
+
+
+def solution_dict(
+    problem: Problem,
+    routes: Sequence,
+    lam: float = 1.0,
+    mu: float = 0.0,
+    parameters: dict | None = None,
+    seed: int | None = None,
+    **info,
+) -> dict:
+    """The JSON-ready record of a solution (validated and scored by ``sine_jax.evaluate``)."""
+
+    ev = evaluate(problem, routes, lam=lam, mu=mu)
+    rs = as_routes(routes)
+    inst = problem.instance
+    out = {
+        "format": SOLUTION_FORMAT,
+        "instance": {
+            "name": inst.name,
+            "n": inst.n,
+            "metric": inst.metric,
+            "rounding": inst.rounding,
+            "hash": inst.content_hash(),
+        },
+        "n_robots": problem.n_robots,
+        "mode": problem.mode,
+        "depots": problem.depots,
+        "min_targets": problem.min_targets,
+        "max_targets": problem.max_targets,
+        "routes": [r.tolist() for r in rs],
+        "lengths": ev.lengths.tolist(),
+        "total": ev.total,
+        "max": ev.max,
+        "objective": ev.objective,
+        "overlap": ev.overlap,
+        "lam": ev.lam,
+        "mu": ev.mu,
+        "parameters": dict(parameters) if parameters is not None else {},
+        "seed": seed,
+    }
+    clash = set(info) & set(out)
+    if clash:
+        raise ValueError(f"info: keys {sorted(clash)} are reserved by the solution format")
+    out.update(info)
+    return _jsonable(out)
+
+
+def write_solution_json(path: str | os.PathLike, problem: Problem, routes: Sequence, **kw) -> dict:
+    """Write a solution as JSON: routes, lengths, total, max, objective, overlap, parameters, seed.
+
+    Args:
+      path: output file (parent folders are created).
+      problem: the problem the routes solve.
+      routes: ``m`` 0-based target arrays (depots excluded), validated before writing.
+      **kw: :func:`solution_dict`'s keywords: ``lam``, ``mu`` (the file records ``J(λ, μ)``),
+        ``parameters``, ``seed``, and more JSON-able fields (``algorithm``, ``runtime`` ...).
+    Returns:
+      the dictionary written.
+    Raises:
+      ValueError: the routes are infeasible, or ``info`` reuses a reserved key.
+    """
+    rec = solution_dict(problem, routes, **kw)
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    p.write_text(json.dumps(rec, indent=1, allow_nan=False) + "\n")
+    return rec
+
+
+def read_solution_json(path: str | os.PathLike, problem: Problem | None = None) -> dict:
+    """Read a file of :func:`write_solution_json`.
+
+    Args:
+      path: the JSON file.
+      problem: when given, the routes are validated against it and the instance's size and
+        geometry hash must match the file's.
+    Returns:
+      the record, with ``routes`` as a list of int64 arrays and ``lengths`` as a float array.
+    Raises:
+      ValueError: not a solution file, or it does not match ``problem``.
+    """
+    p = Path(path)
+    try:
+        rec = json.loads(p.read_text())
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{p}: not valid JSON ({e})") from None
+    if not isinstance(rec, dict) or rec.get("format") != SOLUTION_FORMAT:
+        got = rec.get("format") if isinstance(rec, dict) else type(rec).__name__
+        raise ValueError(f"{p}: format: expected {SOLUTION_FORMAT!r}, got {got!r}")
+    if not isinstance(rec.get("routes"), list):
+        raise ValueError(f"{p}: routes: expected a list of routes, got {rec.get('routes')!r}")
+    rec["routes"] = as_routes(rec["routes"])
+    rec["lengths"] = np.asarray(rec.get("lengths", []), dtype=np.float64)
+    if problem is not None:
+        inst = rec.get("instance", {})
+        if inst.get("n") != problem.n:
+            raise ValueError(f"{p}: instance.n: file has {inst.get('n')} nodes, the problem {problem.n}")
+        h = problem.instance.content_hash()
+        if inst.get("hash") not in (None, h):
+            raise ValueError(f"{p}: instance.hash: {inst.get('hash')!r} does not match the problem's {h!r}")
+        validate(problem, rec["routes"])
+    return rec
+
+
+# ----------------------------------------------------------------------------- TSPLIB tours
+def write_tours(
+    directory: str | os.PathLike, problem: Problem, routes: Sequence, prefix: str | None = None
+) -> list[Path]:
+    """Write one TSPLIB ``TOUR`` file per robot: ``{prefix}.robot{k}.tour``.
+
+    Each file lists 1-based node ids, the robot's depot first when there is one, ends with
+    ``-1`` and ``EOF``. ``DIMENSION`` is the instance's node count, as in TSPLIB tour files
+    (the tour itself visits only that robot's nodes; the ``COMMENT`` gives its size and length).
+    :func:`sine_jax.load_tour` reads them back (0-based, depot first).
+
+    Args:
+      directory: output folder (created).
+      problem: the problem (gives the depots).
+      routes: ``m`` 0-based target arrays (validated).
+      prefix: file-name prefix; defaults to the instance name.
+    Returns:
+      the ``m`` paths written, in robot order.
+    """
+    ev = evaluate(problem, routes)
+    rs = as_routes(routes)
+    d = Path(directory)
+    d.mkdir(parents=True, exist_ok=True)
+    prefix = prefix or problem.instance.name
+    dep = problem.robot_depots
+    paths = []
+    for k, r in enumerate(rs):
+        nodes = r if dep is None else np.concatenate([[dep[k]], r])
+        name = f"{prefix}.robot{k}"
+        lines = [
+            f"NAME : {name}.tour",
+            f"COMMENT : robot {k} of {problem.n_robots} on {problem.instance.name}, "
+            f"{nodes.size} nodes, length {ev.lengths[k]:.17g}",
+            "TYPE : TOUR",
+            f"DIMENSION : {problem.n}",
+            "TOUR_SECTION",
+            *(str(int(v) + 1) for v in nodes),
+            "-1",
+            "EOF",
+        ]
+        p = d / f"{name}.tour"
+        p.write_text("\n".join(lines) + "\n")
+        paths.append(p)
+    return paths

@@ -1,0 +1,8 @@
+"""HOST driver: ``solve`` / ``solve_batch`` over the one loop (:mod:`.loop`), the
+:class:`Result`, sharding over devices and Ctrl-C handling."""
+
+from ..layout import Prepared, prepare
+from .api import params_for, solve, solve_batch
+from .result import Result, result_from_routes
+
+__all__ = ["Prepared", "Result", "params_for", "prepare", "result_from_routes", "solve", "solve_batch"]

@@ -1,0 +1,150 @@
+"""The one host loop: compiled chunks, stop criteria, Ctrl-C, progress — for every algorithm.
+
+A run is a list of :class:`~sine_jax.algorithms.spec.Phase` s (one for the colonies, GA and
+SA; colony + iterated local search for sine+). Each phase calls its compiled chunk until its
+budget is spent or a stop criterion holds; criteria are checked on the host between chunks:
+
+* ``time_limit`` (wall seconds since ``t0``): checked before every chunk but the very first,
+  so a run always makes progress; a phase with ``time_share < 1`` ends once that share of the
+  budget is spent;
+* ``patience``: the first phase ends once every run of the batch went that many iterations
+  without improving its best (history column 0);
+* Ctrl-C: the first one finishes the chunk in flight and stops
+  (:class:`~sine_jax.solver.interrupt.deferred_interrupt`); a second one raises inside the
+  chunk, and the run keeps the latest state whose buffers are still alive.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..algorithms.spec import Phase
+from .interrupt import alive, deferred_interrupt
+
+
+@dataclass
+class Outcome:
+    """What :func:`run` hands back.
+
+    Attributes:
+      reached: ``(phase, final state)`` of every phase that started, in order (a state lost
+        to a second Ctrl-C is dropped).
+      history: per phase, its histories concatenated over chunks: ``(B, T, ...)``.
+      done: iterations run per phase.
+      reason: ``"n_iters" | "time_limit" | "patience" | "interrupted"``.
+      compile_time: seconds of the first chunk call (compilation included).
+    """
+
+    reached: list = field(default_factory=list)
+    history: list = field(default_factory=list)
+    done: list = field(default_factory=list)
+    reason: str = "n_iters"
+    compile_time: float = 0.0
+
+    def last(self) -> tuple[Phase, Any]:
+        """The last phase reached and its state (the run's answer)."""
+        return self.reached[-1]
+
+
+def _progress(total: int, enabled: bool | None, desc: str):
+    if not enabled:
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=desc, unit="it", leave=False)
+
+
+def run(
+    phases: list[Phase],
+    state: Any,
+    *,
+    t0: float,
+    time_limit: float | None = None,
+    patience: int | None = None,
+    progress: bool | None = None,
+    desc: str = "",
+) -> Outcome:
+    """Run ``phases`` in order from ``state`` (the first phase's initial state)."""
+    out = Outcome()
+    bar = _progress(sum(p.budget for p in phases), progress, desc)
+    stop = deferred_interrupt()
+    first_call = True
+    try:
+        with stop:
+            for n, ph in enumerate(phases):
+                if n > 0:
+                    if stop.hit:
+                        break
+                    assert ph.start is not None, "a later phase needs a start"
+                    state = ph.start(state)
+                out.reached.append((ph, state))
+                out.history.append([])
+                out.done.append(0)
+                best_seen = last_improve = None
+                while out.done[n] < ph.budget and not stop.hit:
+                    late = time_limit is not None and time.perf_counter() - t0 >= ph.time_share * time_limit
+                    if late and not first_call:
+                        out.reason = "time_limit"
+                        break
+                    tc = time.perf_counter()
+                    state, h = ph.run(state)
+                    out.reached[n] = (ph, state)
+                    if first_call:
+                        out.compile_time = time.perf_counter() - tc
+                        first_call = False
+                    step = min(ph.length, ph.budget - out.done[n])
+                    h = h[:, :step]
+                    out.history[n].append(h)
+                    if n == 0 and h.ndim == 3:  # best-so-far per run: patience and the bar
+                        best_seen, last_improve = _improvements(
+                            h[..., 0], out.done[n], best_seen, last_improve
+                        )
+                    out.done[n] += step
+                    if bar is not None:
+                        bar.update(step)
+                        if best_seen is not None:
+                            bar.set_postfix(best=f"{np.min(best_seen):.4g}")
+                    if (
+                        n == 0
+                        and patience is not None
+                        and last_improve is not None
+                        and out.done[n] < ph.budget
+                        and np.all(out.done[n] - last_improve >= patience)
+                    ):
+                        out.reason = "patience"
+                        break
+        if stop.hit:
+            out.reason = "interrupted"
+    except KeyboardInterrupt:  # a second Ctrl-C while a chunk ran
+        out.reason = "interrupted"
+        while out.reached and not alive(out.reached[-1][0].best(out.reached[-1][1])):
+            out.reached.pop()
+        if not out.reached:
+            raise
+    finally:
+        if bar is not None:
+            bar.close()
+    out.history = [np.concatenate(h, axis=1) if h else None for h in out.history]
+    return out
+
+
+def _improvements(best: np.ndarray, done: int, best_seen, last_improve):
+    """Per run ``(B,)``: the best objective seen and the iteration of its last improvement
+    (relative tolerance 1e-9), after a chunk's ``(B, T)`` best-so-far history."""
+    B, T = best.shape
+    if best_seen is None:
+        best_seen = np.full(B, np.inf)
+        last_improve = np.zeros(B, dtype=np.int64)
+    for i in range(T):
+        b = best[:, i]
+        finite = np.isfinite(best_seen)
+        better = ~finite | (
+            b < np.where(finite, best_seen - 1e-9 * np.abs(np.where(finite, best_seen, 0.0)), np.inf)
+        )
+        best_seen = np.where(better, b, best_seen)
+        last_improve = np.where(better, done + i + 1, last_improve)
+    return best_seen, last_improve

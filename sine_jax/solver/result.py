@@ -1,0 +1,71 @@
+"""The :class:`Result` of a run, re-evaluated on the host in float64."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..objectives import Evaluation, evaluate
+
+
+@dataclass
+class Result:
+    """Outcome of one run.
+
+    Attributes:
+      routes: ``m`` int arrays of targets (depots excluded).
+      lengths: ``(m,)`` float64 route lengths (re-evaluated on the host in float64).
+      total, max, objective: scores of ``routes`` under the run's ``λ, μ``.
+      history: ``{"best": (T,), "mean": (T,), "iter_best": (T,)}`` objective per iteration.
+      runtime: wall seconds (compilation included; see ``compile_time``).
+      n_iters: iterations run; stop_reason: ``"n_iters" | "time_limit" | "patience" |
+        "interrupted"``.
+    """
+
+    routes: list
+    lengths: np.ndarray
+    total: float
+    max: float
+    objective: float
+    history: dict
+    runtime: float
+    algorithm: str
+    seed: int
+    params: dict
+    n_iters: int
+    stop_reason: str = "n_iters"
+    compile_time: float = 0.0
+    evaluation: Evaluation | None = None
+    extra: dict = field(default_factory=dict)
+
+    def summary(self) -> str:
+        return (
+            f"{self.algorithm} seed={self.seed}: total={self.total:.2f} max={self.max:.2f} "
+            f"J={self.objective:.2f} ({self.n_iters} it, {self.runtime:.1f}s, {self.stop_reason})"
+        )
+
+
+def result_from_routes(problem, spec, seed, p, routes, H, done, reason, runtime, compile_time=0.0) -> Result:
+    """A :class:`Result` for host ``routes``, re-evaluated in float64 under the run's λ, μ.
+
+    ``H`` is the ``(T, 3)`` per-iteration history (best, mean, iteration best)."""
+    lam, mu = float(np.asarray(p.lam)), float(np.asarray(p.mu))
+    ev = evaluate(problem, routes, lam=lam, mu=mu)
+    params = {k: float(np.asarray(v)) for k, v in p._asdict().items()}
+    return Result(
+        routes=routes,
+        lengths=ev.lengths,
+        total=ev.total,
+        max=ev.max,
+        objective=ev.objective,
+        history={"best": H[:, 0], "mean": H[:, 1], "iter_best": H[:, 2]},
+        runtime=runtime,
+        algorithm=spec.name,
+        seed=seed,
+        params=params,
+        n_iters=done,
+        stop_reason=reason,
+        compile_time=compile_time,
+        evaluation=ev,
+    )
