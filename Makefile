@@ -20,7 +20,7 @@ demo: $(STAMP)
 	$(BIN)/python -m sine_jax.demo --out out
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n 2 --durations=20
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile --durations=20
 
 test-all: $(STAMP)
 	$(BIN)/python -m pytest -q -m ''
