@@ -67,6 +67,11 @@ _OVERRIDABLE = (
 )
 
 
+class ConfigError(ValueError):
+    """A config (or run option) that cannot run: ``python -m experiments`` prints it as one line
+    and exits 2, before any solving."""
+
+
 @dataclass
 class Batch:
     """One ``solve_batch`` call and the keys of its runs."""
@@ -111,7 +116,7 @@ def _seeds(v) -> list:
         return list(range(v))
     if isinstance(v, list) and all(isinstance(s, int) and s >= 0 for s in v):
         return list(v)
-    raise ValueError(f"seeds: expected a count or a list of non-negative ints, got {v!r}")
+    raise ConfigError(f"seeds: expected a count or a list of non-negative ints, got {v!r}")
 
 
 def load(path: str | Path, budget: str = "quick") -> Study:
@@ -120,22 +125,22 @@ def load(path: str | Path, budget: str = "quick") -> Study:
     raw = p.read_text()
     cfg = tomllib.loads(raw)
     if budget not in BUDGETS:
-        raise ValueError(f"budget: expected one of {', '.join(BUDGETS)}, got {budget!r}")
+        raise ConfigError(f"budget: expected one of {', '.join(BUDGETS)}, got {budget!r}")
     b = dict(BUDGETS[budget])
     over = cfg.get("budget", {}).get(budget, {})
     for k in over:
         if k not in _OVERRIDABLE:
-            raise ValueError(f"budget.{budget}: unknown key {k!r}; known: {', '.join(_OVERRIDABLE)}")
+            raise ConfigError(f"budget.{budget}: unknown key {k!r}; known: {', '.join(_OVERRIDABLE)}")
     b.update(over)
     kind = cfg.get("kind", "tables")
     if kind not in KINDS:
-        raise ValueError(f"kind: expected one of {KINDS}, got {kind!r}")
+        raise ConfigError(f"kind: expected one of {KINDS}, got {kind!r}")
     problem = {"mode": "free", "bounds": "balanced", "rounding": "exact", **cfg.get("problem", {})}
     if problem["mode"] not in MODES or problem["bounds"] not in BOUNDS:
-        raise ValueError(f"problem: mode must be one of {MODES} and bounds one of {BOUNDS}, got {problem}")
+        raise ConfigError(f"problem: mode must be one of {MODES} and bounds one of {BOUNDS}, got {problem}")
     for key in ("instances", "robots", "algorithms"):
         if key not in cfg and key not in b:
-            raise ValueError(f"{p.name}: missing {key!r}")
+            raise ConfigError(f"{p.name}: missing {key!r}")
     params = copy.deepcopy(cfg.get("params", {}))
     for alg, vals in b.get("params", {}).items():
         params.setdefault(alg, {}).update(vals)

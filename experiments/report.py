@@ -35,7 +35,7 @@ from sine_jax import stats as S
 
 from . import paper
 from .instances import build_problem
-from .store import read_records
+from .store import read_manifest, read_records
 
 ORDER = ["sine", "sine+", "aco", "ar-aco", "dl-aco", "ie-aco", "smooth-aco", "mmas", "acs", "ga", "sa"]
 NAMES = {**paper.PAPER_NAMES, "sine+": "SINE+", "mmas": "MMAS", "acs": "ACS", "ga": "GA", "sa": "SA"}
@@ -742,8 +742,7 @@ def report(directory, figures: bool = True) -> list[Path]:
     recs = read_records(d)
     if not recs:
         raise ValueError(f"report: no results in {d}")
-    man_path = d / "manifest.json"
-    manifest = json.loads(man_path.read_text()) if man_path.is_file() else None
+    manifest = read_manifest(d) or None  # a corrupt one: a warning, then none
     kind = recs[0].get("kind", "tables")
     rep = recs[0].get("report", {}) or {}
     header = header_lines(recs, manifest)

@@ -7,30 +7,42 @@ batch, :mod:`experiments.store`). Re-running the same command skips finished run
 a killed run resumes without losing or duplicating results. ``report DIR`` writes the tables
 and figures from the JSONL alone (:mod:`experiments.report`); ``plan CONFIG`` prints what a
 run would do.
+
+Exit status of ``run`` (:data:`EXIT`): 0 only when every planned run has a record; 1 when the
+study is incomplete (``--max-minutes`` reached or batches failed; the missing runs and cells
+are printed and kept in the manifest); 2 on a config error (one line on stderr, before any
+solving); 3 when the results folder cannot be written (a full disk: every record written
+before is intact); 130 when interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
 import datetime as _dt
-import json
 import os
 import platform
 import subprocess
 import sys
 import time
 import traceback
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from . import config as C
 from .instances import build_problem
-from .store import Store, read_records
+from .store import BadRecordWarning, Store, read_manifest, read_records, write_json
 
 REPO = Path(__file__).resolve().parent.parent
 RESULTS_ROOT = REPO / "experiments" / "results"
 HISTORY_POINTS = 50
+#: Exit status of ``python -m experiments run``: complete, incomplete (``--max-minutes``
+#: reached or batches failed), a config error (before any solving), the results folder could
+#: not be written (a full disk; earlier records intact), interrupted.
+EXIT = {"complete": 0, "incomplete": 1, "config": 2, "write": 3, "interrupted": 130}
+#: At most this many incomplete batches are named on stderr (all are in the manifest).
+MISSING_SHOWN = 10
 
 
 def default_out(study: C.Study) -> Path:
@@ -158,10 +170,54 @@ def _record(study, b: C.Batch, problem, key, seed, lam, g, res, wall, n, ver, ma
     }
 
 
-def _write_json(path: Path, obj) -> None:
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(obj, indent=1, default=str) + "\n")
-    os.replace(tmp, path)
+def _load(config, budget: str, max_minutes) -> C.Study:
+    """The study, or a :class:`~experiments.config.ConfigError` (nothing is written yet)."""
+    if max_minutes is not None and not max_minutes > 0:  # also NaN
+        raise C.ConfigError(f"--max-minutes: expected a number of minutes > 0, got {max_minutes:g}")
+    try:
+        return C.load(config, budget)
+    except C.ConfigError:
+        raise
+    except (OSError, ValueError, TypeError, KeyError, AttributeError) as e:
+        raise C.ConfigError(f"{config}: {type(e).__name__}: {e}") from e
+
+
+def _missing(batches, done: set) -> list[dict]:
+    """The batches with runs not done: instance, robots, algorithm, missing runs, runs."""
+    out = []
+    for b in batches:
+        n = sum(r[0] not in done for r in b.runs)
+        if n:
+            out.append(
+                {
+                    "instance": b.spec["name"],
+                    "robots": b.robots,
+                    "algorithm": b.algorithm,
+                    "missing": n,
+                    "runs": len(b.runs),
+                }
+            )
+    return out
+
+
+def _plural(n: int, word: str, suffix: str = "es") -> str:
+    return f"{n} {word}{suffix if n != 1 else ''}"
+
+
+def missing_line(missing: list[dict], planned: int) -> str:
+    """``incomplete: N of M runs missing in K batches: <instance m=.. algorithm (n of r runs)>, …``."""
+    n = sum(m["missing"] for m in missing)
+    cells = [
+        f"{m['instance']} m={m['robots']} {m['algorithm']} ({m['missing']} of {m['runs']} runs)"
+        for m in missing
+    ]
+    shown = ", ".join(cells[:MISSING_SHOWN])
+    if len(cells) > MISSING_SHOWN:
+        shown += f", and {len(cells) - MISSING_SHOWN} more (manifest.json: missing)"
+    return (
+        f"incomplete: {n} of {planned} runs missing in {_plural(len(missing), 'batch')}: {shown}; "
+        "run the same command to resume"
+    )
 
 
 def run(
@@ -171,32 +227,55 @@ def run(
     max_minutes: float | None = None,
     progress: bool = True,
 ) -> dict:
-    """Run (or resume) a study. Returns a summary dict (also merged into ``DIR/manifest.json``)."""
+    """Run (or resume) a study. Returns a summary dict (also merged into ``DIR/manifest.json``).
+
+    Raises :class:`~experiments.config.ConfigError` before any solving when the config cannot
+    run (every algorithm unknown, nothing planned, an instance that cannot be built,
+    ``max_minutes`` not > 0). A write that fails (a full disk) stops the study: the summary's
+    ``write_error`` says why, the records written before are intact. :func:`exit_code` maps
+    the summary to the exit status.
+    """
     import jax
 
     from sine_jax import algorithms as A
     from sine_jax.solver import solve_batch
 
-    study = C.load(config, budget)
+    study = _load(config, budget, max_minutes)
     out = Path(out) if out is not None else default_out(study)
     batches, skipped = C.expand(study, A.ALGORITHMS)
-    for a in skipped:
-        print(f"note: algorithm {a!r} is not registered (yet); skipped", file=sys.stderr)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "config.toml").write_text(study.raw)
+    if not batches and study.algorithms and len(skipped) == len(study.algorithms):
+        raise C.ConfigError(
+            f"{study.path.name}: no registered algorithm among {', '.join(skipped)} "
+            f"(registered: {', '.join(sorted(A.ALGORITHMS))})"
+        )
+    planned = sum(len(b.runs) for b in batches)
+    if planned == 0:
+        raise C.ConfigError(f"{study.path.name}: nothing to run (no instance, team size, seed or λ)")
     t_start, started = time.perf_counter(), _now()
-    ver, mach = versions(), machine()
     errors: list = []
-    written, stop = 0, "complete"
+    written = 0
+    write_error: OSError | None = None
+    timed_out = interrupted = False
     with Store(out) as st:
-        if st.repaired:
-            print(f"note: dropped a truncated last line ({st.repaired} bytes) of {st.path}", file=sys.stderr)
         todo = []
         for b in batches:
             missing = [r for r in b.runs if r[0] not in st.done]
             if missing:
                 todo.append((b, missing))
-        planned = sum(len(b.runs) for b in batches)
+        # Every problem still to solve is built now: a bad instance is a config error, not a
+        # failed batch an hour into the study. The costs drive the progress bar's ETA.
+        costs = []
+        for b, missing in todo:
+            try:
+                p = build_problem(b.spec, b.robots, **study.problem)
+            except Exception as e:
+                msg = " ".join(f"{type(e).__name__}: {e}".split())
+                raise C.ConfigError(f"instance {b.spec['name']} m={b.robots}: {msg}") from e
+            costs.append(_cost(p, len(missing), study))
+        for a in skipped:
+            print(f"note: algorithm {a!r} is not registered (yet); skipped", file=sys.stderr)
+        (out / "config.toml").write_text(study.raw)
+        ver, mach = versions(), machine()
         n_todo = sum(len(m) for _, m in todo)
         print(
             f"{study.name} [{budget}: {study.n_ants} ants × {study.n_iters} it, {len(study.seeds)} seeds] "
@@ -208,10 +287,6 @@ def run(
         if progress and todo:
             from tqdm.auto import tqdm
 
-            costs = []
-            for b, missing in todo:
-                p = build_problem(b.spec, b.robots, **study.problem)
-                costs.append(_cost(p, len(missing), study))
             bar = tqdm(
                 total=float(sum(costs)),
                 unit="",
@@ -220,14 +295,12 @@ def run(
                 file=sys.stderr,
                 bar_format="{l_bar}{bar}| {elapsed}<{remaining} {postfix}",
             )
-        else:
-            costs = [0.0] * len(todo)
         runs_done = 0
         cell = None
         try:
             for (b, missing), cost in zip(todo, costs):
                 if max_minutes is not None and time.perf_counter() - t_start > 60 * max_minutes:
-                    stop = f"max_minutes ({max_minutes}) reached"
+                    timed_out = True
                     break
                 if (b.spec["name"], b.robots) != cell:
                     # A new instance × team: the last cell's programs (other shapes) are not
@@ -289,21 +362,32 @@ def run(
                         recs.append(
                             _record(study, b, problem, key, seed, lam, g, res, wall, len(results), ver, mach)
                         )
-                st.append(recs)
+                st.append(recs)  # all or nothing: a failed write leaves the file as it was
                 written += len(recs)
                 runs_done += len(missing)
                 if bar is not None:
                     bar.update(cost)
         except KeyboardInterrupt:
-            stop = "interrupted"
+            interrupted = True
             print("interrupted: finished batches are saved; run the same command to resume", file=sys.stderr)
+        except OSError as e:  # results.jsonl or errors.log could not be written: a full disk, EIO
+            write_error = e
         finally:
             if bar is not None:
                 bar.close()
-        done = len(st.done & {r[0] for b in batches for r in b.runs})
+        done_keys = set(st.done)
+    missing = _missing(batches, done_keys)
+    done = planned - sum(m["missing"] for m in missing)
+    reasons = []
+    if interrupted:
+        reasons.append("interrupted")
+    if timed_out:
+        reasons.append(f"max_minutes ({max_minutes:g}) reached")
+    if errors:
+        reasons.append(f"{_plural(len(errors), 'batch')} failed (see {out / 'errors.log'})")
     wall = time.perf_counter() - t_start
     man_path = out / "manifest.json"
-    man = json.loads(man_path.read_text()) if man_path.is_file() else {}
+    man = read_manifest(out)
     man.update(
         study=study.name,
         title=study.title,
@@ -318,41 +402,74 @@ def run(
         },
         planned_runs=planned,
         done_runs=done,
+        complete=not missing,
+        missing=missing,
         skipped_algorithms=skipped,
         machine=mach,
         versions=ver,
     )
+
+    def stop_reason() -> str:
+        r = reasons + ([f"write failed: {write_error}"] if write_error is not None else [])
+        return "; ".join(r) or ("complete" if not missing else "incomplete")
+
     inv = {
         "started": started,
         "ended": _now(),
         "wall_s": round(wall, 1),
         "runs_written": written,
-        "stop": stop,
+        "stop": stop_reason(),
         "errors": errors,
     }
     man.setdefault("invocations", []).append(inv)
     man["wall_s_total"] = round(sum(i["wall_s"] for i in man["invocations"]), 1)
-    _write_json(man_path, man)
+    try:
+        write_json(man_path, man)
+    except OSError as e:
+        write_error = write_error or e
+    stop = stop_reason()
+    if write_error is not None:
+        print(
+            f"error: {write_error}; every record written before is intact: free space, then run the "
+            "same command to resume",
+            file=sys.stderr,
+        )
     print(
         f"{study.name}: wrote {written} runs in {wall:.0f}s; {done}/{planned} done ({stop})", file=sys.stderr
     )
+    if missing:
+        print(missing_line(missing, planned), file=sys.stderr)
     return {
         "out": str(out),
         "planned": planned,
         "done": done,
         "written": written,
         "stop": stop,
+        "interrupted": interrupted,
+        "write_error": None if write_error is None else str(write_error),
+        "missing": missing,
         "errors": errors,
         "skipped": skipped,
         "wall_s": wall,
     }
 
 
+def exit_code(summary: dict) -> int:
+    """The exit status of a :func:`run` summary (see :data:`EXIT`)."""
+    if summary["interrupted"]:
+        return EXIT["interrupted"]
+    if summary["write_error"]:
+        return EXIT["write"]
+    if summary["errors"] or summary["done"] < summary["planned"]:
+        return EXIT["incomplete"]
+    return EXIT["complete"]
+
+
 def plan(config: str | Path, budget: str = "quick", out: str | Path | None = None) -> None:
     """Print the batches of a study and how many of their runs are already done."""
     from sine_jax import algorithms as A
 
-    study = C.load(config, budget)
+    study = _load(config, budget, None)
     out = Path(out) if out is not None else default_out(study)
     batches, skipped = C.expand(study, A.ALGORITHMS)
     done = {r["key"] for r in read_records(out)}
@@ -369,8 +486,15 @@ def plan(config: str | Path, budget: str = "quick", out: str | Path | None = Non
     )
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None, _orig=warnings.showwarning):
+    if issubclass(category, BadRecordWarning):
+        print(f"warning: {message}", file=sys.stderr)
+    else:
+        _orig(message, category, filename, lineno, file, line)
+
+
 def main(argv=None) -> int:
-    """Command-line entry point (``python -m experiments``)."""
+    """Command-line entry point (``python -m experiments``); returns the exit status."""
     ap = argparse.ArgumentParser(prog="python -m experiments", description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="run or resume a study")
@@ -380,7 +504,7 @@ def main(argv=None) -> int:
         "--out", default=None, help="results folder (default experiments/results/<study>/<budget>)"
     )
     r.add_argument(
-        "--max-minutes", type=float, default=None, help="start no new batch after this many minutes"
+        "--max-minutes", type=float, default=None, help="start no new batch after this many minutes (> 0)"
     )
     r.add_argument("--no-progress", action="store_true")
     r.add_argument("--report", action="store_true", help="write the report when done")
@@ -392,14 +516,23 @@ def main(argv=None) -> int:
     q.add_argument("dir")
     q.add_argument("--no-figures", action="store_true")
     args = ap.parse_args(argv)
+    with warnings.catch_warnings():
+        # bad lines of a results file / manifest: "warning: FILE: line N: why; skipped"
+        warnings.simplefilter("always", BadRecordWarning)
+        warnings.showwarning = _show_warning
+        return _main(args)
+
+
+def _main(args) -> int:
     try:
         if args.cmd == "run":
             s = run(args.config, args.budget, args.out, args.max_minutes, progress=not args.no_progress)
-            if args.report:
+            code = exit_code(s)
+            if args.report and s["done"] and code != EXIT["write"]:
                 from .report import report
 
                 report(s["out"])
-            return 1 if s["errors"] else (130 if s["stop"] == "interrupted" else 0)
+            return code
         if args.cmd == "plan":
             plan(args.config, args.budget, args.out)
             return 0
@@ -408,6 +541,12 @@ def main(argv=None) -> int:
         for path in report(args.dir, figures=not args.no_figures):
             print(path)
         return 0
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return EXIT["interrupted"]
     except (ValueError, FileNotFoundError, RuntimeError) as e:
+        print("error: " + " ".join(str(e).split()), file=sys.stderr)
+        return EXIT["config"]
+    except OSError as e:  # the results folder: read-only, a full disk
         print(f"error: {e}", file=sys.stderr)
-        return 2
+        return EXIT["write"]

@@ -13,9 +13,12 @@ when nothing could be kept).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
+import signal
 import sys
+import threading
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -25,15 +28,35 @@ from .stats import text_table
 
 PROG = "sine-jax"
 EXIT_USAGE = 2
-EXIT_INTERRUPTED = 130
+EXIT_INTERRUPTED = 130  # SIGINT (Ctrl-C): 128 + 2
+EXIT_TERMINATED = 143  # SIGTERM (schedulers, timeout): 128 + 15
+EXIT_FOR = {"SIGINT": EXIT_INTERRUPTED, "SIGTERM": EXIT_TERMINATED}
+
+_interrupted: str | None = None  # the signal that stopped the command, if any
 
 
-_interrupted = False
-
-
-def _note_interrupt() -> None:
+def _note_interrupt(sig: str | None = "SIGINT") -> None:
     global _interrupted
-    _interrupted = True
+    _interrupted = _interrupted or sig or "SIGINT"
+
+
+@contextlib.contextmanager
+def _shielded():
+    """Write outputs without being cut short: SIGINT / SIGTERM arriving meanwhile are noted
+    (the exit status says so) and the writes finish; the files are written atomically anyway."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def note(signum, frame):
+        _note_interrupt(signal.Signals(signum).name)
+
+    old = {sg: signal.signal(sg, note) for sg in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sg, h in old.items():
+            signal.signal(sg, h)
 
 
 class UsageError(ValueError):
@@ -130,6 +153,19 @@ def _add_problem_args(p: argparse.ArgumentParser, robots_required: bool = True) 
         choices=("exact", "tsplib"),
         default="exact",
         help="distances: real-valued (default) or TSPLIB's integer rounding",
+    )
+    g.add_argument(
+        "--format",
+        choices=("auto", "xy", "latlon", "matrix"),
+        default="auto",
+        help="how a .csv INSTANCE is read: x,y / lat,lon points or a distance matrix (default auto: "
+        "lat,lon or x,y by the header, a matrix when the table is square)",
+    )
+    g.add_argument(
+        "--ignore-columns",
+        action="store_true",
+        help="let a .csv INSTANCE have columns that are not read (demand, tw_start, ...); "
+        "by default they are an error",
     )
 
 
@@ -325,7 +361,12 @@ def make_problem(args) -> Any:
     """The :class:`~sine_jax.Problem` described by the problem arguments."""
     import sine_jax as sj
 
-    inst = sj.resolve_instance(args.instance, rounding=getattr(args, "rounding", "exact"))
+    inst = sj.resolve_instance(
+        args.instance,
+        rounding=getattr(args, "rounding", "exact"),
+        format=getattr(args, "format", "auto"),
+        ignore_columns=getattr(args, "ignore_columns", False),
+    )
     depots = (
         args.depot if args.depot is not None else (_int_list(args.depots, "depots") if args.depots else None)
     )
@@ -379,8 +420,9 @@ def _run_kwargs(args) -> dict[str, Any]:
     )
 
 
-def _check_outputs(*paths: str | None) -> None:
-    """Fail before a long run when an output's folder cannot be created."""
+def _check_outputs(*paths: str | None, dirs: tuple[str | None, ...] = ()) -> None:
+    """Fail before a long run when an output file's folder, or an output folder, cannot be
+    created (or names a folder where a file is expected, or a file where a folder is)."""
     for p in paths:
         if p is None:
             continue
@@ -391,6 +433,22 @@ def _check_outputs(*paths: str | None) -> None:
             raise UsageError(f"output: cannot create folder {parent} for {p} ({e.strerror or e})") from None
         if Path(p).is_dir():
             raise UsageError(f"output: {p} is a folder, expected a file name")
+    for d in dirs:
+        if d is None:
+            continue
+        try:
+            Path(d).expanduser().mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise UsageError(f"output: cannot create folder {d} ({e.strerror or e})") from None
+
+
+def _check_plot(problem, *plots: str | None) -> None:
+    """A route plot needs coordinates: refuse it before the run for explicit-weight instances."""
+    if any(plots) and problem.instance.coords is None:
+        raise UsageError(
+            f"plot: {problem.instance.name} has explicit weights and no coordinates to draw; "
+            "drop the plot option"
+        )
 
 
 def _agg():
@@ -425,6 +483,12 @@ def _for_algorithm(name: str, kw: dict) -> dict:
     return {k: v for k, v in kw.items() if k in keep}
 
 
+def _params_of(kw: dict) -> dict:
+    """The Params / option keywords of a run's keywords (what :func:`check_settings` checks)."""
+    run = {"n_ants", "n_iters", "time_limit", "partition", "candidates", "chunk", "progress", "local_search"}
+    return {k: v for k, v in kw.items() if k not in run}
+
+
 def _short(doc: str, width: int = 72) -> str:
     first = " ".join(doc.split())
     return first if len(first) <= width else first[: width - 1] + "…"
@@ -451,9 +515,9 @@ def _result_record(problem, res) -> dict:
 
 
 def _write_json(path: str, data) -> None:
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text(json.dumps(data, indent=1, allow_nan=False) + "\n")
+    from .solution_io import atomic_write_text
+
+    atomic_write_text(path, json.dumps(data, indent=1, allow_nan=False) + "\n")
 
 
 # ------------------------------------------------------------------------------ commands
@@ -465,7 +529,8 @@ def cmd_solve(args) -> int:
     problem = make_problem(args)
     get(args.algorithm)  # unknown names fail before any work
     kw = _run_kwargs(args)
-    _check_outputs(args.json, args.plot)
+    _check_outputs(args.json, args.plot, dirs=(args.tour_dir,))
+    _check_plot(problem, args.plot)
     if not args.quiet:
         print(
             f"{problem!r}  algorithm={args.algorithm} seed={args.seed} ants={args.ants} iters={args.iters}",
@@ -477,24 +542,25 @@ def cmd_solve(args) -> int:
         print(text_table(rows, ["robot", "targets", "length"]))
     print(res.summary())
     if res.stop_reason == "interrupted":
-        _note_interrupt()
+        _note_interrupt(res.extra.get("signal"))
         print("interrupted: keeping the best solution found so far", file=sys.stderr)
-    if args.json:
-        rec = _result_record(problem, res)
-        _write_json(args.json, rec)
-        print(f"wrote {args.json}")
-    if args.tour_dir:
-        from .solution_io import write_tours
+    with _shielded():
+        if args.json:
+            rec = _result_record(problem, res)
+            _write_json(args.json, rec)
+            print(f"wrote {args.json}")
+        if args.tour_dir:
+            from .solution_io import write_tours
 
-        paths = write_tours(args.tour_dir, problem, res.routes)
-        print(f"wrote {len(paths)} tour files to {args.tour_dir}")
-    if args.plot:
-        _agg()
-        from . import plotting
+            paths = write_tours(args.tour_dir, problem, res.routes)
+            print(f"wrote {len(paths)} tour files to {args.tour_dir}")
+        if args.plot:
+            _agg()
+            from . import plotting
 
-        ax = _routes_ax(problem, res.routes, backbone=True if args.backbone else None, title=None)
-        plotting.savefig(ax, args.plot)
-        print(f"wrote {args.plot}")
+            ax = _routes_ax(problem, res.routes, backbone=True if args.backbone else None, title=None)
+            plotting.savefig(ax, args.plot)
+            print(f"wrote {args.plot}")
     return 0
 
 
@@ -535,33 +601,35 @@ def cmd_pareto(args) -> int:
     print(text_table(rows, ["lam", "seed", "total", "max", "J(lam)"] + (["front"] if args.all else [])))
     stop = {p.result.stop_reason for p in pts if p.result is not None}
     if "interrupted" in stop:
-        _note_interrupt()
+        sigs = {p.result.extra.get("signal") for p in pts if p.result is not None} - {None}
+        _note_interrupt(min(sigs, default="SIGINT"))
         print("interrupted: the front holds the best solutions found so far", file=sys.stderr)
-    if args.json:
-        _write_json(
-            args.json,
-            {
-                "format": "sine_jax.front/1",
-                "instance": problem.instance.name,
-                "n_robots": problem.n_robots,
-                "algorithm": args.algorithm,
-                "front": [_point_record(p) for p in front],
-                "runs": [_point_record(p) for p in pts],
-            },
-        )
-        print(f"wrote {args.json}")
-    if args.plot:
-        _agg()
-        from . import plotting
+    with _shielded():
+        if args.json:
+            _write_json(
+                args.json,
+                {
+                    "format": "sine_jax.front/1",
+                    "instance": problem.instance.name,
+                    "n_robots": problem.n_robots,
+                    "algorithm": args.algorithm,
+                    "front": [_point_record(p) for p in front],
+                    "runs": [_point_record(p) for p in pts],
+                },
+            )
+            print(f"wrote {args.json}")
+        if args.plot:
+            _agg()
+            from . import plotting
 
-        ax = plotting.plot_pareto(
-            front,
-            label=f"{args.algorithm} front",
-            title=f"{problem.instance.name}, {problem.n_robots} robots",
-            dominated=[p for p in pts if id(p) not in on] if args.all else None,
-        )
-        plotting.savefig(ax, args.plot)
-        print(f"wrote {args.plot}")
+            ax = plotting.plot_pareto(
+                front,
+                label=f"{args.algorithm} front",
+                title=f"{problem.instance.name}, {problem.n_robots} robots",
+                dominated=[p for p in pts if id(p) not in on] if args.all else None,
+            )
+            plotting.savefig(ax, args.plot)
+            print(f"wrote {args.plot}")
     return 0
 
 
@@ -584,8 +652,8 @@ def cmd_compare(args) -> int:
     """``sine-jax compare``: several algorithms, same problem, budget and seeds; one table."""
     import numpy as np
 
-    from .algorithms import ALGORITHMS, get
-    from .solver import solve, solve_batch
+    from .algorithms import ALGORITHMS
+    from .solver import check_settings, solve, solve_batch
 
     problem = make_problem(args)
     algs = [a.strip() for a in args.algorithms.split(",") if a.strip()] if args.algorithms else None
@@ -593,14 +661,19 @@ def cmd_compare(args) -> int:
         algs = list(ALGORITHMS)
     if not algs:
         raise UsageError("algorithms: expected at least one name")
-    for a in algs:
-        get(a)
     seeds = _int_list(args.seeds, "seeds")
     kw = _run_kwargs(args)
+    for a in algs:  # every algorithm's settings, before the first solve
+        kwa = _for_algorithm(a, kw)
+        check_settings(
+            a, kwa.get("n_ants", 50), kwa.get("partition"), kwa.get("local_search"), **_params_of(kwa)
+        )
     _check_outputs(args.json, args.plot, args.routes_plot)
+    _check_plot(problem, args.routes_plot)
     print(f"{problem!r}  seeds={seeds} ants={args.ants} iters={args.iters}", flush=True)
     done: dict[str, list] = {}
     interrupted = False
+    failed: str | None = None
     for a in algs:
         try:
             kwa = _for_algorithm(a, kw)
@@ -610,10 +683,15 @@ def cmd_compare(args) -> int:
                 runs = solve_batch(problem, a, seeds=seeds, **kwa)
         except KeyboardInterrupt:
             interrupted = True
+            _note_interrupt()
+            break
+        except ValueError as e:  # keep what finished; report the failure after the outputs
+            failed = f"{a}: {e}"
             break
         done[a] = runs
         if any(r.stop_reason == "interrupted" for r in runs):
             interrupted = True
+            _note_interrupt(next((r.extra["signal"] for r in runs if "signal" in r.extra), "SIGINT"))
             break
     rows = []
     for a, runs in done.items():
@@ -628,40 +706,47 @@ def cmd_compare(args) -> int:
         rows.append([a, ms(tot), ms(mx), ms(J), f"{t:.1f}", str(runs[0].n_iters), runs[0].stop_reason])
     print(text_table(rows, ["algorithm", "total", "max", "J", "time(s)", "iters", "stop"]))
     if interrupted:
-        _note_interrupt()
         print(f"interrupted: {len(done)} of {len(algs)} algorithms finished or partly run", file=sys.stderr)
     if not done:
+        if failed:
+            raise UsageError(failed)
         return EXIT_INTERRUPTED
-    if args.json:
-        _write_json(
-            args.json,
-            {
-                "format": "sine_jax.compare/1",
-                "runs": [_result_record(problem, r) for runs in done.values() for r in runs],
-            },
-        )
-        print(f"wrote {args.json}")
-    if args.plot:
-        _agg()
-        from . import plotting
+    with _shielded():
+        if args.json:
+            _write_json(
+                args.json,
+                {
+                    "format": "sine_jax.compare/1",
+                    "runs": [_result_record(problem, r) for runs in done.values() for r in runs],
+                },
+            )
+            print(f"wrote {args.json}")
+        if args.plot:
+            _agg()
+            from . import plotting
 
-        ax = plotting.plot_convergence(
-            {a: runs for a, runs in done.items()}, title=f"{problem.instance.name}, {problem.n_robots} robots"
-        )
-        plotting.savefig(ax, args.plot)
-        print(f"wrote {args.plot}")
-    if args.routes_plot:
-        _agg()
-        import matplotlib.pyplot as plt
+            ax = plotting.plot_convergence(
+                {a: runs for a, runs in done.items()},
+                title=f"{problem.instance.name}, {problem.n_robots} robots",
+            )
+            plotting.savefig(ax, args.plot)
+            print(f"wrote {args.plot}")
+        if args.routes_plot:
+            _agg()
+            import matplotlib.pyplot as plt
 
-        from . import plotting
+            from . import plotting
 
-        _fig, axes = plt.subplots(1, len(done), figsize=(5 * len(done), 5), squeeze=False)
-        for ax, (a, runs) in zip(axes[0], done.items()):
-            best = min(runs, key=lambda r: r.objective)
-            _routes_ax(problem, best.routes, ax=ax, title=f"{a}: total {best.total:.5g}, max {best.max:.5g}")
-        plotting.savefig(axes[0, 0], args.routes_plot)
-        print(f"wrote {args.routes_plot}")
+            _fig, axes = plt.subplots(1, len(done), figsize=(5 * len(done), 5), squeeze=False)
+            for ax, (a, runs) in zip(axes[0], done.items()):
+                best = min(runs, key=lambda r: r.objective)
+                _routes_ax(
+                    problem, best.routes, ax=ax, title=f"{a}: total {best.total:.5g}, max {best.max:.5g}"
+                )
+            plotting.savefig(axes[0, 0], args.routes_plot)
+            print(f"wrote {args.routes_plot}")
+    if failed:
+        raise UsageError(f"{failed} (the table and outputs hold the {len(done)} algorithm(s) that finished)")
     return 0
 
 
@@ -683,6 +768,7 @@ def cmd_info(args) -> int:
         raise UsageError("instance: INSTANCE is required (or use --algorithms)")
     if args.bound is not None and args.robots is None:  # before any work
         raise UsageError("bound: --bound needs --robots")
+    _check_outputs(args.json)
     import sine_jax as sj
 
     from . import priors
@@ -744,11 +830,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     Args:
       argv: arguments without the program name (default ``sys.argv[1:]``).
     Returns:
-      the exit status: 0 on success, 130 after Ctrl-C (what was done is printed and written);
-      bad input raises ``SystemExit(2)`` after one ``sine-jax: error: …`` line on stderr.
+      the exit status: 0 on success, 130 after Ctrl-C (SIGINT) and 143 after SIGTERM (what was
+      done is printed and written, atomically); bad input raises ``SystemExit(2)`` after one
+      ``sine-jax: error: …`` line on stderr.
     """
     global _interrupted
-    _interrupted = False
+    _interrupted = None
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.command is None:
@@ -758,14 +845,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         rc = int(args.func(args) or 0)
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
-        _interrupted = True
+        _note_interrupt("SIGINT")
         rc = EXIT_INTERRUPTED
     except BrokenPipeError:  # output piped into e.g. head
         return 0
     except (ValueError, OSError) as e:
         _fail(str(e) or type(e).__name__)
+    except RuntimeError as e:  # XLA's runtime errors (e.g. RESOURCE_EXHAUSTED: out of memory)
+        if type(e).__name__ not in ("JaxRuntimeError", "XlaRuntimeError"):
+            raise
+        first = (str(e).strip().splitlines() or [type(e).__name__])[0]
+        _fail(f"device: {first}; try fewer ants or more robots")
     if _interrupted:
-        rc = EXIT_INTERRUPTED
+        rc = EXIT_FOR.get(_interrupted, EXIT_INTERRUPTED)
         if argv is None:
             # A Ctrl-C during XLA compilation leaves a compiler thread running, and interpreter
             # teardown then crashes (SIGSEGV). Everything is written and flushed: leave now.

@@ -6,9 +6,11 @@ Uses numpy for the arrays; the priors themselves are computed in :mod:`sine_jax.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, replace
 
 import chex
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -221,6 +223,73 @@ class Prepared:
     priors: dict
 
 
+#: Bytes per entry of the ``m × W × W`` block arrays: the host's float64 build (distances and
+#: their temporaries, log η) and the float32 device copies (distances, log η, backbone, τ, the
+#: logits of an iteration). Checked on rl5915 with one robot (35 M entries): peak RSS of
+#: ``prepare`` 2.47 GB against the estimate's 2.38 GB plus JAX's ~0.3 GB baseline.
+HOST_BYTES_PER_ENTRY = 48
+DEVICE_BYTES_PER_ENTRY = 20
+#: Device bytes per (ant, robot, slot) of one iteration: tours, visited masks, the step's
+#: logits and noise rows, the lengths' gathers.
+DEVICE_BYTES_PER_ANT_SLOT = 16
+
+
+def memory_estimate(m: int, width: int, n_ants: int = 0) -> dict[str, int]:
+    """Bytes the dense block layout of ``m`` blocks of width ``W`` needs, with ``n_ants`` ants
+    per iteration: ``{"host", "device"}`` (on a CPU backend both live in host memory)."""
+    entries = int(m) * int(width) ** 2
+    ants = int(n_ants) * int(m) * int(width) * DEVICE_BYTES_PER_ANT_SLOT
+    return {"host": entries * HOST_BYTES_PER_ENTRY, "device": entries * DEVICE_BYTES_PER_ENTRY + ants}
+
+
+def available_memory() -> dict[str, int | None]:
+    """Bytes available now: ``{"host": MemAvailable (Linux; else physical memory), "device": the
+    accelerator's limit, or None on a CPU backend}``."""
+    host = None
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    host = int(line.split()[1]) * 1024
+                    break
+    except OSError:
+        pass
+    if host is None:
+        try:
+            host = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+        except (ValueError, OSError, AttributeError):
+            host = None
+    device = None
+    try:
+        dev = jax.devices()[0]
+        if dev.platform != "cpu":
+            device = (dev.memory_stats() or {}).get("bytes_limit")
+    except Exception:
+        device = None
+    return {"host": host, "device": device}
+
+
+def check_memory(problem: Problem, width: int, n_ants: int = 0) -> None:
+    """Refuse up front (``ValueError`` naming the size, the estimate and the way out) a layout
+    whose estimate does not fit the memory available now."""
+    m = problem.n_robots
+    est = memory_estimate(m, width, n_ants)
+    avail = available_memory()
+    host_need = est["host"] + (est["device"] if avail["device"] is None else 0)
+    gib = 2.0**30
+    problems = []
+    if avail["host"] is not None and host_need > avail["host"]:
+        problems.append(f"{host_need / gib:.1f} GiB of host memory, {avail['host'] / gib:.1f} GiB available")
+    if avail["device"] is not None and est["device"] > avail["device"]:
+        problems.append(f"{est['device'] / gib:.1f} GiB on the device, {avail['device'] / gib:.1f} GiB there")
+    if problems:
+        raise ValueError(
+            f"problem: {problem.instance.name} with {m} robot(s) and {n_ants} ants needs {m} dense "
+            f"block(s) of {width} × {width} slots: about {' and '.join(problems)} (estimate); use "
+            f"more robots (blocks of about ⌈n/m⌉ targets), fewer ants or a smaller instance"
+        )
+
+
 def check_int(name: str, v, lo: int = 1) -> int:
     if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
         raise ValueError(f"{name}: must be an integer >= {lo}, got {v!r}")
@@ -252,9 +321,13 @@ def prepare(
     """
     n_ants = check_int("n_ants", n_ants)
     chunk = check_int("chunk", chunk)
+    joint = isinstance(partition, str) and partition == "joint"
+    dep = int(problem.mode != "free")
+    # Before any prior: the narrowest layout possible (joint: every block holds all targets).
+    narrowest = problem.n_targets + dep if joint else -(-problem.n_targets // problem.n_robots) + dep
+    check_memory(problem, narrowest, n_ants)
     mst = priors.mst(problem)
     ch = priors.christofides(problem)
-    joint = isinstance(partition, str) and partition == "joint"
     if joint:
         if problem.mode == "free" and problem.n_targets < problem.n_robots:
             raise ValueError(
@@ -276,6 +349,7 @@ def prepare(
         n_cand = DEFAULT_CAND if layout.width > AUTO_CAND_WIDTH else 0
     else:
         n_cand = check_int("candidates", candidates, lo=0)
+    check_memory(problem, layout.width, n_ants)
     arrays = build_arrays(problem, layout, mst.edges, n_cand)
     cfg = ColonyConfig(
         n_ants=n_ants,

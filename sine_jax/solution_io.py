@@ -7,9 +7,11 @@ whatever run information the caller passes (parameters, seed, algorithm, runtime
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
+import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -20,6 +22,31 @@ from .objectives import evaluate, validate
 from .problem.problem import Problem, as_routes
 
 SOLUTION_FORMAT = "sine_jax.solution/1"
+
+
+def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
+    """Write ``text`` to ``path`` so that a reader (or a crash) sees the old file or the whole
+    new one, never a part: a temporary file in the same folder, flushed to disk, then renamed
+    over ``path``. A path that exists and is not a regular file (``/dev/stdout``, a FIFO) is
+    written directly."""
+    p = Path(path)
+    if p.exists() and not p.is_file():
+        with open(p, "w") as f:
+            f.write(text)
+        return p
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, p)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+    return p
 
 
 # ----------------------------------------------------------------------------- JSON
@@ -111,9 +138,7 @@ def write_solution_json(path: str | os.PathLike, problem: Problem, routes: Seque
       ValueError: the routes are infeasible, or ``info`` reuses a reserved key.
     """
     rec = solution_dict(problem, routes, **kw)
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text(json.dumps(rec, indent=1, allow_nan=False) + "\n")
+    atomic_write_text(path, json.dumps(rec, indent=1, allow_nan=False) + "\n")
     return rec
 
 
@@ -192,7 +217,5 @@ def write_tours(
             "-1",
             "EOF",
         ]
-        p = d / f"{name}.tour"
-        p.write_text("\n".join(lines) + "\n")
-        paths.append(p)
+        paths.append(atomic_write_text(d / f"{name}.tour", "\n".join(lines) + "\n"))
     return paths

@@ -274,8 +274,14 @@ def test_bad_input_subprocess(name):
     assert "Traceback" not in p.stderr + p.stdout
 
 
-def test_ctrl_c_keeps_best_so_far(tmp_path):
-    """SIGINT during a long run stops it, prints the best-so-far, writes its JSON, exits 130."""
+@pytest.mark.parametrize(
+    ("sig", "times", "code"),
+    [("SIGINT", 1, 130), ("SIGTERM", 1, 143), ("SIGINT", 2, 130), ("SIGTERM", 2, 143)],
+    ids=["ctrl-c", "sigterm", "ctrl-c-twice", "sigterm-twice"],
+)
+def test_ctrl_c_keeps_best_so_far(tmp_path, sig, times, code):
+    """SIGINT or SIGTERM (once, or twice in a row) during a long run stops it, prints the
+    best-so-far, writes its JSON whole (atomically), records the stop and exits 130 / 143."""
     out = tmp_path / "int.json"
     proc = subprocess.Popen(
         [
@@ -311,13 +317,95 @@ def test_ctrl_c_keeps_best_so_far(tmp_path):
         time.sleep(0.2)
     assert time.time() < deadline, "the run never started iterating"
     time.sleep(0.5)
-    proc.send_signal(signal.SIGINT)
+    for _ in range(times):
+        proc.send_signal(getattr(signal, sig))
+        time.sleep(0.05)
     stdout, _ = proc.communicate(timeout=60)
     reader.join(timeout=5)
-    assert proc.returncode == 130, "".join(err)
+    assert proc.returncode == code, "".join(err)
     assert "Traceback" not in "".join(err)
     assert "interrupted" in stdout
     rec = json.loads(out.read_text())
     assert rec["stop_reason"] == "interrupted" and 0 < rec["n_iters"] < 10000000
     prob = sj.Problem(sj.resolve_instance("uniform-12"), 2)
     assert np.isclose(sj.evaluate(prob, rec["routes"], lam=rec["lam"]).total, rec["total"])
+
+
+def test_compare_checks_every_algorithm_before_solving(tmp_path):
+    """compare refuses settings a later algorithm cannot take (GA with 2 ants; joint with
+    ACS) before the first solve: one line, exit 2, nothing written."""
+    for extra, msg in (
+        (["--ants", "2"], "n_ants: 'ga' needs at least 3 ants"),
+        (["--partition", "joint"], "by 'ga'"),
+    ):
+        out = tmp_path / "c.json"
+        p = cli("compare", *TINY, "-a", "sine,ga,acs", "--iters", "2", *extra, "--json", str(out))
+        assert p.returncode == 2 and msg in p.stderr and len(p.stderr.strip().splitlines()) == 1
+        assert not out.exists() and "sine " not in p.stdout
+
+
+def test_compare_keeps_finished_work_when_a_later_run_fails(tmp_path, monkeypatch, capsys):
+    """A failure in a later algorithm's run still prints the table and writes the JSON of the
+    algorithms that finished, then exits 2 naming the failure."""
+    from sine_jax.solver import api
+
+    real = api.solve
+
+    def flaky(problem, algorithm, **kw):
+        if algorithm == "aco":
+            raise ValueError("simulated failure")
+        return real(problem, algorithm, **kw)
+
+    monkeypatch.setattr(api, "solve", flaky)
+    monkeypatch.setattr("sine_jax.solver.solve", flaky)
+    out = tmp_path / "c.json"
+    with pytest.raises(SystemExit) as e:
+        main(["compare", *TINY, "-a", "sine,aco", "--iters", "2", "--ants", "4", "--json", str(out)])
+    assert e.value.code == 2
+    cap = capsys.readouterr()
+    assert "aco: simulated failure" in cap.err and "sine" in cap.out
+    rec = json.loads(out.read_text())
+    assert [r["algorithm"] for r in rec["runs"]] == ["sine"]
+
+
+def test_outputs_checked_before_the_run(tmp_path):
+    """--tour-dir under a file, --plot for an explicit-weight instance and info --json DIR
+    fail at once (one line, exit 2), before any solving."""
+    f = tmp_path / "file"
+    f.write_text("x")
+    gr = tmp_path / "w.tsp"
+    gr.write_text(
+        "NAME : w\nTYPE : TSP\nDIMENSION : 4\nEDGE_WEIGHT_TYPE : EXPLICIT\nEDGE_WEIGHT_FORMAT : FULL_MATRIX\n"
+        "EDGE_WEIGHT_SECTION\n0 1 2 3\n1 0 4 5\n2 4 0 6\n3 5 6 0\nEOF\n"
+    )
+    for args, msg in (
+        (["solve", *TINY, "--iters", "2", "--tour-dir", str(f / "sub")], "output: cannot create folder"),
+        (
+            [
+                "solve",
+                str(gr),
+                "--robots",
+                "2",
+                "--iters",
+                "2",
+                "--partition",
+                "kmeans",
+                "--plot",
+                str(tmp_path / "p.png"),
+            ],
+            "plot:",
+        ),
+        (["info", "uniform-12", "--json", str(tmp_path)], "is a folder"),
+    ):
+        p = cli(*args)
+        assert p.returncode == 2 and msg in p.stderr, p.stderr
+        assert len(p.stderr.strip().splitlines()) == 1
+
+
+def test_json_to_a_full_device_is_one_line(tmp_path):
+    """--json /dev/full (the disk fills while writing): one line on stderr, exit 2."""
+    if not os.path.exists("/dev/full"):
+        pytest.skip("no /dev/full")
+    p = cli("solve", *TINY, "--iters", "2", "--ants", "4", "--json", "/dev/full")
+    assert p.returncode == 2 and "Traceback" not in p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1 and "No space" in p.stderr

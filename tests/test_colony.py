@@ -307,3 +307,35 @@ def test_ctrl_c_stops_at_a_chunk_and_keeps_the_best():
     assert r.stop_reason == "interrupted" and r.n_iters > 0
     sj.evaluate(prob, r.routes)
     assert restored is signal.default_int_handler  # the run loop put the handler back
+
+
+def test_memory_refused_up_front(monkeypatch, small_problem):
+    """A layout that does not fit the memory available is refused before any prior is
+    computed, with the size, the estimate and the way out in the message."""
+    from sine_jax import layout as L
+
+    monkeypatch.setattr(L, "available_memory", lambda: {"host": 10_000, "device": None})
+    monkeypatch.setattr(L.priors, "mst", lambda *a, **k: pytest.fail("priors computed first"))
+    with pytest.raises(
+        ValueError,
+        match=r"problem: u24 with 3 robot\(s\) and 4 ants needs 3 dense block\(s\) of 8 × 8"
+        r".*GiB.*more robots",
+    ):
+        prepare(small_problem, n_ants=4)
+    est = L.memory_estimate(1, 5915)
+    assert (
+        est["host"] == 5915**2 * L.HOST_BYTES_PER_ENTRY
+        and est["device"] == 5915**2 * L.DEVICE_BYTES_PER_ENTRY
+    )
+    monkeypatch.undo()
+    with pytest.raises(ValueError, match="fewer ants"):  # 10^9 ants cannot fit, whatever the machine
+        prepare(small_problem, n_ants=10**9)
+
+
+def test_preparation_counts_toward_the_time_limit(small_problem):
+    """A budget spent before the first chunk (host preparation counts) returns the seed
+    solution, valid and scored, with no iteration run."""
+    res = solve(small_problem, "sine", n_ants=4, n_iters=50, time_limit=1e-9)
+    assert res.n_iters == 0 and res.stop_reason == "time_limit" and res.history["best"].shape == (0,)
+    ev = sj.evaluate(small_problem, res.routes, lam=res.params["lam"])
+    assert np.isclose(ev.objective, res.objective)

@@ -1,10 +1,14 @@
 """experiments: config expansion, the crash-safe JSONL store, a smoke study end to end, its
-report, and resuming after a truncated line or a SIGKILL with exactly one record per run."""
+report, resuming after a truncated line or a SIGKILL with exactly one record per run, and the
+reliability contract: exit codes (0 complete, 1 incomplete, 2 config error, 3 write error), bad
+JSONL lines skipped with a warning, a full disk leaving every earlier record intact. The
+kill -9 fault-injection loop is in test_runner_faults.py."""
 
 import csv
 import io
 import json
 import os
+import resource
 import signal
 import subprocess
 import sys
@@ -96,8 +100,9 @@ def test_store_repairs_truncated_tail(tmp_path):
     the next append; duplicated keys are read once."""
     p = tmp_path / store.RESULTS
     p.write_text('{"key": "a", "v": 1}\n{"key": "b", "v": 2}\n{"key": "c", "v"')
-    assert [r["key"] for r in store.read_records(p)] == ["a", "b"]
-    with store.Store(tmp_path) as s:
+    with pytest.warns(store.BadRecordWarning, match="line 3: truncated last line"):
+        assert [r["key"] for r in store.read_records(p)] == ["a", "b"]
+    with pytest.warns(store.BadRecordWarning, match="line 3: truncated"), store.Store(tmp_path) as s:
         assert s.repaired == len('{"key": "c", "v"') and s.done == {"a", "b"}
         s.append([{"key": "c", "v": 3}, {"key": "a", "v": 9}])
     assert [r["key"] for r in _lines(p)] == ["a", "b", "c"]
@@ -105,6 +110,38 @@ def test_store_repairs_truncated_tail(tmp_path):
         f.write('{"key": "a", "v": 10}\n')
     assert [r["v"] for r in store.read_records(p)] == [1, 2, 3]
     assert store.repair(p) == 0
+
+
+@pytest.mark.parametrize("fault", ["enospc", "interrupt"])
+def test_store_append_is_all_or_nothing(tmp_path, monkeypatch, fault):
+    """A batch write cut short (the disk fills after part of it is written, or Ctrl-C between
+    two write calls) is rolled back: the file is byte for byte what it was, no key is marked
+    done, the error names the file; the next append works."""
+    import errno
+
+    with store.Store(tmp_path) as s:
+        s.append([{"key": "a", "v": 1}])
+        before = s.path.read_bytes()
+        real, calls = os.write, []
+
+        def flaky(fd, data):
+            calls.append(len(data))
+            if len(calls) == 1:
+                return real(fd, bytes(data[: len(data) // 2]))  # a short write
+            if fault == "interrupt":
+                raise KeyboardInterrupt
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+        monkeypatch.setattr(store.os, "write", flaky)
+        big = [{"key": k, "pad": "x" * 5000} for k in "bc"]
+        with pytest.raises(KeyboardInterrupt if fault == "interrupt" else OSError) as e:
+            s.append(big)
+        assert len(calls) == 2 and s.path.read_bytes() == before and s.done == {"a"}
+        if fault == "enospc":
+            assert e.value.errno == errno.ENOSPC and e.value.filename == str(s.path)
+        monkeypatch.setattr(store.os, "write", real)
+        s.append(big)
+    assert [r["key"] for r in store.read_records(tmp_path)] == ["a", "b", "c"]
 
 
 def test_store_lock(tmp_path):
@@ -182,7 +219,8 @@ def test_resume_after_truncated_line(smoke_run, tmp_path):
     d = tmp_path / "cut"
     d.mkdir()
     (d / "results.jsonl").write_text(lines[0] + lines[1][: len(lines[1]) // 2])
-    s = runner.run(cfg, "smoke", d, progress=False)
+    with pytest.warns(store.BadRecordWarning, match="line 2: truncated last line"):
+        s = runner.run(cfg, "smoke", d, progress=False)
     assert s["done"] == 4
     recs = _lines(d / "results.jsonl")
     keys = [r["key"] for r in recs]
@@ -234,6 +272,219 @@ def test_resume_after_sigkill(smoke_run, tmp_path):
     assert len(keys) == len(set(keys)) == s["planned"] == 8
     assert {r["robots"] for r in recs} == {2, 3}
     assert all(np.isfinite(r["total"]) for r in recs)
+
+
+def _main(*args) -> int:
+    return runner.main(["run", *map(str, args), "--budget", "smoke", "--no-progress"])
+
+
+def _no_solving(monkeypatch):
+    """Make any solve_batch call fail the test (``Failed`` is a BaseException: the runner's
+    per-batch ``except Exception`` does not swallow it)."""
+    import sine_jax.solver as SV
+
+    monkeypatch.setattr(SV, "solve_batch", lambda *a, **k: pytest.fail("solve_batch called"))
+
+
+@pytest.mark.parametrize(
+    "case", ["unknown-algorithms", "max-minutes-0", "max-minutes-negative", "max-minutes-nan", "bad-instance"]
+)
+def test_config_error_exit_2(tmp_path, capsys, monkeypatch, case):
+    """A config that cannot run (every algorithm unknown, an unknown instance) or a
+    --max-minutes that is not > 0: one line on stderr, exit 2, validated before any solving."""
+    _no_solving(monkeypatch)
+    text = SMOKE.format(robots="[2]")
+    extra = []
+    if case == "unknown-algorithms":
+        text = text.replace('["sine", "aco", "not-registered-yet"]', '["nope", "not-registered-yet"]')
+    elif case == "bad-instance":
+        text = text.replace('["uniform-12"]', '["uniform-12", "no-such-instance-xyz"]')
+    else:
+        extra = ["--max-minutes", {"max-minutes-0": "0", "max-minutes-negative": "-5"}.get(case, "nan")]
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(text)
+    out = tmp_path / "out"
+    rc = _main(cfg, "--out", out, *extra)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2
+    assert len(err) == 1 and err[0].startswith("error: "), err
+    assert not (out / "results.jsonl").is_file() or not (out / "results.jsonl").read_bytes()
+    if case != "bad-instance":
+        assert not out.exists()
+    else:
+        assert "no-such-instance-xyz" in err[0]
+
+
+def test_time_budget_exit_1_names_missing(smoke_run, tmp_path, capsys, monkeypatch):
+    """Stopped by --max-minutes before the study is complete: exit 1, never '(complete)', and
+    stderr + manifest say how many runs of how many are missing and in which cells."""
+    cfg, out, _ = smoke_run
+    lines = (out / "results.jsonl").read_text().splitlines(keepends=True)
+    d = tmp_path / "part"
+    d.mkdir()
+    (d / "results.jsonl").write_text(lines[0] + lines[1])  # the SINE batch, not the ACO one
+    _no_solving(monkeypatch)
+    rc = _main(cfg, "--out", d, "--max-minutes", "1e-9")
+    err = capsys.readouterr().err
+    assert rc == 1
+    assert "(complete)" not in err
+    assert "2 of 4 runs missing" in err and "uniform-12 m=2 aco (2 of 2 runs)" in err
+    man = json.loads((d / "manifest.json").read_text())
+    assert man["done_runs"] == 2 and man["planned_runs"] == 4
+    assert man["invocations"][-1]["stop"].startswith("max_minutes")
+    assert man["missing"] == [
+        {"instance": "uniform-12", "robots": 2, "algorithm": "aco", "missing": 2, "runs": 2}
+    ]
+
+
+def test_failed_batches_exit_1_not_complete(smoke_run, tmp_path, capsys, monkeypatch):
+    """Every batch fails: exit 1, the summary says the batches failed and what is missing,
+    not '(complete)'."""
+    cfg, _, _ = smoke_run
+    import sine_jax.solver as SV
+
+    def boom(*a, **k):
+        raise RuntimeError("injected failure")
+
+    monkeypatch.setattr(SV, "solve_batch", boom)
+    out = tmp_path / "fail"
+    rc = _main(cfg, "--out", out)
+    err = capsys.readouterr().err
+    assert rc == 1
+    assert "(complete)" not in err and "2 batches failed" in err
+    assert "4 of 4 runs missing" in err
+    assert "uniform-12 m=2 sine (2 of 2 runs)" in err and "uniform-12 m=2 aco (2 of 2 runs)" in err
+    assert "injected failure" in (out / "errors.log").read_text()
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["done_runs"] == 0 and "failed" in man["invocations"][-1]["stop"]
+
+
+BAD_LINES = [
+    b"[1,2]",
+    b'"x"',
+    b"3",
+    b"null",
+    b'{"key": "cut',
+    b"not json",
+    b'{"v": 1}',
+    b'{"key": 5}',
+    b"\xff\xfe",
+]
+
+
+def test_bad_lines_skipped_with_warning(tmp_path):
+    """Non-object, non-JSON, key-less, non-UTF-8 and truncated lines are skipped, each with a
+    warning naming the file and the line number, by the reader and by the Store's resume."""
+    p = tmp_path / store.RESULTS
+    good = [json.dumps({"key": k, "v": i}).encode() for i, k in enumerate("abc")]
+    body = [good[0], *BAD_LINES[:4], good[1], *BAD_LINES[4:], good[2]]
+    p.write_bytes(b"\n".join(body) + b'\n{"key": "d", "v"')  # + a truncated last line
+    with pytest.warns(UserWarning) as rec:
+        recs = store.read_records(p)
+    assert [r["key"] for r in recs] == ["a", "b", "c"]
+    msgs = [str(w.message) for w in rec]
+    for n in [2, 3, 4, 5, 7, 8, 9, 10, 11, 13]:
+        assert any(str(p) in m and f"line {n}:" in m for m in msgs), (n, msgs)
+    with pytest.warns(UserWarning) as rec, store.Store(tmp_path) as s:
+        assert s.done == {"a", "b", "c"} and s.repaired == len(b'{"key": "d", "v"')
+    msgs = [str(w.message) for w in rec]
+    assert any(f"line {n}:" in m for m in msgs for n in [2, 13])
+    assert p.read_bytes() == b"\n".join(body) + b"\n"  # bad lines are kept, only the torn tail is cut
+
+
+def test_resume_and_report_skip_bad_lines(smoke_run, tmp_path, capsys):
+    """A results file with non-object / non-JSON lines: the runner resumes (re-running only the
+    missing run) and the report is written; both print a warning per bad line (file, line)."""
+    cfg, out, _ = smoke_run
+    lines = (out / "results.jsonl").read_bytes().splitlines(keepends=True)
+    d = tmp_path / "bad"
+    d.mkdir()
+    res = d / "results.jsonl"
+    res.write_bytes(lines[0] + b"[1,2]\n" + b'"x"\n' + b"3\n" + lines[1] + b"{not json\n" + lines[2])
+    rc = _main(cfg, "--out", d)
+    err = capsys.readouterr().err
+    assert rc == 0 and "(complete)" in err
+    for n in (2, 3, 4, 6):
+        assert f"warning: {res}: line {n}:" in err, err
+    with pytest.warns(UserWarning):
+        recs = store.read_records(res)
+    assert sorted(r["key"] for r in recs) == sorted(json.loads(x)["key"] for x in lines)
+    rc = runner.main(["report", str(d), "--no-figures"])
+    err = capsys.readouterr().err
+    assert rc == 0 and (d / "report.md").is_file()
+    for n in (2, 3, 4, 6):
+        assert f"warning: {res}: line {n}:" in err, err
+    with pytest.warns(store.BadRecordWarning) as rec:
+        report(d, figures=False)
+    assert sorted(int(str(w.message).split("line ")[1].split(":")[0]) for w in rec) == [2, 3, 4, 6]
+
+
+def test_corrupt_manifest_is_replaced(smoke_run, tmp_path, capsys):
+    """A manifest.json that is not JSON (a crash on a file system without ordered writes) does
+    not stop a resume or a report: a warning, the old bytes kept beside it, a fresh manifest."""
+    cfg, out, _ = smoke_run
+    d = tmp_path / "man"
+    d.mkdir()
+    (d / "results.jsonl").write_bytes((out / "results.jsonl").read_bytes())
+    (d / "manifest.json").write_text('{"study": "smo')
+    assert _main(cfg, "--out", d) == 0
+    err = capsys.readouterr().err
+    assert "manifest.json" in err and "warning:" in err
+    assert (d / "manifest.json.corrupt").read_text() == '{"study": "smo'
+    assert json.loads((d / "manifest.json").read_text())["done_runs"] == 4
+
+
+def test_full_disk_dev_full(smoke_run, tmp_path, capsys):
+    """results.jsonl on a full device (/dev/full: every write fails with ENOSPC): one clear
+    error line, no traceback, exit 3."""
+    if not os.path.exists("/dev/full"):
+        pytest.skip("no /dev/full")
+    cfg, _, _ = smoke_run
+    d = tmp_path / "full"
+    d.mkdir()
+    (d / "results.jsonl").symlink_to("/dev/full")
+    rc = _main(cfg, "--out", d)
+    err = capsys.readouterr().err
+    assert rc == 3
+    errors = [x for x in err.splitlines() if x.startswith("error:")]
+    assert len(errors) == 1 and "No space left on device" in errors[0], err
+    assert "Traceback" not in err and "(complete)" not in err
+
+
+_LIMITED = (
+    "import resource, runpy, sys; lim = int(sys.argv.pop(1)); "
+    "resource.setrlimit(resource.RLIMIT_FSIZE, (lim, lim)); sys.argv[0] = 'experiments'; "
+    "runpy.run_module('experiments', run_name='__main__', alter_sys=True)"
+)
+
+
+def test_full_disk_keeps_earlier_records(smoke_run, tmp_path):
+    """A runner subprocess whose writes fail part-way through a batch (RLIMIT_FSIZE: the kernel
+    writes up to the limit, then EFBIG, as on a full disk): exit 3, one error line, and the
+    results file is byte for byte what it was (earlier records intact, no torn tail)."""
+    cfg, out, _ = smoke_run
+    lines = (out / "results.jsonl").read_bytes().splitlines(keepends=True)
+    d = tmp_path / "fsize"
+    d.mkdir()
+    before = lines[0] + lines[1]
+    (d / "results.jsonl").write_bytes(before)
+    limit = len(before) + len(lines[2]) // 2
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    args = ["run", str(cfg), "--budget", "smoke", "--out", str(d), "--no-progress"]
+    proc = subprocess.run(
+        [sys.executable, "-c", _LIMITED, str(limit), *args],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 3, proc.stderr
+    errors = [x for x in proc.stderr.splitlines() if x.startswith("error:")]
+    assert len(errors) == 1 and "File too large" in errors[0] and "results.jsonl" in errors[0], proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert (d / "results.jsonl").read_bytes() == before
+    assert resource.getrlimit(resource.RLIMIT_FSIZE)[0] != limit  # the limit stayed in the child
 
 
 def test_paper_reference_values():

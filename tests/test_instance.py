@@ -185,3 +185,11 @@ def test_overlap_counts_shared_edges(inst):
     host = sj.evaluate(prob, routes, mu=2.0, check=False)
     assert host.overlap == 1
     np.testing.assert_allclose(host.objective, host.total + 2.0, rtol=1e-12)
+
+
+def test_coordinates_that_overflow_distances_are_refused():
+    """Coordinates of ±1e308 would give infinite distances (and an MST weight of 0): refused,
+    naming the node."""
+    with pytest.raises(ValueError, match=r"coords: node 0 has coordinate .*beyond ±1e\+150"):
+        sj.Instance.from_coords(np.array([[1e308, 0.0], [-1e308, 0.0], [0.0, 1.0]]))
+    sj.Instance.from_coords(np.array([[1e149, 0.0], [-1e149, 0.0]]))  # wide but finite: accepted

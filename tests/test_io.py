@@ -218,3 +218,170 @@ def test_resolve_instance_reads_tsplib_and_csv(tmp_path):
     assert sj.resolve_instance(str(p)).n == 5
     (tmp_path / "pts.csv").write_text("x,y\n0,0\n1,1\n")
     assert sj.resolve_instance(tmp_path / "pts.csv").n == 2
+
+
+# ----------------------------------------------------------------------------- CSV: format, columns, bytes
+def _csv(tmp_path, text: str, name: str = "t.csv"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def _closed_tour(inst: sj.Instance, order) -> float:
+    return float(sum(inst.pair(a, b) for a, b in zip(order, [*order[1:], order[0]])))
+
+
+MATRIX3 = [[0, 5, 4], [5, 0, 6], [4, 6, 0]]  # every 3-node tour has length 15
+
+
+def test_read_csv_auto_detects_a_square_matrix(tmp_path):
+    """A headerless 3-column square table is a distance matrix (tour 15), not label + x, y (17.99);
+    a header row of n names and a label column are recognised too."""
+    rows = "\n".join(",".join(map(str, r)) for r in MATRIX3) + "\n"
+    files = {
+        "bare.csv": rows,
+        "head.csv": "a,b,c\n" + rows,
+        "lab.csv": ",a,b,c\n" + "".join(f"{k},{','.join(map(str, r))}\n" for k, r in zip("abc", MATRIX3)),
+    }
+    for fname, text in files.items():
+        p = _csv(tmp_path, text, fname)
+        for inst in (read_csv(p), sj.resolve_instance(p), sj.resolve_instance(str(p), format="matrix")):
+            assert inst.metric == "explicit" and inst.dist.tolist() == MATRIX3, fname
+            assert _closed_tour(inst, [0, 1, 2]) == 15
+    assert read_csv(tmp_path / "head.csv").meta["labels"] == ["a", "b", "c"]
+    # asked for explicitly, the same table is label + x, y
+    xy = read_csv(tmp_path / "bare.csv", format="xy")
+    assert xy.metric == "euclidean" and xy.coords.tolist() == [[5, 4], [0, 6], [6, 0]]
+    assert sj.resolve_instance(tmp_path / "bare.csv", format="xy").metric == "euclidean"
+
+
+def test_read_csv_square_table_that_is_no_matrix_says_so(tmp_path):
+    """A square table with a non-zero diagonal is read as a matrix and rejected, naming the entry,
+    the line and the way out (format='xy'); coordinate headers still win over squareness."""
+    p = _csv(tmp_path, "1,0,0\n2,3,4\n3,6,8\n")
+    with pytest.raises(ValueError, match=r"t\.csv: line 1: d\[1\]\[1\] = 1, expected 0.*format='xy'"):
+        read_csv(p)
+    assert read_csv(p, format="xy").coords.tolist() == [[0, 0], [3, 4], [6, 8]]
+    q = _csv(tmp_path, "x,y\n0,0\n1,1\n", "xy.csv")  # 2 x 2 under a coordinate header: points
+    assert read_csv(q).coords.tolist() == [[0, 0], [1, 1]]
+
+
+def test_read_csv_matrix_asymmetry_names_both_entries(tmp_path):
+    """The asymmetry message gives both values and 1-based positions (and the file and line)."""
+    p = _csv(tmp_path, "0,1,2\n3,0,4\n2,4,0\n")
+    with pytest.raises(ValueError, match=r"t\.csv: line 1: d\[1\]\[2\] = 1 but d\[2\]\[1\] = 3 \(1-based"):
+        read_csv(p)
+    with pytest.raises(ValueError, match=r"t\.csv: line 2: d\[2\]\[1\]: non-finite value 'nan'"):
+        read_csv(_csv(tmp_path, "0,1\nnan,0\n"))
+
+
+def test_read_csv_format_argument(tmp_path):
+    """format='latlon' / 'matrix' force a reader; a bad format or a format for a non-CSV is an error."""
+    p = _csv(tmp_path, "0,0\n0,1\n2,2\n")
+    ll = read_csv(p, format="latlon")
+    assert ll.metric == "haversine" and ll.coords.tolist() == [[0, 0], [0, 1], [2, 2]]
+    with pytest.raises(ValueError, match=r"t\.csv: .*square"):
+        read_csv(p, format="matrix")
+    with pytest.raises(ValueError, match="format: must be one of"):
+        read_csv(p, format="tsv")
+    with pytest.raises(ValueError, match="format: must be one of"):
+        sj.resolve_instance(p, format="tsv")
+    with pytest.raises(ValueError, match=r"format: 'xy' applies to \.csv"):
+        sj.resolve_instance("uniform-5", format="xy")
+
+
+def test_read_csv_unused_columns_are_an_error(tmp_path):
+    """Columns that no reader uses (demand, tw_start) are named, unless ignore_columns=True."""
+    p = _csv(tmp_path, "id,x,y,demand,tw_start\n1,0,0,3,0\n2,3,4,5,10\n")
+    with pytest.raises(ValueError, match=r"t\.csv: header: .*'demand', 'tw_start'.*ignore_columns"):
+        read_csv(p)
+    with pytest.raises(ValueError, match="demand"):
+        sj.resolve_instance(p)
+    with pytest.raises(ValueError, match="demand"):
+        sj.read_csv_coords(p)
+    inst = read_csv(p, ignore_columns=True)
+    assert inst.coords.tolist() == [[0, 0], [3, 4]] and inst.meta["labels"] == ["1", "2"]
+    assert sj.resolve_instance(p, ignore_columns=True).n == 2
+    q = _csv(tmp_path, "name,lat,lon,x\nA,0,0,1\nB,1,0,2\n", "ll.csv")
+    with pytest.raises(ValueError, match="'x'"):
+        read_csv(q)
+    assert read_csv(q, ignore_columns=True).metric == "haversine"
+
+
+def test_read_csv_encodings(tmp_path):
+    """A UTF-8 BOM is stripped (so 'lat' is still recognised); Latin-1 bytes are a ValueError naming
+    the file and the line, not a UnicodeDecodeError; a NUL byte too (not a csv.Error)."""
+    p = tmp_path / "bom.csv"
+    p.write_bytes(b"\xef\xbb\xbflat,lon\n0,0\n1,0\n")
+    assert read_csv(p).metric == "haversine"
+    p.write_bytes(b"\xef\xbb\xbf0,3,4\n3,0,5\n4,5,0\n")
+    assert read_csv(p).metric == "explicit"
+    q = tmp_path / "latin.csv"
+    q.write_bytes("name,x,y\na,0,0\ncafé,1,1\n".encode("latin-1"))
+    with pytest.raises(ValueError, match=r"latin\.csv: line 3: not UTF-8"):
+        read_csv(q)
+    with pytest.raises(ValueError, match=r"latin\.csv"):
+        sj.resolve_instance(q)
+    r = tmp_path / "nul.csv"
+    r.write_bytes(b'x,y\n0,0\n"1\x00",1\n')
+    with pytest.raises(ValueError, match=r"nul\.csv: line 3"):
+        read_csv(r)
+
+
+def test_read_csv_errors_name_the_file_line(tmp_path):
+    """Line numbers count comments and blank lines; latitude range and non-finite values name the file."""
+    p = _csv(tmp_path, "# a comment\n\nx,y\n0,0\n# another\n1,abc\n")
+    with pytest.raises(ValueError, match=r"t\.csv: line 6: y: non-numeric value 'abc'"):
+        read_csv(p)
+    with pytest.raises(ValueError, match=r"t\.csv: line 3: x: non-finite value 'inf'"):
+        read_csv(_csv(tmp_path, "x,y\n0,0\ninf,1\n"))
+    with pytest.raises(ValueError, match=r"t\.csv: line 2: lat: latitude of node 0 is 95"):
+        read_csv(_csv(tmp_path, "lat,lon\n95,0\n0,0\n"))
+    with pytest.raises(ValueError, match=r"t\.csv: line 1: .*'0'.*number"):  # data with a typo, no header
+        read_csv(_csv(tmp_path, "0,abc\n1,2\n3,4\n"))
+
+
+def test_read_csv_cr_only_line_ends(tmp_path):
+    """Old-Mac CR-only line ends split lines like LF and CRLF."""
+    p = tmp_path / "cr.csv"
+    p.write_bytes(b"x,y\r0,0\r3,4\r")
+    assert read_csv(p).coords.tolist() == [[0, 0], [3, 4]]
+
+
+def test_cli_format_and_ignore_columns(tmp_path, capsys):
+    """--format and --ignore-columns reach the reader; a bad CSV is one stderr line and exit 2."""
+    from sine_jax import cli
+
+    sq = _csv(tmp_path, "\n".join(",".join(map(str, r)) for r in MATRIX3) + "\n", "sq.csv")
+    args = cli.build_parser().parse_args(["solve", str(sq), "-m", "1"])
+    assert cli.make_problem(args).instance.metric == "explicit"
+    args = cli.build_parser().parse_args(["solve", str(sq), "-m", "1", "--format", "xy"])
+    assert cli.make_problem(args).instance.metric == "euclidean"
+    extra = _csv(tmp_path, "x,y,demand\n0,0,1\n3,4,2\n5,5,1\n", "extra.csv")
+    args = cli.build_parser().parse_args(["solve", str(extra), "-m", "1", "--ignore-columns"])
+    assert cli.make_problem(args).instance.n == 3
+    with pytest.raises(SystemExit) as info:
+        cli.main(["solve", str(extra), "-m", "1"])
+    assert info.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "extra.csv" in err and "demand" in err
+
+
+def test_read_csv_single_labelled_row_is_data(tmp_path):
+    """A lone 'label, lat, lon' row is one node, not a header without data (found by hypothesis)."""
+    p = _csv(tmp_path, "A,0.0,0.0\n")
+    inst = read_csv(p, format="latlon")
+    assert inst.n == 1 and inst.meta["labels"] == ["A"]
+    assert read_csv(p, format="xy").coords.tolist() == [[0, 0]]
+    with pytest.raises(ValueError, match=r"t\.csv: file: a header but no data rows"):
+        read_csv(_csv(tmp_path, "x,y\n"))
+
+
+def test_read_csv_one_node_matrix_with_names(tmp_path):
+    """A header of names above label + value rows, one cell wide, still sets the delimiter and
+    the header (found by hypothesis: 'A' then 'A<tab>0.0' was read as one ragged column)."""
+    for sep in ("\t", ",", ";", " "):
+        inst = read_csv(_csv(tmp_path, f"A\nA{sep}0.0\n"))
+        assert inst.metric == "explicit" and inst.n == 1 and inst.meta["labels"] == ["A"]
+    two = read_csv(_csv(tmp_path, "a;b\na;0;2\nb;2;0\n"))
+    assert two.dist.tolist() == [[0, 2], [2, 0]] and two.meta["labels"] == ["a", "b"]

@@ -76,3 +76,56 @@ def test_cross_kick_keeps_sizes_and_targets():
             if m == 1:
                 assert np.array_equal(R2, R0)
     assert moved > 0
+
+
+def test_plus_same_result_alone_and_in_any_batch():
+    """sine+ gives a seed the same routes alone and at any position of a batch (the k-means
+    partition uses partition_seed, not the batch's first seed)."""
+    prob = sj.Problem(sj.generators.uniform(30, seed=4), 3, depots=0)
+    kw = dict(n_ants=6, n_iters=6, ils_steps=4, lam=0.3)
+    alone = sj.solve(prob, "sine+", seed=3, **kw)
+    batch = sj.solve_batch(prob, "sine+", seeds=[5, 3], **kw)
+    assert batch[1].seed == 3
+    assert [r.tolist() for r in batch[1].routes] == [r.tolist() for r in alone.routes]
+    assert batch[1].objective == alone.objective
+
+
+def test_large_seeds_do_not_alias():
+    """Seeds up to 2**63 - 1 are accepted and 2**32 is not seed 0; 2**63 is refused."""
+    prob = sj.Problem(sj.generators.uniform(12, seed=1), 2)
+    kw = dict(n_ants=4, n_iters=3)
+    h0 = sj.solve(prob, "sine", seed=0, **kw).history["mean"]
+    h32 = sj.solve(prob, "sine", seed=2**32, **kw).history["mean"]
+    assert not np.array_equal(h0, h32)
+    batch = sj.solve_batch(prob, "sine", seeds=[2**32, 2**63 - 1], **kw)
+    np.testing.assert_array_equal(batch[0].history["mean"], h32)
+    assert batch[1].seed == 2**63 - 1
+    with pytest.raises(ValueError, match=r"seed: must be an integer in \[0, 2\*\*63\)"):
+        sj.solve(prob, "sine", seed=2**63, **kw)
+
+
+@pytest.mark.parametrize(
+    ("kw", "msg"),
+    [
+        ({"Q": 0.0}, "Q: must be finite"),
+        ({"tau0": 1e-40}, "tau0: must be finite"),
+        ({"kappa": float("nan")}, "kappa: must be finite"),
+        ({"seed_weight": -1.0}, "seed_weight: must be finite"),
+        ({"patience": 0}, "patience: must be an integer >= 1"),
+        ({"alpha": "x"}, "alpha: must be a number"),
+    ],
+)
+def test_parameters_that_would_kill_the_search_are_refused(kw, msg):
+    """Q = 0, an underflowing τ0, NaN κ, a negative seed weight, patience 0: a ValueError
+    naming the field, before any work."""
+    prob = sj.Problem(sj.generators.uniform(12, seed=1), 2)
+    with pytest.raises(ValueError, match=msg):
+        sj.solve(prob, "sine", n_ants=2, n_iters=2, **kw)
+
+
+def test_empty_grids_are_refused():
+    """solve_batch with lams=[] or a list-valued parameter that is empty: a ValueError."""
+    prob = sj.Problem(sj.generators.uniform(12, seed=1), 2)
+    for kw, name in (({"lams": []}, "lam"), ({"kappa": []}, "kappa")):
+        with pytest.raises(ValueError, match=f"{name}: need at least one value"):
+            sj.solve_batch(prob, "sine", n_ants=2, n_iters=2, **kw)

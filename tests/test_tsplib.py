@@ -277,7 +277,7 @@ def test_load_tour_bad_input(tmp_path):
     cases = {
         "appears more than once": "TYPE : TOUR\nTOUR_SECTION\n1 2 2\n-1\n",
         r"outside \[1, 3\]": "TYPE : TOUR\nDIMENSION : 3\nTOUR_SECTION\n1 2 4\n-1\n",
-        "non-numeric token '2.5'": "TYPE : TOUR\nTOUR_SECTION\n1 2.5 3\n-1\n",
+        "non-integer token '2.5'": "TYPE : TOUR\nTOUR_SECTION\n1 2.5 3\n-1\n",
         "TYPE: expected 'TOUR'": "TYPE : TSP\nTOUR_SECTION\n1 2 3\n-1\n",
     }
     for k, (msg, text) in enumerate(cases.items()):
@@ -368,7 +368,15 @@ def test_bad_asymmetric_full_matrix(tmp_path):
     text = _tsp(
         "EXPLICIT", "EDGE_WEIGHT_SECTION\n0 1 2\n1 0 3\n2 4 0\n", 3, "EDGE_WEIGHT_FORMAT : FULL_MATRIX\n"
     )
-    _raises(tmp_path, text, "asymmetric: row 2 col 3 is 3 but row 3 col 2 is 4")
+    _raises(tmp_path, text, r"asymmetric: d\[2\]\[3\] = 3 but d\[3\]\[2\] = 4 \(1-based")
+    # values that agree to 6 digits are still printed apart (not "is 1 but ... is 1")
+    text = _tsp(
+        "EXPLICIT",
+        "EDGE_WEIGHT_SECTION\n0 1 2\n1.0000001 0 3\n2 3 0\n",
+        3,
+        "EDGE_WEIGHT_FORMAT : FULL_MATRIX\n",
+    )
+    _raises(tmp_path, text, r"d\[1\]\[2\] = 1 but d\[2\]\[1\] = 1\.0000001 ")
 
 
 def test_bad_duplicate_node_id(tmp_path):
@@ -398,3 +406,74 @@ def test_duplicate_points_are_legal(tmp_path):
     for rounding in ("exact", "tsplib"):
         inst = load_tsplib(p, rounding)
         assert inst.pair(0, 1) == 0 and inst.dist[0, 2] == 5
+
+
+# ----------------------------------------------------------------------------- bytes on disk
+def _gz_bytes() -> bytes:
+    return gzip.compress(_tsp("EUC_2D", GOOD_COORDS, 3).encode())
+
+
+def test_bad_truncated_gzip(tmp_path):
+    """A truncated .tsp.gz is a TSPLIBError naming the file (not an EOFError)."""
+    p = tmp_path / "cut.tsp.gz"
+    data = _gz_bytes()
+    for cut in (len(data) - 1, len(data) - 9, len(data) // 2, 3):
+        p.write_bytes(data[:cut])
+        with pytest.raises(TSPLIBError, match=r"cut\.tsp\.gz: gzip: (truncated|corrupt)"):
+            load_tsplib(p)
+
+
+def test_bad_gzip_trailing_garbage_and_corruption(tmp_path):
+    """Garbage after the gzip stream, or a flipped byte in it, is a TSPLIBError naming the file;
+    a second gzip member and zero padding are legal."""
+    p = tmp_path / "g.tsp.gz"
+    data = _gz_bytes()
+    p.write_bytes(data + b"garbage")
+    with pytest.raises(TSPLIBError, match=r"g\.tsp\.gz: gzip: 7 bytes of trailing garbage"):
+        load_tsplib(p)
+    flipped = bytearray(data)
+    flipped[len(data) // 2] ^= 0xFF
+    p.write_bytes(bytes(flipped))
+    with pytest.raises(TSPLIBError, match=r"g\.tsp\.gz: gzip: corrupt"):
+        load_tsplib(p)
+    half = _tsp("EUC_2D", GOOD_COORDS, 3).encode()
+    p.write_bytes(gzip.compress(half[:40]) + gzip.compress(half[40:]) + b"\0" * 8)
+    assert load_tsplib(p).n == 3
+
+
+def test_bom_and_cr_only_line_ends(tmp_path):
+    """A UTF-8 BOM before the first keyword is stripped; CR-only line ends parse like LF."""
+    text = _tsp("EUC_2D", GOOD_COORDS, 3)
+    p = tmp_path / "b.tsp"
+    p.write_bytes(b"\xef\xbb\xbf" + text.encode())
+    assert load_tsplib(p).dist[0, 2] == 10
+    p.write_bytes(gzip.compress(b"\xef\xbb\xbf" + text.encode()))
+    assert load_tsplib(p).n == 3
+    p.write_bytes(text.replace("\n", "\r").encode())
+    inst = load_tsplib(p)
+    assert inst.n == 3 and inst.meta["NAME"] == "t" and inst.dist[0, 1] == 5
+    assert parse_tsplib("\ufeff" + text.replace("\n", "\r")).n == 3
+    bad = text.replace("\n", "\r").replace("1 0 0", "1 0 x")
+    with pytest.raises(TSPLIBError, match="line 6: NODE_COORD_SECTION: non-numeric token 'x'"):
+        parse_tsplib(bad)
+
+
+def test_bad_conflicting_repeated_header_field(tmp_path):
+    """A header field given twice with different values is ambiguous; the same value twice is fine."""
+    text = _tsp("EUC_2D", GOOD_COORDS, 3)
+    _raises(
+        tmp_path, text.replace("DIMENSION : 3\n", "DIMENSION : 3\nDIMENSION : 4\n"), "DIMENSION given twice"
+    )
+    p = _write(tmp_path, text.replace("DIMENSION : 3\n", "DIMENSION : 3\nDIMENSION: 3\n"))
+    assert load_tsplib(p).n == 3
+
+
+def test_bad_huge_integer_tokens(tmp_path):
+    """An id too large for int64 in FIXED_EDGES_SECTION or TOUR_SECTION is a TSPLIBError."""
+    big = "9" * 30
+    text = _tsp("EUC_2D", GOOD_COORDS + f"FIXED_EDGES_SECTION\n1 {big}\n-1\n", 3)
+    _raises(tmp_path, text, "FIXED_EDGES_SECTION")
+    p = tmp_path / "x.tour"
+    p.write_text(f"TYPE : TOUR\nDIMENSION : 3\nTOUR_SECTION\n1\n{big}\n-1\nEOF\n")
+    with pytest.raises(TSPLIBError, match=r"x\.tour: line 5: TOUR_SECTION"):
+        load_tour(p)

@@ -92,6 +92,7 @@ DL_ACO = _spec(
     rule=B.dl_aco(),
     defaults={**NO_PRIOR, "elite": 25.0, "migrate": 20.0},
     construct=_construct_dl,
+    ants=(2, 2),
     tau_init=_tau_init_dl,
     faithful="substitute",
     doc=(
@@ -161,6 +162,7 @@ ACS = _spec(
     rule=B.acs_global(),
     defaults={**NO_PRIOR, "q0": 0.9, "xi": 0.1},
     construct=construct_acs,
+    joint=False,
     tau_init=B.tau_init_acs,
     doc=(
         "Ant Colony System (Dorigo & Gambardella 1997; ACOTSP): with probability q0 = 0.9 "
@@ -171,9 +173,11 @@ ACS = _spec(
 )
 
 
-def _population(name: str, driver, params: type, doc: str) -> AlgorithmSpec:
+def _population(name: str, driver, params: type, doc: str, ants=(1, 1)) -> AlgorithmSpec:
     """A population search (its own driver and Params, no pheromone)."""
-    return _spec(name=name, rule=chain(), kind=name, driver=driver, params=params, faithful="source", doc=doc)
+    return _spec(
+        name=name, rule=chain(), kind=name, driver=driver, params=params, doc=doc, ants=ants, joint=False
+    )
 
 
 GA = _population(
@@ -184,6 +188,7 @@ GA = _population(
     "0.8): per-robot permutation genomes, tournament k = 3, OX1 crossover p_c = 0.8, "
     "inversion mutation p_m = 0.2, elitism 2, per-robot fitness L_k; population = n_ants, "
     "one iteration = one generation.",
+    ants=(GADriver().elites + 1, 1),
 )
 SA = _population(
     "sa",

@@ -37,6 +37,9 @@ class AlgorithmSpec:
         colony phase (sine+'s iterated local search), run by the same loop; ``None`` for one.
       engine_for: ``engine_for(options) -> Spec``: the engine spec under given options
         (sine+'s improve hook carries its LS settings); ``None`` keeps :attr:`engine`.
+      ants: ``(minimum, multiple)``: ``n_ants`` must be at least the first and a multiple of
+        the second (GA: more individuals than elites; DL-ACO: ants split into 2 colonies).
+      joint: supports ``partition="joint"`` (built through the shared construction).
     """
 
     name: str
@@ -53,6 +56,8 @@ class AlgorithmSpec:
     prepare: Callable[..., Any] | None = None
     phases: Callable[..., list] | None = None
     engine_for: Callable[..., Spec] | None = None
+    ants: tuple[int, int] = (1, 1)
+    joint: bool = True
 
     def __post_init__(self):
         unknown = set(self.defaults) - set(self.params._fields)

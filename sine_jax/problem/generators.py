@@ -13,7 +13,7 @@ import re
 
 import numpy as np
 
-from .csv import read_csv
+from .csv import FORMATS, read_csv
 from .instance import Instance
 from .tsplib import load_tsplib
 
@@ -168,7 +168,9 @@ def parse_spec(spec: str) -> tuple[str, dict] | None:
     return kind, kwargs
 
 
-def resolve_instance(spec, rounding: str = "exact") -> Instance:
+def resolve_instance(
+    spec, rounding: str = "exact", format: str = "auto", ignore_columns: bool = False
+) -> Instance:
     """An :class:`Instance` from an instance, a generator name, a CSV path or a TSPLIB name/path.
 
     Args:
@@ -177,9 +179,18 @@ def resolve_instance(spec, rounding: str = "exact") -> Instance:
         :func:`sine_jax.problem.csv.read_csv`); anything else goes to
         :func:`sine_jax.load_tsplib`.
       rounding: distance rounding for TSPLIB files and planar generators.
+      format: how a ``.csv`` file is read: ``"auto"`` (default), ``"xy"``, ``"latlon"`` or
+        ``"matrix"`` (see :func:`~sine_jax.problem.csv.read_csv`); any other than ``"auto"``
+        for a spec that is not a ``.csv`` path is an error.
+      ignore_columns: let a ``.csv`` file have columns the reader does not use.
     Returns:
       the instance.
     """
+    if format not in FORMATS:
+        raise ValueError(f"format: must be one of {FORMATS}, got {format!r}")
+    is_csv = isinstance(spec, (str, os.PathLike)) and os.fspath(spec).lower().endswith(".csv")
+    if format != "auto" and not is_csv:
+        raise ValueError(f"format: {format!r} applies to .csv files only, not to {spec!r}")
     if isinstance(spec, Instance):
         return spec
     if not isinstance(spec, (str, os.PathLike)):
@@ -191,6 +202,6 @@ def resolve_instance(spec, rounding: str = "exact") -> Instance:
         if kind != "geographic":
             kwargs["rounding"] = rounding
         return GENERATORS[kind](**kwargs)
-    if s.lower().endswith(".csv"):
-        return read_csv(s)
+    if is_csv:
+        return read_csv(s, format=format, ignore_columns=ignore_columns)
     return load_tsplib(s, rounding=rounding)

@@ -16,6 +16,9 @@ import numpy as np
 
 #: Largest instance for which :attr:`Instance.dist` builds a dense matrix.
 MAX_DENSE_NODES = 20_000
+#: Largest coordinate magnitude: squared differences stay finite in float64 (and sums of
+#: route lengths far from overflow).
+MAX_COORD = 1e150
 
 #: Metrics computed from coordinates. ``explicit`` uses the stored weight matrix.
 COORD_METRICS = ("euclidean", "ceil", "manhattan", "max", "geo", "att", "haversine")
@@ -143,6 +146,12 @@ class Instance:
             if not np.all(np.isfinite(c)):
                 bad = int(np.argwhere(~np.isfinite(c))[0, 0])
                 raise ValueError(f"coords: node {bad} has a non-finite coordinate {c[bad].tolist()}")
+            if c.size and np.abs(c).max() > MAX_COORD:
+                bad = int(np.argmax(np.abs(c).max(1)))
+                raise ValueError(
+                    f"coords: node {bad} has coordinate {c[bad].tolist()}, beyond ±{MAX_COORD:g}: "
+                    f"distances would overflow float64; rescale the coordinates"
+                )
             c.setflags(write=False)
             object.__setattr__(self, "coords", c)
         if self.metric == "explicit":

@@ -4,8 +4,11 @@ Supported: ``TYPE: TSP`` with ``EDGE_WEIGHT_TYPE`` ``EUC_2D``, ``CEIL_2D``, ``MA
 ``GEO``, ``ATT`` and ``EXPLICIT`` in all nine ``EDGE_WEIGHT_FORMAT`` layouts; sections
 ``NODE_COORD_SECTION``, ``DISPLAY_DATA_SECTION``, ``EDGE_WEIGHT_SECTION``,
 ``FIXED_EDGES_SECTION`` and ``TOUR_SECTION``; keys with or without a space before the colon;
-gzip-compressed files. Sections are parsed with numpy in one pass (``np.array(text.split())``),
-and no dense matrix is built for coordinate types, so ``pla85900`` loads in well under a second.
+LF, CRLF or CR line ends; a leading UTF-8 byte-order mark; gzip-compressed files (several members
+allowed). Every malformed input — a truncated or corrupt gzip stream included — is a
+:class:`TSPLIBError` (a ``ValueError``) naming the file. Sections are parsed with numpy in one
+pass (``np.array(text.split())``), and no dense matrix is built for coordinate types, so
+``pla85900`` loads in well under a second.
 
 Names are looked up in the folders of ``$SINE_JAX_DATA`` (``os.pathsep``-separated).
 """
@@ -15,6 +18,7 @@ from __future__ import annotations
 import gzip
 import os
 import re
+import zlib
 from pathlib import Path
 from typing import Any
 
@@ -111,10 +115,44 @@ def find_file(name_or_path: str | os.PathLike, suffixes: tuple[str, ...] = TSP_S
     )
 
 
+_GZIP_MAGIC = b"\x1f\x8b"
+_UTF8_BOM = b"\xef\xbb\xbf"
+
+
+def _gunzip(data: bytes, source: str) -> bytes:
+    """Decompress every gzip member of ``data``; a truncated or corrupt stream, or bytes after the
+    last member that are neither another member nor zero padding, raise :class:`TSPLIBError`."""
+    out = []
+    while True:
+        z = zlib.decompressobj(wbits=31)  # gzip container, header and CRC checked
+        try:
+            out.append(z.decompress(data))
+        except zlib.error as e:
+            raise TSPLIBError(f"{source}: gzip: corrupt compressed data ({e})") from None
+        if not z.eof:
+            raise TSPLIBError(
+                f"{source}: gzip: truncated: the compressed data ends before the end-of-stream marker"
+            )
+        data = z.unused_data
+        if data[:2] == _GZIP_MAGIC:
+            continue
+        if data.strip(b"\0"):
+            raise TSPLIBError(
+                f"{source}: gzip: {len(data)} bytes of trailing garbage after the compressed data"
+            )
+        return b"".join(out)
+
+
 def _read_text(path: Path) -> str:
+    """The text of a plain or gzip file: UTF-8 (Latin-1 when it is not), without a leading BOM."""
+    source = str(path)
     data = path.read_bytes()
-    if data[:2] == b"\x1f\x8b":
-        data = gzip.decompress(data)
+    if data[:2] == _GZIP_MAGIC:
+        data = _gunzip(data, source)
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        raise TSPLIBError(f"{source}: file: UTF-16 text (byte-order mark); save it as ASCII or UTF-8")
+    if data.startswith(_UTF8_BOM):
+        data = data[len(_UTF8_BOM) :]
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError:
@@ -131,7 +169,11 @@ def _stem(path: Path) -> str:
 
 # ----------------------------------------------------------------------------- tokenising
 def _split(text: str, source: str) -> tuple[dict[str, str], dict[str, tuple[str, int]]]:
-    """Split a TSPLIB text into header fields and raw section bodies (with their line number)."""
+    """Split a TSPLIB text into header fields and raw section bodies (with their line number).
+
+    CRLF and CR line ends become LF first, and a leading byte-order mark is dropped.
+    """
+    text = text.removeprefix("\ufeff").replace("\r\n", "\n").replace("\r", "\n")
     header: dict[str, str] = {}
     sections: dict[str, tuple[str, int]] = {}
     matches = list(_KEYWORD.finditer(text))
@@ -145,11 +187,13 @@ def _split(text: str, source: str) -> tuple[dict[str, str], dict[str, tuple[str,
     if text[:first].strip():
         bad = text[:first].strip().splitlines()[0]
         raise TSPLIBError(f"{source}: line 1: expected a 'KEY: value' header line, got {bad[:60]!r}")
+    line, counted = 1, 0
     for k, mt in enumerate(matches):
         key, value = mt.group(1), (mt.group(2) or "").strip()
         stop = matches[k + 1].start() if k + 1 < len(matches) else end_of_data
         body = text[mt.end() : stop]
-        line = text.count("\n", 0, mt.start()) + 1
+        line += text.count("\n", counted, mt.start())
+        counted = mt.start()
         if key.endswith("_SECTION"):
             if key in sections:
                 raise TSPLIBError(f"{source}: line {line}: {key} appears twice")
@@ -164,6 +208,10 @@ def _split(text: str, source: str) -> tuple[dict[str, str], dict[str, tuple[str,
             raise TSPLIBError(f"{source}: line {line}: header field {key} has no ':' and no value")
         if key == "COMMENT" and key in header:
             header[key] += "\n" + value
+        elif key in header and header[key] != value:
+            raise TSPLIBError(
+                f"{source}: line {line}: {key} given twice, as {header[key]!r} and as {value!r}"
+            )
         else:
             header[key] = value
     return header, sections
@@ -173,17 +221,21 @@ def _numbers(body: str, line: int, field: str, source: str, dtype=np.float64) ->
     """Parse a whitespace-separated section; on a bad token, name it and its line."""
     try:
         return np.array(body.split(), dtype=dtype)
-    except ValueError:
+    except (ValueError, OverflowError):
         pass
     conv = float if dtype == np.float64 else int
+    lim = np.iinfo(np.int64)
     for off, row in enumerate(body.split("\n")):
         for tok in row.split():
             try:
-                conv(tok)
+                v = conv(tok)
             except ValueError:
+                what = "non-numeric" if conv is float else "non-integer"
                 raise TSPLIBError(
-                    f"{source}: line {line + off}: {field}: non-numeric token {tok!r}"
+                    f"{source}: line {line + off}: {field}: {what} token {tok[:40]!r}"
                 ) from None
+            if conv is int and not lim.min <= v <= lim.max:
+                raise TSPLIBError(f"{source}: line {line + off}: {field}: integer {tok[:40]} is out of range")
     raise TSPLIBError(f"{source}: {field}: could not parse the section")  # pragma: no cover
 
 
@@ -231,6 +283,12 @@ def _coords(sections, key: str, n: int, source: str) -> np.ndarray:
         out[order] = xy
         xy = out
     return np.ascontiguousarray(xy)
+
+
+def _num(v: float) -> str:
+    """``v`` short (``%g``) when that is exact, else in full (two different values never print alike)."""
+    s = f"{v:g}"
+    return s if float(s) == v else repr(float(v))
 
 
 def _triangle(n: int, fmt: str) -> tuple[np.ndarray, np.ndarray]:
@@ -284,8 +342,8 @@ def _weights(header, sections, n: int, source: str) -> np.ndarray:
         if asym.any():
             i, j = np.argwhere(asym)[0]
             raise TSPLIBError(
-                f"{source}: EDGE_WEIGHT_SECTION: FULL_MATRIX is asymmetric: row {i + 1} col {j + 1} is "
-                f"{w[i, j]:g} but row {j + 1} col {i + 1} is {w[j, i]:g} (1-based); "
+                f"{source}: EDGE_WEIGHT_SECTION: FULL_MATRIX is asymmetric: d[{i + 1}][{j + 1}] = "
+                f"{_num(w[i, j])} but d[{j + 1}][{i + 1}] = {_num(w[j, i])} (1-based row, column); "
                 "only symmetric TSP is supported"
             )
     else:
@@ -374,11 +432,21 @@ def parse_tsplib(
             coords = _coords(sections, "DISPLAY_DATA_SECTION", n, source)
         elif "NODE_COORD_SECTION" in sections:
             coords = _coords(sections, "NODE_COORD_SECTION", n, source)
-        return Instance(name=name, coords=coords, metric="explicit", rounding=rounding, weights=w, meta=meta)
+        return _instance(
+            source, name=name, coords=coords, metric="explicit", rounding=rounding, weights=w, meta=meta
+        )
     if "NODE_COORD_SECTION" not in sections:
         raise TSPLIBError(f"{source}: NODE_COORD_SECTION: missing (required for EDGE_WEIGHT_TYPE {ewt})")
     xy = _coords(sections, "NODE_COORD_SECTION", n, source)
-    return Instance(name=name, coords=xy, metric=metric, rounding=rounding, meta=meta)
+    return _instance(source, name=name, coords=xy, metric=metric, rounding=rounding, meta=meta)
+
+
+def _instance(source: str, **fields) -> Instance:
+    """An :class:`Instance`; its own validation errors are re-raised naming the file."""
+    try:
+        return Instance(**fields)
+    except ValueError as e:
+        raise TSPLIBError(f"{source}: {e}") from None
 
 
 def load_tsplib(name_or_path: str | os.PathLike, rounding: str = "exact") -> Instance:

@@ -2,7 +2,16 @@
 :class:`Result`, sharding over devices and Ctrl-C handling."""
 
 from ..layout import Prepared, prepare
-from .api import params_for, solve, solve_batch
+from .api import check_settings, params_for, solve, solve_batch
 from .result import Result, result_from_routes
 
-__all__ = ["Prepared", "Result", "params_for", "prepare", "result_from_routes", "solve", "solve_batch"]
+__all__ = [
+    "Prepared",
+    "Result",
+    "check_settings",
+    "params_for",
+    "prepare",
+    "result_from_routes",
+    "solve",
+    "solve_batch",
+]

@@ -22,7 +22,6 @@ import numpy as np
 from .. import algorithms as _alg
 from ..algorithms.spec import AlgorithmSpec, Phase
 from ..colony import engine
-from ..colony.construct_acs import construct_acs
 from ..colony.types import as_params
 from ..layout import Prepared, check_int, ls_options, prepare, with_local_search
 from ..objectives import check_lam_mu
@@ -30,10 +29,42 @@ from ..problem.problem import Problem
 from . import loop, sharding
 from .result import Result, result_from_routes
 
-
 # ------------------------------------------------------------------------------ parameters
+#: Range of every Params field but λ and μ (objectives.check_lam_mu): (low, high, low open,
+#: high open); every value must be finite.
+#: Q and τ0 stay inside float32's normal range (a τ0 or Q of 0, or one that underflows,
+#: makes every logit −∞ and the colony emits infeasible tours).
+PARAM_RANGES: dict[str, tuple[float, float, bool, bool]] = {
+    **dict.fromkeys(
+        ("alpha", "beta", "gamma", "kappa", "seed_weight", "elite", "n_rank", "delta", "stall"),
+        (0.0, np.inf, False, True),
+    ),
+    **dict.fromkeys(("migrate", "knn_boost", "alpha_end", "beta_end"), (0.0, np.inf, False, True)),
+    "omega": (0.0, np.inf, True, True),
+    **dict.fromkeys(("Q", "tau0"), (1e-30, 1e30, False, False)),
+    **dict.fromkeys(("rho", "rho_min", "rho_max"), (0.0, 1.0, True, False)),
+    **dict.fromkeys(
+        ("q0", "xi", "p_best", "eps_start", "eps_end", "p_cross", "p_mut"), (0.0, 1.0, False, False)
+    ),
+    **dict.fromkeys(("accept0", "temp_end"), (0.0, 1.0, True, True)),
+}
+
+
+def _check_param(name: str, value) -> None:
+    try:
+        v = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: must be a number, got {value!r}") from None
+    lo, hi, lo_open, hi_open = PARAM_RANGES.get(name, (-np.inf, np.inf, True, True))
+    bad = ~np.isfinite(v) | ((v <= lo) if lo_open else (v < lo)) | ((v >= hi) if hi_open else (v > hi))
+    if np.any(bad):
+        lb, rb = "(" if lo_open else "[", ")" if hi_open else "]"
+        raise ValueError(f"{name}: must be finite and lie in {lb}{lo:g}, {hi:g}{rb}, got {value!r}")
+
+
 def params_for(spec: AlgorithmSpec, overrides: dict):
-    """The run's Params (``spec``'s family, its defaults, then ``overrides``), validated."""
+    """The run's Params (``spec``'s family, its defaults, then ``overrides``), every field
+    validated against :data:`PARAM_RANGES` (``ValueError`` naming the field and value)."""
     cls = spec.params
     for k in overrides:
         if k not in cls._fields:
@@ -41,24 +72,10 @@ def params_for(spec: AlgorithmSpec, overrides: dict):
                 f"params: unknown parameter {k!r} for {spec.name!r}; known: {', '.join(cls._fields)}"
             )
     p = cls(**{**spec.defaults, **overrides})
-    have = set(cls._fields)
-    for name in (n for n in ("alpha", "beta", "gamma", "rho", "Q", "tau0") if n in have):
-        v = np.asarray(getattr(p, name), dtype=float)
-        if not np.all(np.isfinite(v)) or np.any(v < 0):
-            raise ValueError(f"{name}: must be finite and >= 0, got {getattr(p, name)!r}")
-    if "rho" in have and np.any((np.asarray(p.rho, dtype=float) <= 0) | (np.asarray(p.rho, dtype=float) > 1)):
-        raise ValueError(f"rho: must lie in (0, 1], got {p.rho!r}")
-    if "omega" in have and np.any(np.asarray(p.omega, dtype=float) <= 0):
-        raise ValueError(f"omega: must be > 0, got {p.omega!r}")
     check_lam_mu(p.lam, p.mu)
-    for name in (n for n in ("q0", "p_best", "eps_start", "eps_end", "p_cross", "p_mut") if n in have):
-        v = np.asarray(getattr(p, name), dtype=float)
-        if not np.all(np.isfinite(v)) or np.any((v < 0) | (v > 1)):
-            raise ValueError(f"{name}: must lie in [0, 1], got {getattr(p, name)!r}")
-    for name in (n for n in ("accept0", "temp_end") if n in have):
-        v = np.asarray(getattr(p, name), dtype=float)
-        if not np.all(np.isfinite(v)) or np.any((v <= 0) | (v >= 1)):
-            raise ValueError(f"{name}: must lie in (0, 1), got {getattr(p, name)!r}")
+    for name in cls._fields:
+        if name not in ("lam", "mu"):
+            _check_param(name, getattr(p, name))
     return p
 
 
@@ -75,12 +92,47 @@ def _prepared_for(
     prep = prepared or prepare(
         problem, n_ants, partition, candidates, seed=seed, chunk=chunk, greedy=spec.greedy
     )
-    if prep.cfg.joint and (spec.kind != "colony" or spec.engine.construct is construct_acs):
+    if prep.cfg.joint:
+        _check_joint(spec)
+    return with_local_search(prep, ls_options(local_search))
+
+
+def _check_joint(spec: AlgorithmSpec) -> None:
+    if not spec.joint:
         raise ValueError(
             f"partition: 'joint' is not supported by {spec.name!r} (its own construction "
             f"or population search assumes a fixed split); use a partition method"
         )
-    return with_local_search(prep, ls_options(local_search))
+
+
+def check_settings(
+    algorithm: str, n_ants: int = 50, partition=None, local_search=None, **params: Any
+) -> None:
+    """Every check of a run's settings that needs no prior or device work: the algorithm,
+    its Params (scalars or lists: each value), its options, ``n_ants`` and joint allocation.
+    ``solve`` and ``solve_batch`` call it first; a command that runs several algorithms calls
+    it for each before the first solve."""
+    spec = _alg.get(algorithm)
+    n_ants = check_int("n_ants", n_ants)
+    lo, mult = spec.ants
+    if n_ants < lo or n_ants % mult:
+        extra = f" and a multiple of {mult}" if mult > 1 else ""
+        raise ValueError(f"n_ants: {spec.name!r} needs at least {lo} ants{extra}, got {n_ants}")
+    if isinstance(partition, str) and partition == "joint":
+        _check_joint(spec)
+    params = dict(params)
+    _options(spec, params, local_search)
+    if spec.options is None:
+        ls_options(local_search)
+    lists = {k: list(v) for k, v in params.items() if isinstance(v, (list, tuple, np.ndarray))}
+    for k, v in lists.items():
+        if not v:
+            raise ValueError(f"{k}: need at least one value, got an empty list")
+    first = {k: (lists[k][0] if k in lists else v) for k, v in params.items()}
+    params_for(spec, first)
+    for k, v in lists.items():
+        for x in v[1:]:
+            params_for(spec, {**first, k: x})
 
 
 def _options(spec: AlgorithmSpec, params: dict, local_search):
@@ -136,8 +188,28 @@ def _colony_phase(prep: Prepared, run, n_iters: int, time_share: float) -> Phase
     )
 
 
-def _check_budget(n_iters, time_limit) -> int:
+#: Seeds are any integer in [0, SEED_LIMIT): both 32-bit halves go into the key, so no two alias.
+SEED_LIMIT = 2**63
+
+
+def check_seed(name: str, v) -> int:
+    """A run seed: an integer in ``[0, 2⁶³)`` (``ValueError`` naming ``name`` otherwise)."""
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 0 <= int(v) < SEED_LIMIT:
+        raise ValueError(f"{name}: must be an integer in [0, 2**63), got {v!r}")
+    return int(v)
+
+
+def seed_keys(seeds: Sequence[int]) -> jax.Array:
+    """``(B,)`` PRNG keys, one per seed: key data ``[seed >> 32, seed & 0xFFFFFFFF]``, which is
+    ``jax.random.key(seed)`` for seeds below 2³² and distinct for every seed below 2⁶³."""
+    words = np.array([[s >> 32, s & 0xFFFFFFFF] for s in seeds], dtype=np.uint32)
+    return jax.vmap(jax.random.wrap_key_data)(jnp.asarray(words))
+
+
+def _check_budget(n_iters, time_limit, patience=None) -> int:
     n_iters = check_int("n_iters", n_iters)
+    if patience is not None:
+        check_int("patience", patience)
     if time_limit is not None and not time_limit > 0:
         raise ValueError(f"time_limit: must be > 0 seconds, got {time_limit!r}")
     return n_iters
@@ -153,6 +225,7 @@ def solve(
     time_limit: float | None = None,
     patience: int | None = None,
     partition: str | np.ndarray | None = None,
+    partition_seed: int = 0,
     candidates: int | str = "auto",
     chunk: int | None = None,
     progress: bool | None = None,
@@ -171,6 +244,8 @@ def solve(
       patience: stop after this many iterations without improvement (checked per chunk).
       partition, candidates: see :func:`sine_jax.layout.prepare`; ``partition=None`` takes the
         algorithm's default (``"angle"`` for the paper's methods, ``"kmeans"`` for ``sine+``).
+      partition_seed: seed of a randomised partition (k-means' start); separate from ``seed``
+        so that a run gives the same result alone and in any batch.
       chunk: iterations per compiled chunk (``None``: the algorithm's default, 50; sine+ 25).
       progress: show a progress bar (default off).
       prepared: reuse a :func:`sine_jax.layout.prepare` result (skips the host priors).
@@ -186,8 +261,10 @@ def solve(
     """
     t0 = time.perf_counter()
     spec = _alg.get(algorithm)
-    seed = check_int("seed", seed, lo=0)
-    n_iters = _check_budget(n_iters, time_limit)
+    seed = check_seed("seed", seed)
+    partition_seed = check_seed("partition_seed", partition_seed)
+    n_iters = _check_budget(n_iters, time_limit, patience)
+    check_settings(algorithm, n_ants, partition, local_search, **params)
     if spec.phases is not None:  # a run of several phases is a batch of one
         return solve_batch(
             problem,
@@ -198,6 +275,7 @@ def solve(
             time_limit=time_limit,
             patience=patience,
             partition=partition,
+            partition_seed=partition_seed,
             candidates=candidates,
             chunk=chunk,
             progress=progress,
@@ -208,7 +286,9 @@ def solve(
     partition = spec.partition if partition is None else partition
     chunk = spec.chunk if chunk is None else chunk
     p = params_for(spec, params)
-    prep = _prepared_for(spec, prepared, problem, n_ants, partition, candidates, seed, chunk, local_search)
+    prep = _prepared_for(
+        spec, prepared, problem, n_ants, partition, candidates, partition_seed, chunk, local_search
+    )
     cfg, arrays, espec = prep.cfg, prep.arrays, spec.engine
     pj = as_params(p)
     n_j = jnp.int32(n_iters)
@@ -219,7 +299,7 @@ def solve(
 
     phase = _colony_phase(prep, run, n_iters, 1.0)
     phase = replace(phase, routes=lambda st, b: prep.layout.to_routes(np.asarray(st.best_tours)))
-    state = _init(jax.random.key(seed), arrays, pj, cfg, espec)
+    state = _init(seed_keys([seed])[0], arrays, pj, cfg, espec)
     out = loop.run(
         [phase], state, t0=t0, time_limit=time_limit, patience=patience, progress=progress, desc=algorithm
     )
@@ -251,6 +331,8 @@ def _results(
         for (phn, _), hn in zip(out.reached[1:], out.history[1:]):
             if hn is not None:
                 res.history[phn.history] = hn[b]
+        if out.signal is not None:
+            res.extra["signal"] = out.signal
         results.append(res)
     return results
 
@@ -265,6 +347,7 @@ def solve_batch(
     time_limit: float | None = None,
     patience: int | None = None,
     partition: str | np.ndarray | None = None,
+    partition_seed: int = 0,
     candidates: int | str = "auto",
     chunk: int | None = None,
     progress: bool | None = None,
@@ -279,15 +362,18 @@ def solve_batch(
     Each run equals ``solve(problem, algorithm, seed=s, lam=l, …)`` with the same settings.
     With several devices (``jax.devices()``) the batch axis is sharded over them (``shard``),
     with results identical to one device. ``patience`` stops once every run stalled.
-    Changing parameter values does not recompile; the partition is shared (computed with the
-    first seed).
+    Changing parameter values does not recompile; the partition is shared (computed with
+    ``partition_seed``, never with a run seed, so a run does not depend on its batch).
     """
     t0 = time.perf_counter()
     spec = _alg.get(algorithm)
-    seeds = [check_int("seeds", s, lo=0) for s in seeds]
+    seeds = [check_seed("seeds", s) for s in seeds]
     if not seeds:
         raise ValueError("seeds: need at least one seed")
-    n_iters = _check_budget(n_iters, time_limit)
+    partition_seed = check_seed("partition_seed", partition_seed)
+    n_iters = _check_budget(n_iters, time_limit, patience)
+    grid = {"lam": list(lams)} if lams is not None else {}
+    check_settings(algorithm, n_ants, partition, local_search, **grid, **params)
     partition = spec.partition if partition is None else partition
     chunk = spec.chunk if chunk is None else chunk
     params = dict(params)
@@ -303,20 +389,25 @@ def solve_batch(
             grid_vals.append(list(v))
         else:
             scalars[k] = v
+    for name, vals in zip(grid_names, grid_vals):
+        if not vals:
+            raise ValueError(f"{name}: need at least one value, got an empty list")
     combos = list(itertools.product(seeds, *grid_vals))
     plist = [params_for(spec, {**scalars, **dict(zip(grid_names, c[1:]))}) for c in combos]
     ls_opt = None if opt is not None else local_search
-    prep = _prepared_for(spec, prepared, problem, n_ants, partition, candidates, seeds[0], chunk, ls_opt)
+    prep = _prepared_for(
+        spec, prepared, problem, n_ants, partition, candidates, partition_seed, chunk, ls_opt
+    )
     espec = spec.engine if opt is None or spec.engine_for is None else spec.engine_for(opt)
     cfg, arrays = replace(prep.cfg, lockstep=True), prep.arrays
     # Pad the batch to a multiple of the device count and shard it (one device: unchanged).
     n_pad = sharding.padded_size(len(combos)) - len(combos) if shard else 0
     plist_p = plist + [plist[-1]] * n_pad
-    seeds_p = [c[0] for c in combos] + [combos[-1][0]] * n_pad
+    seeds_p = [int(c[0]) for c in combos] + [int(combos[-1][0])] * n_pad
     pj = jax.tree.map(
         lambda *xs: jnp.asarray(np.array(xs, dtype=np.float32)), *[as_params(p) for p in plist_p]
     )
-    keys = jax.vmap(jax.random.key)(jnp.asarray(seeds_p, dtype=jnp.uint32))
+    keys = seed_keys(seeds_p)
     pj, keys = sharding.put_batched((pj, keys), enabled=shard)
     arrays = sharding.put_replicated(arrays, enabled=shard)
     n_j = jnp.int32(n_iters)

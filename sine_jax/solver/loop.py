@@ -4,18 +4,20 @@ A run is a list of :class:`~sine_jax.algorithms.spec.Phase` s (one for the colon
 SA; colony + iterated local search for sine+). Each phase calls its compiled chunk until its
 budget is spent or a stop criterion holds; criteria are checked on the host between chunks:
 
-* ``time_limit`` (wall seconds since ``t0``): checked before every chunk but the very first,
-  so a run always makes progress; a phase with ``time_share < 1`` ends once that share of the
-  budget is spent;
+* ``time_limit`` (wall seconds since ``t0``, the call's start: host preparation counts):
+  checked before every chunk, so a preparation that used the whole budget returns the initial
+  solution (the Christofides seed) without iterating; a phase with ``time_share < 1`` ends once
+  that share of the budget is spent;
 * ``patience``: the first phase ends once every run of the batch went that many iterations
   without improving its best (history column 0);
-* Ctrl-C: the first one finishes the chunk in flight and stops
+* Ctrl-C or SIGTERM: the first one finishes the chunk in flight and stops
   (:class:`~sine_jax.solver.interrupt.deferred_interrupt`); a second one raises inside the
   chunk, and the run keeps the latest state whose buffers are still alive.
 """
 
 from __future__ import annotations
 
+import signal
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -36,6 +38,7 @@ class Outcome:
       history: per phase, its histories concatenated over chunks: ``(B, T, ...)``.
       done: iterations run per phase.
       reason: ``"n_iters" | "time_limit" | "patience" | "interrupted"``.
+      signal: the signal that interrupted the run (``"SIGINT"`` / ``"SIGTERM"``), or ``None``.
       compile_time: seconds of the first chunk call (compilation included).
     """
 
@@ -43,6 +46,7 @@ class Outcome:
     history: list = field(default_factory=list)
     done: list = field(default_factory=list)
     reason: str = "n_iters"
+    signal: str | None = None
     compile_time: float = 0.0
 
     def last(self) -> tuple[Phase, Any]:
@@ -77,7 +81,7 @@ def run(
         with stop:
             for n, ph in enumerate(phases):
                 if n > 0:
-                    if stop.hit:
+                    if stop.hit or (time_limit is not None and time.perf_counter() - t0 >= time_limit):
                         break
                     assert ph.start is not None, "a later phase needs a start"
                     state = ph.start(state)
@@ -86,8 +90,7 @@ def run(
                 out.done.append(0)
                 best_seen = last_improve = None
                 while out.done[n] < ph.budget and not stop.hit:
-                    late = time_limit is not None and time.perf_counter() - t0 >= ph.time_share * time_limit
-                    if late and not first_call:
+                    if time_limit is not None and time.perf_counter() - t0 >= ph.time_share * time_limit:
                         out.reason = "time_limit"
                         break
                     tc = time.perf_counter()
@@ -119,8 +122,10 @@ def run(
                         break
         if stop.hit:
             out.reason = "interrupted"
-    except KeyboardInterrupt:  # a second Ctrl-C while a chunk ran
+            out.signal = signal.Signals(stop.signum).name if stop.signum else None
+    except KeyboardInterrupt:  # a second signal (or a Ctrl-C outside our handler) while a chunk ran
         out.reason = "interrupted"
+        out.signal = signal.Signals(stop.signum).name if stop.signum else "SIGINT"
         while out.reached and not alive(out.reached[-1][0].best(out.reached[-1][1])):
             out.reached.pop()
         if not out.reached:
