@@ -156,8 +156,11 @@ def _ortools_minmax(inst, m, seconds):
 
 
 def _plus_until(prob, lam, args, T):
-    """sine+ for one λ until the wall time T (compilation included); ``(best result, seconds)``."""
+    """sine+ for one λ until the wall time T (compilation included); ``(best result, seconds)``.
+    With ``--defaults``: ``sj.solve(prob, "sine+", lam=λ, time_limit=T)`` and nothing else."""
     t0 = time.perf_counter()
+    if args.defaults:
+        return sj.solve(prob, "sine+", lam=lam, time_limit=T), time.perf_counter() - t0
     res = sj.solve_batch(
         prob,
         "sine+",
@@ -175,11 +178,16 @@ def _plus_until(prob, lam, args, T):
 
 def minmax(args) -> None:
     T = args.time or 30.0
+    how = (
+        "sine+ with defaults (solve(prob, 'sine+', lam=0, time_limit=T))"
+        if args.defaults
+        else f"sine+ ({args.iters} colony iterations × {args.ants} ants, then ILS until T; compilation "
+        f"counts against T, partition {args.partition})"
+    )
     print(
         f"# Single-depot min-max mTSP — {machine()}; "
         f"the same wall time T = {T:.0f} s for each solver and cell: "
-        f"sine+ ({args.iters} colony iterations × {args.ants} ants, then ILS until T; compilation counts "
-        f"against T, partition {args.partition}) and OR-Tools GLS; {time.strftime('%Y-%m-%d')}"
+        f"{how}{'' if args.no_peers else ' and OR-Tools GLS'}; {time.strftime('%Y-%m-%d')}"
     )
     print()
     print("| instance | m | best known | sine+ | gap % | OR-Tools | gap % | sine+ s |")
@@ -191,7 +199,7 @@ def minmax(args) -> None:
         r, dt = _plus_until(prob, 0.0, args, T)
         ours = r.max
         try:
-            ort = sj.evaluate(prob, _ortools_minmax(inst, m, T)).max
+            ort = np.nan if args.no_peers else sj.evaluate(prob, _ortools_minmax(inst, m, T)).max
         except Exception as e:
             print(f"OR-Tools failed on {name} m={m}: {e}", file=sys.stderr)
             ort = np.nan
@@ -206,7 +214,10 @@ def minmax(args) -> None:
             flush=True,
         )
     print()
-    print(f"mean gap {np.mean(gaps):.2f} %; sine+ better than OR-Tools in {wins}/{len(gaps)} cells")
+    print(
+        f"mean gap {np.mean(gaps):.2f} %, worst {np.max(gaps):.2f} %"
+        + ("" if args.no_peers else f"; sine+ better than OR-Tools in {wins}/{len(gaps)} cells")
+    )
 
 
 def minsum(args) -> None:
@@ -332,6 +343,8 @@ def main() -> None:
         help="paper: real-valued or TSPLIB integer distances",
     )
     ap.add_argument("--save", default=None, help="minmax: write each sine+ solution as JSON into this folder")
+    ap.add_argument("--defaults", action="store_true", help="minmax: sine+ with nothing but λ and time_limit")
+    ap.add_argument("--no-peers", action="store_true", help="minmax: skip OR-Tools")
     args = ap.parse_args()
     {"paper": paper, "minmax": minmax, "minsum": minsum, "front": front, "replot": replot}[args.part](args)
 

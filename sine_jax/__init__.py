@@ -2,6 +2,7 @@
 
 from importlib.metadata import PackageNotFoundError, version
 
+from . import _cache
 from . import priors as priors
 from .algorithms import ALGORITHMS
 from .bounds import Bound, lower_bound
@@ -20,6 +21,8 @@ from .problem import (
 )
 from .solution_io import read_solution_json, write_solution_json, write_tours
 from .solver import Result, solve, solve_batch
+
+CACHE_DIR = _cache.enable()  # JAX's persistent compilation cache (SINE_JAX_CACHE=off disables)
 
 try:
     __version__ = version("sine_jax")

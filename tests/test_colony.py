@@ -333,9 +333,9 @@ def test_memory_refused_up_front(monkeypatch, small_problem):
 
 
 def test_preparation_counts_toward_the_time_limit(small_problem):
-    """A budget spent before the first chunk (host preparation counts) returns the seed
-    solution, valid and scored, with no iteration run."""
-    res = solve(small_problem, "sine", n_ants=4, n_iters=50, time_limit=1e-9)
-    assert res.n_iters == 0 and res.stop_reason == "time_limit" and res.history["best"].shape == (0,)
+    """A budget spent before the first chunk (host preparation counts) still makes one chunk
+    of progress, then stops on the time limit with a valid, scored solution."""
+    res = solve(small_problem, "sine", n_ants=4, n_iters=50, chunk=5, time_limit=1e-9)
+    assert res.n_iters == 5 and res.stop_reason == "time_limit" and res.history["best"].shape == (5,)
     ev = sj.evaluate(small_problem, res.routes, lam=res.params["lam"])
     assert np.isclose(ev.objective, res.objective)

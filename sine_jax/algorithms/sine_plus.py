@@ -50,7 +50,7 @@ class PlusOptions(NamedTuple):
 
     n_ls: int = 0  # iteration-best ants improved by intra-route LS (0 = off: the ILS does it)
     ls_moves: int = 64  # move cap of that LS per ant and iteration
-    ils_steps: int = 100  # iterated-local-search rounds after the colony
+    ils_steps: int | None = None  # ILS rounds after the colony (None: until time_limit, else default_ils_steps)
     ils_moves: int = 400  # move cap of each full LS
     kick: int = 4  # random relocations per perturbation
     kick_cross: int = 8  # longest segment of the cross-exchange kick between robots (0 = off)
@@ -61,10 +61,21 @@ def parse_options(opts: dict) -> PlusOptions:
     for k, v in opts.items():
         if k not in PlusOptions._fields:
             raise ValueError(f"{k}: unknown sine+ option; known: {', '.join(PlusOptions._fields)}")
+        if k == "ils_steps" and v is None:
+            continue
         lo = 0 if k in ("kick", "kick_cross") else 1
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
             raise ValueError(f"{k}: must be an integer >= {lo}, got {v!r}")
-    return PlusOptions()._replace(**{k: int(v) for k, v in opts.items()})
+    return PlusOptions()._replace(**{k: (None if v is None else int(v)) for k, v in opts.items()})
+
+
+def default_ils_steps(problem: Problem) -> int:
+    """ILS rounds of sine+ without a time limit: ``n_targets / 2``, at least 100, at most 1000."""
+    return int(np.clip(problem.n_targets // 2, 100, 1000))
+
+
+#: ILS rounds with a time limit and no ``ils_steps``: anytime, until the budget is spent.
+ANYTIME_ROUNDS = 10**9
 
 
 def plus_rule():
@@ -109,20 +120,26 @@ def engine_for(opt: PlusOptions) -> Spec:
 def prepare_plus(
     problem: Problem, n_ants: int, partition="kmeans", candidates="auto", seed: int = 0, chunk: int = 25
 ) -> Prepared:
-    """Host priors + block arrays (as SINE) + the flat-slot LS arrays in ``arrays.ls``."""
+    """Host priors + block arrays (as SINE) + the flat-slot LS arrays in ``arrays.ls``.
+
+    The ILS moves targets between robots within the problem's size bounds only: a route may
+    grow past the colony's block width (:func:`route_width`)."""
     prep = prepare(problem, n_ants, partition, candidates, seed=seed, chunk=chunk)
     lay = prep.layout
     flat = lay.members.reshape(-1)
-    # one block: the ILS moves targets between robots (a route must fit its W slots)
-    ls = slot_ls_arrays(
-        problem, flat, flat_targets(lay), n_cand=N_CAND_LS, max_route=lay.width - int(lay.has_depot)
-    )
+    ls = slot_ls_arrays(problem, flat, flat_targets(lay), n_cand=N_CAND_LS)
     return replace(prep, arrays=prep.arrays._replace(ls=ls))
 
 
-@partial(jax.jit, static_argnames=("width",))
-def _ils_init_b(keys, tours, ls, params, width):
-    return jax.vmap(lambda k, t, p: ils_init(k, t, ls, p.lam, width))(keys, tours, params)
+def route_width(problem: Problem) -> int:
+    """Entries per route in the ILS's LS form: the largest size the bounds allow (targets),
+    plus the depot copy."""
+    return int(np.max(problem.bounds[1])) + int(problem.mode != "free")
+
+
+@partial(jax.jit, static_argnames=("width", "route_width"))
+def _ils_init_b(keys, tours, ls, params, width, route_width):
+    return jax.vmap(lambda k, t, p: ils_init(k, t, ls, p.lam, width, route_width))(keys, tours, params)
 
 
 @partial(jax.jit, static_argnames=("has_depot", "opt", "length"), donate_argnums=(0,))
@@ -130,21 +147,38 @@ def _ils_b(st, ls, params, n_steps, has_depot, opt, length):
     return jax.vmap(lambda s, p: ils_chunk(s, ls, p.lam, n_steps, has_depot, opt, length))(st, params)
 
 
-def phases(prep: Prepared, params, keys, opt: PlusOptions) -> list[Phase]:
-    """The ILS phase after the colony (batched over ``params`` / ``keys``)."""
+def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | None = None) -> list[Phase]:
+    """The ILS phase after the colony (batched over ``params`` / ``keys``).
+
+    With ``time_limit`` and no ``ils_steps`` it is anytime: one round per chunk (so the run
+    ends within about one round of the budget) until the budget is spent; its programs are
+    compiled here, up front, so that compilation is not paid after the colony's share of the
+    budget. Without a time limit it runs :func:`default_ils_steps` rounds, 10 per chunk."""
     ls, cfg = prep.arrays.ls, prep.cfg
     members = prep.layout.members.reshape(-1)
     depots = Problem.depot_list(prep.problem.depots)
     iopt = ILSOptions(opt.ils_moves, opt.kick, opt.kick_cross)
-    length = max(1, min(10, opt.ils_steps))
-    n_steps = jnp.int32(opt.ils_steps)
+    if opt.ils_steps is not None:
+        steps = opt.ils_steps
+    else:
+        steps = ANYTIME_ROUNDS if time_limit is not None else default_ils_steps(prep.problem)
+    length = 1 if time_limit is not None else max(1, min(10, steps))
+    n_steps = jnp.int32(steps)
+    rw = max(cfg.width, route_width(prep.problem))
+    ils_keys = jax.vmap(lambda k: jax.random.fold_in(k, 7919))(keys)
+    init, chunk = _ils_init_b, partial(_ils_b, has_depot=cfg.has_depot, opt=iopt, length=length)
+    init = partial(init, width=cfg.width, route_width=rw)
+    if len(jax.devices()) == 1:  # compile now (one device: no shardings to match)
+        tours = jax.ShapeDtypeStruct((keys.shape[0], cfg.n_robots, cfg.width), jnp.int32)
+        st = jax.eval_shape(init, ils_keys, tours, ls, params)
+        init = _ils_init_b.lower(ils_keys, tours, ls, params, width=cfg.width, route_width=rw).compile()
+        chunk = _ils_b.lower(st, ls, params, n_steps, has_depot=cfg.has_depot, opt=iopt, length=length).compile()
 
     def start(colony):
-        ils_keys = jax.vmap(lambda k: jax.random.fold_in(k, 7919))(keys)
-        return _ils_init_b(ils_keys, colony.best_tours, ls, params, cfg.width)
+        return init(ils_keys, colony.best_tours, ls, params)
 
     def run(st):
-        st, hs = _ils_b(st, ls, params, n_steps, cfg.has_depot, iopt, length)
+        st, hs = chunk(st, ls, params, n_steps)
         return st, np.asarray(hs)
 
     def routes(st, b):
@@ -158,7 +192,7 @@ def phases(prep: Prepared, params, keys, opt: PlusOptions) -> list[Phase]:
     return [
         Phase(
             run=run,
-            budget=opt.ils_steps,
+            budget=steps,
             length=length,
             routes=routes,
             best=lambda s: s.best_routes,

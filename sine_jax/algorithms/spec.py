@@ -33,7 +33,7 @@ class AlgorithmSpec:
       options: a NamedTuple class of extra static keywords (sine+'s phases), or ``None``.
       prepare: ``prepare(problem, n_ants, partition, candidates, seed, chunk) -> Prepared``
         replacing :func:`sine_jax.layout.prepare` (sine+ adds its LS arrays), or ``None``.
-      phases: ``phases(prepared, params, keys, options) -> [Phase]``: the stages after the
+      phases: ``phases(prepared, params, keys, options, time_limit) -> [Phase]``: the stages after the
         colony phase (sine+'s iterated local search), run by the same loop; ``None`` for one.
       engine_for: ``engine_for(options) -> Spec``: the engine spec under given options
         (sine+'s improve hook carries its LS settings); ``None`` keeps :attr:`engine`.

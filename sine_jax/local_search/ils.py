@@ -40,19 +40,22 @@ def to_local(routes: jax.Array, W: int):
 
 
 class ILSState(NamedTuple):
-    routes: jax.Array  # (m, W) int32 current solution, LS form over flat slots
+    routes: jax.Array  # (m, L) int32 current solution, LS form over flat slots
     cnt: jax.Array  # (m,)
-    best_routes: jax.Array  # (m, W)
+    best_routes: jax.Array  # (m, L)
     best_cnt: jax.Array  # (m,)
     best_score: jax.Array  # ()
     step: jax.Array  # () int32
     key: jax.Array
 
 
-def ils_init(key, tours, ls: LSArrays, lam, width: int) -> ILSState:
+def ils_init(key, tours, ls: LSArrays, lam, width: int, route_width: int | None = None) -> ILSState:
     """ILS state at a colony solution ``(m, W)`` of local tours (its first round kicks and
-    improves it)."""
+    improves it). ``route_width`` ``L ≥ W``: entries per route in the LS form, so routes can
+    grow past the colony's block width up to the problem's bounds (``ls.hi``)."""
     r, c = to_flat(tours, width)
+    if route_width is not None and route_width > r.shape[1]:
+        r = jnp.pad(r, ((0, 0), (0, route_width - r.shape[1])), constant_values=-1)
     sc = score(route_lengths(ls.D, r, c), lam)
     return ILSState(r, c, r, c, sc, jnp.int32(0), key)
 

@@ -416,7 +416,7 @@ def solve_batch(
         states, h = _chunk_batch(states, arrays, pj, n_j, cfg, espec)
         return states, np.stack([np.asarray(x) for x in h], axis=-1)  # (B, chunk, 3)
 
-    more = [] if spec.phases is None else spec.phases(replace(prep, arrays=arrays), pj, keys, opt)
+    more = [] if spec.phases is None else spec.phases(replace(prep, arrays=arrays), pj, keys, opt, time_limit)
     phases = [_colony_phase(prep, run, n_iters, 0.5 if more else 1.0), *more]
     states = _init_batch(keys, arrays, pj, cfg, espec)
     out = loop.run(

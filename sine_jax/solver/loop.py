@@ -4,10 +4,10 @@ A run is a list of :class:`~sine_jax.algorithms.spec.Phase` s (one for the colon
 SA; colony + iterated local search for sine+). Each phase calls its compiled chunk until its
 budget is spent or a stop criterion holds; criteria are checked on the host between chunks:
 
-* ``time_limit`` (wall seconds since ``t0``, the call's start: host preparation counts):
-  checked before every chunk, so a preparation that used the whole budget returns the initial
-  solution (the Christofides seed) without iterating; a phase with ``time_share < 1`` ends once
-  that share of the budget is spent;
+* ``time_limit`` (wall seconds since ``t0``, the call's start: host preparation and
+  compilation count): checked before every chunk but the first of the last phase, so a run
+  whose preparation used the whole budget still makes one step; an earlier phase with
+  ``time_share < 1`` ends (or is skipped) once that share of the budget is spent;
 * ``patience``: the first phase ends once every run of the batch went that many iterations
   without improving its best (history column 0);
 * Ctrl-C or SIGTERM: the first one finishes the chunk in flight and stops
@@ -74,14 +74,16 @@ def run(
 ) -> Outcome:
     """Run ``phases`` in order from ``state`` (the first phase's initial state)."""
     out = Outcome()
-    bar = _progress(sum(p.budget for p in phases), progress, desc)
+    total = sum(p.budget for p in phases)
+    bar = _progress(total if total < 10**8 else None, progress, desc)  # an anytime phase: no total
     stop = deferred_interrupt()
     first_call = True
     try:
         with stop:
             for n, ph in enumerate(phases):
+                last = n == len(phases) - 1
                 if n > 0:
-                    if stop.hit or (time_limit is not None and time.perf_counter() - t0 >= time_limit):
+                    if stop.hit:
                         break
                     assert ph.start is not None, "a later phase needs a start"
                     state = ph.start(state)
@@ -90,7 +92,8 @@ def run(
                 out.done.append(0)
                 best_seen = last_improve = None
                 while out.done[n] < ph.budget and not stop.hit:
-                    if time_limit is not None and time.perf_counter() - t0 >= ph.time_share * time_limit:
+                    late = time_limit is not None and time.perf_counter() - t0 >= ph.time_share * time_limit
+                    if late and not (last and out.done[n] == 0):  # the last phase makes one step
                         out.reason = "time_limit"
                         break
                     tc = time.perf_counter()

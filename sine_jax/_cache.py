@@ -1,0 +1,44 @@
+"""JAX's persistent compilation cache, on by default: a second process that solves a problem
+of the same shapes loads the compiled programs instead of compiling them again (sine+ on 51
+targets: ~14 s of compilation on this 2-core CPU, then well under a second).
+
+Where: ``$SINE_JAX_CACHE`` if set (a folder; ``off`` / ``0`` / empty disables it), else
+``$XDG_CACHE_HOME/sine_jax/jax`` (``~/.cache/sine_jax/jax``). A cache directory configured
+for JAX already (``jax_compilation_cache_dir`` / ``JAX_COMPILATION_CACHE_DIR``) is left as is.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import jax
+
+#: Programs whose compilation took less than this are not written (seconds).
+MIN_COMPILE_SECONDS = 0.2
+
+
+def cache_dir() -> Path | None:
+    """The folder the cache uses (``None``: disabled)."""
+    env = os.environ.get("SINE_JAX_CACHE")
+    if env is not None:
+        return None if env.strip().lower() in ("", "0", "off", "false", "no") else Path(env).expanduser()
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "sine_jax" / "jax"
+
+
+def enable() -> Path | None:
+    """Point JAX's persistent compilation cache at :func:`cache_dir` unless JAX has one or
+    the user disabled it; returns the folder in use (``None``: none)."""
+    if jax.config.jax_compilation_cache_dir or os.environ.get("JAX_COMPILATION_CACHE_DIR"):
+        return Path(jax.config.jax_compilation_cache_dir or os.environ["JAX_COMPILATION_CACHE_DIR"])
+    d = cache_dir()
+    if d is None:
+        return None
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except OSError:  # a read-only home: run without the cache
+        return None
+    jax.config.update("jax_compilation_cache_dir", str(d))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", MIN_COMPILE_SECONDS)
+    return d

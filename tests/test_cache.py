@@ -1,0 +1,48 @@
+"""JAX's persistent compilation cache: on by default, movable and switchable by SINE_JAX_CACHE,
+and a second process solving the same shapes compiles nothing new."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+RUN = (
+    "import sine_jax as sj; "
+    "p = sj.Problem(sj.generators.uniform(14, seed=2), 2, depots=0); "
+    "r = sj.solve(p, 'sine', n_ants=6, n_iters=4, chunk=2); "
+    "print(sj.CACHE_DIR)"
+)
+
+
+def _run(env_extra: dict) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items() if k != "JAX_COMPILATION_CACHE_DIR"}
+    env.update(env_extra)
+    return subprocess.run([sys.executable, "-c", RUN], cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+
+
+def _entries(d: Path) -> set[str]:
+    return {p.name for p in d.iterdir() if p.is_file()} if d.exists() else set()
+
+
+def test_second_process_reuses_the_cache(tmp_path):
+    """The first process writes compiled programs into SINE_JAX_CACHE; a second one with the
+    same shapes finds them all (no new entry is written)."""
+    cache = tmp_path / "cache"
+    p1 = _run({"SINE_JAX_CACHE": str(cache)})
+    assert p1.returncode == 0, p1.stderr
+    assert p1.stdout.strip() == str(cache)
+    first = _entries(cache)
+    assert first, "nothing was cached"
+    p2 = _run({"SINE_JAX_CACHE": str(cache)})
+    assert p2.returncode == 0, p2.stderr
+    assert _entries(cache) == first
+
+
+def test_cache_can_be_switched_off(tmp_path):
+    """SINE_JAX_CACHE=off: no cache folder is configured."""
+    p = _run({"SINE_JAX_CACHE": "off", "XDG_CACHE_HOME": str(tmp_path)})
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == "None" and not (tmp_path / "sine_jax").exists()
