@@ -30,8 +30,11 @@ def cache_dir() -> Path | None:
 def enable() -> Path | None:
     """Point JAX's persistent compilation cache at :func:`cache_dir` unless JAX has one or
     the user disabled it; returns the folder in use (``None``: none)."""
-    if jax.config.jax_compilation_cache_dir or os.environ.get("JAX_COMPILATION_CACHE_DIR"):
-        return Path(jax.config.jax_compilation_cache_dir or os.environ["JAX_COMPILATION_CACHE_DIR"])
+    configured = getattr(jax.config, "jax_compilation_cache_dir", None) or os.environ.get(
+        "JAX_COMPILATION_CACHE_DIR"
+    )
+    if configured:
+        return Path(configured)
     d = cache_dir()
     if d is None:
         return None

@@ -136,7 +136,8 @@ def test_plus_routes_grow_past_the_block_width():
     targets left and right (100 away). The optimum sends one robot to each far target and
     the third round the cluster: sizes 1, 1, 8, max exactly 200. The colony's blocks hold
     ⌈10/3⌉ = 4 targets; the ILS must not be capped there (no bounds were given)."""
-    cl = np.array([[0.5 * np.cos(a), 1 + 0.5 * np.sin(a)] for a in np.linspace(0, 2 * np.pi, 8, endpoint=False)])
+    angles = np.linspace(0, 2 * np.pi, 8, endpoint=False)
+    cl = np.array([[0.5 * np.cos(a), 1 + 0.5 * np.sin(a)] for a in angles])
     xy = np.vstack([[0, 0], cl, [100, 0], [-100, 0]])
     prob = sj.Problem(sj.Instance.from_coords(xy, name="cluster-far"), 3, depots=0)
     res = sj.solve(prob, "sine+", lam=0.0, n_ants=10, n_iters=30, ils_steps=50)

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 from functools import partial
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -50,7 +50,7 @@ class PlusOptions(NamedTuple):
 
     n_ls: int = 0  # iteration-best ants improved by intra-route LS (0 = off: the ILS does it)
     ls_moves: int = 64  # move cap of that LS per ant and iteration
-    ils_steps: int | None = None  # ILS rounds after the colony (None: until time_limit, else default_ils_steps)
+    ils_steps: int | None = None  # ILS rounds (None: until time_limit, else default_ils_steps)
     ils_moves: int = 400  # move cap of each full LS
     kick: int = 4  # random relocations per perturbation
     kick_cross: int = 8  # longest segment of the cross-exchange kick between robots (0 = off)
@@ -66,7 +66,7 @@ def parse_options(opts: dict) -> PlusOptions:
         lo = 0 if k in ("kick", "kick_cross") else 1
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
             raise ValueError(f"{k}: must be an integer >= {lo}, got {v!r}")
-    return PlusOptions()._replace(**{k: (None if v is None else int(v)) for k, v in opts.items()})
+    return PlusOptions()._replace(**{k: (None if v is None else int(v)) for k, v in opts.items()})  # type: ignore[arg-type]
 
 
 def default_ils_steps(problem: Problem) -> int:
@@ -166,13 +166,15 @@ def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | N
     n_steps = jnp.int32(steps)
     rw = max(cfg.width, route_width(prep.problem))
     ils_keys = jax.vmap(lambda k: jax.random.fold_in(k, 7919))(keys)
-    init, chunk = _ils_init_b, partial(_ils_b, has_depot=cfg.has_depot, opt=iopt, length=length)
-    init = partial(init, width=cfg.width, route_width=rw)
+    init: Any = partial(_ils_init_b, width=cfg.width, route_width=rw)
+    chunk: Any = partial(_ils_b, has_depot=cfg.has_depot, opt=iopt, length=length)
     if len(jax.devices()) == 1:  # compile now (one device: no shardings to match)
         tours = jax.ShapeDtypeStruct((keys.shape[0], cfg.n_robots, cfg.width), jnp.int32)
         st = jax.eval_shape(init, ils_keys, tours, ls, params)
         init = _ils_init_b.lower(ils_keys, tours, ls, params, width=cfg.width, route_width=rw).compile()
-        chunk = _ils_b.lower(st, ls, params, n_steps, has_depot=cfg.has_depot, opt=iopt, length=length).compile()
+        chunk = _ils_b.lower(
+            st, ls, params, n_steps, has_depot=cfg.has_depot, opt=iopt, length=length
+        ).compile()
 
     def start(colony):
         return init(ils_keys, colony.best_tours, ls, params)

@@ -54,7 +54,7 @@ class Outcome:
         return self.reached[-1]
 
 
-def _progress(total: int, enabled: bool | None, desc: str):
+def _progress(total: int | None, enabled: bool | None, desc: str):
     if not enabled:
         return None
     from tqdm.auto import tqdm
