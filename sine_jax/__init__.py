@@ -22,7 +22,7 @@ from .problem import (
 from .solution_io import read_solution_json, write_solution_json, write_tours
 from .solver import Result, solve, solve_batch
 
-CACHE_DIR = _cache.enable()  # JAX's persistent compilation cache (SINE_JAX_CACHE=off disables)
+CACHE_DIR = _cache.enable()  # JAX's persistent compilation cache (SINE_JAX_NO_CACHE=1 disables)
 
 try:
     __version__ = version("sine_jax")

@@ -2,9 +2,10 @@
 of the same shapes loads the compiled programs instead of compiling them again (sine+ on 51
 targets: ~14 s of compilation on this 2-core CPU, then well under a second).
 
-Where: ``$SINE_JAX_CACHE`` if set (a folder; ``off`` / ``0`` / empty disables it), else
-``$XDG_CACHE_HOME/sine_jax/jax`` (``~/.cache/sine_jax/jax``). A cache directory configured
-for JAX already (``jax_compilation_cache_dir`` / ``JAX_COMPILATION_CACHE_DIR``) is left as is.
+Where: ``$SINE_JAX_CACHE/jax`` (the package's cache root, as for the priors), else
+``~/.cache/sine_jax/jax``; ``SINE_JAX_NO_CACHE=1`` disables it (and the priors' cache). A cache
+directory configured for JAX already (``jax_compilation_cache_dir`` /
+``JAX_COMPILATION_CACHE_DIR``) is left as is.
 """
 
 from __future__ import annotations
@@ -20,11 +21,10 @@ MIN_COMPILE_SECONDS = 0.2
 
 def cache_dir() -> Path | None:
     """The folder the cache uses (``None``: disabled)."""
-    env = os.environ.get("SINE_JAX_CACHE")
-    if env is not None:
-        return None if env.strip().lower() in ("", "0", "off", "false", "no") else Path(env).expanduser()
-    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return Path(base) / "sine_jax" / "jax"
+    if os.environ.get("SINE_JAX_NO_CACHE", "").strip().lower() not in ("", "0", "false", "no", "off"):
+        return None
+    root = os.environ.get("SINE_JAX_CACHE") or Path.home() / ".cache" / "sine_jax"
+    return Path(root).expanduser() / "jax"
 
 
 def enable() -> Path | None:

@@ -38,22 +38,18 @@ def demo_problem(n_targets: int = N_TARGETS, n_robots: int = N_ROBOTS, seed: int
     return Problem.balanced(inst, n_robots, depots=0)
 
 
-def enable_compile_cache(path: str | Path | None = None) -> Path:
-    """Turn on JAX's persistent compilation cache (``$SINE_JAX_CACHE/jax`` or
-    ``~/.cache/sine_jax/jax`` by default): a second demo skips most of XLA's compile time,
-    which dominates these small budgets (``sine+`` compiles for ~30–50 s on a 2-core CPU)."""
-    import os
+def enable_compile_cache(path: str | Path | None = None) -> Path | None:
+    """JAX's persistent compilation cache (on at import: :mod:`sine_jax._cache`); with ``path``,
+    point it there instead. Returns the folder in use."""
+    if path is None:
+        from ._cache import enable
 
+        return enable()
     import jax
 
-    if path is None:
-        root = os.environ.get("SINE_JAX_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "sine_jax")
-        path = Path(root) / "jax"
-    path = Path(path)
-    path.mkdir(parents=True, exist_ok=True)
+    Path(path).mkdir(parents=True, exist_ok=True)
     jax.config.update("jax_compilation_cache_dir", str(path))
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
-    return path
+    return Path(path)
 
 
 def run(

@@ -7,17 +7,16 @@ whatever run information the caller passes (parameters, seed, algorithm, runtime
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
 import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ._files import atomic_write
 from .objectives import evaluate, validate
 from .problem.problem import Problem, as_routes
 
@@ -34,19 +33,7 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
         with open(p, "w") as f:
             f.write(text)
         return p
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, p)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-    return p
+    return atomic_write(p, lambda f: f.write(text))
 
 
 # ----------------------------------------------------------------------------- JSON

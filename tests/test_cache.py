@@ -1,5 +1,5 @@
-"""JAX's persistent compilation cache: on by default, movable and switchable by SINE_JAX_CACHE,
-and a second process solving the same shapes compiles nothing new."""
+"""JAX's persistent compilation cache: on by default under $SINE_JAX_CACHE/jax, off with
+SINE_JAX_NO_CACHE, and a second process solving the same shapes compiles nothing new."""
 
 from __future__ import annotations
 
@@ -31,19 +31,19 @@ def _entries(d: Path) -> set[str]:
 def test_second_process_reuses_the_cache(tmp_path):
     """The first process writes compiled programs into SINE_JAX_CACHE; a second one with the
     same shapes finds them all (no new entry is written)."""
-    cache = tmp_path / "cache"
-    p1 = _run({"SINE_JAX_CACHE": str(cache)})
+    cache = tmp_path / "cache" / "jax"
+    p1 = _run({"SINE_JAX_CACHE": str(tmp_path / "cache")})
     assert p1.returncode == 0, p1.stderr
     assert p1.stdout.strip() == str(cache)
     first = _entries(cache)
     assert first, "nothing was cached"
-    p2 = _run({"SINE_JAX_CACHE": str(cache)})
+    p2 = _run({"SINE_JAX_CACHE": str(tmp_path / "cache")})
     assert p2.returncode == 0, p2.stderr
     assert _entries(cache) == first
 
 
 def test_cache_can_be_switched_off(tmp_path):
-    """SINE_JAX_CACHE=off: no cache folder is configured."""
-    p = _run({"SINE_JAX_CACHE": "off", "XDG_CACHE_HOME": str(tmp_path)})
+    """SINE_JAX_NO_CACHE=1: no cache folder is configured."""
+    p = _run({"SINE_JAX_NO_CACHE": "1", "SINE_JAX_CACHE": str(tmp_path / "c")})
     assert p.returncode == 0, p.stderr
-    assert p.stdout.strip() == "None" and not (tmp_path / "sine_jax").exists()
+    assert p.stdout.strip() == "None" and not (tmp_path / "c" / "jax").exists()

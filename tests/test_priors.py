@@ -587,9 +587,8 @@ def test_cache_key_depends_on_content_and_parameters():
 
 
 _WRITER = """
-import importlib.util, sys, numpy as np
-spec = importlib.util.spec_from_file_location("c", sys.argv[1]); c = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(c)
+import sys, numpy as np
+from sine_jax.priors import cache as c
 x = np.arange(200_000, dtype=np.int64) * 7
 for _ in range(int(sys.argv[3])):
     c.save(sys.argv[2], {"x": x, "name": np.array("same")})
