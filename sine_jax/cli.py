@@ -188,9 +188,10 @@ def _add_run_args(p: argparse.ArgumentParser, lam: bool = True) -> None:
     g.add_argument(
         "--partition",
         choices=("angle", "kmeans", "mst", "split", "split-max", "joint"),
-        default="angle",
-        help="how targets are split among robots (default angle); split / split-max: min-sum / "
-        "min-max cut of the Christofides tour; joint: the ants allocate them",
+        default=None,
+        help="how targets are split among robots (default: the algorithm's, angle for the paper's "
+        "methods, kmeans for sine+; kmeans where there are no coordinates); split / split-max: "
+        "min-sum / min-max cut of the Christofides tour; joint: the ants allocate them",
     )
     g.add_argument(
         "--candidates",
@@ -250,8 +251,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "-a",
         "--algorithm",
-        default="sine",
-        help="registered algorithm (default sine); see 'sine-jax info --algorithms'",
+        default="sine+",
+        help="registered algorithm (default sine+, the strongest; the paper's is 'sine'); "
+        "see 'sine-jax info --algorithms'",
     )
     p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
     p.add_argument(
@@ -272,7 +274,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Solve for several λ in one batched run and keep the non-dominated (total, max) points.",
     )
     _add_problem_args(p)
-    p.add_argument("-a", "--algorithm", default="sine", help="registered algorithm (default sine)")
+    p.add_argument("-a", "--algorithm", default="sine+", help="registered algorithm (default sine+)")
     p.add_argument(
         "--lams",
         default="0,0.25,0.5,0.75,1",

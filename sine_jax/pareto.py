@@ -79,7 +79,7 @@ def _nearest(vals: list[float], v) -> float:
 
 def pareto(
     problem,
-    algorithm: str = "sine",
+    algorithm: str = "sine+",
     lams: Sequence[float] = (0.0, 0.25, 0.5, 0.75, 1.0),
     seed: int = 0,
     seeds: Sequence[int] | None = None,

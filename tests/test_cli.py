@@ -79,6 +79,8 @@ def test_solve_json_tours_plot(tmp_path):
         cli(
             "solve",
             *TINY,
+            "-a",
+            "sine",
             "--depot",
             "0",
             "--balanced",
@@ -147,6 +149,8 @@ def test_pareto_front(tmp_path):
         cli(
             "pareto",
             *TINY,
+            "-a",
+            "sine",
             "--balanced",
             "--lams",
             "0:1:3",
@@ -290,6 +294,8 @@ def test_ctrl_c_keeps_best_so_far(tmp_path, sig, times, code):
             "sine_jax.cli",
             "solve",
             *TINY,
+            "-a",
+            "sine",
             "--iters",
             "10000000",
             "--ants",
@@ -379,7 +385,7 @@ def test_outputs_checked_before_the_run(tmp_path):
         "EDGE_WEIGHT_SECTION\n0 1 2 3\n1 0 4 5\n2 4 0 6\n3 5 6 0\nEOF\n"
     )
     for args, msg in (
-        (["solve", *TINY, "--iters", "2", "--tour-dir", str(f / "sub")], "output: cannot create folder"),
+        (["solve", *TINY, "-a", "sine", "--iters", "2", "--tour-dir", str(f / "sub")], "output: cannot"),
         (
             [
                 "solve",
@@ -406,6 +412,24 @@ def test_json_to_a_full_device_is_one_line(tmp_path):
     """--json /dev/full (the disk fills while writing): one line on stderr, exit 2."""
     if not os.path.exists("/dev/full"):
         pytest.skip("no /dev/full")
-    p = cli("solve", *TINY, "--iters", "2", "--ants", "4", "--json", "/dev/full")
+    p = cli("solve", *TINY, "-a", "sine", "--iters", "2", "--ants", "4", "--json", "/dev/full")
     assert p.returncode == 2 and "Traceback" not in p.stderr
     assert len(p.stderr.strip().splitlines()) == 1 and "No space" in p.stderr
+
+
+def test_defaults_are_the_strongest_and_work_without_coordinates(tmp_path):
+    """solve defaults to sine+; an explicit-weight instance (gr24-like: no coordinates) gets a
+    partition that works (k-means) instead of 'angle needs coordinates'."""
+    import inspect
+
+    assert inspect.signature(sj.solve).parameters["algorithm"].default == "sine+"
+    gr = tmp_path / "w.tsp"
+    gr.write_text(
+        "NAME : w\nTYPE : TSP\nDIMENSION : 5\nEDGE_WEIGHT_TYPE : EXPLICIT\nEDGE_WEIGHT_FORMAT : FULL_MATRIX\n"
+        "EDGE_WEIGHT_SECTION\n0 1 2 3 4\n1 0 4 5 6\n2 4 0 6 7\n3 5 6 0 8\n4 6 7 8 0\nEOF\n"
+    )
+    p = cli("solve", str(gr), "--robots", "2", "-a", "sine", "--iters", "2", "--ants", "4")
+    assert p.returncode == 0, p.stderr
+    p = cli("solve", *TINY, "--iters", "2", "--ants", "4", "--time-limit", "60")
+    assert p.returncode == 0, p.stderr
+    assert "algorithm=sine+" in p.stdout

@@ -97,6 +97,14 @@ def _prepared_for(
     return with_local_search(prep, ls_options(local_search))
 
 
+def _default_partition(spec: AlgorithmSpec, problem: Problem) -> str:
+    """The algorithm's default partition, or k-means where it needs coordinates the instance
+    does not have (explicit weights: the angle partition is undefined there)."""
+    if spec.partition == "angle" and problem.instance.coords is None:
+        return "kmeans"
+    return spec.partition
+
+
 def _check_joint(spec: AlgorithmSpec) -> None:
     if not spec.joint:
         raise ValueError(
@@ -218,7 +226,7 @@ def _check_budget(n_iters, time_limit, patience=None) -> int:
 # ------------------------------------------------------------------------------ solve
 def solve(
     problem: Problem,
-    algorithm: str = "sine",
+    algorithm: str = "sine+",
     seed: int = 0,
     n_ants: int = 50,
     n_iters: int = 1000,
@@ -237,7 +245,8 @@ def solve(
 
     Args:
       problem: the :class:`~sine_jax.Problem`.
-      algorithm: a name in :data:`sine_jax.ALGORITHMS`.
+      algorithm: a name in :data:`sine_jax.ALGORITHMS` (default ``"sine+"``, the strongest;
+        the paper's method is ``"sine"``).
       seed: run seed (``seed → key`` happens here, once).
       n_ants: ants per iteration. n_iters: iteration budget.
       time_limit: wall seconds; checked between chunks of ``chunk`` iterations.
@@ -283,7 +292,7 @@ def solve(
             local_search=local_search,
             **params,
         )[0]
-    partition = spec.partition if partition is None else partition
+    partition = _default_partition(spec, problem) if partition is None else partition
     chunk = spec.chunk if chunk is None else chunk
     p = params_for(spec, params)
     prep = _prepared_for(
@@ -339,7 +348,7 @@ def _results(
 
 def solve_batch(
     problem: Problem,
-    algorithm: str = "sine",
+    algorithm: str = "sine+",
     seeds: Sequence[int] = (0,),
     lams: Sequence[float] | None = None,
     n_ants: int = 50,
@@ -374,7 +383,7 @@ def solve_batch(
     n_iters = _check_budget(n_iters, time_limit, patience)
     grid = {"lam": list(lams)} if lams is not None else {}
     check_settings(algorithm, n_ants, partition, local_search, **grid, **params)
-    partition = spec.partition if partition is None else partition
+    partition = _default_partition(spec, problem) if partition is None else partition
     chunk = spec.chunk if chunk is None else chunk
     params = dict(params)
     opt = _options(spec, params, local_search)
