@@ -19,6 +19,9 @@ RUN = (
 
 def _run(env_extra: dict) -> subprocess.CompletedProcess:
     env = {k: v for k, v in os.environ.items() if k != "JAX_COMPILATION_CACHE_DIR"}
+    # Every program is written, however fast it compiled (a threshold would make the set of
+    # entries depend on the machine's load).
+    env["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"] = "0"
     env.update(env_extra)
     cmd = [sys.executable, "-c", RUN]
     return subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
