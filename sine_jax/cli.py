@@ -228,6 +228,31 @@ def _add_run_args(p: argparse.ArgumentParser, lam: bool = True) -> None:
     prog.add_argument("--no-progress", dest="progress", action="store_false")
 
 
+EXIT_HELP = (
+    "exit status: 0 done; 2 bad input or an output that cannot be written (one line on stderr); "
+    "130 after Ctrl-C, 143 after SIGTERM (the best solution so far is printed and written)"
+)
+EXAMPLES = {
+    "solve": [
+        "sine-jax solve eil51 --robots 3 --depot 0 --lam 0 --time-limit 30 --json out/eil51.json",
+        "sine-jax solve points.csv --robots 3 --depots 0,1,2 --routes --plot out/routes.png",
+        "sine-jax solve eil51 --robots 4 --balanced -a sine --iters 200   # the paper's method",
+    ],
+    "pareto": ["sine-jax pareto berlin52 --robots 4 --lams 0:1:5 --time-limit 60 --json out/front.json"],
+    "compare": ["sine-jax compare eil51 --robots 4 --balanced -a sine,aco,mmas --seeds 0,1,2 --iters 200"],
+    "info": [
+        "sine-jax info eil51",
+        "sine-jax info st70 --robots 2 --balanced --bound lp",
+        "sine-jax info --algorithms",
+    ],
+}
+
+
+def _epilog(command: str) -> str:
+    lines = ["examples:", *(f"  {e}" for e in EXAMPLES[command]), "", EXIT_HELP]
+    return "\n".join(lines)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``sine-jax`` argument parser (one sub-parser per command)."""
     from . import __version__
@@ -246,6 +271,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="solve one problem with one algorithm",
         description="Solve one multi-robot problem; print the routes' lengths and optionally write JSON, "
         "TSPLIB tours and a plot.",
+        epilog=_epilog("solve"),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     _add_problem_args(p)
     p.add_argument(
@@ -266,12 +293,15 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--plot", metavar="PNG", help="draw the routes to an image file")
     o.add_argument("--backbone", action="store_true", help="overlay the MST backbone on --plot")
     o.add_argument("--quiet", "-q", action="store_true", help="print only the summary line")
+    o.add_argument("--routes", action="store_true", help="print every robot's visiting order (node ids)")
     p.set_defaults(func=cmd_solve)
 
     p = sub.add_parser(
         "pareto",
         help="λ-sweep: the total-vs-max trade-off front",
         description="Solve for several λ in one batched run and keep the non-dominated (total, max) points.",
+        epilog=_epilog("pareto"),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     _add_problem_args(p)
     p.add_argument("-a", "--algorithm", default="sine+", help="registered algorithm (default sine+)")
@@ -295,6 +325,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="run several algorithms on one problem",
         description="Run several algorithms on one problem (same budget, same seeds) and print "
         "total / max / J / time.",
+        epilog=_epilog("compare"),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     _add_problem_args(p)
     p.add_argument(
@@ -319,6 +351,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="summarise an instance (n, metric, bbox, MST weight, Christofides length)",
         description="Print an instance summary; with --robots also the problem's targets, bounds and "
         "partition sizes.",
+        epilog=_epilog("info"),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("instance", metavar="INSTANCE", nargs="?", help="as for solve (omit with --algorithms)")
     p.add_argument(
@@ -485,6 +519,18 @@ def _for_algorithm(name: str, kw: dict) -> dict:
     return {k: v for k, v in kw.items() if k in keep}
 
 
+def _unit(problem) -> tuple[str, float]:
+    """The unit lengths are printed in, and the divisor from the instance's own: haversine
+    distances are metres (printed in km), TSPLIB GEO ones kilometres; others have the units of
+    the coordinates (or weights), printed as they are."""
+    metric = problem.instance.metric
+    if metric == "haversine":
+        return "km", 1000.0
+    if metric == "geo":
+        return "km", 1.0
+    return "", 1.0
+
+
 def _params_of(kw: dict) -> dict:
     """The Params / option keywords of a run's keywords (what :func:`check_settings` checks)."""
     run = {"n_ants", "n_iters", "time_limit", "partition", "candidates", "chunk", "progress", "local_search"}
@@ -539,10 +585,16 @@ def cmd_solve(args) -> int:
             flush=True,
         )
     res = solve(problem, args.algorithm, seed=args.seed, patience=args.patience, **kw)
+    unit, scale = _unit(problem)
     if not args.quiet:
-        rows = [[str(k), str(len(r)), _fmt(float(res.lengths[k]))] for k, r in enumerate(res.routes)]
-        print(text_table(rows, ["robot", "targets", "length"]))
-    print(res.summary())
+        rows = [[str(k), str(len(r)), _fmt(float(res.lengths[k]) / scale)] for k, r in enumerate(res.routes)]
+        print(text_table(rows, ["robot", "targets", f"length ({unit})" if unit else "length"]))
+    if args.routes:
+        dep = problem.robot_depots
+        for k, r in enumerate(res.routes):
+            nodes = " ".join(str(int(v)) for v in r)
+            print(f"robot {k}: " + (f"{int(dep[k])} → {nodes} → {int(dep[k])}" if dep is not None else nodes))
+    print(res.summary(unit, scale))
     if res.stop_reason == "interrupted":
         _note_interrupt(res.extra.get("signal"))
         print("interrupted: keeping the best solution found so far", file=sys.stderr)

@@ -433,3 +433,24 @@ def test_defaults_are_the_strongest_and_work_without_coordinates(tmp_path):
     p = cli("solve", *TINY, "--iters", "2", "--ants", "4", "--time-limit", "60")
     assert p.returncode == 0, p.stderr
     assert "algorithm=sine+" in p.stdout
+
+
+def test_help_has_examples_and_exit_codes():
+    """Every subcommand's --help ends with examples and the exit statuses."""
+    for c in ("solve", "pareto", "compare", "info"):
+        p = cli(c, "--help")
+        assert p.returncode == 0 and "examples:" in p.stdout and "143 after SIGTERM" in p.stdout
+
+
+def test_routes_and_units(tmp_path):
+    """--routes prints each robot's visiting order (depot first and last); a lat/lon instance's
+    lengths are printed in km with the unit in the header and the summary."""
+    p = _ok(cli("solve", *TINY, "-a", "sine", "--depot", "0", "--iters", "2", "--ants", "4", "--routes"))
+    lines = [ln for ln in p.stdout.splitlines() if ln.startswith("robot ") and "→" in ln]
+    assert len(lines) == 2
+    assert all(ln.split(": ")[1].startswith("0 → ") and ln.endswith("→ 0") for ln in lines)
+    csv = tmp_path / "ll.csv"
+    rows = (f"p{i},{-74.6 + 0.01 * i},{164.2 + 0.02 * (i % 3)}" for i in range(8))
+    csv.write_text("label,lat,lon\n" + "\n".join(rows))
+    p = _ok(cli("solve", str(csv), "--robots", "2", "-a", "sine", "--iters", "2", "--ants", "4"))
+    assert "length (km)" in p.stdout and " km max=" in p.stdout

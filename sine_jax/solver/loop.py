@@ -37,7 +37,8 @@ class Outcome:
         to a second Ctrl-C is dropped).
       history: per phase, its histories concatenated over chunks: ``(B, T, ...)``.
       done: iterations run per phase.
-      reason: ``"n_iters" | "time_limit" | "patience" | "interrupted"``.
+      reason: why the last phase reached ended: ``"n_iters"`` (its budget: iterations, or ILS
+        rounds) ``| "time_limit" | "patience" | "interrupted"``.
       signal: the signal that interrupted the run (``"SIGINT"`` / ``"SIGTERM"``), or ``None``.
       compile_time: seconds of the first chunk call (compilation included).
     """
@@ -90,6 +91,7 @@ def run(
                 out.reached.append((ph, state))
                 out.history.append([])
                 out.done.append(0)
+                out.reason = "n_iters"  # the run's reason is its last phase's
                 best_seen = last_improve = None
                 while out.done[n] < ph.budget and not stop.hit:
                     late = time_limit is not None and time.perf_counter() - t0 >= ph.time_share * time_limit

@@ -39,10 +39,14 @@ class Result:
     evaluation: Evaluation | None = None
     extra: dict = field(default_factory=dict)
 
-    def summary(self) -> str:
+    def summary(self, unit: str = "", scale: float = 1.0) -> str:
+        """One line: total, max and J (divided by ``scale``, labelled ``unit``), iterations,
+        seconds and the stop reason."""
+        u = f" {unit}" if unit else ""
         return (
-            f"{self.algorithm} seed={self.seed}: total={self.total:.2f} max={self.max:.2f} "
-            f"J={self.objective:.2f} ({self.n_iters} it, {self.runtime:.1f}s, {self.stop_reason})"
+            f"{self.algorithm} seed={self.seed}: total={self.total / scale:.2f}{u} "
+            f"max={self.max / scale:.2f}{u} J={self.objective / scale:.2f}{u} "
+            f"({self.n_iters} it, {self.runtime:.1f} s, {self.stop_reason})"
         )
 
 
