@@ -544,22 +544,10 @@ def _short(doc: str, width: int = 72) -> str:
 
 def _result_record(problem, res) -> dict:
     """A JSON-able record of a Result (solution format fields plus run information)."""
-    from .solution_io import solution_dict
+    from .solution_io import result_fields, solution_dict
 
-    return solution_dict(
-        problem,
-        res.routes,
-        lam=res.params.get("lam", 0.5),
-        mu=res.params.get("mu", 0.0),
-        parameters=res.params,
-        seed=res.seed,
-        algorithm=res.algorithm,
-        runtime=res.runtime,
-        compile_time=res.compile_time,
-        n_iters=res.n_iters,
-        stop_reason=res.stop_reason,
-        history={k: list(map(float, v)) for k, v in res.history.items()},
-    )
+    kw = result_fields(res)
+    return solution_dict(problem, kw.pop("routes"), **kw)
 
 
 def _write_json(path: str, data) -> None:

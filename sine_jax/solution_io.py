@@ -110,13 +110,33 @@ def solution_dict(
     return _jsonable(out)
 
 
-def write_solution_json(path: str | os.PathLike, problem: Problem, routes: Sequence, **kw) -> dict:
+def result_fields(result) -> dict:
+    """The solution-format keywords of a :class:`~sine_jax.solver.Result`: its routes, the run's
+    λ and μ, parameters, seed, algorithm, budget, timing, stop reason and history."""
+    return dict(
+        routes=result.routes,
+        lam=result.params.get("lam", 0.5),
+        mu=result.params.get("mu", 0.0),
+        parameters=result.params,
+        seed=result.seed,
+        algorithm=result.algorithm,
+        runtime=result.runtime,
+        compile_time=result.compile_time,
+        n_iters=result.n_iters,
+        stop_reason=result.stop_reason,
+        history={k: [float(x) for x in v] for k, v in result.history.items()},
+    )
+
+
+def write_solution_json(path: str | os.PathLike, problem: Problem, routes, **kw) -> dict:
     """Write a solution as JSON: routes, lengths, total, max, objective, overlap, parameters, seed.
 
     Args:
       path: output file (parent folders are created).
       problem: the problem the routes solve.
-      routes: ``m`` 0-based target arrays (depots excluded), validated before writing.
+      routes: ``m`` 0-based target arrays (depots excluded), validated before writing — or a
+        :class:`~sine_jax.solver.Result`, whose λ, μ, seed, algorithm and settings are recorded
+        with it (:func:`result_fields`; ``kw`` overrides them).
       **kw: :func:`solution_dict`'s keywords: ``lam``, ``mu`` (the file records ``J(λ, μ)``),
         ``parameters``, ``seed``, and more JSON-able fields (``algorithm``, ``runtime`` ...).
     Returns:
@@ -124,6 +144,9 @@ def write_solution_json(path: str | os.PathLike, problem: Problem, routes: Seque
     Raises:
       ValueError: the routes are infeasible, or ``info`` reuses a reserved key.
     """
+    if hasattr(routes, "routes") and hasattr(routes, "params"):  # a Result
+        kw = {**result_fields(routes), **kw}
+        routes = kw.pop("routes")
     rec = solution_dict(problem, routes, **kw)
     atomic_write_text(path, json.dumps(rec, indent=1, allow_nan=False) + "\n")
     return rec
@@ -134,8 +157,8 @@ def read_solution_json(path: str | os.PathLike, problem: Problem | None = None) 
 
     Args:
       path: the JSON file.
-      problem: when given, the routes are validated against it and the instance's size and
-        geometry hash must match the file's.
+      problem: when given, the routes are validated against it, and the instance's size and
+        geometry hash, the team size, the depots and the size bounds must match the file's.
     Returns:
       the record, with ``routes`` as a list of int64 arrays and ``lengths`` as a float array.
     Raises:
@@ -160,6 +183,17 @@ def read_solution_json(path: str | os.PathLike, problem: Problem | None = None) 
         h = problem.instance.content_hash()
         if inst.get("hash") not in (None, h):
             raise ValueError(f"{p}: instance.hash: {inst.get('hash')!r} does not match the problem's {h!r}")
+        want = _jsonable(
+            {
+                "n_robots": problem.n_robots,
+                "depots": problem.depots,
+                "min_targets": problem.min_targets,
+                "max_targets": problem.max_targets,
+            }
+        )
+        for key, value in want.items():
+            if key in rec and rec[key] != value:
+                raise ValueError(f"{p}: {key}: the file has {rec[key]!r}, the problem {value!r}")
         validate(problem, rec["routes"])
     return rec
 

@@ -385,3 +385,21 @@ def test_read_csv_one_node_matrix_with_names(tmp_path):
         assert inst.metric == "explicit" and inst.n == 1 and inst.meta["labels"] == ["A"]
     two = read_csv(_csv(tmp_path, "a;b\na;0;2\nb;2;0\n"))
     assert two.dist.tolist() == [[0, 2], [2, 0]] and two.meta["labels"] == ["a", "b"]
+
+
+def test_solution_json_round_trip_of_a_result(tmp_path):
+    """write_solution_json(path, problem, result) records the run's λ, seed, algorithm and
+    settings; reading it back against another problem (depots, team size) is refused."""
+    inst = sj.generators.uniform(14, seed=3)
+    prob = sj.Problem(inst, 2, depots=0)
+    res = sj.solve(prob, "sine", seed=4, n_ants=4, n_iters=3, lam=0.0)
+    rec = sj.write_solution_json(tmp_path / "r.json", prob, res)
+    assert rec["lam"] == 0.0 and rec["seed"] == 4 and rec["algorithm"] == "sine" and rec["n_iters"] == 3
+    back = sj.read_solution_json(tmp_path / "r.json", prob)
+    assert back["objective"] == pytest.approx(res.objective) and back["lam"] == 0.0
+    for other, field in (
+        (sj.Problem(inst, 2, depots=1), "depots"),
+        (sj.Problem(inst, 3, depots=0), "n_robots"),
+    ):
+        with pytest.raises(ValueError, match=field):
+            sj.read_solution_json(tmp_path / "r.json", other)
