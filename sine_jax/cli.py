@@ -288,7 +288,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_run_args(p)
     o = p.add_argument_group("output")
-    o.add_argument("--json", metavar="OUT", help="write the solution as JSON (sine_jax.solution/1)")
+    o.add_argument(
+        "--json", metavar="OUT", help="write the solution as JSON (sine_jax.solution/1; '-': standard output)"
+    )
     o.add_argument("--tour-dir", metavar="DIR", help="write one TSPLIB .tour file per robot into DIR")
     o.add_argument("--plot", metavar="PNG", help="draw the routes to an image file")
     o.add_argument("--backbone", action="store_true", help="overlay the MST backbone on --plot")
@@ -316,8 +318,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--all", action="store_true", help="list every run, marking the non-dominated ones")
     _add_run_args(p, lam=False)
     o = p.add_argument_group("output")
-    o.add_argument("--json", metavar="OUT", help="write the front as JSON")
+    o.add_argument("--json", metavar="OUT", help="write the front as JSON ('-': standard output)")
     o.add_argument("--plot", metavar="PNG", help="plot the front to an image file")
+    o.add_argument(
+        "--quiet", "-q", action="store_true", help="print nothing on stdout (files are still written)"
+    )
     p.set_defaults(func=cmd_pareto)
 
     p = sub.add_parser(
@@ -341,7 +346,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_run_args(p)
     o = p.add_argument_group("output")
-    o.add_argument("--json", metavar="OUT", help="write one record per run as JSON")
+    o.add_argument("--json", metavar="OUT", help="write one record per run as JSON ('-': standard output)")
+    o.add_argument(
+        "--quiet", "-q", action="store_true", help="print nothing on stdout (files are still written)"
+    )
     o.add_argument("--plot", metavar="PNG", help="plot the convergence curves to an image file")
     o.add_argument("--routes-plot", metavar="PNG", help="draw each algorithm's best routes side by side")
     p.set_defaults(func=cmd_compare)
@@ -380,7 +388,10 @@ def build_parser() -> argparse.ArgumentParser:
         "(lp), or the optimum and its routes (exact; small instances)",
     )
     p.add_argument("--algorithms", action="store_true", help="list the registered algorithms and exit")
-    p.add_argument("--json", metavar="OUT", help="also write the summary as JSON")
+    p.add_argument("--json", metavar="OUT", help="also write the summary as JSON ('-': standard output)")
+    p.add_argument(
+        "--quiet", "-q", action="store_true", help="print nothing on stdout (files are still written)"
+    )
     p.set_defaults(func=cmd_info)
     return parser
 
@@ -460,7 +471,7 @@ def _check_outputs(*paths: str | None, dirs: tuple[str | None, ...] = ()) -> Non
     """Fail before a long run when an output file's folder, or an output folder, cannot be
     created (or names a folder where a file is expected, or a file where a folder is)."""
     for p in paths:
-        if p is None:
+        if p is None or p == "-":
             continue
         parent = Path(p).expanduser().resolve().parent
         try:
@@ -551,9 +562,16 @@ def _result_record(problem, res) -> dict:
 
 
 def _write_json(path: str, data) -> None:
+    """Write ``data`` as JSON to ``path`` atomically, or to the real standard output for ``-``
+    (the command's other output then goes to stderr: see :func:`main`)."""
     from .solution_io import atomic_write_text
 
-    atomic_write_text(path, json.dumps(data, indent=1, allow_nan=False) + "\n")
+    text = json.dumps(data, indent=1, allow_nan=False) + "\n"
+    if path == "-":
+        sys.__stdout__.write(text)
+        sys.__stdout__.flush()
+        return
+    atomic_write_text(path, text)
 
 
 # ------------------------------------------------------------------------------ commands
@@ -884,7 +902,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return EXIT_USAGE
     try:
-        rc = int(args.func(args) or 0)
+        if getattr(args, "json", None) == "-":  # JSON on stdout: everything else on stderr
+            with contextlib.redirect_stdout(sys.stderr):
+                rc = int(args.func(args) or 0)
+        elif getattr(args, "quiet", False) and args.command != "solve":  # solve -q: the summary line
+            with open(os.devnull, "w") as null, contextlib.redirect_stdout(null):
+                rc = int(args.func(args) or 0)
+        else:
+            rc = int(args.func(args) or 0)
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         _note_interrupt("SIGINT")

@@ -454,3 +454,20 @@ def test_routes_and_units(tmp_path):
     csv.write_text("label,lat,lon\n" + "\n".join(rows))
     p = _ok(cli("solve", str(csv), "--robots", "2", "-a", "sine", "--iters", "2", "--ants", "4"))
     assert "length (km)" in p.stdout and " km max=" in p.stdout
+
+
+def test_json_to_stdout_and_quiet_everywhere(tmp_path):
+    """--json - puts the JSON alone on stdout (the table goes to stderr) and parses; -q exists
+    on every subcommand and prints nothing on stdout for pareto / compare / info."""
+    p = _ok(cli("solve", *TINY, "-a", "sine", "--iters", "2", "--ants", "4", "--json", "-"))
+    rec = json.loads(p.stdout)
+    assert rec["format"] == "sine_jax.solution/1" and "robot" in p.stderr
+    p = _ok(cli("info", "uniform-12", "--json", "-"))
+    assert json.loads(p.stdout)["n"] == 12
+    for args in (
+        ["pareto", *TINY, "-a", "sine", "--iters", "2", "--ants", "4", "--lams", "0,1"],
+        ["compare", *TINY, "-a", "sine", "--iters", "2", "--ants", "4"],
+        ["info", "uniform-12"],
+    ):
+        p = _ok(cli(*args, "-q"))
+        assert p.stdout == ""
