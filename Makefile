@@ -26,7 +26,7 @@ test-all: $(STAMP)
 	$(BIN)/python -m pytest -q -m ''
 
 bench: $(STAMP)
-	$(BIN)/python -m pip install -q scikit-opt==0.6.6
+	$(BIN)/python -m pip install -q -e '.[bench]'
 	$(BIN)/python benchmarks/priors_bench.py
 	$(BIN)/python benchmarks/speed.py
 	$(BIN)/python benchmarks/sine_paper.py speed

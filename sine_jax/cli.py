@@ -509,24 +509,20 @@ def _fmt(x: float) -> str:
     return f"{x:.6g}" if abs(x) < 1e6 else f"{x:.4e}"
 
 
+#: The keywords of :func:`_run_kwargs` that are run settings, not Params or algorithm options.
+RUN_KEYS = frozenset(
+    {"n_ants", "n_iters", "time_limit", "partition", "candidates", "chunk", "progress", "local_search"}
+)
+
+
 def _for_algorithm(name: str, kw: dict) -> dict:
     """``kw`` with only the Params fields that ``name``'s family has (``--param`` values given
     to a ``compare`` apply to the algorithms that know them)."""
     from .algorithms import ALGORITHMS
 
     fields = set(ALGORITHMS[name].params._fields) | {"lam", "mu"}
-    run_keys = {
-        "n_ants",
-        "n_iters",
-        "time_limit",
-        "partition",
-        "candidates",
-        "chunk",
-        "progress",
-        "local_search",
-    }
     opts = ALGORITHMS[name].options
-    keep = fields | run_keys | (set(opts._fields) if opts is not None else set())
+    keep = fields | RUN_KEYS | (set(opts._fields) if opts is not None else set())
     return {k: v for k, v in kw.items() if k in keep}
 
 
@@ -544,8 +540,7 @@ def _unit(problem) -> tuple[str, float]:
 
 def _params_of(kw: dict) -> dict:
     """The Params / option keywords of a run's keywords (what :func:`check_settings` checks)."""
-    run = {"n_ants", "n_iters", "time_limit", "partition", "candidates", "chunk", "progress", "local_search"}
-    return {k: v for k, v in kw.items() if k not in run}
+    return {k: v for k, v in kw.items() if k not in RUN_KEYS}
 
 
 def _short(doc: str, width: int = 72) -> str:

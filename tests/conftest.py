@@ -2,6 +2,8 @@
 
 import contextlib
 import os
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,6 +11,10 @@ import pytest
 import sine_jax as sj
 
 os.environ.setdefault("JAX_PLATFORMS", "cpu")
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:  # the checkout's experiments/ package, for the tests that use it
+    sys.path.insert(0, str(ROOT))
 
 
 @pytest.fixture

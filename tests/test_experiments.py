@@ -18,13 +18,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
+from experiments import config as C
+from experiments import paper, runner, store
+from experiments.report import report
 
-from experiments import config as C  # noqa: E402
-from experiments import paper, runner, store  # noqa: E402
-from experiments.report import report  # noqa: E402
+ROOT = Path(__file__).resolve().parent.parent
+
 
 SMOKE = """
 study = "smoke"

@@ -37,8 +37,7 @@ PKG = Path(priors.__file__).resolve().parent
 
 
 def _paper_instances() -> list[str]:
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the checkout: experiments/
-    from experiments.paper import load_results
+    from experiments.paper import load_results  # the checkout's (tests/conftest.py puts it on the path)
 
     names = {k[1] for k in load_results() if k[0] == "tsplib"}
     # The tables also list an instance without a TSPLIB file ("unknown500"); keep real files.

@@ -24,11 +24,10 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
+from experiments import config as C
 
-from experiments import config as C  # noqa: E402
+ROOT = Path(__file__).resolve().parent.parent
+
 
 CONFIG = """
 study = "faults"

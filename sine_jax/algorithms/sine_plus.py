@@ -40,7 +40,7 @@ from ..objectives import device_objective, tour_lengths
 from ..pheromone import rules as R
 from ..pheromone.base import chain
 from ..problem.problem import Problem
-from .spec import AlgorithmSpec, Phase
+from .spec import UNBOUNDED, AlgorithmSpec, Phase
 
 N_CAND_LS = 10
 
@@ -72,10 +72,6 @@ def parse_options(opts: dict) -> PlusOptions:
 def default_ils_steps(problem: Problem) -> int:
     """ILS rounds of sine+ without a time limit: ``n_targets / 2``, at least 100, at most 1000."""
     return int(np.clip(problem.n_targets // 2, 100, 1000))
-
-
-#: ILS rounds with a time limit and no ``ils_steps``: anytime, until the budget is spent.
-ANYTIME_ROUNDS = 10**9
 
 
 def plus_rule():
@@ -161,7 +157,7 @@ def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | N
     if opt.ils_steps is not None:
         steps = opt.ils_steps
     else:
-        steps = ANYTIME_ROUNDS if time_limit is not None else default_ils_steps(prep.problem)
+        steps = UNBOUNDED if time_limit is not None else default_ils_steps(prep.problem)
     length = 1 if time_limit is not None else max(1, min(10, steps))
     n_steps = jnp.int32(steps)
     rw = max(cfg.width, route_width(prep.problem))
@@ -213,6 +209,7 @@ SPEC = AlgorithmSpec(
     partition="kmeans",
     chunk=25,
     options=PlusOptions,
+    parse_options=parse_options,
     prepare=prepare_plus,
     phases=phases,
     engine_for=engine_for,

@@ -31,6 +31,8 @@ class AlgorithmSpec:
       partition: default partition method when ``solve(partition=None)``.
       chunk: default iterations per compiled chunk.
       options: a NamedTuple class of extra static keywords (sine+'s phases), or ``None``.
+      parse_options: ``parse_options(dict) -> options``: those keywords validated (``ValueError``
+        naming a bad one); set with ``options``.
       prepare: ``prepare(problem, n_ants, partition, candidates, seed, chunk) -> Prepared``
         replacing :func:`sine_jax.layout.prepare` (sine+ adds its LS arrays), or ``None``.
       phases: ``phases(prepared, params, keys, options, time_limit) -> [Phase]``: the stages after the
@@ -53,6 +55,7 @@ class AlgorithmSpec:
     partition: str = "angle"
     chunk: int = 50
     options: Any = None  # a NamedTuple class
+    parse_options: Callable[[dict], Any] | None = None
     prepare: Callable[..., Any] | None = None
     phases: Callable[..., list] | None = None
     engine_for: Callable[..., Spec] | None = None
@@ -64,6 +67,11 @@ class AlgorithmSpec:
         if unknown:
             raise ValueError(f"defaults: {sorted(unknown)} are not fields of {self.params.__name__}")
         object.__setattr__(self, "defaults", MappingProxyType(dict(self.defaults)))
+
+
+#: A phase budget this large means "no budget": the phase runs until the time limit (the
+#: progress bar then shows no total).
+UNBOUNDED = 10**9
 
 
 @dataclass(frozen=True)

@@ -152,9 +152,8 @@ def _options(spec: AlgorithmSpec, params: dict, local_search):
     ls = ls_options(local_search)
     if ls is not None:
         opts = {"n_ls": ls["ants"], "ls_moves": ls["moves"], **opts}
-    from ..algorithms.sine_plus import parse_options
-
-    return parse_options(opts)
+    assert spec.parse_options is not None, f"{spec.name}: options need parse_options"
+    return spec.parse_options(opts)
 
 
 # ------------------------------------------------------------------------------ compiled pieces
@@ -184,13 +183,16 @@ def _chunk_batch(states, arrays, params, n_iters, cfg, spec):
     return jax.vmap(lambda s, p: driver(spec).run_chunk(s, arrays, p, n_iters, cfg, spec))(states, params)
 
 
-def _colony_phase(prep: Prepared, run, n_iters: int, time_share: float) -> Phase:
-    """The first phase of every algorithm: the engine's (or GA / SA's) chunks."""
+def _colony_phase(prep: Prepared, run, n_iters: int, time_share: float, batched: bool = True) -> Phase:
+    """The first phase of every algorithm: the engine's (or GA / SA's) chunks, over a batch of
+    runs (``solve_batch``) or one unbatched run (``solve``)."""
     return Phase(
         run=run,
         budget=n_iters,
         length=prep.cfg.chunk,
-        routes=lambda st, b: prep.layout.to_routes(np.asarray(st.best_tours[b])),
+        routes=lambda st, b: prep.layout.to_routes(
+            np.asarray(st.best_tours[b] if batched else st.best_tours)
+        ),
         best=lambda st: st.best_tours,
         time_share=time_share,
     )
@@ -306,8 +308,7 @@ def solve(
         state, h = _chunk(state, arrays, pj, n_j, cfg, espec)
         return state, np.stack([np.asarray(x) for x in h], axis=-1)[None]  # (1, chunk, 3)
 
-    phase = _colony_phase(prep, run, n_iters, 1.0)
-    phase = replace(phase, routes=lambda st, b: prep.layout.to_routes(np.asarray(st.best_tours)))
+    phase = _colony_phase(prep, run, n_iters, 1.0, batched=False)
     state = _init(seed_keys([seed])[0], arrays, pj, cfg, espec)
     out = loop.run(
         [phase], state, t0=t0, time_limit=time_limit, patience=patience, progress=progress, desc=algorithm
@@ -398,9 +399,6 @@ def solve_batch(
             grid_vals.append(list(v))
         else:
             scalars[k] = v
-    for name, vals in zip(grid_names, grid_vals):
-        if not vals:
-            raise ValueError(f"{name}: need at least one value, got an empty list")
     combos = list(itertools.product(seeds, *grid_vals))
     plist = [params_for(spec, {**scalars, **dict(zip(grid_names, c[1:]))}) for c in combos]
     ls_opt = None if opt is not None else local_search

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from ..algorithms.spec import Phase
+from ..algorithms.spec import UNBOUNDED, Phase
 from .interrupt import alive, deferred_interrupt
 
 
@@ -76,7 +76,7 @@ def run(
     """Run ``phases`` in order from ``state`` (the first phase's initial state)."""
     out = Outcome()
     total = sum(p.budget for p in phases)
-    bar = _progress(total if total < 10**8 else None, progress, desc)  # an anytime phase: no total
+    bar = _progress(None if any(p.budget >= UNBOUNDED for p in phases) else total, progress, desc)
     stop = deferred_interrupt()
     first_call = True
     try:
@@ -151,10 +151,8 @@ def _improvements(best: np.ndarray, done: int, best_seen, last_improve):
         last_improve = np.zeros(B, dtype=np.int64)
     for i in range(T):
         b = best[:, i]
-        finite = np.isfinite(best_seen)
-        better = ~finite | (
-            b < np.where(finite, best_seen - 1e-9 * np.abs(np.where(finite, best_seen, 0.0)), np.inf)
-        )
+        with np.errstate(invalid="ignore"):  # inf − inf before the first finite best; ~isfinite decides
+            better = ~np.isfinite(best_seen) | (b < best_seen - 1e-9 * np.abs(best_seen))
         best_seen = np.where(better, b, best_seen)
         last_improve = np.where(better, done + i + 1, last_improve)
     return best_seen, last_improve
