@@ -135,6 +135,9 @@ def test_kill9_full_disk_corrupt_lines(tmp_path, n_runs):
     for i in range(n_runs + 1):
         where = f"seed {seed}, step {i} ({log})"
         if i == corrupt_at:  # corrupt lines and a torn tail, as another writer / a bad disk might leave
+            # Every kill so far may have come before the first write (a slow start-up): then the
+            # out directory does not exist yet, and the corrupt lines start the file.
+            out.mkdir(parents=True, exist_ok=True)
             with open(res, "ab") as f:
                 f.write(b"\n".join(CORRUPT) + b"\n" + b'{"key": "half a record", "rou')
         before = res.read_bytes() if res.is_file() else b""
