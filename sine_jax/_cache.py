@@ -1,6 +1,8 @@
 """JAX's persistent compilation cache, on by default: a second process that solves a problem
-of the same shapes loads the compiled programs instead of compiling them again (sine+ on 51
-targets: ~14 s of compilation on this 2-core CPU, then well under a second).
+of the same shapes loads the compiled programs instead of compiling them again (sine+ on 50
+targets, 3 robots: ``compile_time`` ~6.5 s on a 2-core CPU, then ~1.6 s, which is tracing and
+lowering — the cache does not keep those — and the loads; ``benchmarks/startup.py``). Shapes
+are bucketed (:func:`sine_jax.layout.bucket`), so nearby problem sizes hit the same entries.
 
 Where: ``$SINE_JAX_CACHE/jax`` (the package's cache root, as for the priors), else
 ``~/.cache/sine_jax/jax``; ``SINE_JAX_NO_CACHE=1`` disables it (and the priors' cache). A cache
@@ -15,8 +17,10 @@ from pathlib import Path
 
 import jax
 
-#: Programs whose compilation took less than this are not written (seconds).
-MIN_COMPILE_SECONDS = 0.2
+#: Programs whose compilation took less than this are not written (seconds). Low enough that
+#: the solver's small programs (a run's initial state, sine+'s ILS start: ~0.1 s each on a
+#: CPU) are loaded too, high enough that eager one-op programs (~0.01 s) are not written.
+MIN_COMPILE_SECONDS = 0.05
 
 
 def cache_dir() -> Path | None:

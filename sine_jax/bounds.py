@@ -26,10 +26,8 @@ from __future__ import annotations
 import dataclasses
 import time
 
-import networkx as nx
 import numpy as np
-import scipy.sparse as sp
-from scipy.optimize import Bounds, LinearConstraint, linprog, milp
+import scipy.sparse as sp  # networkx, scipy.optimize: imported where used (a solve needs neither)
 
 from .problem import Problem
 
@@ -122,6 +120,8 @@ def _cut_row(S: np.ndarray, iu: np.ndarray, ju: np.ndarray, n: int) -> np.ndarra
 
 def _lp_cuts(x: np.ndarray, iu, ju, n: int, feasible: np.ndarray, seen: set) -> list[np.ndarray]:
     """Sets ``S`` with ``x(δ(S)) < 2`` whose size cannot be a union of routes."""
+    import networkx as nx
+
     g = nx.Graph()
     g.add_nodes_from(range(n))
     sup = x > 1e-9
@@ -154,6 +154,8 @@ def _lp_cuts(x: np.ndarray, iu, ju, n: int, feasible: np.ndarray, seen: set) -> 
 
 
 def _cycles(succ_edges: list[tuple[int, int]], nodes) -> list[list[int]]:
+    import networkx as nx
+
     g = nx.Graph()
     g.add_nodes_from(nodes)
     g.add_edges_from(succ_edges)
@@ -161,6 +163,8 @@ def _cycles(succ_edges: list[tuple[int, int]], nodes) -> list[list[int]]:
 
 
 def _route_order(nodes: list[int], edges: list[tuple[int, int]]) -> list[int]:
+    import networkx as nx
+
     g = nx.Graph()
     g.add_edges_from(edges)
     start = nodes[0]
@@ -181,6 +185,8 @@ def _sparse_lp_bound(d, feasible, time_limit, t0, max_rounds, out, k=10):
     ``2 Σ u + 2 Σ w + Σ_e min(0, c_e − u_i − u_j − Σ_{S ∋ e} w_S)`` over *all* pairs, so stopping
     early (time, rounds) still gives a bound; once no column prices out it is the LP optimum.
     """
+    from scipy.optimize import linprog
+
     n = d.shape[0]
     key = _knn_keys(d, k)
     sets: list[np.ndarray] = []  # cut membership (bool, n)
@@ -272,6 +278,8 @@ def lower_bound(
     Raises:
       ValueError: naming the field at fault (depots, min_targets, n_targets).
     """
+    from scipy.optimize import Bounds, LinearConstraint, linprog, milp
+
     targets, lo, hi = _check(problem)
     n, m = len(targets), problem.n_robots
     limit = MAX_LP_TARGETS if exact else MAX_SPARSE_TARGETS

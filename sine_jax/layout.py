@@ -20,6 +20,39 @@ from .local_search.form import build_colony_ls
 from .priors.partitions import balanced_sizes
 from .problem.problem import Problem
 
+# ------------------------------------------------------------------------------ shape buckets
+#: Sizes that set a compiled program's shapes are rounded up to buckets (:func:`bucket`):
+#: multiples of ``BUCKET_STEP`` up to ``BUCKET_FINE``, then ``BUCKETS_PER_DOUBLING`` steps
+#: between consecutive powers of two.
+BUCKET_STEP = 8
+BUCKET_FINE = 64
+BUCKETS_PER_DOUBLING = 8
+
+
+def bucket(n: int) -> int:
+    """The shape bucket of a size ``n``: the smallest bucket ``≥ n``.
+
+    Nearby problem sizes share compiled code because every size that sets a compiled
+    program's shapes goes through here (the one place): the block width ``W`` (largest
+    block's targets + the depot slot; joint allocation: all targets + the depot slot), and
+    with it the flat LS arrays over ``m·W`` slots, the candidate lists and sine+'s ILS route
+    width (the bounds' largest route + the depot copy). The extra slots are padding:
+    ``valid`` false, never chosen by a construction, a move or a kick, zero distance and no
+    pheromone read, so results stay feasible and equal under :func:`sine_jax.evaluate`.
+
+    Buckets: ``n ≤ 64``: the next multiple of 8 (8, 16, …, 64); above: the next multiple of
+    ``2^⌊log2(n−1)⌋ / 8``, i.e. 8 buckets per doubling (72, 80, …, 128, 144, …, 256, 288, …),
+    so padding adds less than 12.5 % of ``n`` there. ``n ≤ 0`` stays as is.
+    """
+    n = int(n)
+    if n <= 0:
+        return n
+    step = BUCKET_STEP
+    if n > BUCKET_FINE:
+        step = max(BUCKET_STEP, (1 << ((n - 1).bit_length() - 1)) // BUCKETS_PER_DOUBLING)
+    return -(-n // step) * step
+
+
 #: Candidate lists are switched on automatically when a robot block is wider than this
 #: (measured: see benchmarks/RESULTS.md, "construction modes").
 AUTO_CAND_WIDTH = 128
@@ -36,6 +69,11 @@ class Layout:
     has_depot: bool
     joint: bool = False  # every block holds all targets (partition="joint")
     seed_sizes: np.ndarray | None = None  # joint: targets of each robot's seed tour
+    bucketed: bool = False  # width rounded up by :func:`bucket` (padding slots added)
+
+    def rounded(self, n: int) -> int:
+        """``n`` rounded as this layout's sizes are: :func:`bucket` when bucketed, else ``n``."""
+        return bucket(n) if self.bucketed else int(n)
 
     def to_routes(self, local_tours: np.ndarray) -> list[np.ndarray]:
         """``(m, W)`` local tours → ``m`` global target routes (depot slot dropped)."""
@@ -84,42 +122,69 @@ def _in_order(problem: Problem, nodes: np.ndarray, order: np.ndarray | None) -> 
     return nodes[np.argsort(rank[nodes], kind="stable")]
 
 
-def build_joint_layout(problem: Problem, order: np.ndarray | None = None) -> Layout:
+def block_width(targets: int, has_depot: bool, bucketed: bool = True) -> int:
+    """``W`` of a block holding up to ``targets`` targets (+ the depot slot), rounded up by
+    :func:`bucket` when ``bucketed``."""
+    w = int(targets) + int(has_depot)
+    return bucket(w) if bucketed else w
+
+
+def build_joint_layout(problem: Problem, order: np.ndarray | None = None, bucketed: bool = True) -> Layout:
     """Joint allocation: every robot's block holds all targets (in ``order``), plus its depot.
 
     The seed solution cuts ``order`` into ``m`` consecutive pieces of
     :func:`~sine_jax.priors.partitions.balanced_sizes` (robot ``k`` takes piece ``k``).
+    Targets fill slots ``0 … n_t−1`` of every block; with ``bucketed`` the width is
+    :func:`bucket` ed and the slots between the targets and the depot slot are padding.
     """
     m = problem.n_robots
     g = _in_order(problem, problem.targets, order)
     S = len(g)
     has_depot = problem.mode != "free"
-    W = S + int(has_depot)
+    W = block_width(S, has_depot, bucketed)
     members = np.full((m, W), -1, dtype=np.int64)
     members[:, :S] = g
     if has_depot:
         members[:, W - 1] = problem.robot_depots
-    return Layout(members, np.full(m, S), W, has_depot, joint=True, seed_sizes=balanced_sizes(problem))
+    return Layout(
+        members,
+        np.full(m, S),
+        W,
+        has_depot,
+        joint=True,
+        seed_sizes=balanced_sizes(problem),
+        bucketed=bucketed,
+    )
 
 
-def build_layout(problem: Problem, labels: np.ndarray, order: np.ndarray | None = None) -> Layout:
+def build_layout(
+    problem: Problem, labels: np.ndarray, order: np.ndarray | None = None, bucketed: bool = True
+) -> Layout:
     """Slots per robot from partition ``labels`` (``(n,)``, -1 on depots).
 
     Members of each subset are listed in the order of ``order`` (e.g. the Christofides tour),
-    so the seed tour of every block is simply ``0, 1, …, s−1``.
+    so the seed tour of every block is simply ``0, 1, …, s−1``. Blocks smaller than the
+    largest are padded to the common width ``W``; with ``bucketed`` ``W`` is rounded up by
+    :func:`bucket` (every block then may have padding slots).
     """
     m = problem.n_robots
     labels = np.asarray(labels)
     groups = [_in_order(problem, np.flatnonzero(labels == k), order) for k in range(m)]
     S = max(len(g) for g in groups)
     has_depot = problem.mode != "free"
-    W = S + int(has_depot)
+    W = block_width(S, has_depot, bucketed)
     members = np.full((m, W), -1, dtype=np.int64)
     for k, g in enumerate(groups):
         members[k, : len(g)] = g
         if has_depot:
             members[k, W - 1] = problem.robot_depots[k]
-    return Layout(members=members, size=np.array([len(g) for g in groups]), width=W, has_depot=has_depot)
+    return Layout(
+        members=members,
+        size=np.array([len(g) for g in groups]),
+        width=W,
+        has_depot=has_depot,
+        bucketed=bucketed,
+    )
 
 
 #: Length of the distance-sorted list in which a construction step whose ``n_cand`` candidates are
@@ -304,6 +369,7 @@ def prepare(
     seed: int = 0,
     chunk: int = 50,
     greedy: bool = False,
+    bucketed: bool = True,
 ) -> Prepared:
     """Compute the host priors and build the device arrays.
 
@@ -318,13 +384,16 @@ def prepare(
       seed: partition seed (k-means initialisation).
       chunk: iterations per compiled scan chunk.
       greedy: compile in the greedy choice (``Params.q0``).
+      bucketed: round the block width up by :func:`bucket` (padding slots), so that nearby
+        problem sizes reuse the compiled programs; ``False``: the exact width.
     """
     n_ants = check_int("n_ants", n_ants)
     chunk = check_int("chunk", chunk)
     joint = isinstance(partition, str) and partition == "joint"
     dep = int(problem.mode != "free")
     # Before any prior: the narrowest layout possible (joint: every block holds all targets).
-    narrowest = problem.n_targets + dep if joint else -(-problem.n_targets // problem.n_robots) + dep
+    fewest = problem.n_targets if joint else -(-problem.n_targets // problem.n_robots)
+    narrowest = block_width(fewest, bool(dep), bucketed)
     check_memory(problem, narrowest, n_ants)
     mst = priors.mst(problem)
     ch = priors.christofides(problem)
@@ -335,7 +404,7 @@ def prepare(
                 f"got {problem.n_targets} targets for {problem.n_robots} robots"
             )
         labels = None
-        layout = build_joint_layout(problem, order=ch.tour)
+        layout = build_joint_layout(problem, order=ch.tour, bucketed=bucketed)
     else:
         if isinstance(partition, str):
             labels = priors.partition(problem, method=partition, seed=seed)
@@ -344,7 +413,7 @@ def prepare(
             if labels.shape != (problem.n,):
                 raise ValueError(f"partition: expected {problem.n} labels, got shape {labels.shape}")
         _check_labels(problem, labels)
-        layout = build_layout(problem, labels, order=ch.tour)
+        layout = build_layout(problem, labels, order=ch.tour, bucketed=bucketed)
     if candidates == "auto":
         n_cand = DEFAULT_CAND if layout.width > AUTO_CAND_WIDTH else 0
     else:

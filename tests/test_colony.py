@@ -143,7 +143,7 @@ def test_sampler_matches_distribution(n_cand):
     tours = jax.jit(lambda k: _construct(k, logit, cfg, prep.arrays))(jax.random.key(1))
     first = np.asarray(tours[:, 0, 1])
     row = np.asarray(logit[0, W - 1, : W - 1], np.float64)  # from the depot slot
-    allowed = np.arange(W - 1)
+    allowed = np.arange(int(prep.arrays.size[0]))  # the real targets (the rest: bucket padding)
     if n_cand:
         allowed = np.asarray(prep.arrays.cand[0, W - 1, : prep.cfg.n_cand])
     prob = np.zeros(W - 1)
@@ -184,13 +184,15 @@ def test_one_candidate_is_nearest_neighbour(monkeypatch, fallback_len):
     logit = _logits(tau, prep.arrays, as_params(Params()))
     tours = np.asarray(jax.jit(lambda k: _construct(k, logit, prep.cfg, prep.arrays))(jax.random.key(0)))
     d = np.asarray(prep.arrays.dist[0])
-    W = prep.cfg.width
-    cur, seen, nn = W - 1, {W - 1}, [W - 1]
-    for _ in range(W - 1):
+    W, S = prep.cfg.width, int(prep.arrays.size[0])
+    assert S < W - 1  # the bucketed width has padding slots, which the tour never enters
+    cur, seen, nn = W - 1, {W - 1, *range(S, W - 1)}, [W - 1]
+    for _ in range(S):
         row = np.where([s in seen for s in range(W)], np.inf, d[cur])
         cur = int(np.argmin(row))
         seen.add(cur)
         nn.append(cur)
+    nn += [-1] * (W - 1 - S)
     for a in range(12):
         assert tours[a, 0].tolist() == nn
 

@@ -22,6 +22,7 @@ between them: the colony stops once half of it is spent, the ILS runs until it i
 
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 from functools import partial
 from typing import Any, NamedTuple
@@ -123,24 +124,42 @@ def prepare_plus(
     prep = prepare(problem, n_ants, partition, candidates, seed=seed, chunk=chunk)
     lay = prep.layout
     flat = lay.members.reshape(-1)
-    ls = slot_ls_arrays(problem, flat, flat_targets(lay), n_cand=N_CAND_LS)
+    slots = lay.members.shape[0] * (lay.width - int(lay.has_depot))  # target slots (one block)
+    ls = slot_ls_arrays(problem, flat, flat_targets(lay), n_cand=N_CAND_LS, capacity=slots)
     return replace(prep, arrays=prep.arrays._replace(ls=ls))
 
 
 def route_width(problem: Problem) -> int:
     """Entries per route in the ILS's LS form: the largest size the bounds allow (targets),
-    plus the depot copy."""
+    plus the depot copy (the ILS rounds it up by :func:`sine_jax.layout.bucket` with a
+    bucketed layout)."""
     return int(np.max(problem.bounds[1])) + int(problem.mode != "free")
 
 
-@partial(jax.jit, static_argnames=("width", "route_width"))
-def _ils_init_b(keys, tours, ls, params, width, route_width):
-    return jax.vmap(lambda k, t, p: ils_init(k, t, ls, p.lam, width, route_width))(keys, tours, params)
+def _per_run(f, batched: bool, *xs):
+    """``f`` over the leading (batch) axis of ``xs``: ``vmap`` -ed, or, for a batch of one
+    (every ``solve`` call), on its one run with the axis kept outside. Tracing the ``vmap``
+    of the ILS costs about five times its plain trace (1.5 s against 0.3 s at 50 targets on
+    a CPU), which every process pays again, persistent cache or not."""
+    if batched:
+        return jax.vmap(f)(*xs)
+    return jax.tree.map(lambda x: x[None], f(*jax.tree.map(lambda x: x[0], xs)))
 
 
-@partial(jax.jit, static_argnames=("has_depot", "opt", "length"), donate_argnums=(0,))
-def _ils_b(st, ls, params, n_steps, has_depot, opt, length):
-    return jax.vmap(lambda s, p: ils_chunk(s, ls, p.lam, n_steps, has_depot, opt, length))(st, params)
+@partial(jax.jit, static_argnames=("width", "route_width", "batched"))
+def _ils_init_b(keys, tours, ls, params, width, route_width, batched=True):
+    def one(k, t, p):
+        return ils_init(k, t, ls, p.lam, width, route_width)
+
+    return _per_run(one, batched, keys, tours, params)
+
+
+@partial(jax.jit, static_argnames=("has_depot", "opt", "length", "batched"), donate_argnums=(0,))
+def _ils_b(st, ls, params, n_steps, has_depot, opt, length, batched=True):
+    def one(s, p):
+        return ils_chunk(s, ls, p.lam, n_steps, has_depot, opt, length)
+
+    return _per_run(one, batched, st, params)
 
 
 def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | None = None) -> list[Phase]:
@@ -160,17 +179,23 @@ def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | N
         steps = UNBOUNDED if time_limit is not None else default_ils_steps(prep.problem)
     length = 1 if time_limit is not None else max(1, min(10, steps))
     n_steps = jnp.int32(steps)
-    rw = max(cfg.width, route_width(prep.problem))
+    rw = max(cfg.width, prep.layout.rounded(route_width(prep.problem)))
     ils_keys = jax.vmap(lambda k: jax.random.fold_in(k, 7919))(keys)
-    init: Any = partial(_ils_init_b, width=cfg.width, route_width=rw)
-    chunk: Any = partial(_ils_b, has_depot=cfg.has_depot, opt=iopt, length=length)
+    batched = keys.shape[0] > 1  # a batch of one runs unbatched (_per_run)
+    init: Any = partial(_ils_init_b, width=cfg.width, route_width=rw, batched=batched)
+    chunk: Any = partial(_ils_b, has_depot=cfg.has_depot, opt=iopt, length=length, batched=batched)
+    compiled = None
     if len(jax.devices()) == 1:  # compile now (one device: no shardings to match)
+        tc = time.perf_counter()
         tours = jax.ShapeDtypeStruct((keys.shape[0], cfg.n_robots, cfg.width), jnp.int32)
         st = jax.eval_shape(init, ils_keys, tours, ls, params)
-        init = _ils_init_b.lower(ils_keys, tours, ls, params, width=cfg.width, route_width=rw).compile()
-        chunk = _ils_b.lower(
-            st, ls, params, n_steps, has_depot=cfg.has_depot, opt=iopt, length=length
+        init = _ils_init_b.lower(
+            ils_keys, tours, ls, params, width=cfg.width, route_width=rw, batched=batched
         ).compile()
+        chunk = _ils_b.lower(
+            st, ls, params, n_steps, has_depot=cfg.has_depot, opt=iopt, length=length, batched=batched
+        ).compile()
+        compiled = time.perf_counter() - tc  # the run's compile_time counts it
 
     def start(colony):
         return init(ils_keys, colony.best_tours, ls, params)
@@ -196,6 +221,7 @@ def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | N
             best=lambda s: s.best_routes,
             start=start,
             history="ils_best",
+            compiled=compiled,
         )
     ]
 

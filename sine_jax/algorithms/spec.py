@@ -92,6 +92,10 @@ class Phase:
       time_share: the phase ends once this share of ``time_limit`` is spent.
       history: the key of its history in ``Result.history`` (``"best"``: the main
         ``best / mean / iter_best`` columns).
+      compiled: wall seconds its programs took to compile ahead of time
+        (``jit(...).lower(...).compile()``, when the phase was built), counted in the run's
+        ``compile_time``; ``None``: they compile on their first call, and the loop counts the
+        wall time of the phase's first ``start`` and ``run`` calls instead.
     """
 
     run: Callable[[Any], tuple[Any, Any]]
@@ -102,3 +106,4 @@ class Phase:
     start: Callable[[Any], Any] | None = None
     time_share: float = 1.0
     history: str = "best"
+    compiled: float | None = None

@@ -23,7 +23,7 @@ from .construct import construct, logits
 from .types import ColonyConfig, Params, ProblemArrays, State
 
 
-def improve_iteration_best(tours: jax.Array, arrays: ProblemArrays, max_steps: int) -> jax.Array:
+def improve_iteration_best(tours: jax.Array, arrays: ProblemArrays, max_steps) -> jax.Array:
     """Replace robot ``k``'s tour of its iteration-best ant by its 2-opt local optimum."""
     _A, m, _W = tours.shape
     lengths = tour_lengths(tours, arrays)
@@ -55,7 +55,8 @@ def make_construct_dl(n_colonies: int = 2, two_opt_steps_per_width: int = 2):
             for c in range(C)
         ]
         tours = jnp.concatenate(parts, axis=0)
-        steps = two_opt_steps_per_width * cfg.width
+        # the actual width (largest block + depot), not the bucketed W (sine_jax.layout.bucket)
+        steps = two_opt_steps_per_width * (jnp.max(arrays.size) + int(cfg.has_depot))
         tours = jax.lax.cond(
             state.iteration >= layer2_start(n_iters),
             lambda t: improve_iteration_best(t, arrays, steps),

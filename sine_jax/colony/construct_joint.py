@@ -49,11 +49,15 @@ def construct_joint(key, logit, cfg: ColonyConfig, arrays: ProblemArrays, greedy
     lo, hi = arrays.lo, arrays.hi
     D = arrays.dist  # (m, W, W)
 
+    # Slots 0..n_t-1 hold the targets; the slots between them and the depot slot are padding
+    # (a bucketed width, sine_jax.layout.bucket): visited from the start, never proposed.
+    n_t = arrays.size[0]
+    pad = jnp.broadcast_to(~arrays.valid[0], (A, W))
     if cfg.has_depot:
         start = jnp.full((B,), W - 1, jnp.int32)
         count = jnp.zeros((B,), jnp.int32)
-        visited = jnp.zeros((A, W), bool).at[:, W - 1].set(True)
-        n_moves = S
+        visited = pad.at[:, W - 1].set(True)
+        n_steps, n_moves = S, n_t
     else:
         # robot k starts at a uniformly random target of its seed piece (the k-th stretch of
         # the Christofides tour): distinct, and spread over the instance like the pieces
@@ -63,8 +67,8 @@ def construct_joint(key, logit, cfg: ColonyConfig, arrays: ProblemArrays, greedy
         pick = jnp.minimum((u * size).astype(jnp.int32), size - 1)
         start = piece[jnp.arange(m)[None, :], pick].reshape(B).astype(jnp.int32)
         count = jnp.ones((B,), jnp.int32)
-        visited = jnp.zeros((A, W), bool).at[ant, start].set(True)
-        n_moves = S - m
+        visited = pad.at[ant, start].set(True)
+        n_steps, n_moves = S - m, n_t - m
     # position buffer: slot 0 = start
     tours = jnp.full((B, W), -1, jnp.int32).at[:, 0].set(start)
     length = jnp.zeros((B,), jnp.float32)  # closed length of the tour so far
@@ -127,5 +131,5 @@ def construct_joint(key, logit, cfg: ColonyConfig, arrays: ProblemArrays, greedy
         return (nxt, count, length, visited, tours), None
 
     carry = (start, count, length, visited, tours)
-    (_, _, _, _, tours), _ = jax.lax.scan(step, carry, jnp.arange(max(n_moves, 0)))
+    (_, _, _, _, tours), _ = jax.lax.scan(step, carry, jnp.arange(max(n_steps, 0)))
     return tours.reshape(A, m, W)

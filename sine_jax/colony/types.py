@@ -25,7 +25,9 @@ class ColonyConfig:
     Attributes:
       n_ants: ants per iteration (each builds all ``m`` robot tours of one solution).
       n_robots: ``m``.
-      width: ``W``, slots per robot block (``S`` targets + 1 depot slot when ``has_depot``).
+      width: ``W``, slots per robot block (``S`` target slots + 1 depot slot when
+        ``has_depot``; ``prepare`` rounds it up by :func:`sine_jax.layout.bucket`, so ``S``
+        may exceed the largest block, the extra slots being padding).
       has_depot: tours start and end at a depot slot (``W-1``).
       n_cand: candidate-list length ``K``; 0 means dense construction.
       chunk: iterations per compiled ``lax.scan`` chunk.

@@ -23,14 +23,17 @@ def slot_ls_arrays(
     block: np.ndarray | None = None,
     n_cand: int = 10,
     max_route: int | None = None,
+    capacity: int | None = None,
 ) -> LSArrays:
     """:class:`LSArrays` over LS nodes that stand for ``nodes`` (``(N,)`` original node of each,
     ``-1`` = a padding slot: distance 0 to everything).
 
     Candidates: the ``n_cand`` nearest targets of each node within its ``block`` (``(N,)``
     labels; default one block), nearest first; where a block has too few, the node itself
-    (which every move family rejects). Size bounds from the problem, ``hi`` capped at
-    ``max_route`` targets when given.
+    (which every move family rejects). ``capacity``: targets a block can hold (a bucketed
+    layout's, :func:`sine_jax.layout.bucket`), so that the candidate lists' length follows it
+    rather than the largest block's actual size (default). Size bounds from the problem,
+    ``hi`` capped at ``max_route`` targets when given.
     """
     nodes = np.asarray(nodes, dtype=np.int64)
     N = nodes.size
@@ -41,7 +44,7 @@ def slot_ls_arrays(
     D = np.where(valid[:, None] & valid[None, :], D, 0.0)
     np.fill_diagonal(D, 0.0)
     per_block = np.bincount(block[is_target], minlength=int(block.max()) + 1)
-    K = max(1, min(n_cand, int(per_block.max()) - 1))
+    K = max(1, min(n_cand, (int(per_block.max()) if capacity is None else int(capacity)) - 1))
     Dm = np.where(is_target[None, :] & (block[:, None] == block[None, :]), D, np.inf)
     np.fill_diagonal(Dm, np.inf)
     cand = np.argsort(Dm, axis=1, kind="stable")[:, :K]
@@ -122,7 +125,7 @@ def build_colony_ls(problem: Problem, layout, n_cand: int = 10):
             ids[:, W - 1] = S + np.arange(m)
         slot = np.where(np.arange(N) < S, np.arange(N), W - 1).astype(np.int32)
         block = None  # one shared block
-        is_target = np.arange(N) < S
+        is_target = (np.arange(N) < S) & (nodes >= 0)  # padding slots of a bucketed width: no
     else:
         N = m * W
         nodes = layout.members.reshape(-1)
@@ -130,7 +133,7 @@ def build_colony_ls(problem: Problem, layout, n_cand: int = 10):
         slot = (np.arange(N) % W).astype(np.int32)
         block = np.arange(N) // W
         is_target = flat_targets(layout)
-    return slot_ls_arrays(problem, nodes, is_target, block, n_cand, max_route=S), ids, slot
+    return slot_ls_arrays(problem, nodes, is_target, block, n_cand, max_route=S, capacity=S), ids, slot
 
 
 def flat_targets(layout) -> np.ndarray:

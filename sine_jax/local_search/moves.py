@@ -136,7 +136,7 @@ def relocate_apply(tour, i, j):
     return tour[jnp.where(j > i, fwd, bwd)]
 
 
-def two_opt_descent(tour: jax.Array, d: jax.Array, max_steps: int) -> jax.Array:
+def two_opt_descent(tour: jax.Array, d: jax.Array, max_steps: int | jax.Array) -> jax.Array:
     """Best-improvement 2-opt on one closed local tour until no move gains more than a relative
     1e-6 or ``max_steps`` moves were made. ``d`` is the block's ``(W, W)`` distance matrix."""
     W = tour.shape[0]

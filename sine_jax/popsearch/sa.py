@@ -2,7 +2,8 @@
 
 Kirkpatrick, Gelatt & Vecchi (1983). Each chain is a full solution on the fixed partition;
 every (chain, robot) pair anneals its own tour. One solver *iteration* is one temperature
-level of ``moves`` proposals per (chain, robot) (default: the block width ``W``), all pairs
+level of ``moves`` proposals per (chain, robot) (default: the block width ``W``, before
+bucketing), all pairs
 in parallel:
 
 * move: with probability ½ a 2-opt move (reverse positions ``i..j``) or a relocate move (one
@@ -127,7 +128,10 @@ class SADriver:
         f = jnp.clip(state.iteration / jnp.maximum(n_iters - 1, 1), 0.0, 1.0)
         temp = (state.temp0 * params.temp_end**f).reshape(B)
         key = jax.random.fold_in(state.key, state.iteration)
+        # proposals per level follow the actual width (the largest block + depot), not the
+        # bucketed W (sine_jax.layout.bucket): the scan's extra steps are no-ops
         n_moves = self.moves_per_width * W
+        n_real = self.moves_per_width * (jnp.max(arrays.size) + int(cfg.has_depot))
 
         def step(carry, t):
             tours = carry
@@ -137,6 +141,7 @@ class SADriver:
             delta, new, ok = prop(jax.random.split(k_m, B), tours, arrays.dist, robot, L)
             u = jax.random.uniform(k_u, (B,))
             acc = ok & ((delta <= 0) | (u < jnp.exp(-jnp.maximum(delta, 0.0) / jnp.maximum(temp, 1e-30))))
+            acc = acc & (t < n_real)
             return jnp.where(acc[:, None], new, tours), None
 
         flat, _ = jax.lax.scan(step, state.tours.reshape(B, W), jnp.arange(n_moves))

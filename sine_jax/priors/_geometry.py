@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ..problem.instance import Instance, _tsplib_geo_radians
 from ..problem.problem import Problem
@@ -108,6 +107,8 @@ def knn(inst: Instance, nodes: np.ndarray, k: int, query: np.ndarray | None = No
     else:
         pts = np.asarray(inst.coords, dtype=np.float64)
         p = {"manhattan": 1.0, "max": np.inf}.get(inst.metric, 2.0)
+    from scipy.spatial import cKDTree  # here: a solve that needs no k-d tree skips its import
+
     tree = cKDTree(pts[nodes])
     kk = min(k + 1, N)
     _, idx = tree.query(pts[query], k=kk, p=p)

@@ -28,7 +28,6 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import sparse
 from scipy.sparse.csgraph import minimum_spanning_tree
-from scipy.spatial import ConvexHull, Delaunay, QhullError
 
 from ..problem.instance import MAX_DENSE_NODES
 from . import cache as _cache
@@ -255,6 +254,8 @@ def _candidate_graph(metric: str, pts: np.ndarray):
             e2 = np.cross(c, e1)
             proj = np.stack([pts @ e1, pts @ e2], axis=1) / (1.0 + dots)[:, None]
             return _planar_graph(proj, lambda: _knn_edges("sphere", pts), True)
+        from scipy.spatial import ConvexHull, QhullError  # large instances only
+
         try:
             hull = ConvexHull(pts)
             if len(hull.vertices) == len(pts):
@@ -272,6 +273,8 @@ def _planar_graph(pts: np.ndarray, knn_edges, exact_metric: bool):
     Qhull precision trouble (points it drops) or a non-Euclidean metric add nearest-neighbour
     edges and mark the result inexact.
     """
+    from scipy.spatial import Delaunay, QhullError  # large instances only (dense MST below)
+
     try:
         tri = Delaunay(pts)
         dl = _simplex_edges(tri.simplices)

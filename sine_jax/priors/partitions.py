@@ -50,7 +50,6 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from ..problem.problem import Problem
 from ._geometry import planar_coords
@@ -645,6 +644,8 @@ def _match_depots(problem: Problem, targets: np.ndarray, local: np.ndarray, s: n
         cost[p] = inst.pair(dep[:, None], mem[None, :]).mean(1)
     big = 1.0 + 2.0 * float(np.abs(cost).max()) * m
     cost = cost + big * (part_size[:, None] != s[None, :])
+    from scipy.optimize import linear_sum_assignment  # per-robot depots only
+
     rows, cols = linear_sum_assignment(cost)
     robot_of = np.empty(m, dtype=np.int64)
     robot_of[rows] = cols

@@ -2,10 +2,11 @@
 :class:`Result`, sharding over devices and Ctrl-C handling."""
 
 from ..layout import Prepared, prepare
-from .api import check_settings, params_for, solve, solve_batch
+from .api import DEFAULT_N_ITERS, check_settings, params_for, solve, solve_batch
 from .result import Result, result_from_routes
 
 __all__ = [
+    "DEFAULT_N_ITERS",
     "Prepared",
     "Result",
     "check_settings",

@@ -198,6 +198,8 @@ def _colony_phase(prep: Prepared, run, n_iters: int, time_share: float, batched:
     )
 
 
+#: The iteration budget of :func:`solve` / :func:`solve_batch` (and ``sine-jax --iters``).
+DEFAULT_N_ITERS = 1000
 #: Seeds are any integer in [0, SEED_LIMIT): both 32-bit halves go into the key, so no two alias.
 SEED_LIMIT = 2**63
 
@@ -231,7 +233,7 @@ def solve(
     algorithm: str = "sine+",
     seed: int = 0,
     n_ants: int = 50,
-    n_iters: int = 1000,
+    n_iters: int = DEFAULT_N_ITERS,
     time_limit: float | None = None,
     patience: int | None = None,
     partition: str | np.ndarray | None = None,
@@ -309,9 +311,18 @@ def solve(
         return state, np.stack([np.asarray(x) for x in h], axis=-1)[None]  # (1, chunk, 3)
 
     phase = _colony_phase(prep, run, n_iters, 1.0, batched=False)
-    state = _init(seed_keys([seed])[0], arrays, pj, cfg, espec)
+    key = seed_keys([seed])[0]
+    tc = time.perf_counter()
+    state = _init(key, arrays, pj, cfg, espec)  # its first call compiles (counted)
     out = loop.run(
-        [phase], state, t0=t0, time_limit=time_limit, patience=patience, progress=progress, desc=algorithm
+        [phase],
+        state,
+        t0=t0,
+        time_limit=time_limit,
+        patience=patience,
+        progress=progress,
+        desc=algorithm,
+        compile_time=time.perf_counter() - tc,
     )
     return _results(prep, spec, [seed], [p], out, time.perf_counter() - t0)[0]
 
@@ -353,7 +364,7 @@ def solve_batch(
     seeds: Sequence[int] = (0,),
     lams: Sequence[float] | None = None,
     n_ants: int = 50,
-    n_iters: int = 1000,
+    n_iters: int = DEFAULT_N_ITERS,
     time_limit: float | None = None,
     patience: int | None = None,
     partition: str | np.ndarray | None = None,
@@ -425,7 +436,8 @@ def solve_batch(
 
     more = [] if spec.phases is None else spec.phases(replace(prep, arrays=arrays), pj, keys, opt, time_limit)
     phases = [_colony_phase(prep, run, n_iters, 0.5 if more else 1.0), *more]
-    states = _init_batch(keys, arrays, pj, cfg, espec)
+    tc = time.perf_counter()
+    states = _init_batch(keys, arrays, pj, cfg, espec)  # its first call compiles (counted)
     out = loop.run(
         phases,
         states,
@@ -434,5 +446,6 @@ def solve_batch(
         patience=patience,
         progress=progress,
         desc=f"{algorithm} ×{len(combos)}",
+        compile_time=time.perf_counter() - tc,
     )
     return _results(prep, spec, [c[0] for c in combos], plist, out, time.perf_counter() - t0)

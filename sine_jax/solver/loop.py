@@ -40,7 +40,10 @@ class Outcome:
       reason: why the last phase reached ended: ``"n_iters"`` (its budget: iterations, or ILS
         rounds) ``| "time_limit" | "patience" | "interrupted"``.
       signal: the signal that interrupted the run (``"SIGINT"`` / ``"SIGTERM"``), or ``None``.
-      compile_time: seconds of the first chunk call (compilation included).
+      compile_time: wall seconds of the run's compilation, all phases together (see
+        :func:`run`): it includes tracing and compiling, or loading the programs from the
+        persistent cache (:mod:`sine_jax._cache`), and for a program compiled on its first
+        call, that call's own run.
     """
 
     reached: list = field(default_factory=list)
@@ -72,13 +75,18 @@ def run(
     patience: int | None = None,
     progress: bool | None = None,
     desc: str = "",
+    compile_time: float = 0.0,
 ) -> Outcome:
-    """Run ``phases`` in order from ``state`` (the first phase's initial state)."""
-    out = Outcome()
+    """Run ``phases`` in order from ``state`` (the first phase's initial state).
+
+    ``Outcome.compile_time`` is ``compile_time`` (what the caller spent compiling before the
+    loop: the first phase's initial state) plus, per phase, ``Phase.compiled`` (compiled
+    ahead of time) or the wall time of its first ``start`` and first ``run`` call (compiled
+    on first call)."""
+    out = Outcome(compile_time=compile_time + sum(p.compiled or 0.0 for p in phases))
     total = sum(p.budget for p in phases)
     bar = _progress(None if any(p.budget >= UNBOUNDED for p in phases) else total, progress, desc)
     stop = deferred_interrupt()
-    first_call = True
     try:
         with stop:
             for n, ph in enumerate(phases):
@@ -87,7 +95,10 @@ def run(
                     if stop.hit:
                         break
                     assert ph.start is not None, "a later phase needs a start"
+                    tc = time.perf_counter()
                     state = ph.start(state)
+                    if ph.compiled is None:
+                        out.compile_time += time.perf_counter() - tc
                 out.reached.append((ph, state))
                 out.history.append([])
                 out.done.append(0)
@@ -101,9 +112,8 @@ def run(
                     tc = time.perf_counter()
                     state, h = ph.run(state)
                     out.reached[n] = (ph, state)
-                    if first_call:
-                        out.compile_time = time.perf_counter() - tc
-                        first_call = False
+                    if out.done[n] == 0 and ph.compiled is None:  # the phase's first call
+                        out.compile_time += time.perf_counter() - tc
                     step = min(ph.length, ph.budget - out.done[n])
                     h = h[:, :step]
                     out.history[n].append(h)

@@ -18,9 +18,14 @@ class Result:
       lengths: ``(m,)`` float64 route lengths (re-evaluated on the host in float64).
       total, max, objective: scores of ``routes`` under the run's ``λ, μ``.
       history: ``{"best": (T,), "mean": (T,), "iter_best": (T,)}`` objective per iteration.
-      runtime: wall seconds (compilation included; see ``compile_time``).
+      runtime: wall seconds of the whole call (host priors and compilation included).
       n_iters: iterations run; stop_reason: ``"n_iters" | "time_limit" | "patience" |
         "interrupted"``.
+      compile_time: wall seconds of the run's compilation, every phase's (sine+: the
+        colony's and the ILS's): the first call of each compiled program (initial state,
+        first chunk; that chunk's own run included) or its ahead-of-time
+        ``lower().compile()``. It includes tracing and compiling, or loading from the
+        persistent cache (:mod:`sine_jax._cache`); part of ``runtime``.
     """
 
     routes: list
