@@ -6,6 +6,7 @@ from . import _cache
 from . import priors as priors
 from .algorithms import ALGORITHMS
 from .bounds import Bound, lower_bound
+from .export import routes_geojson, write_geojson, write_html, write_stops_csv
 from .objectives import Evaluation, evaluate, validate
 from .pareto import pareto
 from .problem import (
@@ -19,7 +20,7 @@ from .problem import (
     read_csv_matrix,
     resolve_instance,
 )
-from .solution_io import read_solution_json, write_solution_json, write_tours
+from .solution_io import read_json, read_solution_json, write_solution_json, write_tours
 from .solver import Result, solve, solve_batch
 
 CACHE_DIR = _cache.enable()  # JAX's persistent compilation cache (SINE_JAX_NO_CACHE=1 disables)
@@ -32,5 +33,6 @@ except PackageNotFoundError:  # a source tree that was never installed
 __all__ = ["Evaluation", "Instance", "Problem", "__version__", "evaluate", "validate"]
 __all__ += ["generators", "load_tour", "load_tsplib", "resolve_instance", "write_solution_json"]
 __all__ += ["read_csv_coords", "read_csv_latlon", "read_csv_matrix", "read_solution_json", "write_tours"]
-__all__ += ["Bound", "lower_bound"]
+__all__ += ["Bound", "lower_bound", "read_json"]
+__all__ += ["routes_geojson", "write_geojson", "write_html", "write_stops_csv"]
 __all__ += ["ALGORITHMS", "Result", "pareto", "priors", "solve", "solve_batch"]

@@ -1,4 +1,4 @@
-"""The ``sine-jax`` command line: solve, pareto, compare, info.
+"""The ``sine-jax`` command line: solve, pareto, compare, evaluate, plot, info.
 
 Run ``sine-jax --help`` or ``sine-jax COMMAND --help``. Every command takes an INSTANCE: a
 TSPLIB name found in ``$SINE_JAX_DATA`` (``eil51``), a path (``.tsp``, ``.tsp.gz``, ``.csv``)
@@ -87,6 +87,26 @@ def _int_list(text: str, what: str) -> list[int]:
     return vals
 
 
+def _node(text: str, what: str) -> int | str:
+    """A node on the command line: an integer is a 0-based node id, anything else a label
+    (looked up in the instance's labels by :class:`~sine_jax.Problem`)."""
+    t = text.strip()
+    if not t:
+        raise UsageError(f"{what}: expected a node id or label, got {text!r}")
+    try:
+        return int(t)
+    except ValueError:
+        return t
+
+
+def default_iters() -> int:
+    """The iteration budget of :func:`sine_jax.solve` when none is given (one default for the
+    API and the command line)."""
+    from .solver import DEFAULT_N_ITERS
+
+    return DEFAULT_N_ITERS
+
+
 def parse_lams(text: str) -> list[float]:
     """``"0,0.5,1"`` or ``"0:1:5"`` (start:stop:count, inclusive) → λ values in ``[0, 1]``."""
     import numpy as np
@@ -135,8 +155,14 @@ def _add_problem_args(p: argparse.ArgumentParser, robots_required: bool = True) 
     g = p.add_argument_group("problem")
     g.add_argument("-m", "--robots", type=int, required=robots_required, metavar="M", help="team size m")
     dep = g.add_mutually_exclusive_group()
-    dep.add_argument("--depot", type=int, metavar="I", help="one shared depot: node I (0-based)")
-    dep.add_argument("--depots", metavar="I,J,..", help="one depot per robot (0-based node ids, m of them)")
+    dep.add_argument(
+        "--depot", metavar="I|LABEL", help="one shared depot: node I (0-based) or the node labelled LABEL"
+    )
+    dep.add_argument(
+        "--depots",
+        metavar="I,J,..",
+        help="one depot per robot (m node ids or labels; robots may share one)",
+    )
     g.add_argument(
         "--balanced",
         action="store_true",
@@ -180,7 +206,13 @@ def _add_run_args(p: argparse.ArgumentParser, lam: bool = True) -> None:
             help="J = λ·total + (1−λ)·max, λ in [0,1] (default 0.5)",
         )
     g.add_argument("--mu", type=float, default=None, metavar="μ", help="overlap penalty μ >= 0 (default 0)")
-    g.add_argument("--iters", type=int, default=200, metavar="N", help="iteration budget (default 200)")
+    g.add_argument(
+        "--iters",
+        type=int,
+        default=None,
+        metavar="N",
+        help=f"iteration budget (default {default_iters()}, as in the Python API)",
+    )
     g.add_argument("--ants", type=int, default=50, metavar="K", help="ants per iteration (default 50)")
     g.add_argument(
         "--time-limit", type=float, default=None, metavar="SEC", help="wall-clock limit in seconds"
@@ -228,6 +260,41 @@ def _add_run_args(p: argparse.ArgumentParser, lam: bool = True) -> None:
     prog.add_argument("--no-progress", dest="progress", action="store_false")
 
 
+def _add_route_outputs(o) -> None:
+    """The route outputs of ``solve`` and ``plot``."""
+    o.add_argument("--plot", metavar="PNG", help="draw the routes to an image file")
+    o.add_argument("--backbone", action="store_true", help="overlay the MST backbone on --plot")
+    o.add_argument(
+        "--html",
+        metavar="OUT",
+        help="an HTML page of the routes: an interactive map (Leaflet, via folium) for lat/lon problems, "
+        "an SVG plot otherwise",
+    )
+    o.add_argument(
+        "--geojson", metavar="OUT", help="the routes as GeoJSON (a LineString per robot, a Point per stop)"
+    )
+    o.add_argument(
+        "--csv", metavar="OUT", help="one row per stop: robot, order, label, node, coordinates, leg length"
+    )
+
+
+def _add_saved_args(p) -> None:
+    """The arguments of commands that read a saved solution."""
+    p.add_argument("solution", metavar="FILE", help="a JSON file of solve / compare / pareto --json")
+    p.add_argument(
+        "--instance",
+        metavar="INSTANCE",
+        help="the instance, when the file's recorded source cannot be found (moved, renamed)",
+    )
+    p.add_argument(
+        "--format",
+        choices=("auto", "xy", "latlon", "matrix"),
+        default="auto",
+        help="how a .csv instance is read (as for solve)",
+    )
+    p.add_argument("--ignore-columns", action="store_true", help="as for solve")
+
+
 EXIT_HELP = (
     "exit status: 0 done; 2 bad input or an output that cannot be written (one line on stderr); "
     "130 after Ctrl-C, 143 after SIGTERM (the best solution so far is printed and written)"
@@ -240,6 +307,16 @@ EXAMPLES = {
     ],
     "pareto": ["sine-jax pareto berlin52 --robots 4 --lams 0:1:5 --time-limit 60 --json out/front.json"],
     "compare": ["sine-jax compare eil51 --robots 4 --balanced -a sine,aco,mmas --seeds 0,1,2 --iters 200"],
+    "evaluate": [
+        "sine-jax evaluate out/eil51.json",
+        "sine-jax evaluate out/eil51.json --lam 1 --routes",
+        "sine-jax evaluate out/compare.json --json -",
+    ],
+    "plot": [
+        "sine-jax plot out/eil51.json --plot out/eil51.png",
+        "sine-jax plot out/field.json --html out/field.html --geojson out/field.geojson --csv out/stops.csv",
+        "sine-jax plot out/front.json --run 2 --plot out/lam.png",
+    ],
     "info": [
         "sine-jax info eil51",
         "sine-jax info st70 --robots 2 --balanced --bound lp",
@@ -292,11 +369,57 @@ def build_parser() -> argparse.ArgumentParser:
         "--json", metavar="OUT", help="write the solution as JSON (sine_jax.solution/1; '-': standard output)"
     )
     o.add_argument("--tour-dir", metavar="DIR", help="write one TSPLIB .tour file per robot into DIR")
-    o.add_argument("--plot", metavar="PNG", help="draw the routes to an image file")
-    o.add_argument("--backbone", action="store_true", help="overlay the MST backbone on --plot")
+    _add_route_outputs(o)
     o.add_argument("--quiet", "-q", action="store_true", help="print only the summary line")
     o.add_argument("--routes", action="store_true", help="print every robot's visiting order (node ids)")
     p.set_defaults(func=cmd_solve)
+
+    p = sub.add_parser(
+        "evaluate",
+        help="re-score a saved solution (any JSON of solve / compare / pareto --json)",
+        description="Read a JSON file written by solve, compare or pareto, rebuild its problem from the "
+        "recorded instance source, team, depots and bounds, check every route set against it and print "
+        "the lengths, total, max and J(λ).",
+        epilog=_epilog("evaluate"),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    _add_saved_args(p)
+    p.add_argument(
+        "--lam", type=float, default=None, metavar="λ", help="score with this λ (default: the file's)"
+    )
+    p.add_argument(
+        "--mu", type=float, default=None, metavar="μ", help="score with this μ (default: the file's)"
+    )
+    p.add_argument("--routes", action="store_true", help="print every robot's visiting order")
+    p.add_argument("--json", metavar="OUT", help="write the scores as JSON ('-': standard output)")
+    p.add_argument(
+        "--quiet", "-q", action="store_true", help="print nothing on stdout (files are still written)"
+    )
+    p.set_defaults(func=cmd_evaluate)
+
+    p = sub.add_parser(
+        "plot",
+        help="draw or export a saved solution (PNG, HTML map, GeoJSON, CSV of stops)",
+        description="Read a JSON file written by solve, compare or pareto and write its routes as an image, "
+        "an HTML page (an interactive map for lat/lon problems), GeoJSON or a CSV of stops.",
+        epilog=_epilog("plot"),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    _add_saved_args(p)
+    p.add_argument(
+        "--run",
+        type=int,
+        default=None,
+        metavar="K",
+        help="which run of a compare / pareto file (default: "
+        "the lowest J of a compare file, the first front point of a pareto file)",
+    )
+    o = p.add_argument_group("output")
+    _add_route_outputs(o)
+    o.add_argument(
+        "--quiet", "-q", action="store_true", help="print nothing on stdout (files are still written)"
+    )
+    p.set_defaults(func=cmd_plot)
 
     p = sub.add_parser(
         "pareto",
@@ -367,8 +490,8 @@ def build_parser() -> argparse.ArgumentParser:
         "-m", "--robots", type=int, default=None, metavar="M", help="also summarise the m-robot problem"
     )
     dep = p.add_mutually_exclusive_group()
-    dep.add_argument("--depot", type=int, metavar="I", help="shared depot (0-based)")
-    dep.add_argument("--depots", metavar="I,J,..", help="per-robot depots (0-based)")
+    dep.add_argument("--depot", metavar="I|LABEL", help="shared depot (0-based node id or label)")
+    dep.add_argument("--depots", metavar="I,J,..", help="per-robot depots (node ids or labels)")
     p.add_argument("--balanced", action="store_true", help="⌊n/m⌋..⌈n/m⌉ bounds")
     p.add_argument("--min-targets", metavar="N[,N..]", help=argparse.SUPPRESS)
     p.add_argument("--max-targets", metavar="N[,N..]", help=argparse.SUPPRESS)
@@ -415,7 +538,9 @@ def make_problem(args) -> Any:
         ignore_columns=getattr(args, "ignore_columns", False),
     )
     depots = (
-        args.depot if args.depot is not None else (_int_list(args.depots, "depots") if args.depots else None)
+        _node(args.depot, "depot")
+        if args.depot is not None
+        else ([_node(v, "depots") for v in args.depots.split(",")] if args.depots else None)
     )
     lo, hi = _bounds(args.min_targets, "min-targets"), _bounds(args.max_targets, "max-targets")
     if args.robots is None:
@@ -457,7 +582,7 @@ def _run_kwargs(args) -> dict[str, Any]:
         params["local_search"] = args.local_search
     return dict(
         n_ants=args.ants,
-        n_iters=args.iters,
+        n_iters=args.iters if args.iters is not None else default_iters(),
         time_limit=args.time_limit,
         partition=args.partition,
         candidates=cand,
@@ -578,11 +703,12 @@ def cmd_solve(args) -> int:
     problem = make_problem(args)
     get(args.algorithm)  # unknown names fail before any work
     kw = _run_kwargs(args)
-    _check_outputs(args.json, args.plot, dirs=(args.tour_dir,))
-    _check_plot(problem, args.plot)
+    _check_outputs(args.json, *_route_outputs(args), dirs=(args.tour_dir,))
+    _check_plot(problem, *_route_outputs(args))
     if not args.quiet:
         print(
-            f"{problem!r}  algorithm={args.algorithm} seed={args.seed} ants={args.ants} iters={args.iters}",
+            f"{problem!r}  algorithm={args.algorithm} seed={args.seed} ants={args.ants} "
+            f"iters={kw['n_iters']}",
             flush=True,
         )
     res = solve(problem, args.algorithm, seed=args.seed, patience=args.patience, **kw)
@@ -591,10 +717,8 @@ def cmd_solve(args) -> int:
         rows = [[str(k), str(len(r)), _fmt(float(res.lengths[k]) / scale)] for k, r in enumerate(res.routes)]
         print(text_table(rows, ["robot", "targets", f"length ({unit})" if unit else "length"]))
     if args.routes:
-        dep = problem.robot_depots
         for k, r in enumerate(res.routes):
-            nodes = " ".join(str(int(v)) for v in r)
-            print(f"robot {k}: " + (f"{int(dep[k])} → {nodes} → {int(dep[k])}" if dep is not None else nodes))
+            print(f"robot {k}: {_route_text(problem, k, r)}")
     print(res.summary(unit, scale))
     if res.stop_reason == "interrupted":
         _note_interrupt(res.extra.get("signal"))
@@ -609,14 +733,48 @@ def cmd_solve(args) -> int:
 
             paths = write_tours(args.tour_dir, problem, res.routes)
             print(f"wrote {len(paths)} tour files to {args.tour_dir}")
-        if args.plot:
-            _agg()
-            from . import plotting
-
-            ax = _routes_ax(problem, res.routes, backbone=True if args.backbone else None, title=None)
-            plotting.savefig(ax, args.plot)
-            print(f"wrote {args.plot}")
+        _write_route_outputs(problem, res, args)
     return 0
+
+
+def _route_text(problem, k: int, route) -> str:
+    """Robot ``k``'s visiting order: node ids (with their labels when the instance has them),
+    from and back to its depot."""
+    labels = problem.instance.meta.get("labels")
+
+    def name(v) -> str:
+        return f"{int(v)} ({labels[int(v)]})" if labels is not None else str(int(v))
+
+    nodes = " ".join(name(v) for v in route)
+    dep = problem.robot_depots
+    return f"{name(dep[k])} → {nodes} → {name(dep[k])}" if dep is not None else nodes
+
+
+def _route_outputs(args) -> tuple[str | None, ...]:
+    return (args.plot, args.html, args.geojson, args.csv)
+
+
+def _write_route_outputs(problem, solution, args) -> None:
+    """``--plot`` / ``--html`` / ``--geojson`` / ``--csv`` of a Result or a route list."""
+    from . import export
+
+    routes = getattr(solution, "routes", solution)
+    if args.plot:
+        _agg()
+        from . import plotting
+
+        ax = _routes_ax(problem, routes, backbone=True if args.backbone else None, title=None)
+        plotting.savefig(ax, args.plot)
+        print(f"wrote {args.plot}")
+    writers = (
+        (args.html, export.write_html),
+        (args.geojson, export.write_geojson),
+        (args.csv, export.write_stops_csv),
+    )
+    for path, write in writers:
+        if path:
+            write(path, problem, solution)
+            print(f"wrote {path}")
 
 
 def _routes_ax(problem, routes, ax=None, backbone=None, title=None):
@@ -661,17 +819,9 @@ def cmd_pareto(args) -> int:
         print("interrupted: the front holds the best solutions found so far", file=sys.stderr)
     with _shielded():
         if args.json:
-            _write_json(
-                args.json,
-                {
-                    "format": "sine_jax.front/1",
-                    "instance": problem.instance.name,
-                    "n_robots": problem.n_robots,
-                    "algorithm": args.algorithm,
-                    "front": [_point_record(p) for p in front],
-                    "runs": [_point_record(p) for p in pts],
-                },
-            )
+            from .solution_io import front_dict
+
+            _write_json(args.json, front_dict(problem, args.algorithm, front, pts))
             print(f"wrote {args.json}")
         if args.plot:
             _agg()
@@ -686,21 +836,6 @@ def cmd_pareto(args) -> int:
             plotting.savefig(ax, args.plot)
             print(f"wrote {args.plot}")
     return 0
-
-
-def _point_record(p) -> dict:
-    from .solution_io import _jsonable
-
-    return _jsonable(
-        {
-            "lam": p.lam,
-            "seed": p.seed,
-            "total": p.total,
-            "max": p.max,
-            "objective": p.objective,
-            "routes": p.routes,
-        }
-    )
 
 
 def cmd_compare(args) -> int:
@@ -725,7 +860,7 @@ def cmd_compare(args) -> int:
         )
     _check_outputs(args.json, args.plot, args.routes_plot)
     _check_plot(problem, args.routes_plot)
-    print(f"{problem!r}  seeds={seeds} ants={args.ants} iters={args.iters}", flush=True)
+    print(f"{problem!r}  seeds={seeds} ants={args.ants} iters={kw['n_iters']}", flush=True)
     done: dict[str, list] = {}
     interrupted = False
     failed: str | None = None
@@ -768,13 +903,10 @@ def cmd_compare(args) -> int:
         return EXIT_INTERRUPTED
     with _shielded():
         if args.json:
-            _write_json(
-                args.json,
-                {
-                    "format": "sine_jax.compare/1",
-                    "runs": [_result_record(problem, r) for runs in done.values() for r in runs],
-                },
-            )
+            from .solution_io import COMPARE_FORMAT, problem_fields
+
+            records = [_result_record(problem, r) for rs in done.values() for r in rs]
+            _write_json(args.json, {"format": COMPARE_FORMAT, **problem_fields(problem), "runs": records})
             print(f"wrote {args.json}")
         if args.plot:
             _agg()
@@ -802,6 +934,129 @@ def cmd_compare(args) -> int:
             print(f"wrote {args.routes_plot}")
     if failed:
         raise UsageError(f"{failed} (the table and outputs hold the {len(done)} algorithm(s) that finished)")
+    return 0
+
+
+def _saved(args) -> tuple[Any, dict]:
+    """The problem a saved JSON file was solved on (rebuilt from its recorded instance source,
+    or ``--instance``; the geometry hash must match) and the file's record, checked against it."""
+    import sine_jax as sj
+
+    from .solution_io import INFO_FORMAT, _load, read_json
+
+    path, raw = _load(args.solution)
+    if not isinstance(raw, dict) or not isinstance(raw.get("instance"), dict):
+        raise UsageError(f"{path}: instance: not a solution, compare or pareto file of sine-jax")
+    if raw.get("format") == INFO_FORMAT:
+        raise UsageError(f"{path}: format: an info summary holds no routes")
+    inst_rec = raw["instance"]
+    source = args.instance or inst_rec.get("source") or inst_rec.get("name")
+    try:
+        inst = sj.resolve_instance(
+            source,
+            rounding=inst_rec.get("rounding", "exact"),
+            format=args.format,
+            ignore_columns=args.ignore_columns,
+        )
+    except (ValueError, OSError) as e:
+        raise UsageError(f"instance: cannot read {source!r} ({e}); give it with --instance") from None
+    dep = raw.get("depots")
+    problem = sj.Problem(
+        inst,
+        raw.get("n_robots", 1),
+        tuple(dep) if isinstance(dep, list) else dep,
+        min_targets=raw.get("min_targets"),
+        max_targets=raw.get("max_targets"),
+    )
+    return problem, read_json(path, problem)
+
+
+def _solutions(rec: dict) -> list[dict]:
+    """The route sets of a read file: one for a solution, every run of a compare / pareto file."""
+    return [rec] if "routes" in rec else list(rec["runs"])
+
+
+def cmd_evaluate(args) -> int:
+    """``sine-jax evaluate``: re-score every route set of a saved file on its problem."""
+    from .objectives import check_lam_mu, evaluate
+
+    _check_outputs(args.json)
+    problem, rec = _saved(args)
+    unit, scale = _unit(problem)
+    out = []
+    for i, sol in enumerate(_solutions(rec)):
+        lam = args.lam if args.lam is not None else sol.get("lam", rec.get("lam", 1.0))
+        mu = args.mu if args.mu is not None else sol.get("mu", rec.get("mu", 0.0))
+        check_lam_mu(lam, mu)
+        ev = evaluate(problem, sol["routes"], lam=lam, mu=mu)
+        out.append(
+            {
+                "run": i,
+                "algorithm": sol.get("algorithm", rec.get("algorithm")),
+                "seed": sol.get("seed"),
+                "lam": ev.lam,
+                "mu": ev.mu,
+                "lengths": ev.lengths.tolist(),
+                "total": ev.total,
+                "max": ev.max,
+                "objective": ev.objective,
+                "routes": [r.tolist() for r in sol["routes"]],
+            }
+        )
+    u = f" ({unit})" if unit else ""
+    print(f"{problem!r}  {rec['format']}  {len(out)} route set(s)")
+    if len(out) == 1:
+        rows = [
+            [str(k), str(len(r)), _fmt(x / scale)]
+            for k, (r, x) in enumerate(zip(out[0]["routes"], out[0]["lengths"]))
+        ]
+        print(text_table(rows, ["robot", "targets", f"length{u}"]))
+    rows = [
+        [
+            str(o["run"]),
+            str(o["algorithm"]),
+            str(o["seed"]),
+            _fmt(o["lam"]),
+            _fmt(o["total"] / scale),
+            _fmt(o["max"] / scale),
+            _fmt(o["objective"] / scale),
+        ]
+        for o in out
+    ]
+    print(text_table(rows, ["run", "algorithm", "seed", "lam", f"total{u}", f"max{u}", f"J{u}"]))
+    if args.routes:
+        for o in out:
+            for k, r in enumerate(o["routes"]):
+                where = f"run {o['run']} robot {k}" if len(out) > 1 else f"robot {k}"
+                print(f"{where}: {_route_text(problem, k, r)}")
+    if args.json:
+        from .solution_io import EVALUATION_FORMAT, _jsonable, problem_fields
+
+        _write_json(
+            args.json, _jsonable({"format": EVALUATION_FORMAT, **problem_fields(problem), "runs": out})
+        )
+        print(f"wrote {args.json}")
+    return 0
+
+
+def cmd_plot(args) -> int:
+    """``sine-jax plot``: a saved solution as PNG / HTML / GeoJSON / CSV."""
+    outs = _route_outputs(args)
+    if not any(outs):
+        raise UsageError("output: give at least one of --plot, --html, --geojson, --csv")
+    _check_outputs(*outs)
+    problem, rec = _saved(args)
+    _check_plot(problem, *outs)
+    sols = _solutions(rec)
+    if args.run is not None:
+        if not 0 <= args.run < len(sols):
+            raise UsageError(f"run: {args.run} out of range [0, {len(sols)}) for {args.solution}")
+        sol = sols[args.run]
+    elif rec.get("front"):
+        sol = rec["front"][0]
+    else:
+        sol = min(sols, key=lambda r: r.get("objective", 0.0))
+    _write_route_outputs(problem, sol["routes"], args)
     return 0
 
 
@@ -872,9 +1127,9 @@ def cmd_info(args) -> int:
             v = ", ".join(f"{a} [{_fmt(b[0])}, {_fmt(b[1])}]" for a, b in v.items())
         print(f"{k.ljust(width)}  {v}")
     if args.json:
-        from .solution_io import _jsonable
+        from .solution_io import INFO_FORMAT, _jsonable
 
-        _write_json(args.json, _jsonable(info))
+        _write_json(args.json, _jsonable({"format": INFO_FORMAT, **info}))
     return 0
 
 
@@ -897,8 +1152,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return EXIT_USAGE
     try:
-        if getattr(args, "json", None) == "-":  # JSON on stdout: everything else on stderr
-            with contextlib.redirect_stdout(sys.stderr):
+        if getattr(args, "json", None) == "-":  # JSON on stdout: everything else on stderr (or nowhere)
+            quiet = getattr(args, "quiet", False) and args.command != "solve"
+            with open(os.devnull, "w") as null, contextlib.redirect_stdout(null if quiet else sys.stderr):
                 rc = int(args.func(args) or 0)
         elif getattr(args, "quiet", False) and args.command != "solve":  # solve -q: the summary line
             with open(os.devnull, "w") as null, contextlib.redirect_stdout(null):

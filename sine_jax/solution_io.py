@@ -30,7 +30,7 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
     written directly."""
     p = Path(path)
     if p.exists() and not p.is_file():
-        with open(p, "w") as f:
+        with open(p, "w", encoding="utf-8") as f:
             f.write(text)
         return p
     return atomic_write(p, lambda f: f.write(text))
@@ -64,6 +64,52 @@ def _jsonable(x: Any) -> Any:
         return repr(x)
 
 
+def problem_fields(problem: Problem) -> dict:
+    """The fields every JSON file of the package records about its problem: the instance (name,
+    size, metric, rounding, geometry hash and, when known, the ``source`` it was read from),
+    the team size, depot mode, depots (node ids, and their labels when the instance has labels)
+    and the size bounds. :func:`check_problem` compares them with a problem."""
+    inst = problem.instance
+    block = {
+        "name": inst.name,
+        "n": inst.n,
+        "metric": inst.metric,
+        "rounding": inst.rounding,
+        "hash": inst.content_hash(),
+    }
+    if inst.meta.get("source") is not None:
+        block["source"] = str(inst.meta["source"])
+    out = {
+        "instance": block,
+        "n_robots": problem.n_robots,
+        "mode": problem.mode,
+        "depots": problem.depots,
+        "min_targets": problem.min_targets,
+        "max_targets": problem.max_targets,
+    }
+    labels = inst.meta.get("labels")
+    if labels is not None and problem.robot_depots is not None:
+        out["depot_labels"] = [str(labels[int(d)]) for d in problem.robot_depots]
+    return _jsonable(out)
+
+
+def check_problem(rec: dict, problem: Problem, where: str) -> None:
+    """Raise ``ValueError`` when the record's problem fields (:func:`problem_fields`) differ
+    from ``problem``'s: node count, geometry hash, team size, depots or size bounds."""
+    inst = rec.get("instance", {})
+    if not isinstance(inst, dict):
+        raise ValueError(f"{where}: instance: expected an object, got {inst!r}")
+    if inst.get("n") != problem.n:
+        raise ValueError(f"{where}: instance.n: file has {inst.get('n')} nodes, the problem {problem.n}")
+    h = problem.instance.content_hash()
+    if inst.get("hash") not in (None, h):
+        raise ValueError(f"{where}: instance.hash: {inst.get('hash')!r} does not match the problem's {h!r}")
+    want = problem_fields(problem)
+    for key in ("n_robots", "depots", "min_targets", "max_targets"):
+        if key in rec and rec[key] != want[key]:
+            raise ValueError(f"{where}: {key}: the file has {rec[key]!r}, the problem {want[key]!r}")
+
+
 def solution_dict(
     problem: Problem,
     routes: Sequence,
@@ -73,36 +119,29 @@ def solution_dict(
     seed: int | None = None,
     **info,
 ) -> dict:
-    """The JSON-ready record of a solution (validated and scored by ``sine_jax.evaluate``)."""
+    """The JSON-ready record of a solution (validated and scored by ``sine_jax.evaluate``):
+    :func:`problem_fields`, the routes (0-based node ids; ``route_labels`` too when the
+    instance has labels), per-robot lengths, total, max, ``J(λ, μ)``, and ``info``."""
 
     ev = evaluate(problem, routes, lam=lam, mu=mu)
     rs = as_routes(routes)
-    inst = problem.instance
-    out = {
-        "format": SOLUTION_FORMAT,
-        "instance": {
-            "name": inst.name,
-            "n": inst.n,
-            "metric": inst.metric,
-            "rounding": inst.rounding,
-            "hash": inst.content_hash(),
-        },
-        "n_robots": problem.n_robots,
-        "mode": problem.mode,
-        "depots": problem.depots,
-        "min_targets": problem.min_targets,
-        "max_targets": problem.max_targets,
-        "routes": [r.tolist() for r in rs],
-        "lengths": ev.lengths.tolist(),
-        "total": ev.total,
-        "max": ev.max,
-        "objective": ev.objective,
-        "overlap": ev.overlap,
-        "lam": ev.lam,
-        "mu": ev.mu,
-        "parameters": dict(parameters) if parameters is not None else {},
-        "seed": seed,
-    }
+    out = {"format": SOLUTION_FORMAT, **problem_fields(problem), "routes": [r.tolist() for r in rs]}
+    labels = problem.instance.meta.get("labels")
+    if labels is not None:
+        out["route_labels"] = [[str(labels[int(v)]) for v in r] for r in rs]
+    out.update(
+        {
+            "lengths": ev.lengths.tolist(),
+            "total": ev.total,
+            "max": ev.max,
+            "objective": ev.objective,
+            "overlap": ev.overlap,
+            "lam": ev.lam,
+            "mu": ev.mu,
+            "parameters": dict(parameters) if parameters is not None else {},
+            "seed": seed,
+        }
+    )
     clash = set(info) & set(out)
     if clash:
         raise ValueError(f"info: keys {sorted(clash)} are reserved by the solution format")
@@ -152,8 +191,33 @@ def write_solution_json(path: str | os.PathLike, problem: Problem, routes, **kw)
     return rec
 
 
+def _load(path: str | os.PathLike) -> tuple[Path, Any]:
+    p = Path(path)
+    try:
+        return p, json.loads(p.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{p}: not valid JSON ({e})") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"{p}: not a text file") from None
+
+
+def _solution(rec: Any, where: str, problem: Problem | None) -> dict:
+    """A solution record with ``routes`` as int64 arrays and ``lengths`` as a float array,
+    checked against ``problem`` when given."""
+    if not isinstance(rec, dict) or not isinstance(rec.get("routes"), list):
+        got = rec.get("routes") if isinstance(rec, dict) else rec
+        raise ValueError(f"{where}: routes: expected a list of routes, got {got!r}")
+    rec = dict(rec)
+    rec["routes"] = as_routes(rec["routes"])
+    rec["lengths"] = np.asarray(rec.get("lengths", []), dtype=np.float64)
+    if problem is not None:
+        check_problem(rec, problem, where)
+        validate(problem, rec["routes"])
+    return rec
+
+
 def read_solution_json(path: str | os.PathLike, problem: Problem | None = None) -> dict:
-    """Read a file of :func:`write_solution_json`.
+    """Read a file of :func:`write_solution_json` (or ``sine-jax solve --json``).
 
     Args:
       path: the JSON file.
@@ -164,37 +228,76 @@ def read_solution_json(path: str | os.PathLike, problem: Problem | None = None) 
     Raises:
       ValueError: not a solution file, or it does not match ``problem``.
     """
-    p = Path(path)
-    try:
-        rec = json.loads(p.read_text())
-    except json.JSONDecodeError as e:
-        raise ValueError(f"{p}: not valid JSON ({e})") from None
+    p, rec = _load(path)
     if not isinstance(rec, dict) or rec.get("format") != SOLUTION_FORMAT:
         got = rec.get("format") if isinstance(rec, dict) else type(rec).__name__
         raise ValueError(f"{p}: format: expected {SOLUTION_FORMAT!r}, got {got!r}")
-    if not isinstance(rec.get("routes"), list):
-        raise ValueError(f"{p}: routes: expected a list of routes, got {rec.get('routes')!r}")
-    rec["routes"] = as_routes(rec["routes"])
-    rec["lengths"] = np.asarray(rec.get("lengths", []), dtype=np.float64)
-    if problem is not None:
-        inst = rec.get("instance", {})
-        if inst.get("n") != problem.n:
-            raise ValueError(f"{p}: instance.n: file has {inst.get('n')} nodes, the problem {problem.n}")
-        h = problem.instance.content_hash()
-        if inst.get("hash") not in (None, h):
-            raise ValueError(f"{p}: instance.hash: {inst.get('hash')!r} does not match the problem's {h!r}")
-        want = _jsonable(
-            {
-                "n_robots": problem.n_robots,
-                "depots": problem.depots,
-                "min_targets": problem.min_targets,
-                "max_targets": problem.max_targets,
-            }
-        )
-        for key, value in want.items():
-            if key in rec and rec[key] != value:
-                raise ValueError(f"{p}: {key}: the file has {rec[key]!r}, the problem {value!r}")
-        validate(problem, rec["routes"])
+    return _solution(rec, str(p), problem)
+
+
+FRONT_FORMAT = "sine_jax.front/1"
+COMPARE_FORMAT = "sine_jax.compare/1"
+INFO_FORMAT = "sine_jax.info/1"
+EVALUATION_FORMAT = "sine_jax.evaluation/1"
+FORMATS = (SOLUTION_FORMAT, FRONT_FORMAT, COMPARE_FORMAT, EVALUATION_FORMAT, INFO_FORMAT)
+
+
+def front_dict(problem: Problem, algorithm: str, front: Sequence, runs: Sequence) -> dict:
+    """The JSON record of a λ-sweep (``sine-jax pareto --json``): :func:`problem_fields`, the
+    algorithm, and the non-dominated ``front`` and all ``runs`` as :class:`~sine_jax.pareto.
+    ParetoPoint` records (λ, seed, total, max, J, routes)."""
+
+    def point(p) -> dict:
+        return {
+            "lam": p.lam,
+            "seed": p.seed,
+            "total": p.total,
+            "max": p.max,
+            "objective": p.objective,
+            "routes": [np.asarray(r).tolist() for r in p.routes],
+        }
+
+    out = {"format": FRONT_FORMAT, **problem_fields(problem), "algorithm": algorithm}
+    out.update(front=[point(p) for p in front], runs=[point(p) for p in runs])
+    return _jsonable(out)
+
+
+def read_json(path: str | os.PathLike, problem: Problem | None = None) -> dict:
+    """Read any JSON file the package or its command line writes, by its ``format``:
+
+    * ``sine_jax.solution/1`` — as :func:`read_solution_json`;
+    * ``sine_jax.compare/1`` — ``runs``: solution records;
+    * ``sine_jax.front/1`` — ``front`` and ``runs``: points with ``routes`` as int64 arrays;
+    * ``sine_jax.evaluation/1`` — ``runs`` of ``sine-jax evaluate --json``, likewise;
+    * ``sine_jax.info/1`` — the instance summary of ``sine-jax info --json``, as written.
+
+    With ``problem`` every route set is validated against it and the recorded problem fields
+    must match (:func:`check_problem`). Raises ``ValueError`` naming the file and field.
+    """
+    p, rec = _load(path)
+    fmt = rec.get("format") if isinstance(rec, dict) else None
+    if fmt not in FORMATS:
+        raise ValueError(f"{p}: format: expected one of {FORMATS}, got {fmt!r}")
+    if fmt == SOLUTION_FORMAT:
+        return _solution(rec, str(p), problem)
+    if fmt == INFO_FORMAT:
+        return rec
+    if problem is not None and fmt != COMPARE_FORMAT:  # a compare file's runs carry their own
+        check_problem(rec, problem, str(p))
+    keys = ("front", "runs") if fmt == FRONT_FORMAT else ("runs",)
+    for key in keys:
+        items = rec.get(key)
+        if not isinstance(items, list):
+            raise ValueError(f"{p}: {key}: expected a list, got {items!r}")
+        if fmt == COMPARE_FORMAT:
+            rec[key] = [_solution(r, f"{p}: {key}[{i}]", problem) for i, r in enumerate(items)]
+            continue
+        for i, pt in enumerate(items):
+            if not isinstance(pt, dict) or not isinstance(pt.get("routes"), list):
+                raise ValueError(f"{p}: {key}[{i}]: expected a point with routes, got {pt!r}")
+            pt["routes"] = as_routes(pt["routes"])
+            if problem is not None:
+                validate(problem, pt["routes"])
     return rec
 
 

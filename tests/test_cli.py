@@ -50,9 +50,9 @@ def _ok(p):
 def test_help_lists_commands(capsys):
     """--help exits 0 and names every command; solve --help lists the documented options."""
     p = _ok(cli("--help"))
-    for c in ("solve", "pareto", "compare", "info"):
+    for c in ("solve", "pareto", "compare", "evaluate", "plot", "info"):
         assert c in p.stdout
-    for c in ("solve", "pareto", "compare", "info"):
+    for c in ("solve", "pareto", "compare", "evaluate", "plot", "info"):
         with pytest.raises(SystemExit) as e:
             main([c, "--help"])
         assert e.value.code == 0
@@ -430,14 +430,14 @@ def test_defaults_are_the_strongest_and_work_without_coordinates(tmp_path):
     )
     p = cli("solve", str(gr), "--robots", "2", "-a", "sine", "--iters", "2", "--ants", "4")
     assert p.returncode == 0, p.stderr
-    p = cli("solve", *TINY, "--iters", "2", "--ants", "4", "--time-limit", "60")
+    p = cli("solve", *TINY, "--iters", "2", "--ants", "4", "--time-limit", "3")
     assert p.returncode == 0, p.stderr
     assert "algorithm=sine+" in p.stdout
 
 
 def test_help_has_examples_and_exit_codes():
     """Every subcommand's --help ends with examples and the exit statuses."""
-    for c in ("solve", "pareto", "compare", "info"):
+    for c in ("solve", "pareto", "compare", "evaluate", "plot", "info"):
         p = cli(c, "--help")
         assert p.returncode == 0 and "examples:" in p.stdout and "143 after SIGTERM" in p.stdout
 

@@ -184,7 +184,7 @@ def resolve_instance(
         for a spec that is not a ``.csv`` path is an error.
       ignore_columns: let a ``.csv`` file have columns the reader does not use.
     Returns:
-      the instance.
+      the instance, with ``meta["source"]``: the file's absolute path, or the name as given.
     """
     if format not in FORMATS:
         raise ValueError(f"format: must be one of {FORMATS}, got {format!r}")
@@ -201,7 +201,12 @@ def resolve_instance(
         kind, kwargs = parsed
         if kind != "geographic":
             kwargs["rounding"] = rounding
-        return GENERATORS[kind](**kwargs)
-    if is_csv:
-        return read_csv(s, format=format, ignore_columns=ignore_columns)
-    return load_tsplib(s, rounding=rounding)
+        inst = GENERATORS[kind](**kwargs)
+    elif is_csv:
+        inst = read_csv(s, format=format, ignore_columns=ignore_columns)
+    else:
+        inst = load_tsplib(s, rounding=rounding)
+    # Where it came from, so that a saved solution can find it again (``sine-jax evaluate``):
+    # a file as its absolute path, a generator or TSPLIB name as given.
+    source = os.path.abspath(s) if os.path.isfile(s) else s
+    return inst.replace(meta={**inst.meta, "source": source})

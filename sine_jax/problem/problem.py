@@ -29,8 +29,18 @@ def _as_bounds(value, m: int, field: str) -> tuple[int, ...] | None:
     return tuple(int(v) for v in vals)
 
 
-def _as_node(value, field: str) -> int:
-    """An integral node id (``True``/``2.5``/``"a"`` raise ``ValueError`` naming ``field``)."""
+def _as_node(value, field: str, labels: Sequence[str] | None = None) -> int:
+    """An integral node id, or a node label (a ``str``) looked up in ``labels`` (the instance's
+    ``meta["labels"]``); ``True`` / ``2.5`` / an unknown or repeated label raise ``ValueError``
+    naming ``field``."""
+    if isinstance(value, str):
+        if not labels:
+            raise ValueError(f"{field}: {value!r} is a label, but the instance has no node labels")
+        hits = [i for i, lab in enumerate(labels) if str(lab) == value]
+        if len(hits) != 1:
+            why = "no node has" if not hits else f"{len(hits)} nodes ({hits[:5]}) have"
+            raise ValueError(f"{field}: {why} the label {value!r}")
+        return hits[0]
     try:
         ok = not isinstance(value, (bool, np.bool_)) and int(value) == value
     except (TypeError, ValueError):
@@ -48,8 +58,10 @@ class Problem:
       instance: the nodes and distances.
       n_robots: team size ``m >= 1``.
       depots: ``None`` — free cycles, every node is a target; an ``int`` — one shared depot
-        where every tour starts and ends; a sequence of ``m`` distinct ints — robot ``k``
-        starts and ends at ``depots[k]``. Targets are the non-depot nodes.
+        where every tour starts and ends; a sequence of ``m`` ints — robot ``k`` starts and
+        ends at ``depots[k]`` (several robots may share one). Targets are the non-depot nodes.
+        A ``str`` in place of an int is a node label (``instance.meta["labels"]``, as read
+        from a CSV); it is stored as the node id.
       min_targets, max_targets: per-robot bounds on the number of targets (an int for all
         robots or one per robot). Every robot visits at least one target, so the lower bound
         defaults to 1 and the upper to the number of targets.
@@ -73,14 +85,13 @@ class Problem:
         if m < 1:
             raise ValueError(f"n_robots: must be >= 1, got {m}")
         dep = self.depots
-        if dep is not None and np.ndim(dep) > 0:
-            dep = tuple(_as_node(d, "depots") for d in dep)
+        labels = self.instance.meta.get("labels")
+        if dep is not None and not isinstance(dep, str) and np.ndim(dep) > 0:
+            dep = tuple(_as_node(d, "depots", labels) for d in dep)
             if len(dep) != m:
                 raise ValueError(f"depots: expected {m} depots (one per robot), got {len(dep)}: {list(dep)}")
-            if len(set(dep)) != len(dep):
-                raise ValueError(f"depots: repeated depot in {list(dep)}")
         elif dep is not None:
-            dep = _as_node(dep, "depots")
+            dep = _as_node(dep, "depots", labels)
         for d in self.depot_list(dep):
             if not 0 <= d < n:
                 raise ValueError(f"depots: node {d} out of range [0, {n})")

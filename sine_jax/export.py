@@ -1,0 +1,380 @@
+"""Route exports: GeoJSON, a CSV of stops, and an HTML map.
+
+Every function takes a :class:`~sine_jax.Problem` and its routes (``m`` 0-based target arrays,
+depots excluded) or a :class:`~sine_jax.solver.Result`, validates them with
+:func:`sine_jax.validate`, and writes each robot's closed tour: depot → targets → depot, or
+for free cycles first target → … → first target. Lat/lon instances (``haversine``, TSPLIB
+``geo``) give coordinates in degrees and lengths in km; planar ones their own coordinates
+and unit. Colours are :func:`sine_jax.plotting.route_colors`, as in :func:`plot_routes`.
+"""
+
+from __future__ import annotations
+
+import csv
+import html
+import io
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .objectives import validate
+from .plotting.routes import SPHERE_METRICS, display_coords, route_colors
+from .problem.problem import Problem
+from .solution_io import atomic_write_text
+
+
+@dataclass(frozen=True)
+class _Tour:
+    robot: int
+    nodes: np.ndarray  # the closed visiting sequence: nodes[0] == nodes[-1]
+    legs: np.ndarray  # (len(nodes) - 1,) leg lengths in the export unit
+    has_depot: bool
+
+    @property
+    def targets(self) -> np.ndarray:
+        return self.nodes[1:-1] if self.has_depot else self.nodes[:-1]
+
+    @property
+    def orders(self) -> list[int]:
+        """Position of each of ``nodes`` in the route: 0 on the depot, 1.. on targets."""
+        inner = list(range(1, self.targets.size + 1))
+        return [0, *inner, 0] if self.has_depot else [*inner, 1]
+
+    @property
+    def length(self) -> float:
+        return float(self.legs.sum())
+
+
+@dataclass(frozen=True)
+class _Export:
+    problem: Problem
+    tours: list[_Tour]
+    labels: list[str]
+    xy: np.ndarray | None  # (n, 2): (lon, lat) degrees when geographic, else the instance's (x, y)
+    geographic: bool
+
+    @property
+    def coords(self) -> np.ndarray:
+        """``xy``, there unless :func:`_prepare` was told it need not be."""
+        assert self.xy is not None
+        return self.xy
+
+    @property
+    def unit(self) -> str:
+        return "km" if self.geographic else ""
+
+    def fmt(self, x: float) -> str:
+        return f"{x:.4g} km" if self.geographic else f"{x:.4g}"
+
+    def depots(self) -> dict[int, list[int]]:
+        """Depot node → the robots starting there."""
+        out: dict[int, list[int]] = {}
+        for t in self.tours:
+            if t.has_depot:
+                out.setdefault(int(t.nodes[0]), []).append(t.robot)
+        return out
+
+    def depot_text(self, v: int, robots: list[int]) -> str:
+        s = "s" if len(robots) > 1 else ""
+        return f"depot {html.escape(self.labels[v])} · robot{s} {', '.join(map(str, robots))}"
+
+
+def _prepare(problem: Problem, routes_or_result, need_coords: bool = True) -> _Export:
+    if not isinstance(problem, Problem):
+        raise ValueError(f"problem: expected a Problem, got {type(problem).__name__}")
+    routes = routes_or_result
+    if hasattr(routes, "routes") and hasattr(routes, "params"):  # a Result
+        routes = routes.routes
+    rs = validate(problem, routes)
+    inst = problem.instance
+    if need_coords and inst.coords is None:
+        raise ValueError(f"coords: instance {inst.name!r} has no coordinates (explicit weights only)")
+    labels = inst.meta.get("labels")
+    labels = [str(v) for v in (range(inst.n) if labels is None else labels)]
+    if len(labels) != inst.n:
+        raise ValueError(f"labels: instance meta has {len(labels)} labels for {inst.n} nodes")
+    geographic = inst.metric in SPHERE_METRICS
+    scale = 1e-3 if inst.metric == "haversine" else 1.0  # metres → km; TSPLIB geo is in km
+    dep = problem.robot_depots
+    tours = []
+    for k, r in enumerate(rs):
+        nodes = np.concatenate([r, r[:1]]) if dep is None else np.concatenate([[dep[k]], r, [dep[k]]])
+        tours.append(_Tour(k, nodes, inst.pair(nodes[:-1], nodes[1:]) * scale, dep is not None))
+    xy = inst.coords
+    if xy is not None and inst.metric == "haversine":
+        xy = xy[:, ::-1]
+    elif xy is not None and inst.metric == "geo":  # TSPLIB DDD.MM: degrees and minutes
+        deg = np.trunc(xy)
+        xy = (deg + (xy - deg) * 5 / 3)[:, ::-1]
+    return _Export(problem, tours, labels, xy, geographic)
+
+
+def _colours(m: int) -> list[str]:
+    from matplotlib.colors import to_hex
+
+    return [to_hex(c) for c in route_colors(m)]
+
+
+def _title(ex: _Export, title: str | None) -> str:
+    if title is not None:
+        return title
+    lengths = [t.length for t in ex.tours]
+    p = ex.problem
+    return f"{p.instance.name}: {p.n_robots} robots, total {ex.fmt(sum(lengths))}, max {ex.fmt(max(lengths))}"
+
+
+# ----------------------------------------------------------------------------- GeoJSON
+def _feature(geometry: str, coordinates: list, **properties) -> dict:
+    return {
+        "type": "Feature",
+        "geometry": {"type": geometry, "coordinates": coordinates},
+        "properties": properties,
+    }
+
+
+def routes_geojson(problem: Problem, routes_or_result) -> dict:
+    """The routes as an RFC 7946 GeoJSON ``FeatureCollection``.
+
+    One ``LineString`` per robot, its closed tour (properties ``robot``, ``length``, ``unit``,
+    ``n_stops``, ``stops`` — the target labels in visiting order — and ``depot``, its label or
+    ``None``), then one ``Point`` per robot's depot and per target (``label``, ``node``,
+    ``robot``, ``order`` — 1-based position in the route, 0 for a depot — and ``kind``,
+    ``"depot"`` or ``"target"``); a shared depot has one point per robot. Labels are the
+    instance's ``meta["labels"]`` (CSV input) or the node ids.
+
+    Lat/lon instances give ``[lon, lat]`` positions in degrees and lengths in km (unit
+    ``"km"``). Planar instances give their coordinates as they are, lengths in the instance's
+    unit (``""``), and say so in the collection's ``properties``: ``"crs": "planar"``.
+
+    Args:
+      problem: the problem the routes solve.
+      routes_or_result: ``m`` 0-based target arrays (depots excluded) or a ``Result``.
+    Returns:
+      the JSON-ready dictionary.
+    Raises:
+      ValueError: infeasible routes (naming the route at fault), or an instance without
+        coordinates.
+    """
+    ex = _prepare(problem, routes_or_result)
+    lines, points = [], []
+    for t in ex.tours:
+        depot = ex.labels[t.nodes[0]] if t.has_depot else None
+        stops = [ex.labels[v] for v in t.targets]
+        props = dict(robot=t.robot, length=t.length, unit=ex.unit, n_stops=len(stops), stops=stops)
+        lines.append(_feature("LineString", ex.coords[t.nodes].tolist(), **props, depot=depot))
+        for v, order in zip(t.nodes[:-1], t.orders[:-1]):  # every stop once: not the return
+            kind = "target" if order else "depot"
+            point = dict(label=ex.labels[v], node=int(v), robot=t.robot, order=order, kind=kind)
+            points.append(_feature("Point", ex.coords[v].tolist(), **point))
+    lengths = [t.length for t in ex.tours]
+    props = {
+        "instance": problem.instance.name,
+        "n_robots": problem.n_robots,
+        "mode": problem.mode,
+        "unit": ex.unit,
+        "total": sum(lengths),
+        "max": max(lengths),
+    }
+    if not ex.geographic:
+        props["crs"] = "planar"
+    return {"type": "FeatureCollection", "properties": props, "features": lines + points}
+
+
+def write_geojson(path: str | os.PathLike, problem: Problem, routes_or_result) -> Path:
+    """Write :func:`routes_geojson` to ``path`` (atomically; parent folders are created).
+
+    Returns:
+      the path written.
+    """
+    fc = routes_geojson(problem, routes_or_result)
+    return atomic_write_text(path, json.dumps(fc, indent=1, allow_nan=False) + "\n")
+
+
+# ----------------------------------------------------------------------------- CSV
+def write_stops_csv(path: str | os.PathLike, problem: Problem, routes_or_result) -> Path:
+    """Write one CSV row per stop of each robot's closed tour, in visiting order.
+
+    Columns ``robot, order, label, node, kind, lat, lon, leg_length, unit`` — ``x, y`` instead
+    of ``lat, lon`` for planar instances, no coordinate columns for an instance without
+    coordinates. A tour with a depot starts and ends with a depot row (``order`` 0, ``kind``
+    ``depot``); a free cycle ends with a row back at its first target (``order`` 1 again).
+    ``leg_length`` is the distance from the previous row (0 on a robot's first row), so a
+    robot's legs sum to its route length; km for lat/lon instances.
+
+    Args:
+      path: output file (written atomically; parent folders are created).
+      problem: the problem the routes solve.
+      routes_or_result: ``m`` 0-based target arrays (depots excluded) or a ``Result``.
+    Returns:
+      the path written.
+    Raises:
+      ValueError: infeasible routes, naming the route at fault.
+    """
+    ex = _prepare(problem, routes_or_result, need_coords=False)
+    xy_cols = [] if ex.xy is None else ["lat", "lon"] if ex.geographic else ["x", "y"]
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["robot", "order", "label", "node", "kind", *xy_cols, "leg_length", "unit"])
+    for t in ex.tours:
+        legs = [0.0, *t.legs.tolist()]
+        for v, order, leg in zip(t.nodes.tolist(), t.orders, legs):
+            xy = [] if ex.xy is None else ex.xy[v].tolist()[:: -1 if ex.geographic else 1]
+            kind = "target" if order else "depot"
+            w.writerow([t.robot, order, ex.labels[v], v, kind, *xy, leg, ex.unit])
+    return atomic_write_text(path, buf.getvalue())
+
+
+# ----------------------------------------------------------------------------- HTML
+def _legend(ex: _Export, title: str, colours: list[str], style: str) -> str:
+    rows = "".join(
+        f'<div><span style="display:inline-block;width:12px;height:12px;margin-right:6px;'
+        f'background:{c}"></span>robot {t.robot} · {ex.fmt(t.length)} · {t.targets.size} '
+        f"stop{'s' * (t.targets.size != 1)}</div>"
+        for t, c in zip(ex.tours, colours)
+    )
+    return f'<div class="sine-jax-legend" style="{style}"><b>{html.escape(title)}</b>{rows}</div>'
+
+
+def _leaflet_page(ex: _Export, title: str, assets: dict[str, str | None] | None) -> str:
+    try:
+        import folium
+    except ImportError:
+        raise ImportError("write_html: lat/lon maps need folium: pip install 'sine_jax[geo]'") from None
+    figure = folium.Figure(title=html.escape(title))
+    fmap = folium.Map(tiles="OpenStreetMap", control_scale=True)
+    fmap.add_to(figure)
+    if assets is not None:
+        links = dict(fmap.default_js + fmap.default_css)
+        unknown = sorted(set(assets) - set(links))
+        if unknown:
+            raise ValueError(f"assets: unknown resource {unknown[0]!r}; folium's are {sorted(links)}")
+        urls = {**links, **assets}  # an instance attribute: folium's class lists stay as they are
+        fmap.default_js = [(name, u) for name, _ in fmap.default_js if (u := urls[name]) is not None]
+        fmap.default_css = [(name, u) for name, _ in fmap.default_css if (u := urls[name]) is not None]
+    colours = _colours(ex.problem.n_robots)
+    lonlat, _ = display_coords(ex.problem)  # longitudes unwrapped: a tour across ±180° stays short
+    ll = lonlat[:, ::-1]  # Leaflet wants [lat, lon]
+    latlon = ll.tolist()
+    for t, c in zip(ex.tours, colours):
+        folium.PolyLine(
+            [latlon[v] for v in t.nodes],
+            color=c,
+            weight=4,
+            opacity=1.0,
+            className="sine-jax-route",
+            tooltip=f"robot {t.robot} · {ex.fmt(t.length)}",
+        ).add_to(fmap)
+        for i, v in enumerate(t.targets, 1):
+            folium.CircleMarker(
+                latlon[v],
+                radius=5,
+                color=c,
+                weight=1,
+                fill=True,
+                fill_color=c,
+                fill_opacity=1.0,
+                popup=folium.Popup(f"{html.escape(ex.labels[v])} · robot {t.robot} · stop {i}"),
+            ).add_to(fmap)
+    for v, robots in ex.depots().items():
+        icon = folium.DivIcon(
+            html='<div style="width:12px;height:12px;background:#000;border:2px solid #fff"></div>',
+            icon_size=(16, 16),
+            icon_anchor=(8, 8),
+            class_name="sine-jax-depot",
+        )
+        tip = folium.Tooltip(ex.depot_text(v, robots), permanent=True, direction="top")
+        folium.Marker(latlon[v], icon=icon, tooltip=tip).add_to(fmap)
+    style = (
+        "position:fixed;top:12px;right:12px;z-index:9999;background:#fff;padding:6px 8px;"
+        "border:1px solid #999;border-radius:4px;font:12px sans-serif"
+    )
+    figure.html.add_child(folium.Element(_legend(ex, title, colours, style)))
+    fmap.fit_bounds([ll.min(0).tolist(), ll.max(0).tolist()], padding=(24, 24))
+    return figure.render()
+
+
+_SVG_SPAN, _SVG_PAD = 720.0, 16.0  # drawing size of the longer side and margin, px
+_SVG_CSS = (
+    "body{font:13px sans-serif;margin:12px}svg{max-width:100%;max-height:85vh;height:auto;"
+    "background:#fafafa;border:1px solid #ddd}path.route{fill:none;stroke-width:3;"
+    "stroke-linejoin:round}rect.depot{fill:#000;stroke:#fff;stroke-width:1.5}"
+)
+
+
+def _svg_page(ex: _Export, title: str) -> str:
+    colours = _colours(ex.problem.n_robots)
+    xy = ex.coords
+    lo, hi = xy.min(0), xy.max(0)
+    s = _SVG_SPAN / max(float((hi - lo).max()), 1e-300)
+    px = np.column_stack([(xy[:, 0] - lo[0]) * s, (hi[1] - xy[:, 1]) * s]) + _SVG_PAD  # y up
+    w, h = (hi - lo) * s + 2 * _SVG_PAD
+    parts = []
+    for t, c in zip(ex.tours, colours):
+        d = "M" + " L".join(f"{x:.2f},{y:.2f}" for x, y in px[t.nodes])
+        tip = f"robot {t.robot} · {ex.fmt(t.length)}"
+        parts.append(f'<path class="route" d="{d}" stroke="{c}"><title>{tip}</title></path>')
+    for t, c in zip(ex.tours, colours):
+        for i, v in enumerate(t.targets, 1):
+            tip = f"{html.escape(ex.labels[v])} · robot {t.robot} · stop {i}"
+            x, y = px[v]
+            parts.append(f'<circle cx="{x:.2f}" cy="{y:.2f}" r="4" fill="{c}"><title>{tip}</title></circle>')
+    for v, robots in ex.depots().items():
+        x, y = px[v] - 6
+        tip = ex.depot_text(v, robots)
+        parts.append(
+            f'<rect class="depot" x="{x:.2f}" y="{y:.2f}" width="12" height="12"><title>{tip}</title></rect>'
+        )
+    svg = (
+        f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {w:.0f} {h:.0f}" width="{w:.0f}" '
+        f'height="{h:.0f}">{"".join(parts)}</svg>'
+    )
+    head = html.escape(title)
+    legend = _legend(ex, title, colours, "margin-top:8px")
+    return (
+        f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{head}</title>'
+        f"<style>{_SVG_CSS}</style></head>\n<body>{svg}\n{legend}</body></html>\n"
+    )
+
+
+def write_html(
+    path: str | os.PathLike,
+    problem: Problem,
+    routes_or_result,
+    *,
+    title: str | None = None,
+    assets: dict[str, str | None] | None = None,
+) -> Path:
+    """Write the routes as an HTML page, one colour per robot.
+
+    Lat/lon instances get an interactive Leaflet map (via folium, ``pip install
+    'sine_jax[geo]'``) on OpenStreetMap tiles: a line per robot (tooltip: robot and length),
+    a circle per target (popup: ``label · robot k · stop i``), depots as black squares labelled
+    with their robots, a legend of each robot's colour, length and stop count, the view fitted
+    to the nodes. Planar instances get a self-contained page with an inline SVG drawing: one
+    ``<path>`` per robot and a ``<circle>`` per target, each with a ``<title>``, and the legend.
+
+    Args:
+      path: output file (written atomically; parent folders are created).
+      problem: the problem the routes solve.
+      routes_or_result: ``m`` 0-based target arrays (depots excluded) or a ``Result``.
+      title: page title and legend heading (default: instance, team size, total and max).
+      assets: for Leaflet maps, folium resource names mapped to the URLs to load instead
+        (``{"leaflet": "file:///…/leaflet.js", "leaflet_css": "file:///…/leaflet.css"}``), or
+        to ``None`` to leave a resource out. The map needs those two and ``jquery`` (folium's
+        popups); folium's others — ``bootstrap``, ``bootstrap_css``, the ``awesome_markers*``
+        and ``awesome_rotate_css`` files — serve features it does not use. Default: folium's
+        CDN links. Tiles still come from OpenStreetMap. The SVG page loads nothing and
+        ignores it.
+    Returns:
+      the path written.
+    Raises:
+      ValueError: infeasible routes, an instance without coordinates, an unknown asset name.
+      ImportError: a lat/lon map without folium installed.
+    """
+    ex = _prepare(problem, routes_or_result)
+    title = _title(ex, title)
+    page = _leaflet_page(ex, title, assets) if ex.geographic else _svg_page(ex, title)
+    return atomic_write_text(path, page)
