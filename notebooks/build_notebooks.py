@@ -1,4 +1,5 @@
-"""Regenerate the example notebooks (outputs stripped): ``python notebooks/build_notebooks.py``.
+"""Regenerate the example notebooks: ``python notebooks/build_notebooks.py``. Notebooks 01–03
+are stored without outputs; 04 (:data:`STORED_OUTPUTS`) is executed here and stored with them.
 
 The notebooks are the committed artefacts; this script is their source, so edits stay
 reviewable as Python. Budgets are small: each notebook runs in well under a minute on a laptop
@@ -171,11 +172,119 @@ NB = {
 }
 
 
+FIELD_CSV = HERE / "data" / "terra_nova_43.csv"
+
+NB["04_field_latlon.ipynb"] = [
+    new_markdown_cell(
+        "# A field problem: lat/lon points, coastal starts, a λ front and exports\n\n"
+        "43 points near Jang Bogo station (Terra Nova Bay, 74.6°S 164.2°E): 40 survey targets "
+        "sampled on land and 3 coastal starts, in a CSV with `label, lat, lon` columns "
+        "(`notebooks/data/terra_nova_43.csv`, made by `build_notebooks.py` from "
+        "`experiments/antarctica.py`). Distances are great-circle (haversine) metres; lengths are "
+        "shown in km. This notebook is stored with its outputs."
+    ),
+    new_code_cell(
+        "%matplotlib inline\n"
+        "import pathlib, tempfile\n"
+        "import matplotlib.pyplot as plt\n"
+        "import sine_jax as sj\n"
+        "from sine_jax import plotting\n"
+        "from sine_jax.pareto import non_dominated, pareto\n\n"
+        "DATA = pathlib.Path(sj.__file__).resolve().parents[1] / 'notebooks' / 'data'\n"
+        "inst = sj.resolve_instance(DATA / 'terra_nova_43.csv')\n"
+        "inst, inst.meta['labels'][:5]"
+    ),
+    new_markdown_cell(
+        "Three robots, each from its own coastal start, named by label (two robots could share "
+        "one: `depots=['coast_1', 'coast_1', 'coast_2']`). λ = 0 minimises the longest route. "
+        "`sine+` is the default algorithm; with a `time_limit` it searches until the budget is spent."
+    ),
+    new_code_cell(
+        "problem = sj.Problem(inst, 3, depots=['coast_1', 'coast_2', 'coast_3'])\n"
+        "res = sj.solve(problem, lam=0.0, time_limit=6, seed=0)\n"
+        "print(res.summary('km', 1000.0))\n"
+        "for k, r in enumerate(res.routes):\n"
+        "    print(f'robot {k}: {len(r):2d} targets, {res.lengths[k] / 1000:6.2f} km:',\n"
+        "          ' '.join(inst.meta['labels'][v] for v in r))"
+    ),
+    new_code_cell(
+        "fig, ax = plt.subplots(figsize=(5.5, 5))\n"
+        "plotting.plot_map_background(ax, plotting.latlon_bbox(problem))\n"
+        "plotting.plot_routes(problem, res.routes, ax=ax, title='min-max, 3 robots');"
+    ),
+    new_markdown_cell(
+        "## The trade-off between total and longest route\n\n"
+        "`pareto` solves several λ in one batched run and keeps the non-dominated (total, max) points."
+    ),
+    new_code_cell(
+        "pts = pareto(problem, lams=[0.0, 0.25, 0.5, 0.75, 1.0], seed=0, time_limit=12, all_points=True)\n"
+        "front = non_dominated(pts)\n"
+        "for p in sorted(front, key=lambda p: p.lam):\n"
+        "    print(f'λ={p.lam:4.2f}  total {p.total / 1000:6.2f} km  max {p.max / 1000:6.2f} km')\n"
+        "plotting.plot_pareto(front, title='Terra Nova Bay, 3 robots');"
+    ),
+    new_markdown_cell(
+        "## Exports\n\n"
+        "GeoJSON (a LineString per robot, a Point per stop; `[lon, lat]` as the format requires) "
+        "for a GIS, a CSV of stops for a spreadsheet, an HTML map (Leaflet via folium; open it in a "
+        "browser) and the solution JSON that `sine-jax evaluate` / `sine-jax plot` read back."
+    ),
+    new_code_cell(
+        "out = pathlib.Path(tempfile.mkdtemp())\n"
+        "sj.write_solution_json(out / 'field.json', problem, res)\n"
+        "sj.write_geojson(out / 'field.geojson', problem, res)\n"
+        "sj.write_stops_csv(out / 'stops.csv', problem, res)\n"
+        "sj.write_html(out / 'field.html', problem, res)\n"
+        "print(*(f'{p.name}: {p.stat().st_size} bytes' for p in sorted(out.iterdir())), sep='\\n')\n"
+        "print(*(out / 'stops.csv').read_text().splitlines()[:5], sep='\\n')"
+    ),
+    new_markdown_cell(
+        "The same in one shell command:\n\n"
+        "```\n"
+        "sine-jax solve notebooks/data/terra_nova_43.csv --robots 3 --depots coast_1,coast_2,coast_3 \\\n"
+        "    --lam 0 --time-limit 60 --routes --json out/field.json --geojson out/field.geojson \\\n"
+        "    --csv out/stops.csv --html out/field.html\n"
+        "sine-jax evaluate out/field.json\n"
+        "```"
+    ),
+]
+#: Notebooks stored with their outputs (executed by ``main``); the others are stored stripped.
+STORED_OUTPUTS = ("04_field_latlon.ipynb",)
+
+
+def write_field_csv() -> None:
+    """The 43-point field CSV: 3 coastal starts then 40 land targets (seed 0) of the Antarctica
+    scenario (``experiments/antarctica.py``; needs the ``geo`` extra)."""
+    import sys
+
+    sys.path.insert(0, str(HERE.parent))
+    from experiments import antarctica
+
+    starts, targets = antarctica.coast_points(3), antarctica.sample_land(40, seed=0)
+    rows = [f"coast_{k + 1},{a:.6f},{b:.6f}" for k, (a, b) in enumerate(starts)]
+    rows += [f"t{i + 1:02d},{a:.6f},{b:.6f}" for i, (a, b) in enumerate(targets)]
+    FIELD_CSV.parent.mkdir(exist_ok=True)
+    FIELD_CSV.write_text("label,lat,lon\n" + "\n".join(rows) + "\n")
+
+
 def main() -> None:
+    import os
+    import sys
+
+    from nbclient import NotebookClient
+
+    write_field_csv()
     for name, cells in NB.items():
         nb = new_notebook(cells=cells)
+        for i, cell in enumerate(nb.cells):  # stable ids: a rebuild changes only what was edited
+            cell.id = f"{Path(name).stem[:2]}-{i:02d}"
         nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
         nb.metadata["language_info"] = {"name": "python"}
+        if name in STORED_OUTPUTS:
+            os.environ["PATH"] = os.path.dirname(sys.executable) + os.pathsep + os.environ["PATH"]
+            NotebookClient(
+                nb, kernel_name="python3", timeout=300, resources={"metadata": {"path": str(HERE)}}
+            ).execute()
         nbformat.validate(nb)
         nbformat.write(nb, HERE / name)
         print(f"wrote {HERE / name}")
