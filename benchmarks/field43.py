@@ -90,7 +90,7 @@ def main(argv=None) -> int:
         e = sj.evaluate(prob, r.routes, lam=0.0)
         ref.append((e.max, e.total, r.runtime, seed))
         print(f"  reference seed {seed}: max {e.max / 1000:.3f} km in {r.runtime:.1f} s", file=sys.stderr)
-    best = min(ref)
+    best = min(ref, key=lambda r: (r[0], r[3]))  # the lowest max, the first seed that found it
     gap = 100 * (default["max"] / best[0] - 1)
     print(f"# field43: {CSV.name}, 3 robots from coast_1..3, λ = 0 (min-max); {machine()}")
     print()

@@ -251,10 +251,13 @@ def _chromium(tmp_path: Path, page: Path, *args: str) -> str:
     profile = tempfile.mkdtemp(prefix="chromium-", dir=tmp_path)
     cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run"]
     cmd += ["--disable-background-networking", "--disable-component-update", "--disable-sync"]
+    # no network here: every host lookup fails at once (tile requests would otherwise hang the
+    # virtual-time budget on DNS)
+    cmd += ["--host-resolver-rules=MAP * ~NOTFOUND"]
     cmd += [f"--user-data-dir={profile}", "--virtual-time-budget=5000", "--hide-scrollbars", *args]
     # chromium's complaints about dbus and the network on stderr are expected
     return subprocess.run(
-        [*cmd, page.as_uri()], capture_output=True, text=True, timeout=30, check=True
+        [*cmd, page.as_uri()], capture_output=True, text=True, timeout=60, check=True
     ).stdout
 
 

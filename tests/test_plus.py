@@ -143,3 +143,26 @@ def test_plus_routes_grow_past_the_block_width():
     res = sj.solve(prob, "sine+", lam=0.0, n_ants=10, n_iters=30, ils_steps=50)
     assert sorted(len(r) for r in res.routes) == [1, 1, 8]
     assert res.max == pytest.approx(200.0, abs=1e-9)
+
+
+def test_default_partition_follows_the_problem():
+    """sine+ picks its partition from the problem: split for min-sum where sizes may differ and
+    there is at most one depot (λ ≥ 1/(m+1)); k-means for min-max, per-robot depots, balanced
+    sizes and a λ sweep across the threshold."""
+    from sine_jax.algorithms.sine_plus import choose_partition
+
+    inst = sj.resolve_instance("uniform-13")
+    shared, free = sj.Problem(inst, 3, depots=0), sj.Problem(inst, 3)
+    assert choose_partition(shared, [1.0]) == "split" == choose_partition(free, [0.25, 0.5])
+    assert choose_partition(shared, [0.0]) == "kmeans" == choose_partition(free, [0.2])
+    assert choose_partition(shared, [0.0, 1.0]) == "kmeans"
+    assert choose_partition(sj.Problem.balanced(inst, 3, depots=0), [1.0]) == "kmeans"
+    assert choose_partition(sj.Problem(inst, 3, depots=(0, 1, 2)), [1.0]) == "kmeans"
+    # solve and solve_batch use it: partition=None gives the run of the chosen method
+    kw = {"n_ants": 4, "n_iters": 2, "ils_steps": 2}
+    a = sj.solve(shared, "sine+", lam=1.0, **kw)
+    b = sj.solve(shared, "sine+", lam=1.0, partition="split", **kw)
+    assert [r.tolist() for r in a.routes] == [r.tolist() for r in b.routes]
+    (d,) = sj.solve_batch(shared, "sine+", lams=[1.0], **kw)
+    (e,) = sj.solve_batch(shared, "sine+", lams=[1.0], partition="split", **kw)
+    assert [r.tolist() for r in d.routes] == [r.tolist() for r in e.routes]

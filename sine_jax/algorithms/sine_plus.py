@@ -226,13 +226,34 @@ def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | N
     ]
 
 
+def choose_partition(problem: Problem, lams) -> str:
+    """sine+'s default partition, from the problem and the run's λ values.
+
+    ``"split"`` — the Christofides tour cut into the routes of least total — where the total
+    dominates J (every λ at or above ``1 / (m + 1)``: ``λ·Σ ≈ λ·m·max`` outweighs
+    ``(1 − λ)·max``) and the robots' sizes may differ (free cycles or one shared depot, bounds
+    wider than one target). Balanced k-means otherwise: per-robot depots (a cut of one tour
+    ignores where each robot starts), sizes fixed to ⌊n/m⌋..⌈n/m⌉ (the paper's setting: a cut
+    has nothing to choose), min-max (its ILS balances the routes from the compact k-means
+    parts better than from the cut — measured on lin318, m = 3, λ = 0, 60 s: k-means +0.55 %,
+    split-max +2.45 % over LKH-3; benchmarks/RESULTS.md), or a λ sweep across the threshold.
+    Measured at λ = 1, 30 s (bounds 1 … ⌈n/m⌉, shared depot, m = 4): lin318 split 50 645 vs
+    k-means 52 213; rat99 1 736.5 vs 1 750.5.
+    """
+    lo, hi = problem.bounds
+    if problem.mode == "per_robot" or int((hi - lo).max()) <= 1:
+        return "kmeans"
+    edge = 1.0 / (problem.n_robots + 1)
+    return "split" if all(lam >= edge for lam in lams) else "kmeans"
+
+
 SPEC = AlgorithmSpec(
     name="sine+",
     engine=_ENGINE,
     params=Params,
     defaults={"elite": 5.0},
     faithful="ours",
-    partition="kmeans",
+    partition=choose_partition,
     chunk=25,
     options=PlusOptions,
     parse_options=parse_options,
@@ -240,8 +261,10 @@ SPEC = AlgorithmSpec(
     phases=phases,
     engine_for=engine_for,
     doc=(
-        "sine+ (ours): SINE's ψ/κ backbone prior and Christofides seed on a balanced k-means "
-        "partition; colony with elitist deposit (elite·Q/L_bs) and intra-route LS on the "
+        "sine+ (ours): SINE's ψ/κ backbone prior and Christofides seed on a partition chosen "
+        "from the problem (the Christofides tour cut for least total where the total dominates J "
+        "and sizes may differ, balanced k-means otherwise); colony with elitist deposit "
+        "(elite·Q/L_bs) and intra-route LS on the "
         "iteration's best ants; then iterated local search over the whole team (2-opt, "
         "relocate, swap between robots) under J(λ) and the size bounds; each ILS round kicks with a "
         "double bridge, random relocations and a cross-exchange of segments between robots "

@@ -28,7 +28,9 @@ class AlgorithmSpec:
         ``"ours"``.
       doc: one paragraph with the formula and source.
       kind: ``"colony"``, ``"ga"`` or ``"sa"`` (population searches with their own driver).
-      partition: default partition method when ``solve(partition=None)``.
+      partition: default partition method when ``solve(partition=None)``, or a function
+        ``partition(problem, lams) -> method`` that picks it from the problem and the run's λ
+        values (sine+: :func:`~sine_jax.algorithms.sine_plus.choose_partition`).
       chunk: default iterations per compiled chunk.
       options: a NamedTuple class of extra static keywords (sine+'s phases), or ``None``.
       parse_options: ``parse_options(dict) -> options``: those keywords validated (``ValueError``
@@ -52,7 +54,7 @@ class AlgorithmSpec:
     faithful: str = "source"
     doc: str = ""
     kind: str = "colony"
-    partition: str = "angle"
+    partition: str | Callable[..., str] = "angle"
     chunk: int = 50
     options: Any = None  # a NamedTuple class
     parse_options: Callable[[dict], Any] | None = None

@@ -97,12 +97,23 @@ def _prepared_for(
     return with_local_search(prep, ls_options(local_search))
 
 
-def _default_partition(spec: AlgorithmSpec, problem: Problem) -> str:
-    """The algorithm's default partition, or k-means where it needs coordinates the instance
-    does not have (explicit weights: the angle partition is undefined there)."""
-    if spec.partition == "angle" and problem.instance.coords is None:
+def _default_partition(spec: AlgorithmSpec, problem: Problem, lams: Sequence[float]) -> str:
+    """The algorithm's default partition — a fixed method, or chosen from the problem and the
+    run's λ values (sine+) — or k-means where it needs coordinates the instance does not have
+    (explicit weights: the angle partition is undefined there)."""
+    method = spec.partition(problem, lams) if callable(spec.partition) else spec.partition
+    if method == "angle" and problem.instance.coords is None:
         return "kmeans"
-    return spec.partition
+    return method
+
+
+def _lams(spec: AlgorithmSpec, params: dict, lams: Sequence[float] | None = None) -> list[float]:
+    """The λ values a run will use: ``lams``, else ``params["lam"]`` (a value or a list), else
+    the family's default."""
+    if lams is not None:
+        return [float(v) for v in lams]
+    lam = params.get("lam", spec.params(**spec.defaults).lam)
+    return [float(v) for v in np.atleast_1d(np.asarray(lam, dtype=np.float64))]
 
 
 def _check_joint(spec: AlgorithmSpec) -> None:
@@ -296,7 +307,7 @@ def solve(
             local_search=local_search,
             **params,
         )[0]
-    partition = _default_partition(spec, problem) if partition is None else partition
+    partition = _default_partition(spec, problem, _lams(spec, params)) if partition is None else partition
     chunk = spec.chunk if chunk is None else chunk
     p = params_for(spec, params)
     prep = _prepared_for(
@@ -395,7 +406,8 @@ def solve_batch(
     n_iters = _check_budget(n_iters, time_limit, patience)
     grid = {"lam": list(lams)} if lams is not None else {}
     check_settings(algorithm, n_ants, partition, local_search, **grid, **params)
-    partition = _default_partition(spec, problem) if partition is None else partition
+    if partition is None:
+        partition = _default_partition(spec, problem, _lams(spec, params, lams))
     chunk = spec.chunk if chunk is None else chunk
     params = dict(params)
     opt = _options(spec, params, local_search)
