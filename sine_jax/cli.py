@@ -222,8 +222,8 @@ def _add_run_args(p: argparse.ArgumentParser, lam: bool = True) -> None:
         choices=("angle", "kmeans", "mst", "split", "split-max", "joint"),
         default=None,
         help="how targets are split among robots (default: the algorithm's, angle for the paper's "
-        "methods; sine+ picks split-max / split by λ where sizes may differ and there is at most one "
-        "depot, kmeans otherwise; kmeans where there are no coordinates); split / split-max: "
+        "methods; sine+ picks split for min-sum (λ ≥ 1/(m+1)) where sizes may differ and there is at "
+        "most one depot, kmeans otherwise; kmeans where there are no coordinates); split / split-max: "
         "min-sum / min-max cut of the Christofides tour; joint: the ants allocate them",
     )
     g.add_argument(
