@@ -132,6 +132,10 @@ def pyvrp_minsum(prob, seconds: float, seed: int):
     with warnings.catch_warnings():  # PenaltyBoundWarning while capacities are tight; results checked
         warnings.simplefilter("ignore")
         res = model.solve(stop=MaxRuntime(seconds), seed=seed, display=False)
+    if not res.best.is_feasible():
+        raise RuntimeError(
+            f"PyVRP found no feasible solution in {seconds:g} s (excess load {res.best.excess_load()})"
+        )
     client_nodes = [int(t) for t in prob.targets]  # the order the clients were added
     free = {d: [k for k in range(prob.n_robots) if prob.robot_depots[k] == d] for d in dep_nodes}
     routes = [np.zeros(0, dtype=np.int64) for _ in range(prob.n_robots)]
@@ -248,8 +252,18 @@ def panel(args, part: str) -> int:
                     rec = {"total": ev.total, "max": ev.max, "feasible": True}
                 except Exception as e:  # an infeasible or failed peer run is a result too
                     rec, wall = {"error": f"{type(e).__name__}: {e}", "feasible": False}, float("nan")
-                rec.update(cell=cell[0], instance=cell[1], m=cell[2], mode=cell[3], n=prob.n, solver=solver,
-                           seed=seed, time=args.time, wall=wall, commit=commit())  # fmt: skip
+                rec.update(
+                    cell=cell[0],
+                    instance=cell[1],
+                    m=cell[2],
+                    mode=cell[3],
+                    n=prob.n,
+                    solver=solver,
+                    seed=seed,
+                    time=args.time,
+                    wall=wall,
+                    commit=commit(),
+                )
                 _append(store, rec)
                 val = rec.get("total" if lam == 1.0 else "max", float("nan"))
                 print(f"  {cell[0]:18s} {solver:8s} seed {seed}: {val:.2f} in {wall:.1f} s", flush=True)
@@ -272,6 +286,14 @@ def table(args, part: str, store: Path | None = None) -> int:
             peer = {r["seed"]: r.get(metric) for r in rs if r["solver"] == "pyvrp" and r["feasible"]}
             common = sorted(set(ours) & set(peer))
             if not common:
+                failed = [r for r in rs if r["solver"] == "pyvrp" and not r["feasible"]]
+                if ours and failed:  # sine+ solved it, PyVRP did not: shown, not in the means
+                    why = failed[0].get("error", "")[:70]
+                    rows.append(
+                        f"| {cell} | {n} | {m} | {'shared' if mode == 's' else 'per-robot'} | {T:g} | "
+                        f"{len(ours)} | {np.mean(list(ours.values())):.2f} | no feasible solution "
+                        f"({why}) | – | – |"
+                    )
                 continue
             ratio = float(np.exp(np.mean([np.log(ours[s] / peer[s]) for s in common])))
             ratios.append(ratio)
@@ -281,7 +303,7 @@ def table(args, part: str, store: Path | None = None) -> int:
                 f"| {cell} | {n} | {m} | {'shared' if mode == 's' else 'per-robot'} | {T:g} | "
                 f"{len(common)} | "
                 f"{np.mean([ours[s] for s in common]):.2f} | {np.mean([peer[s] for s in common]):.2f} | "
-                f"{ratio:.4f} | {np.mean(ort) if ort else float('nan'):.2f} |"
+                f"{ratio:.4f} | {f'{np.mean(ort):.2f}' if ort else '–'} |"
             )
         else:
             best = LKH3_MINMAX[(rs[0]["instance"], m)]
@@ -294,7 +316,7 @@ def table(args, part: str, store: Path | None = None) -> int:
             ort = [r.get(metric) for r in rs if r["solver"] == "ortools" and r["feasible"]]
             rows.append(
                 f"| {cell} | {n} | {m} | {T:g} | {best} | {v:.2f} | {gap:+.2f} | "
-                f"{np.mean(ort) if ort else float('nan'):.2f} |"
+                f"{f'{np.mean(ort):.2f}' if ort else '–'} |"
             )
     if part == "minsum":
         print("| cell | n | m | depots | T s | seeds | sine+ total | PyVRP total | sine+/PyVRP | OR-Tools |")

@@ -331,6 +331,19 @@ def _epilog(command: str) -> str:
     return "\n".join(lines)
 
 
+def _command(sub, name: str, **kw) -> argparse.ArgumentParser:
+    """A sub-command's parser, with its examples and the exit statuses as the epilog."""
+    return sub.add_parser(
+        name, epilog=_epilog(name), formatter_class=argparse.RawDescriptionHelpFormatter, **kw
+    )
+
+
+def _add_quiet(g) -> None:
+    g.add_argument(
+        "--quiet", "-q", action="store_true", help="print nothing on stdout (files are still written)"
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``sine-jax`` argument parser (one sub-parser per command)."""
     from . import __version__
@@ -344,13 +357,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
-    p = sub.add_parser(
+    p = _command(
+        sub,
         "solve",
         help="solve one problem with one algorithm",
         description="Solve one multi-robot problem; print the routes' lengths and optionally write JSON, "
         "TSPLIB tours and a plot.",
-        epilog=_epilog("solve"),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     _add_problem_args(p)
     p.add_argument(
@@ -375,14 +387,13 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--routes", action="store_true", help="print every robot's visiting order (node ids)")
     p.set_defaults(func=cmd_solve)
 
-    p = sub.add_parser(
+    p = _command(
+        sub,
         "evaluate",
         help="re-score a saved solution (any JSON of solve / compare / pareto --json)",
         description="Read a JSON file written by solve, compare or pareto, rebuild its problem from the "
         "recorded instance source, team, depots and bounds, check every route set against it and print "
         "the lengths, total, max and J(λ).",
-        epilog=_epilog("evaluate"),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     _add_saved_args(p)
     p.add_argument(
@@ -393,18 +404,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--routes", action="store_true", help="print every robot's visiting order")
     p.add_argument("--json", metavar="OUT", help="write the scores as JSON ('-': standard output)")
-    p.add_argument(
-        "--quiet", "-q", action="store_true", help="print nothing on stdout (files are still written)"
-    )
+    _add_quiet(p)
     p.set_defaults(func=cmd_evaluate)
 
-    p = sub.add_parser(
+    p = _command(
+        sub,
         "plot",
         help="draw or export a saved solution (PNG, HTML map, GeoJSON, CSV of stops)",
         description="Read a JSON file written by solve, compare or pareto and write its routes as an image, "
         "an HTML page (an interactive map for lat/lon problems), GeoJSON or a CSV of stops.",
-        epilog=_epilog("plot"),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     _add_saved_args(p)
     p.add_argument(
@@ -417,17 +425,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     o = p.add_argument_group("output")
     _add_route_outputs(o)
-    o.add_argument(
-        "--quiet", "-q", action="store_true", help="print nothing on stdout (files are still written)"
-    )
+    _add_quiet(o)
     p.set_defaults(func=cmd_plot)
 
-    p = sub.add_parser(
+    p = _command(
+        sub,
         "pareto",
         help="λ-sweep: the total-vs-max trade-off front",
         description="Solve for several λ in one batched run and keep the non-dominated (total, max) points.",
-        epilog=_epilog("pareto"),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     _add_problem_args(p)
     p.add_argument("-a", "--algorithm", default="sine+", help="registered algorithm (default sine+)")
@@ -444,18 +449,15 @@ def build_parser() -> argparse.ArgumentParser:
     o = p.add_argument_group("output")
     o.add_argument("--json", metavar="OUT", help="write the front as JSON ('-': standard output)")
     o.add_argument("--plot", metavar="PNG", help="plot the front to an image file")
-    o.add_argument(
-        "--quiet", "-q", action="store_true", help="print nothing on stdout (files are still written)"
-    )
+    _add_quiet(o)
     p.set_defaults(func=cmd_pareto)
 
-    p = sub.add_parser(
+    p = _command(
+        sub,
         "compare",
         help="run several algorithms on one problem",
         description="Run several algorithms on one problem (same budget, same seeds) and print "
         "total / max / J / time.",
-        epilog=_epilog("compare"),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     _add_problem_args(p)
     p.add_argument(
@@ -471,20 +473,17 @@ def build_parser() -> argparse.ArgumentParser:
     _add_run_args(p)
     o = p.add_argument_group("output")
     o.add_argument("--json", metavar="OUT", help="write one record per run as JSON ('-': standard output)")
-    o.add_argument(
-        "--quiet", "-q", action="store_true", help="print nothing on stdout (files are still written)"
-    )
+    _add_quiet(o)
     o.add_argument("--plot", metavar="PNG", help="plot the convergence curves to an image file")
     o.add_argument("--routes-plot", metavar="PNG", help="draw each algorithm's best routes side by side")
     p.set_defaults(func=cmd_compare)
 
-    p = sub.add_parser(
+    p = _command(
+        sub,
         "info",
         help="summarise an instance (n, metric, bbox, MST weight, Christofides length)",
         description="Print an instance summary; with --robots also the problem's targets, bounds and "
         "partition sizes.",
-        epilog=_epilog("info"),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("instance", metavar="INSTANCE", nargs="?", help="as for solve (omit with --algorithms)")
     p.add_argument(
@@ -513,9 +512,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--algorithms", action="store_true", help="list the registered algorithms and exit")
     p.add_argument("--json", metavar="OUT", help="also write the summary as JSON ('-': standard output)")
-    p.add_argument(
-        "--quiet", "-q", action="store_true", help="print nothing on stdout (files are still written)"
-    )
+    _add_quiet(p)
     p.set_defaults(func=cmd_info)
     return parser
 
