@@ -277,7 +277,9 @@ def table(args, part: str, store: Path | None = None) -> int:
     by: dict = {}
     for r in recs:
         by.setdefault((r["cell"], r["time"]), []).append(r)
-    order = {c[0]: i for i, c in enumerate(MINSUM_CELLS)}
+    order = {c[0]: i for i, c in enumerate(MINSUM_CELLS)} | {
+        f"{i}-{m}": k for k, (i, m) in enumerate(LKH3_MINMAX)
+    }
     rows, ratios, points = [], [], []
     for (cell, T), rs in sorted(by.items(), key=lambda kv: (kv[0][1], order.get(kv[0][0], 99), kv[0][0])):
         ours = {r["seed"]: r.get(metric) for r in rs if r["solver"] == "sine+" and r["feasible"]}

@@ -50,3 +50,45 @@ def test_cache_can_be_switched_off(tmp_path):
     p = _run({"SINE_JAX_NO_CACHE": "1", "SINE_JAX_CACHE": str(tmp_path / "c")})
     assert p.returncode == 0, p.stderr
     assert p.stdout.strip() == "None" and not (tmp_path / "c" / "jax").exists()
+
+
+TRACE = """
+import json, jax
+from jax import monitoring
+traced = []
+def listen(ev, d, **kw):
+    if ev.endswith("jaxpr_trace_duration"):
+        traced.append(str(kw.get("fun_name", "")))
+monitoring.register_event_duration_secs_listener(listen)
+import sine_jax as sj
+p = sj.Problem(sj.generators.uniform(14, seed=2), 2, depots=0)
+r = sj.solve(p, 'sine+', n_ants=4, n_iters=2, ils_steps=3, lam=0.0)
+print(json.dumps({"traced": traced, "routes": [x.tolist() for x in r.routes], "J": r.objective}))
+"""
+
+
+def _traced(env_extra: dict) -> dict:
+    import json
+
+    env = {k: v for k, v in os.environ.items() if k != "JAX_COMPILATION_CACHE_DIR"}
+    env.update(env_extra)
+    p = subprocess.run(
+        [sys.executable, "-c", TRACE], cwd=ROOT, env=env, capture_output=True, text=True, timeout=300
+    )
+    assert p.returncode == 0, p.stderr
+    return json.loads(p.stdout.strip().splitlines()[-1])
+
+
+def test_exported_ils_skips_tracing_in_a_second_process(tmp_path):
+    """sine+'s ILS program is traced once and kept (jax.export) under the cache folder; a
+    second process loads it instead of tracing, and gets exactly the routes of a run with
+    every cache off."""
+    env = {"SINE_JAX_CACHE": str(tmp_path / "cache")}
+    first = _traced(env)
+    assert "_ils_b" in first["traced"]
+    assert list((tmp_path / "cache" / "exported").glob("ils_chunk-*.bin"))
+    second = _traced(env)
+    assert "_ils_b" not in second["traced"] and "_chunk_batch" in second["traced"]
+    off = _traced({"SINE_JAX_NO_CACHE": "1"})
+    assert "_ils_b" in off["traced"]
+    assert second["routes"] == first["routes"] == off["routes"] and second["J"] == off["J"]

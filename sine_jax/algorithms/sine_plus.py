@@ -31,6 +31,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .. import _exported
 from ..colony.engine import Spec
 from ..colony.types import Params
 from ..layout import Prepared, prepare
@@ -192,9 +193,10 @@ def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | N
         init = _ils_init_b.lower(
             ils_keys, tours, ls, params, width=cfg.width, route_width=rw, batched=batched
         ).compile()
-        chunk = _ils_b.lower(
-            st, ls, params, n_steps, has_depot=cfg.has_depot, opt=iopt, length=length, batched=batched
-        ).compile()
+        for cls in (type(st), type(ls), type(params)):  # the NamedTuples of its arguments
+            _exported.register(cls)
+        static = {"has_depot": cfg.has_depot, "opt": iopt, "length": length, "batched": batched}
+        chunk = _exported.compiled(_ils_b, "ils_chunk", (st, ls, params, n_steps), static)
         compiled = time.perf_counter() - tc  # the run's compile_time counts it
 
     def start(colony):
