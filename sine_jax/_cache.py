@@ -1,8 +1,9 @@
 """JAX's persistent compilation cache, on by default: a second process that solves a problem
 of the same shapes loads the compiled programs instead of compiling them again (sine+ on 50
-targets, 3 robots: ``compile_time`` ~6.5 s on a 2-core CPU, then ~1.6 s, which is tracing and
-lowering — the cache does not keep those — and the loads; ``benchmarks/startup.py``). Shapes
-are bucketed (:func:`sine_jax.layout.bucket`), so nearby problem sizes hit the same entries.
+targets, 3 robots: ``compile_time`` ~7 s on a 2-core CPU, then ~1.1 s: the colony's tracing —
+the cache does not keep it; sine+'s ILS program is kept traced by :mod:`sine_jax._exported` —
+and the loads; ``benchmarks/startup.py``). Shapes are bucketed
+(:func:`sine_jax.layout.bucket`), so nearby problem sizes hit the same entries.
 
 Where: ``$SINE_JAX_CACHE/jax`` (the package's cache root, as for the priors), else
 ``~/.cache/sine_jax/jax``; ``SINE_JAX_NO_CACHE=1`` disables it (and the priors' cache). A cache

@@ -42,10 +42,14 @@ def _source_hash() -> str:
     return h.hexdigest()[:16]
 
 
-@functools.cache
+_REGISTERED: set[type] = set()
+
+
 def register(cls: type) -> type:
-    """Let NamedTuple ``cls`` appear in an exported program's arguments or results."""
-    export.register_namedtuple_serialization(cls, serialized_name=f"{cls.__module__}.{cls.__qualname__}")
+    """Let NamedTuple ``cls`` appear in an exported program's arguments or results (once)."""
+    if cls not in _REGISTERED:
+        export.register_namedtuple_serialization(cls, serialized_name=f"{cls.__module__}.{cls.__qualname__}")
+        _REGISTERED.add(cls)
     return cls
 
 
@@ -61,7 +65,8 @@ def compiled(fun, name: str, args: tuple, static: dict[str, Any]):
     compiled. Returns the compiled callable, called with the positional arguments only."""
     root = _cache.cache_dir()
     folder = root.parent / "exported" if root is not None else None
-    if folder is None or not jax.config.jax_enable_compilation_cache or len(jax.devices()) > 1:
+    enabled = bool(getattr(jax.config, "jax_enable_compilation_cache", True))
+    if folder is None or not enabled or len(jax.devices()) > 1:
         return fun.lower(*args, **static).compile()
     key = hashlib.sha256(
         "|".join(
