@@ -493,8 +493,10 @@ def build_parser() -> argparse.ArgumentParser:
     dep.add_argument("--depot", metavar="I|LABEL", help="shared depot (0-based node id or label)")
     dep.add_argument("--depots", metavar="I,J,..", help="per-robot depots (node ids or labels)")
     p.add_argument("--balanced", action="store_true", help="⌊n/m⌋..⌈n/m⌉ bounds")
-    p.add_argument("--min-targets", metavar="N[,N..]", help=argparse.SUPPRESS)
-    p.add_argument("--max-targets", metavar="N[,N..]", help=argparse.SUPPRESS)
+    p.add_argument(
+        "--min-targets", metavar="N[,N..]", help="per-robot minimum target count (--bound needs ≥ 3)"
+    )
+    p.add_argument("--max-targets", metavar="N[,N..]", help="per-robot maximum target count")
     p.add_argument(
         "--partition",
         choices=("angle", "kmeans", "mst"),

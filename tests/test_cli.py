@@ -440,6 +440,8 @@ def test_help_has_examples_and_exit_codes():
     for c in ("solve", "pareto", "compare", "evaluate", "plot", "info"):
         p = cli(c, "--help")
         assert p.returncode == 0 and "examples:" in p.stdout and "143 after SIGTERM" in p.stdout
+        if c == "info":  # every flag that --bound needs is shown
+            assert all(f in p.stdout for f in ("--robots", "--balanced", "--min-targets", "--max-targets"))
 
 
 def test_routes_and_units(tmp_path):
