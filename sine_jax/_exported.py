@@ -45,12 +45,22 @@ def _source_hash() -> str:
 _REGISTERED: set[type] = set()
 
 
-def register(cls: type) -> type:
-    """Let NamedTuple ``cls`` appear in an exported program's arguments or results (once)."""
-    if cls not in _REGISTERED:
-        export.register_namedtuple_serialization(cls, serialized_name=f"{cls.__module__}.{cls.__qualname__}")
-        _REGISTERED.add(cls)
-    return cls
+def _register(x: Any) -> None:
+    """Let every NamedTuple class in ``x`` (a pytree of arguments) appear in an exported
+    program's arguments and results (registered once per class)."""
+    if isinstance(x, tuple) and hasattr(x, "_fields"):
+        cls = type(x)
+        if cls not in _REGISTERED:
+            export.register_namedtuple_serialization(
+                cls, serialized_name=f"{cls.__module__}.{cls.__qualname__}"
+            )
+            _REGISTERED.add(cls)
+    if isinstance(x, (tuple, list)):
+        for v in x:
+            _register(v)
+    elif isinstance(x, dict):
+        for v in x.values():
+            _register(v)
 
 
 def _signature(args: tuple) -> str:
@@ -62,7 +72,9 @@ def _signature(args: tuple) -> str:
 def compiled(fun, name: str, args: tuple, static: dict[str, Any]):
     """``fun`` (a ``jax.jit`` function) lowered and compiled for ``args`` with keywords
     ``static``, from a stored export when there is one (no tracing), else traced, stored and
-    compiled. Returns the compiled callable, called with the positional arguments only."""
+    compiled. Returns the compiled callable, called with the positional arguments only.
+    The NamedTuples of ``args`` are registered for serialization here; results may use those
+    classes too (a state in, the same state out)."""
     root = _cache.cache_dir()
     folder = root.parent / "exported" if root is not None else None
     enabled = bool(getattr(jax.config, "jax_enable_compilation_cache", True))
@@ -75,6 +87,7 @@ def compiled(fun, name: str, args: tuple, static: dict[str, Any]):
         ).encode()
     ).hexdigest()[:32]  # fmt: skip
     path = folder / f"{name}-{key}.bin"
+    _register(args)
     try:
         exp = export.deserialize(bytearray(path.read_bytes()))
     except (OSError, ValueError, RuntimeError, TypeError, ImportError):  # none yet, or unreadable

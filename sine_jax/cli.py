@@ -99,14 +99,6 @@ def _node(text: str, what: str) -> int | str:
         return t
 
 
-def default_iters() -> int:
-    """The iteration budget of :func:`sine_jax.solve` when none is given (one default for the
-    API and the command line)."""
-    from .solver import DEFAULT_N_ITERS
-
-    return DEFAULT_N_ITERS
-
-
 def parse_lams(text: str) -> list[float]:
     """``"0,0.5,1"`` or ``"0:1:5"`` (start:stop:count, inclusive) → λ values in ``[0, 1]``."""
     import numpy as np
@@ -206,12 +198,14 @@ def _add_run_args(p: argparse.ArgumentParser, lam: bool = True) -> None:
             help="J = λ·total + (1−λ)·max, λ in [0,1] (default 0.5)",
         )
     g.add_argument("--mu", type=float, default=None, metavar="μ", help="overlap penalty μ >= 0 (default 0)")
+    from .solver import DEFAULT_N_ITERS  # one default for the API and the command line
+
     g.add_argument(
         "--iters",
         type=int,
-        default=None,
+        default=DEFAULT_N_ITERS,
         metavar="N",
-        help=f"iteration budget (default {default_iters()}, as in the Python API)",
+        help=f"iteration budget (default {DEFAULT_N_ITERS}, as in the Python API)",
     )
     g.add_argument("--ants", type=int, default=50, metavar="K", help="ants per iteration (default 50)")
     g.add_argument(
@@ -582,7 +576,7 @@ def _run_kwargs(args) -> dict[str, Any]:
         params["local_search"] = args.local_search
     return dict(
         n_ants=args.ants,
-        n_iters=args.iters if args.iters is not None else default_iters(),
+        n_iters=args.iters,
         time_limit=args.time_limit,
         partition=args.partition,
         candidates=cand,
@@ -652,15 +646,11 @@ def _for_algorithm(name: str, kw: dict) -> dict:
 
 
 def _unit(problem) -> tuple[str, float]:
-    """The unit lengths are printed in, and the divisor from the instance's own: haversine
-    distances are metres (printed in km), TSPLIB GEO ones kilometres; others have the units of
-    the coordinates (or weights), printed as they are."""
-    metric = problem.instance.metric
-    if metric == "haversine":
-        return "km", 1000.0
-    if metric == "geo":
-        return "km", 1.0
-    return "", 1.0
+    """The unit lengths are printed in and the divisor from the instance's own
+    (:func:`sine_jax.problem.instance.length_unit`)."""
+    from .problem.instance import length_unit
+
+    return length_unit(problem.instance)
 
 
 def _params_of(kw: dict) -> dict:

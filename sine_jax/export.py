@@ -22,6 +22,7 @@ import numpy as np
 
 from .objectives import validate
 from .plotting.routes import SPHERE_METRICS, display_coords, route_colors
+from .problem.instance import length_unit, tsplib_geo_degrees
 from .problem.problem import Problem
 from .solution_io import atomic_write_text
 
@@ -97,7 +98,7 @@ def _prepare(problem: Problem, routes_or_result, need_coords: bool = True) -> _E
     if len(labels) != inst.n:
         raise ValueError(f"labels: instance meta has {len(labels)} labels for {inst.n} nodes")
     geographic = inst.metric in SPHERE_METRICS
-    scale = 1e-3 if inst.metric == "haversine" else 1.0  # metres → km; TSPLIB geo is in km
+    scale = 1.0 / length_unit(inst)[1]  # haversine metres → km; TSPLIB geo is in km
     dep = problem.robot_depots
     tours = []
     for k, r in enumerate(rs):
@@ -107,8 +108,7 @@ def _prepare(problem: Problem, routes_or_result, need_coords: bool = True) -> _E
     if xy is not None and inst.metric == "haversine":
         xy = xy[:, ::-1]
     elif xy is not None and inst.metric == "geo":  # TSPLIB DDD.MM: degrees and minutes
-        deg = np.trunc(xy)
-        xy = (deg + (xy - deg) * 5 / 3)[:, ::-1]
+        xy = tsplib_geo_degrees(xy)[:, ::-1]
     return _Export(problem, tours, labels, xy, geographic)
 
 

@@ -101,10 +101,10 @@ def check_problem(rec: dict, problem: Problem, where: str) -> None:
         raise ValueError(f"{where}: instance: expected an object, got {inst!r}")
     if inst.get("n") != problem.n:
         raise ValueError(f"{where}: instance.n: file has {inst.get('n')} nodes, the problem {problem.n}")
-    h = problem.instance.content_hash()
+    want = problem_fields(problem)
+    h = want["instance"]["hash"]
     if inst.get("hash") not in (None, h):
         raise ValueError(f"{where}: instance.hash: {inst.get('hash')!r} does not match the problem's {h!r}")
-    want = problem_fields(problem)
     for key in ("n_robots", "depots", "min_targets", "max_targets"):
         if key in rec and rec[key] != want[key]:
             raise ValueError(f"{where}: {key}: the file has {rec[key]!r}, the problem {want[key]!r}")

@@ -193,8 +193,6 @@ def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | N
         init = _ils_init_b.lower(
             ils_keys, tours, ls, params, width=cfg.width, route_width=rw, batched=batched
         ).compile()
-        for cls in (type(st), type(ls), type(params)):  # the NamedTuples of its arguments
-            _exported.register(cls)
         static = {"has_depot": cfg.has_depot, "opt": iopt, "length": length, "batched": batched}
         chunk = _exported.compiled(_ils_b, "ils_chunk", (st, ls, params, n_steps), static)
         compiled = time.perf_counter() - tc  # the run's compile_time counts it

@@ -125,7 +125,7 @@ def build_colony_ls(problem: Problem, layout, n_cand: int = 10):
             ids[:, W - 1] = S + np.arange(m)
         slot = np.where(np.arange(N) < S, np.arange(N), W - 1).astype(np.int32)
         block = None  # one shared block
-        is_target = (np.arange(N) < S) & (nodes >= 0)  # padding slots of a bucketed width: no
+        is_target = (np.arange(N) < S) & (nodes >= 0)  # a bucketed width's padding slots are not
     else:
         N = m * W
         nodes = layout.members.reshape(-1)

@@ -35,11 +35,27 @@ def _nint(x: np.ndarray) -> np.ndarray:
     return np.trunc(x + 0.5)
 
 
-def _tsplib_geo_radians(x: np.ndarray) -> np.ndarray:
-    """Convert TSPLIB GEO ``DDD.MM`` values to radians exactly as the spec's C code does."""
+def tsplib_geo_degrees(x: np.ndarray) -> np.ndarray:
+    """TSPLIB GEO ``DDD.MM`` values (degrees and minutes) as decimal degrees."""
     deg = np.trunc(x)
-    minutes = x - deg
-    return _TSPLIB_PI * (deg + 5.0 * minutes / 3.0) / 180.0
+    return deg + 5.0 * (x - deg) / 3.0
+
+
+def _tsplib_geo_radians(x: np.ndarray) -> np.ndarray:
+    """Convert TSPLIB GEO ``DDD.MM`` values to radians exactly as the spec's C code does
+    (with its ``PI = 3.141592``)."""
+    return _TSPLIB_PI * tsplib_geo_degrees(x) / 180.0
+
+
+def length_unit(inst) -> tuple[str, float]:
+    """The unit lengths of ``inst`` are shown in, and the divisor from its own: haversine
+    distances are metres (shown in km), TSPLIB GEO ones kilometres; others have the units of
+    the coordinates (or weights), shown as they are (unit ``""``)."""
+    if inst.metric == "haversine":
+        return "km", 1000.0
+    if inst.metric == "geo":
+        return "km", 1.0
+    return "", 1.0
 
 
 def pair_distances(
