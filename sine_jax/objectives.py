@@ -4,8 +4,10 @@ Host versions work on a list of ``m`` numpy route arrays; the device versions
 (:func:`tour_lengths`, :func:`device_objective`) on the colony's block form of local tours.
 :func:`j_lambda` is the one formula of the trade-off, used by both and by the local search.
 
-A route's length is ``d(a, r_0) + Σ d(r_t, r_{t+1}) + d(r_last, a)`` with ``a`` the depot;
-a free cycle closes ``r_last → r_0``. The objective of the paper (eq. J') is
+A route's length is ``d(a, r_0) + Σ d(r_t, r_{t+1}) + d(r_last, e)`` with ``a`` the robot's
+start and ``e`` its end (``a`` again on closed routes; no last leg on an open path); a free
+cycle closes ``r_last → r_0`` (:meth:`Problem.route_nodes`). With robot speeds ``v_k`` the
+trade-off is over times ``L_k / v_k``. The objective of the paper (eq. J') is
 ``J = λ·Σ_k L_k + (1−λ)·max_k L_k + μ·Σ_{k<l} S(P_k, P_l)``, with ``S`` the number of undirected
 edges two routes share (depot edges included, self-loops excluded).
 """
@@ -35,7 +37,8 @@ def check_lam_mu(lam, mu) -> None:
 # ---------------------------------------------------------------------------------- host
 @dataclass(frozen=True)
 class Evaluation:
-    """Scores of one solution. ``lengths`` is ``(m,)``."""
+    """Scores of one solution. ``lengths`` is ``(m,)``; ``times`` ``(m,)`` is ``lengths`` over
+    the robots' speeds (equal to ``lengths`` at speed 1), what ``objective`` weighs."""
 
     lengths: np.ndarray
     total: float
@@ -44,13 +47,21 @@ class Evaluation:
     overlap: int
     lam: float
     mu: float
+    times: np.ndarray | None = None
+
+    @property
+    def max_time(self) -> float:
+        """The longest robot's time ``max_k L_k / v_k``."""
+        t = self.lengths if self.times is None else self.times
+        return float(t.max()) if t.size else 0.0
 
 
 def validate(problem: Problem, routes: Sequence) -> list[np.ndarray]:
     """Check that ``routes`` is a feasible solution of ``problem``; return them normalised.
 
-    Feasible: ``n_robots`` routes, each non-empty, no depot inside a route, every target
-    visited exactly once, and each route's size within the problem's bounds.
+    Feasible: ``n_robots`` routes, each non-empty, no depot (or end node) inside a route, every
+    target visited exactly once, each route's size within the problem's bounds and its length
+    within the robot's ``max_length`` (relative tolerance 1e-9).
 
     Raises:
       ValueError: naming the route or node at fault.
@@ -62,7 +73,7 @@ def validate(problem: Problem, routes: Sequence) -> list[np.ndarray]:
     if len(rs) != m:
         raise ValueError(f"routes: expected {m} routes (one per robot), got {len(rs)}")
     n = problem.n
-    depots = set(Problem.depot_list(problem.depots))
+    depots = set(problem.fixed_nodes)
     seen = np.full(n, -1, dtype=np.int64)
     lo, hi = problem.bounds
     for k, r in enumerate(rs):
@@ -83,14 +94,23 @@ def validate(problem: Problem, routes: Sequence) -> list[np.ndarray]:
     missing = [int(t) for t in problem.targets if seen[t] < 0]
     if missing:
         raise ValueError(f"routes: target {missing[0]} is not visited ({len(missing)} missing)")
+    if problem.max_length is not None:
+        over = range_excess(problem, route_lengths(problem, rs))
+        if np.any(over > 0):
+            k = int(np.argmax(over))
+            lim = problem.length_limit[k]
+            raise ValueError(
+                f"routes[{k}]: length {lim + over[k]:.6g} exceeds the robot's max_length {lim:.6g}"
+            )
     return rs
 
 
-def _closed_nodes(problem: Problem, k: int, r: np.ndarray) -> np.ndarray:
-    dep = problem.robot_depots
-    if dep is None:
-        return np.concatenate([r, r[:1]])
-    return np.concatenate([[dep[k]], r, [dep[k]]])
+def range_excess(problem: Problem, lengths: np.ndarray) -> np.ndarray:
+    """``(m,)`` how far each route's length goes past its ``max_length`` (0 within it, up to
+    a relative 1e-9)."""
+    lim = problem.length_limit
+    over = np.asarray(lengths, dtype=np.float64) - lim
+    return np.where(over > 1e-9 * np.where(np.isfinite(lim), lim, 1.0), over, 0.0)
 
 
 def route_lengths(problem: Problem, routes: Sequence) -> np.ndarray:
@@ -100,7 +120,7 @@ def route_lengths(problem: Problem, routes: Sequence) -> np.ndarray:
     for k, r in enumerate(rs):
         if r.size == 0:
             continue
-        c = _closed_nodes(problem, k, r)
+        c = problem.route_nodes(k, r)
         out[k] = float(problem.instance.pair(c[:-1], c[1:]).sum())
     return out
 
@@ -113,7 +133,7 @@ def overlap(problem: Problem, routes: Sequence) -> int:
         if r.size == 0:
             sets.append(set())
             continue
-        c = _closed_nodes(problem, k, r)
+        c = problem.route_nodes(k, r)
         sets.append({(min(a, b), max(a, b)) for a, b in zip(c[:-1].tolist(), c[1:].tolist()) if a != b})
     return int(sum(len(sets[k] & sets[l]) for k in range(len(sets)) for l in range(k + 1, len(sets))))
 
@@ -136,7 +156,7 @@ def evaluate(
 
     Args:
       problem: the problem.
-      routes: ``m`` integer arrays of targets (closed implicitly; depots excluded).
+      routes: ``m`` integer arrays of targets (starts and ends implicit; depots excluded).
       lam: weight ``λ ∈ [0, 1]`` of the total against the max.
       mu: overlap penalty ``μ >= 0``.
       check: validate the solution first (raises ``ValueError`` when infeasible).
@@ -146,15 +166,17 @@ def evaluate(
     check_lam_mu(lam, mu)
     rs = validate(problem, routes) if check else as_routes(routes)
     lengths = route_lengths(problem, rs)
+    times = lengths / problem.speed
     ov = overlap(problem, rs)
     return Evaluation(
         lengths=lengths,
         total=float(lengths.sum()),
         max=float(lengths.max()) if lengths.size else 0.0,
-        objective=float(objective(lengths, lam, mu, ov)),
+        objective=float(objective(times, lam, mu, ov)),
         overlap=ov,
         lam=float(lam),
         mu=float(mu),
+        times=times,
     )
 
 

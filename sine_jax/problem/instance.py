@@ -139,6 +139,10 @@ class Instance:
       rounding: ``"exact"`` (real-valued) or ``"tsplib"`` (the spec's integer functions).
       weights: ``(n, n)`` float64 explicit weight matrix when ``metric == "explicit"``.
       meta: free-form metadata (TSPLIB header fields, generator parameters).
+      legs: the geometry of every leg when it is not a straight line (a terrain metric's
+        shortest paths: :class:`sine_jax.terrain.Terrain`): a callable ``(i, j) → (p, 2)``
+        array of points in the coordinates' space, from node ``i`` to node ``j``; ``None``:
+        straight legs. Read it through :meth:`leg_path`.
     """
 
     name: str
@@ -147,6 +151,7 @@ class Instance:
     rounding: str = "exact"
     weights: np.ndarray | None = None  # (n, n), only for metric == "explicit"
     meta: dict[str, Any] = field(default_factory=dict)
+    legs: Any = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -239,6 +244,16 @@ class Instance:
     def replace(self, **changes) -> Instance:
         """A validated copy with some fields changed."""
         return dataclasses.replace(self, **changes)
+
+    def leg_path(self, i: int, j: int) -> np.ndarray:
+        """``(p, 2)`` float64 polyline of the leg from node ``i`` to node ``j`` in the
+        coordinates' space (first point node ``i``, last node ``j``): :attr:`legs`' path, or
+        the straight segment. ``ValueError`` without coordinates."""
+        if self.coords is None:
+            raise ValueError(f"coords: {self.name} has no coordinates to draw legs with")
+        if self.legs is not None:
+            return np.asarray(self.legs(int(i), int(j)), dtype=np.float64)
+        return self.coords[[int(i), int(j)]].copy()
 
     # ------------------------------------------------------------------ distances
     @property

@@ -11,6 +11,11 @@ import numpy as np
 from .instance import Instance
 
 MODES = ("free", "shared", "per_robot")
+#: Where a robot's route ends: back at its start, anywhere (an open path: the route ends at its
+#: last target), or at a given node.
+END_KINDS = ("start", "open")
+#: ``Problem.robot_ends`` entry of a robot whose route is an open path.
+OPEN = -1
 
 
 def _as_bounds(value, m: int, field: str) -> tuple[int, ...] | None:
@@ -27,6 +32,26 @@ def _as_bounds(value, m: int, field: str) -> tuple[int, ...] | None:
         if int(v) != v:
             raise ValueError(f"{field}: must hold integers, got {v!r}")
     return tuple(int(v) for v in vals)
+
+
+def _as_positive(value, m: int, field: str, allow_inf: bool) -> tuple[float, ...] | None:
+    """``None``, or one positive float per robot from a scalar or a length-``m`` sequence."""
+    if value is None:
+        return None
+    try:
+        vals = np.asarray(value, dtype=np.float64)
+        if vals.ndim == 0:
+            vals = np.full(m, float(vals))
+    except (TypeError, ValueError):
+        raise ValueError(f"{field}: expected a number or one number per robot, got {value!r}") from None
+    if vals.shape != (m,):
+        raise ValueError(f"{field}: expected one value per robot ({m}), got {list(np.ravel(vals))}")
+    bad = ~(vals > 0) | (np.isinf(vals) & (not allow_inf)) | np.isnan(vals)
+    if np.any(bad):
+        k = int(np.argmax(bad))
+        what = "positive" if allow_inf else "positive and finite"
+        raise ValueError(f"{field}: robot {k} has {float(vals[k])!r}; every value must be {what}")
+    return tuple(float(v) for v in vals)
 
 
 def _as_node(value, field: str, labels: Sequence[str] | None = None) -> int:
@@ -65,6 +90,15 @@ class Problem:
       min_targets, max_targets: per-robot bounds on the number of targets (an int for all
         robots or one per robot). Every robot visits at least one target, so the lower bound
         defaults to 1 and the upper to the number of targets.
+      ends: where each route ends (needs depots): ``"start"`` (default: back at its start),
+        ``"open"`` (an open path, ending at its last target), or one entry per robot, each
+        ``"start"``, ``"open"`` or a node (id or label). A node where a robot ends is not a
+        target (like a start).
+      speeds: per-robot speeds ``v_k > 0`` (a number for all or one per robot; default 1).
+        ``J`` is then in time: ``λ·Σ L_k/v_k + (1−λ)·max_k L_k/v_k``.
+      max_length: per-robot maximum route length (a hard limit, in the instance's length
+        units; ``inf`` = none). A problem no solution can meet, because some target is out
+        of every robot's reach, is refused.
     """
 
     instance: Instance
@@ -72,6 +106,9 @@ class Problem:
     depots: int | tuple[int, ...] | None = None
     min_targets: int | tuple[int, ...] | None = None
     max_targets: int | tuple[int, ...] | None = None
+    ends: str | tuple = "start"
+    speeds: float | tuple[float, ...] | None = None
+    max_length: float | tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.instance, Instance):
@@ -96,7 +133,10 @@ class Problem:
             if not 0 <= d < n:
                 raise ValueError(f"depots: node {d} out of range [0, {n})")
         object.__setattr__(self, "depots", dep)
-        n_t = n - len(set(self.depot_list(dep)))
+        object.__setattr__(self, "ends", self._check_ends(self.ends, dep, m, n, labels))
+        object.__setattr__(self, "speeds", _as_positive(self.speeds, m, "speeds", allow_inf=False))
+        object.__setattr__(self, "max_length", _as_positive(self.max_length, m, "max_length", allow_inf=True))
+        n_t = n - len(self.fixed_nodes)
         if m > n_t:
             raise ValueError(f"n_robots: {m} robots but only {n_t} targets")
         lo = _as_bounds(self.min_targets, m, "min_targets")
@@ -113,6 +153,56 @@ class Problem:
             raise ValueError(f"min_targets: bounds sum to {int(lo_a.sum())}, more than the {n_t} targets")
         if hi_a.sum() < n_t:
             raise ValueError(f"max_targets: bounds sum to {int(hi_a.sum())}, fewer than the {n_t} targets")
+        if self.max_length is not None:
+            self._check_reach()
+
+    @staticmethod
+    def _check_ends(ends, dep, m: int, n: int, labels) -> str | tuple:
+        """``"start"`` / ``"open"``, or a tuple of ``m`` entries (``"start"``, ``"open"`` or a
+        node id); ``ValueError`` naming ``ends`` otherwise."""
+        if isinstance(ends, str) and ends in END_KINDS:
+            out: str | tuple = ends
+        elif isinstance(ends, str) or np.ndim(ends) == 0:
+            raise ValueError(f"ends: expected 'start', 'open' or one entry per robot, got {ends!r}")
+        else:
+            vals = list(ends)
+            if len(vals) != m:
+                raise ValueError(f"ends: expected {m} entries (one per robot), got {len(vals)}: {vals}")
+            out = tuple(
+                v if isinstance(v, str) and v in END_KINDS else _as_node(v, f"ends[{k}]", labels)
+                for k, v in enumerate(vals)
+            )
+            for k, v in enumerate(out):
+                if not isinstance(v, str) and not 0 <= v < n:
+                    raise ValueError(f"ends[{k}]: node {v} out of range [0, {n})")
+            if all(v == "start" for v in out):
+                out = "start"
+            elif all(v == "open" for v in out):
+                out = "open"
+        if out != "start" and dep is None:
+            raise ValueError(
+                f"ends: {ends!r} needs a start per robot (depots=...); free cycles have no start or end"
+            )
+        return out
+
+    def _check_reach(self) -> None:
+        """Refuse a range no solution can meet: a target no robot reaches within its
+        ``max_length`` (start → target [→ end], the shortest route through it)."""
+        t = self.targets
+        starts = self.robot_depots
+        lim = np.asarray(self.max_length)
+        out = self.instance.pair(starts[None, :], t[:, None])  # (n_t, m)
+        ends = self.robot_ends
+        back = self.instance.pair(t[:, None], np.maximum(ends, 0)[None, :])
+        need = out + np.where(ends[None, :] == OPEN, 0.0, back)
+        ok = need <= lim[None, :] * (1 + 1e-9)
+        if not ok.any(axis=1).all():
+            i = int(np.argmin(ok.any(axis=1)))
+            k = int(np.argmin(need[i] / lim))
+            raise ValueError(
+                f"max_length: target {int(t[i])} is out of every robot's range (the nearest, robot {k}, "
+                f"needs {need[i, k]:.6g} against max_length {lim[k]:.6g}); no solution can visit it"
+            )
 
     # ------------------------------------------------------------------ derived views
     @staticmethod
@@ -141,6 +231,61 @@ class Problem:
         return "shared" if np.isscalar(self.depots) else "per_robot"
 
     @property
+    def robot_ends(self) -> np.ndarray | None:
+        """``(m,)`` node where each robot's route ends (its start for ``"start"``, :data:`OPEN`
+        for an open path), or ``None`` for free cycles."""
+        dep = self.robot_depots
+        if dep is None:
+            return None
+        if self.ends == "start":
+            return dep
+        if self.ends == "open":
+            return np.full(self.n_robots, OPEN, dtype=np.int64)
+        return np.array(
+            [dep[k] if e == "start" else OPEN if e == "open" else int(e) for k, e in enumerate(self.ends)],
+            dtype=np.int64,
+        )
+
+    @property
+    def closed(self) -> bool:
+        """Every route returns to its start (free cycles close on themselves)."""
+        return self.ends == "start"
+
+    @property
+    def fixed_nodes(self) -> list[int]:
+        """Sorted nodes that are no target: the depots and the nodes where robots end."""
+        out = set(self.depot_list(self.depots))
+        if isinstance(self.ends, tuple):
+            out |= {int(e) for e in self.ends if not isinstance(e, str)}
+        return sorted(out)
+
+    @property
+    def speed(self) -> np.ndarray:
+        """``(m,)`` float64 robot speeds (1 when none are given)."""
+        return np.asarray(self.speeds if self.speeds is not None else (1.0,) * self.n_robots)
+
+    @property
+    def length_limit(self) -> np.ndarray:
+        """``(m,)`` float64 maximum route lengths (``inf`` when none are given)."""
+        return np.asarray(self.max_length if self.max_length is not None else (np.inf,) * self.n_robots)
+
+    @property
+    def has_fleet(self) -> bool:
+        """Anything beyond identical robots on closed routes: separate ends, speeds or a range."""
+        return not self.closed or self.speeds is not None or self.max_length is not None
+
+    def route_nodes(self, k: int, route) -> np.ndarray:
+        """Every node robot ``k`` passes along ``route`` (its targets), in order: start,
+        targets and end (the start again on closed routes, nothing more on open paths); a
+        free cycle repeats its first target."""
+        r = np.asarray(route, dtype=np.int64).reshape(-1)
+        dep = self.robot_depots
+        if dep is None:
+            return np.concatenate([r, r[:1]])
+        e = int(self.robot_ends[k])
+        return np.concatenate([[dep[k]], r] + ([] if e == OPEN else [[e]]))
+
+    @property
     def n(self) -> int:
         """Number of nodes (targets and depots)."""
         return self.instance.n
@@ -158,12 +303,12 @@ class Problem:
     def targets(self) -> np.ndarray:
         """Sorted ``(n_targets,)`` node ids that must be visited."""
         mask = np.ones(self.n, dtype=bool)
-        mask[self.depot_list(self.depots)] = False
+        mask[self.fixed_nodes] = False
         return np.flatnonzero(mask)
 
     @property
     def n_targets(self) -> int:
-        return int(self.n - len(set(self.depot_list(self.depots))))
+        return int(self.n - len(self.fixed_nodes))
 
     @property
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -186,6 +331,12 @@ class Problem:
         if self.has_bounds:
             lo, hi = self.bounds
             extra = f", targets per robot {int(lo.min())}..{int(hi.max())}"
+        if self.ends != "start":
+            extra += f", ends {self.ends if isinstance(self.ends, str) else list(self.ends)}"
+        if self.speeds is not None:
+            extra += f", speeds {list(self.speeds)}"
+        if self.max_length is not None:
+            extra += f", max_length {list(self.max_length)}"
         return f"Problem({self.instance.name}, n={self.n}, robots={self.n_robots}, {self.mode}{extra})"
 
 
