@@ -2,10 +2,14 @@
 
 Every function takes a :class:`~sine_jax.Problem` and its routes (``m`` 0-based target arrays,
 depots excluded) or a :class:`~sine_jax.solver.Result`, validates them with
-:func:`sine_jax.validate`, and writes each robot's closed tour: depot → targets → depot, or
-for free cycles first target → … → first target. Lat/lon instances (``haversine``, TSPLIB
-``geo``) give coordinates in degrees and lengths in km; planar ones their own coordinates
-and unit. Colours are :func:`sine_jax.plotting.route_colors`, as in :func:`plot_routes`.
+:func:`sine_jax.validate`, and writes every node each robot passes
+(:meth:`~sine_jax.Problem.route_nodes`): start → targets → end (back at the start on closed
+routes, nothing more on open paths), or for free cycles first target → … → first target,
+each leg drawn along :meth:`~sine_jax.Instance.leg_path` (a terrain's shortest paths, else
+straight). Lat/lon instances (:func:`~sine_jax.problem.instance.is_latlon`: ``haversine``,
+TSPLIB ``geo``, a lat/lon terrain) give coordinates in degrees and lengths in km; planar ones
+their own coordinates and unit. Colours are :func:`sine_jax.plotting.route_colors`, as in
+:func:`plot_routes`.
 """
 
 from __future__ import annotations
@@ -21,8 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from .objectives import validate
-from .plotting.routes import SPHERE_METRICS, display_coords, route_colors
-from .problem.instance import length_unit, tsplib_geo_degrees
+from .plotting.routes import display_transform, route_colors, route_path
+from .problem.instance import is_latlon, latlon_degrees, length_unit
 from .problem.problem import Problem
 from .solution_io import atomic_write_text
 
@@ -30,19 +34,33 @@ from .solution_io import atomic_write_text
 @dataclass(frozen=True)
 class _Tour:
     robot: int
-    nodes: np.ndarray  # the closed visiting sequence: nodes[0] == nodes[-1]
+    nodes: np.ndarray  # every node passed (Problem.route_nodes): start, targets, end if any
+    targets: np.ndarray
     legs: np.ndarray  # (len(nodes) - 1,) leg lengths in the export unit
     has_depot: bool
 
     @property
-    def targets(self) -> np.ndarray:
-        return self.nodes[1:-1] if self.has_depot else self.nodes[:-1]
+    def orders(self) -> list[int]:
+        """Position of each of ``nodes`` in the route: 0 on the start and the end, 1.. on
+        targets (a free cycle's return to its first target: 1 again)."""
+        inner = list(range(1, self.targets.size + 1))
+        if not self.has_depot:
+            return [*inner, 1]
+        return [0, *inner] + [0] * (self.nodes.size - 1 - self.targets.size)
 
     @property
-    def orders(self) -> list[int]:
-        """Position of each of ``nodes`` in the route: 0 on the depot, 1.. on targets."""
-        inner = list(range(1, self.targets.size + 1))
-        return [0, *inner, 0] if self.has_depot else [*inner, 1]
+    def kinds(self) -> list[str]:
+        """``"depot"`` (the start, or the return to it), ``"target"``, or ``"end"`` (an end
+        node other than the start) for each of ``nodes``."""
+        out = ["target" if o else "depot" for o in self.orders]
+        if self.has_depot and out[-1] == "depot" and self.nodes[-1] != self.nodes[0]:
+            out[-1] = "end"
+        return out
+
+    @property
+    def returns(self) -> bool:
+        """The last node repeats the first (a closed route)."""
+        return self.nodes.size > 1 and self.nodes[-1] == self.nodes[0]
 
     @property
     def length(self) -> float:
@@ -57,6 +75,15 @@ class _Export:
     xy: np.ndarray | None  # (n, 2): (lon, lat) degrees when geographic, else the instance's (x, y)
     geographic: bool
 
+    def positions(self, points: np.ndarray) -> np.ndarray:
+        """Positions in the instance's coordinate space as exported: (lon, lat) degrees when
+        geographic, else as they are."""
+        return latlon_degrees(self.problem.instance, points)[:, ::-1] if self.geographic else points
+
+    def path(self, t: _Tour) -> np.ndarray:
+        """``(p, 2)`` export positions along tour ``t``'s legs (:func:`route_path`)."""
+        return self.positions(route_path(self.problem, t.robot, t.targets))
+
     @property
     def coords(self) -> np.ndarray:
         """``xy``, there unless :func:`_prepare` was told it need not be."""
@@ -70,17 +97,23 @@ class _Export:
     def fmt(self, x: float) -> str:
         return f"{x:.4g} km" if self.geographic else f"{x:.4g}"
 
-    def depots(self) -> dict[int, list[int]]:
-        """Depot node → the robots starting there."""
-        out: dict[int, list[int]] = {}
+    def markers(self) -> dict[int, str]:
+        """Depot and end node → its text: ``depot A · robots 0, 1`` for the robots starting
+        there, ``end B · robot 2`` for those ending there (an end other than their start)."""
+        roles: dict[int, dict[str, list[int]]] = {}
         for t in self.tours:
             if t.has_depot:
-                out.setdefault(int(t.nodes[0]), []).append(t.robot)
+                roles.setdefault(int(t.nodes[0]), {}).setdefault("depot", []).append(t.robot)
+                if t.kinds[-1] == "end":
+                    roles.setdefault(int(t.nodes[-1]), {}).setdefault("end", []).append(t.robot)
+        out = {}
+        for v, kinds in roles.items():
+            parts = []
+            for kind, robots in kinds.items():
+                s = "s" if len(robots) > 1 else ""
+                parts.append(f"{kind} {html.escape(self.labels[v])} · robot{s} {', '.join(map(str, robots))}")
+            out[v] = "; ".join(parts)
         return out
-
-    def depot_text(self, v: int, robots: list[int]) -> str:
-        s = "s" if len(robots) > 1 else ""
-        return f"depot {html.escape(self.labels[v])} · robot{s} {', '.join(map(str, robots))}"
 
 
 def _prepare(problem: Problem, routes_or_result, need_coords: bool = True) -> _Export:
@@ -97,18 +130,16 @@ def _prepare(problem: Problem, routes_or_result, need_coords: bool = True) -> _E
     labels = [str(v) for v in (range(inst.n) if labels is None else labels)]
     if len(labels) != inst.n:
         raise ValueError(f"labels: instance meta has {len(labels)} labels for {inst.n} nodes")
-    geographic = inst.metric in SPHERE_METRICS
-    scale = 1.0 / length_unit(inst)[1]  # haversine metres → km; TSPLIB geo is in km
-    dep = problem.robot_depots
+    geographic = is_latlon(inst)
+    scale = 1.0 / length_unit(inst)[1]  # metres → km; TSPLIB geo is in km
     tours = []
     for k, r in enumerate(rs):
-        nodes = np.concatenate([r, r[:1]]) if dep is None else np.concatenate([[dep[k]], r, [dep[k]]])
-        tours.append(_Tour(k, nodes, inst.pair(nodes[:-1], nodes[1:]) * scale, dep is not None))
+        nodes = problem.route_nodes(k, r)
+        legs = inst.pair(nodes[:-1], nodes[1:]) * scale
+        tours.append(_Tour(k, nodes, np.asarray(r), legs, problem.depots is not None))
     xy = inst.coords
-    if xy is not None and inst.metric == "haversine":
-        xy = xy[:, ::-1]
-    elif xy is not None and inst.metric == "geo":  # TSPLIB DDD.MM: degrees and minutes
-        xy = tsplib_geo_degrees(xy)[:, ::-1]
+    if xy is not None and geographic:
+        xy = latlon_degrees(inst)[:, ::-1]
     return _Export(problem, tours, labels, xy, geographic)
 
 
@@ -138,11 +169,12 @@ def _feature(geometry: str, coordinates: list, **properties) -> dict:
 def routes_geojson(problem: Problem, routes_or_result) -> dict:
     """The routes as an RFC 7946 GeoJSON ``FeatureCollection``.
 
-    One ``LineString`` per robot, its closed tour (properties ``robot``, ``length``, ``unit``,
-    ``n_stops``, ``stops`` — the target labels in visiting order — and ``depot``, its label or
-    ``None``), then one ``Point`` per robot's depot and per target (``label``, ``node``,
-    ``robot``, ``order`` — 1-based position in the route, 0 for a depot — and ``kind``,
-    ``"depot"`` or ``"target"``); a shared depot has one point per robot. Labels are the
+    One ``LineString`` per robot along its route's legs (their paths on a terrain; properties
+    ``robot``, ``length``, ``unit``, ``n_stops``, ``stops`` — the target labels in visiting
+    order — and ``depot``, its label or ``None``), then one ``Point`` per robot's depot, per
+    target and per end node other than its depot (``label``, ``node``, ``robot``, ``order`` —
+    1-based position in the route, 0 for a depot or an end — and ``kind``, ``"depot"``,
+    ``"target"`` or ``"end"``); a shared depot has one point per robot. Labels are the
     instance's ``meta["labels"]`` (CSV input) or the node ids.
 
     Lat/lon instances give ``[lon, lat]`` positions in degrees and lengths in km (unit
@@ -164,9 +196,9 @@ def routes_geojson(problem: Problem, routes_or_result) -> dict:
         depot = ex.labels[t.nodes[0]] if t.has_depot else None
         stops = [ex.labels[v] for v in t.targets]
         props = dict(robot=t.robot, length=t.length, unit=ex.unit, n_stops=len(stops), stops=stops)
-        lines.append(_feature("LineString", ex.coords[t.nodes].tolist(), **props, depot=depot))
-        for v, order in zip(t.nodes[:-1], t.orders[:-1]):  # every stop once: not the return
-            kind = "target" if order else "depot"
+        lines.append(_feature("LineString", ex.path(t).tolist(), **props, depot=depot))
+        stops_at = slice(None, -1 if t.returns else None)  # every stop once: not the return
+        for v, order, kind in zip(t.nodes[stops_at], t.orders[stops_at], t.kinds[stops_at]):
             point = dict(label=ex.labels[v], node=int(v), robot=t.robot, order=order, kind=kind)
             points.append(_feature("Point", ex.coords[v].tolist(), **point))
     lengths = [t.length for t in ex.tours]
@@ -195,12 +227,14 @@ def write_geojson(path: str | os.PathLike, problem: Problem, routes_or_result) -
 
 # ----------------------------------------------------------------------------- CSV
 def write_stops_csv(path: str | os.PathLike, problem: Problem, routes_or_result) -> Path:
-    """Write one CSV row per stop of each robot's closed tour, in visiting order.
+    """Write one CSV row per stop of each robot's route, in visiting order.
 
     Columns ``robot, order, label, node, kind, lat, lon, leg_length, unit`` — ``x, y`` instead
     of ``lat, lon`` for planar instances, no coordinate columns for an instance without
-    coordinates. A tour with a depot starts and ends with a depot row (``order`` 0, ``kind``
-    ``depot``); a free cycle ends with a row back at its first target (``order`` 1 again).
+    coordinates. A tour with a depot starts with a depot row (``order`` 0, ``kind`` ``depot``)
+    and ends with one when it returns there, with an ``end`` row (``order`` 0) at another end
+    node, and at its last target on an open path; a free cycle ends with a row back at its
+    first target (``order`` 1 again).
     ``leg_length`` is the distance from the previous row (0 on a robot's first row), so a
     robot's legs sum to its route length; km for lat/lon instances.
 
@@ -220,9 +254,8 @@ def write_stops_csv(path: str | os.PathLike, problem: Problem, routes_or_result)
     w.writerow(["robot", "order", "label", "node", "kind", *xy_cols, "leg_length", "unit"])
     for t in ex.tours:
         legs = [0.0, *t.legs.tolist()]
-        for v, order, leg in zip(t.nodes.tolist(), t.orders, legs):
+        for v, order, kind, leg in zip(t.nodes.tolist(), t.orders, t.kinds, legs):
             xy = [] if ex.xy is None else ex.xy[v].tolist()[:: -1 if ex.geographic else 1]
-            kind = "target" if order else "depot"
             w.writerow([t.robot, order, ex.labels[v], v, kind, *xy, leg, ex.unit])
     return atomic_write_text(path, buf.getvalue())
 
@@ -255,12 +288,13 @@ def _leaflet_page(ex: _Export, title: str, assets: dict[str, str | None] | None)
         fmap.default_js = [(name, u) for name, _ in fmap.default_js if (u := urls[name]) is not None]
         fmap.default_css = [(name, u) for name, _ in fmap.default_css if (u := urls[name]) is not None]
     colours = _colours(ex.problem.n_robots)
-    lonlat, _ = display_coords(ex.problem)  # longitudes unwrapped: a tour across ±180° stays short
-    ll = lonlat[:, ::-1]  # Leaflet wants [lat, lon]
+    to_display, _ = display_transform(ex.problem)  # longitudes unwrapped: a tour across ±180° stays short
+    ll = to_display(np.asarray(ex.problem.instance.coords))[:, ::-1]  # Leaflet wants [lat, lon]
     latlon = ll.tolist()
-    for t, c in zip(ex.tours, colours):
+    paths = [to_display(route_path(ex.problem, t.robot, t.targets))[:, ::-1] for t in ex.tours]
+    for t, c, path in zip(ex.tours, colours, paths):
         folium.PolyLine(
-            [latlon[v] for v in t.nodes],
+            path.tolist(),
             color=c,
             weight=4,
             opacity=1.0,
@@ -278,21 +312,22 @@ def _leaflet_page(ex: _Export, title: str, assets: dict[str, str | None] | None)
                 fill_opacity=1.0,
                 popup=folium.Popup(f"{html.escape(ex.labels[v])} · robot {t.robot} · stop {i}"),
             ).add_to(fmap)
-    for v, robots in ex.depots().items():
+    for v, text in ex.markers().items():
         icon = folium.DivIcon(
             html='<div style="width:12px;height:12px;background:#000;border:2px solid #fff"></div>',
             icon_size=(16, 16),
             icon_anchor=(8, 8),
             class_name="sine-jax-depot",
         )
-        tip = folium.Tooltip(ex.depot_text(v, robots), permanent=True, direction="top")
+        tip = folium.Tooltip(text, permanent=True, direction="top")
         folium.Marker(latlon[v], icon=icon, tooltip=tip).add_to(fmap)
     style = (
         "position:fixed;top:12px;right:12px;z-index:9999;background:#fff;padding:6px 8px;"
         "border:1px solid #999;border-radius:4px;font:12px sans-serif"
     )
     figure.html.add_child(folium.Element(_legend(ex, title, colours, style)))
-    fmap.fit_bounds([ll.min(0).tolist(), ll.max(0).tolist()], padding=(24, 24))
+    every = np.concatenate([ll, *paths])
+    fmap.fit_bounds([every.min(0).tolist(), every.max(0).tolist()], padding=(24, 24))
     return figure.render()
 
 
@@ -307,13 +342,19 @@ _SVG_CSS = (
 def _svg_page(ex: _Export, title: str) -> str:
     colours = _colours(ex.problem.n_robots)
     xy = ex.coords
-    lo, hi = xy.min(0), xy.max(0)
+    paths = [ex.path(t) for t in ex.tours]
+    every = np.concatenate([xy, *paths])
+    lo, hi = every.min(0), every.max(0)
     s = _SVG_SPAN / max(float((hi - lo).max()), 1e-300)
-    px = np.column_stack([(xy[:, 0] - lo[0]) * s, (hi[1] - xy[:, 1]) * s]) + _SVG_PAD  # y up
+
+    def to_px(p: np.ndarray) -> np.ndarray:
+        return np.column_stack([(p[:, 0] - lo[0]) * s, (hi[1] - p[:, 1]) * s]) + _SVG_PAD  # y up
+
+    px = to_px(xy)
     w, h = (hi - lo) * s + 2 * _SVG_PAD
     parts = []
-    for t, c in zip(ex.tours, colours):
-        d = "M" + " L".join(f"{x:.2f},{y:.2f}" for x, y in px[t.nodes])
+    for t, c, path in zip(ex.tours, colours, paths):
+        d = "M" + " L".join(f"{x:.2f},{y:.2f}" for x, y in to_px(path))
         tip = f"robot {t.robot} · {ex.fmt(t.length)}"
         parts.append(f'<path class="route" d="{d}" stroke="{c}"><title>{tip}</title></path>')
     for t, c in zip(ex.tours, colours):
@@ -321,9 +362,8 @@ def _svg_page(ex: _Export, title: str) -> str:
             tip = f"{html.escape(ex.labels[v])} · robot {t.robot} · stop {i}"
             x, y = px[v]
             parts.append(f'<circle cx="{x:.2f}" cy="{y:.2f}" r="4" fill="{c}"><title>{tip}</title></circle>')
-    for v, robots in ex.depots().items():
+    for v, tip in ex.markers().items():
         x, y = px[v] - 6
-        tip = ex.depot_text(v, robots)
         parts.append(
             f'<rect class="depot" x="{x:.2f}" y="{y:.2f}" width="12" height="12"><title>{tip}</title></rect>'
         )

@@ -173,6 +173,30 @@ def test_stops_csv_planar_free_cycle_and_no_coordinates(tmp_path):
     ]
 
 
+def test_open_paths_and_other_ends_have_no_closing_leg(tmp_path):
+    """Robot 0 an open path from the depot, robot 1 from the depot to an end node: no leg
+    back; the end is its own stop (kind ``end``) in the CSV, the GeoJSON and the SVG page."""
+    inst = sj.Instance.from_coords([[0, 0], [3, 0], [0, 4], [3, 4]], labels=["D", "a", "b", "E"])
+    prob = sj.Problem(inst, 2, depots=(0, 0), ends=("open", 3))
+    routes = [[1], [2]]
+    rows = _rows(sj.write_stops_csv(tmp_path / "e.csv", prob, routes))
+    assert [(r["robot"], r["order"], r["label"], r["kind"], float(r["leg_length"])) for r in rows] == [
+        ("0", "0", "D", "depot", 0),
+        ("0", "1", "a", "target", 3),
+        ("1", "0", "D", "depot", 0),
+        ("1", "1", "b", "target", 4),
+        ("1", "0", "E", "end", 3),
+    ]
+    fc = sj.routes_geojson(prob, routes)
+    lines = [f for f in fc["features"] if f["geometry"]["type"] == "LineString"]
+    assert [f["geometry"]["coordinates"] for f in lines] == [[[0, 0], [3, 0]], [[0, 0], [0, 4], [3, 4]]]
+    assert [f["properties"]["length"] for f in lines] == [3, 7]
+    kinds = [(f["properties"]["label"], f["properties"]["kind"]) for f in fc["features"][2:]]
+    assert kinds == [("D", "depot"), ("a", "target"), ("D", "depot"), ("b", "target"), ("E", "end")]
+    page = sj.write_html(tmp_path / "e.html", prob, routes).read_text()
+    assert "<title>depot D · robots 0, 1</title>" in page and "<title>end E · robot 1</title>" in page
+
+
 # ----------------------------------------------------------------------------- errors
 def test_bad_input_is_a_value_error_naming_the_field(tmp_path):
     prob, routes = _latlon_problem()

@@ -9,10 +9,11 @@ from .convergence import plot_convergence
 from .geo import land_mask, latlon_bbox, plot_map_background
 from .pareto import plot_pareto
 from .partition import plot_partition
-from .routes import display_coords, plot_routes, route_colors
+from .routes import display_coords, display_transform, plot_routes, route_colors, route_path
 
 __all__ = [
     "display_coords",
+    "display_transform",
     "land_mask",
     "latlon_bbox",
     "plot_convergence",
@@ -21,6 +22,7 @@ __all__ = [
     "plot_partition",
     "plot_routes",
     "route_colors",
+    "route_path",
     "savefig",
 ]
 

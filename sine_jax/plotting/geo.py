@@ -16,10 +16,11 @@ _warned = False
 def latlon_bbox(problem, pad: float = 0.1) -> tuple[float, float, float, float]:
     """``(lat_min, lat_max, lon_min, lon_max)`` around a lat/lon problem's nodes, padded by
     ``pad`` × the span on each side (longitudes unwrapped as in :func:`display_coords`)."""
-    from .routes import SPHERE_METRICS, display_coords
+    from ..problem.instance import is_latlon
+    from .routes import display_coords
 
     inst = getattr(problem, "instance", problem)
-    if inst.metric not in SPHERE_METRICS:
+    if not is_latlon(inst):
         raise ValueError(f"problem: {inst.name} is not a lat/lon instance (metric {inst.metric!r})")
     xy, _ = display_coords(inst)
     lo0, la0 = xy.min(0)

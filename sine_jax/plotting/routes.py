@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
 from ..objectives import route_lengths
+from ..problem.instance import is_latlon, latlon_degrees, length_unit
 from ..problem.problem import Problem, as_routes
-
-SPHERE_METRICS = ("haversine", "geo")
 
 
 def _new_ax(ax, figsize=(6, 6)):
@@ -34,13 +33,15 @@ def route_colors(m: int) -> list:
     return [cmap(k / m) for k in range(m)]
 
 
-def display_coords(problem) -> tuple[np.ndarray, float]:
-    """``(n, 2)`` coordinates to draw and the axes aspect ratio.
+def display_transform(problem) -> tuple[Callable[[np.ndarray], np.ndarray], float]:
+    """``(to_display, aspect)``: the map from positions in the instance's coordinate space
+    (its nodes, its legs' paths) to the drawing's, and the axes aspect ratio.
 
-    Planar instances use their coordinates with aspect 1. Lat/lon instances (``haversine``,
-    TSPLIB ``geo``) are drawn as (longitude, latitude) in degrees — so that
+    Planar instances are drawn as they are with aspect 1. Lat/lon instances
+    (:func:`~sine_jax.problem.instance.is_latlon`: ``haversine``, TSPLIB ``geo``, a lat/lon
+    terrain) are drawn as (longitude, latitude) in degrees — so that
     :func:`~sine_jax.plotting.plot_map_background` lines up — with longitudes unwrapped around
-    their circular mean and aspect ``1 / cos(mean latitude)``.
+    the nodes' circular mean and aspect ``1 / cos(mean latitude)``.
 
     Raises:
       ValueError: the instance has no coordinates (explicit weights without display data).
@@ -48,33 +49,42 @@ def display_coords(problem) -> tuple[np.ndarray, float]:
     inst = problem.instance if isinstance(problem, Problem) else problem
     if inst.coords is None:
         raise ValueError(f"problem: {inst.name} has no coordinates to plot")
-    c = np.asarray(inst.coords, dtype=np.float64)
-    if inst.metric not in SPHERE_METRICS:
-        return c, 1.0
-    if inst.metric == "geo":
-        from ..problem.instance import _tsplib_geo_radians
+    if not is_latlon(inst):
+        return (lambda p: np.asarray(p, dtype=np.float64)), 1.0
+    ll = latlon_degrees(inst)
+    ref = float(np.degrees(np.angle(np.exp(1j * np.radians(ll[:, 1])).mean())))
+    aspect = 1.0 / max(np.cos(np.radians(ll[:, 0].mean())), 1e-3)
 
-        lat, lon = np.degrees(_tsplib_geo_radians(c[:, 0])), np.degrees(_tsplib_geo_radians(c[:, 1]))
-    else:
-        lat, lon = c[:, 0], c[:, 1]
-    ref = np.degrees(np.angle(np.exp(1j * np.radians(lon)).mean()))
-    lon = ref + (lon - ref + 180.0) % 360.0 - 180.0
-    aspect = 1.0 / max(np.cos(np.radians(lat.mean())), 1e-3)
-    return np.stack([lon, lat], axis=1), float(aspect)
+    def to_display(points: np.ndarray) -> np.ndarray:
+        lat, lon = latlon_degrees(inst, points).T
+        return np.stack([ref + (lon - ref + 180.0) % 360.0 - 180.0, lat], axis=-1)
+
+    return to_display, float(aspect)
+
+
+def display_coords(problem) -> tuple[np.ndarray, float]:
+    """``(n, 2)`` node coordinates to draw and the axes aspect ratio (:func:`display_transform`)."""
+    inst = problem.instance if isinstance(problem, Problem) else problem
+    to_display, aspect = display_transform(inst)
+    return to_display(inst.coords), aspect
+
+
+def route_path(problem: Problem, k: int, route) -> np.ndarray:
+    """``(p, 2)`` polyline of robot ``k``'s route in the instance's coordinate space: every leg
+    between the nodes it passes (:meth:`~sine_jax.Problem.route_nodes`: no closing leg on an
+    open path) along :meth:`~sine_jax.Instance.leg_path` (a terrain leg's real path)."""
+    inst = problem.instance
+    nodes = problem.route_nodes(k, route)
+    if inst.legs is None or nodes.size < 2:
+        return inst.coords[nodes]
+    legs = [inst.leg_path(a, b) for a, b in zip(nodes[:-1].tolist(), nodes[1:].tolist())]
+    return np.concatenate([legs[0], *(leg[1:] for leg in legs[1:])])
 
 
 def _fmt(problem, x: float) -> str:
-    """A length for labels: kilometres for haversine (metre) instances."""
-    if problem.instance.metric == "haversine":
-        return f"{x / 1000:.4g} km"
-    return f"{x:.4g}"
-
-
-def _closed(problem: Problem, k: int, r: np.ndarray) -> np.ndarray:
-    dep = problem.robot_depots
-    if dep is not None:
-        return np.concatenate([[dep[k]], r, [dep[k]]])
-    return np.concatenate([r, r[:1]])
+    """A length for labels, in :func:`~sine_jax.problem.instance.length_unit` (km for metres)."""
+    unit, div = length_unit(problem.instance)
+    return f"{x / div:.4g} km" if unit == "km" else f"{x:.4g}"
 
 
 def _backbone_edges(problem: Problem, backbone) -> np.ndarray | None:
@@ -102,7 +112,9 @@ def plot_routes(
     s: float = 10.0,
     lw: float = 1.4,
 ):
-    """Draw each robot's closed route in its own colour, depots as black stars.
+    """Draw each robot's route in its own colour, depots as black stars: every leg between the
+    nodes it passes (:meth:`~sine_jax.Problem.route_nodes`), along its real path where the
+    instance has one (:meth:`~sine_jax.Instance.leg_path`, a terrain's shortest paths).
 
     Args:
       problem: the :class:`~sine_jax.Problem` the routes solve.
@@ -119,7 +131,8 @@ def plot_routes(
     rs = as_routes(routes)
     if len(rs) != problem.n_robots:
         raise ValueError(f"routes: expected {problem.n_robots} routes, got {len(rs)}")
-    xy, aspect = display_coords(problem)
+    to_display, aspect = display_transform(problem)
+    xy = to_display(problem.instance.coords)
     ax = _new_ax(ax)
     lengths = route_lengths(problem, rs)
     edges = _backbone_edges(problem, backbone)
@@ -136,7 +149,7 @@ def plot_routes(
     for k, r in enumerate(rs):
         if r.size == 0:
             continue
-        c = xy[_closed(problem, k, r)]
+        c = to_display(route_path(problem, k, r))
         ax.plot(
             c[:, 0],
             c[:, 1],
@@ -170,7 +183,7 @@ def plot_routes(
             f"max {_fmt(problem, lengths.max())}"
         )
     ax.set_title(title, fontsize="medium")
-    if problem.instance.metric in SPHERE_METRICS:
+    if is_latlon(problem.instance):
         ax.set_xlabel("longitude (°)")
         ax.set_ylabel("latitude (°)")
     if legend and problem.n_robots <= 20:

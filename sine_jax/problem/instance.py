@@ -47,15 +47,38 @@ def _tsplib_geo_radians(x: np.ndarray) -> np.ndarray:
     return _TSPLIB_PI * tsplib_geo_degrees(x) / 180.0
 
 
+#: ``meta["length_unit"]`` values an explicit-weight instance may declare, and how its lengths are
+#: shown: (display unit, divisor from the instance's unit). Haversine instances are in metres,
+#: TSPLIB GEO ones in kilometres.
+LENGTH_UNITS = {"m": ("km", 1000.0), "km": ("km", 1.0)}
+
+
+def is_latlon(inst) -> bool:
+    """Whether ``inst``'s coordinates are latitudes and longitudes: ``haversine`` (degrees),
+    TSPLIB ``geo`` (``DDD.MM``), or explicit weights over (lat, lon) degrees marked
+    ``meta["latlon"] = True`` (a lat/lon :class:`sine_jax.Terrain` metric). The one test the
+    length units, the plots and the exports use."""
+    return inst.metric in ("haversine", "geo") or bool(inst.meta.get("latlon", False))
+
+
+def latlon_degrees(inst, points=None) -> np.ndarray:
+    """``(p, 2)`` (latitude, longitude) decimal degrees of ``points`` — positions in
+    ``inst``'s coordinate space, default its nodes' coordinates — for a lat/lon instance
+    (:func:`is_latlon`; TSPLIB ``DDD.MM`` converted). ``ValueError`` for a planar one."""
+    if not is_latlon(inst):
+        raise ValueError(f"instance: {inst.name} is not a lat/lon instance (metric {inst.metric!r})")
+    pts = np.asarray(inst.coords if points is None else points, dtype=np.float64)
+    return tsplib_geo_degrees(pts) if inst.metric == "geo" else pts
+
+
 def length_unit(inst) -> tuple[str, float]:
     """The unit lengths of ``inst`` are shown in, and the divisor from its own: haversine
-    distances are metres (shown in km), TSPLIB GEO ones kilometres; others have the units of
-    the coordinates (or weights), shown as they are (unit ``""``)."""
-    if inst.metric == "haversine":
-        return "km", 1000.0
-    if inst.metric == "geo":
-        return "km", 1.0
-    return "", 1.0
+    distances are metres (shown in km), TSPLIB GEO ones kilometres, explicit weights in the
+    unit their ``meta["length_unit"]`` names (:data:`LENGTH_UNITS`: a lat/lon terrain's
+    metres); others have the units of the coordinates (or weights), shown as they are
+    (unit ``""``)."""
+    base = {"haversine": "m", "geo": "km"}.get(inst.metric, inst.meta.get("length_unit"))
+    return LENGTH_UNITS.get(str(base), ("", 1.0))
 
 
 def pair_distances(
