@@ -22,6 +22,7 @@ from .problem import (
 )
 from .solution_io import read_json, read_solution_json, write_solution_json, write_tours
 from .solver import Result, solve, solve_batch
+from .terrain import Terrain
 
 CACHE_DIR = _cache.enable()  # JAX's persistent compilation cache (SINE_JAX_NO_CACHE=1 disables)
 
@@ -36,3 +37,4 @@ __all__ += ["read_csv_coords", "read_csv_latlon", "read_csv_matrix", "read_solut
 __all__ += ["Bound", "lower_bound", "read_json"]
 __all__ += ["routes_geojson", "write_geojson", "write_html", "write_stops_csv"]
 __all__ += ["ALGORITHMS", "Result", "pareto", "priors", "solve", "solve_batch"]
+__all__ += ["Terrain"]

@@ -1,0 +1,520 @@
+"""Terrain-aware distances: shortest paths through the traversable cells of a raster.
+
+A :class:`Terrain` is a traversability raster over a planar or a lat/lon extent — a boolean
+mask (``True``: traversable) or a cost per cell (a multiplier ≥ 1; ``inf`` / ``nan``:
+impassable) — from an array, from ``global-land-mask`` (:meth:`Terrain.land` for ground
+robots, :meth:`Terrain.sea` for marine ones) or from a GeoTIFF (:meth:`Terrain.from_geotiff`,
+rasterio). :meth:`Terrain.instance` turns target points into an :class:`~sine_jax.Instance`
+whose explicit weights are the shortest-path distances between them and whose
+:meth:`~sine_jax.Instance.leg_path` is the path of every leg, so the plots and exports draw
+routes along their real paths.
+
+**Grid.** Row 0 is the southern (``y_min`` / ``lat_min``) edge, column 0 the western
+(``x_min`` / ``lon_min``) one, as :func:`sine_jax.plotting.land_mask`. The graph joins each
+traversable cell to its 8 neighbours, a diagonal step only where both cells it passes
+between are traversable too (no corner cutting, so a path's segments stay inside traversable
+cells). A step costs its length times the mean of the two cells' costs; lengths are between
+cell centres — planar units, or great-circle metres for lat/lon (east–west steps shrink with
+cos(latitude)).
+
+**Points.** A point runs straight to its cell's centre (that length times the cell's cost),
+then along the grid; two points in one cell are joined straight. A leg's polyline starts and
+ends at the exact points and passes every cell centre in between. Distances are a
+shortest-path metric, so the triangle inequality holds and the MST, Christofides and
+partitions work on them unchanged.
+
+**Computation.** ``scipy.sparse.csgraph.dijkstra`` from the targets' cells only
+(``indices=``) on the sparse grid graph of the traversable cells; the predecessors give the
+paths (kept while small, else recomputed per leg on demand). The distance matrix is cached
+on disk like the priors (:mod:`sine_jax.priors.cache`, keyed by the raster, extent and
+points). scipy is imported when a metric is built, never by ``import sine_jax``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from collections import OrderedDict
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .priors import cache as _cache
+from .problem.instance import EARTH_RADIUS_M, Instance, pair_distances
+
+#: Largest raster :meth:`Terrain.land` / :meth:`Terrain.sea` build (cells).
+MAX_CELLS = 50_000_000
+#: Bytes of shortest-path predecessors an instance keeps for its legs; above this they are
+#: recomputed per source on demand.
+PRED_BYTES = 256 * 2**20
+#: Bytes of distance rows one Dijkstra batch holds.
+BATCH_BYTES = 128 * 2**20
+_CACHE_VERSION = 1
+_KM_PER_DEG = math.radians(1.0) * EARTH_RADIUS_M / 1000.0
+
+
+def _check_extent(extent, latlon: bool) -> tuple[float, float, float, float]:
+    names = "(lat_min, lat_max, lon_min, lon_max)" if latlon else "(x_min, x_max, y_min, y_max)"
+    try:
+        vals = tuple(float(v) for v in extent)
+    except (TypeError, ValueError):
+        raise ValueError(f"extent: expected {names}, got {extent!r}") from None
+    if len(vals) != 4 or not all(math.isfinite(v) for v in vals):
+        raise ValueError(f"extent: expected four finite numbers {names}, got {extent!r}")
+    a0, a1, b0, b1 = vals
+    if not (a0 < a1 and b0 < b1):
+        raise ValueError(f"extent: need min < max on both axes {names}, got {extent!r}")
+    if latlon and not -90.0 <= a0 < a1 <= 90.0:
+        raise ValueError(f"extent: latitudes must lie in [-90, 90], got {extent!r}")
+    if latlon and b1 - b0 > 360.0:
+        raise ValueError(f"extent: a longitude span above 360° ({b1 - b0:g}°), got {extent!r}")
+    return vals
+
+
+def _mask_array(mask) -> np.ndarray:
+    """``mask`` as a read-only bool array, or a float64 cost array with ``inf`` for impassable."""
+    a = np.asarray(mask)
+    if a.ndim != 2 or min(a.shape) < 1:
+        raise ValueError(f"mask: expected a 2-D (rows, cols) array, got shape {a.shape}")
+    if a.dtype == bool:
+        out = a.copy()
+    else:
+        if not (np.issubdtype(a.dtype, np.integer) or np.issubdtype(a.dtype, np.floating)):
+            raise ValueError(f"mask: expected a bool mask or numeric costs, got dtype {a.dtype}")
+        out = a.astype(np.float64)
+        out[np.isnan(out)] = np.inf
+        bad = ~(out >= 1.0)
+        if bad.any():
+            r, c = (int(v) for v in np.argwhere(bad)[0])
+            raise ValueError(
+                f"mask: cell ({r}, {c}) has cost {a[r, c].item()!r}; costs are multipliers >= 1 (inf or nan: "
+                f"impassable); pass a bool array for a plain mask"
+            )
+    if not (out if out.dtype == bool else np.isfinite(out)).any():
+        raise ValueError(f"mask: no traversable cell in the {a.shape[0]}×{a.shape[1]} raster")
+    out.setflags(write=False)
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class Terrain:
+    """A traversability raster over a planar or lat/lon extent. Immutable and validated.
+
+    Args:
+      mask: ``(rows, cols)`` bool array (``True``: traversable) or per-cell costs (floats
+        ≥ 1, multiplying the length of a step in that cell; ``inf`` or ``nan``: impassable).
+        Row 0 is the southern edge (``y_min`` / ``lat_min``), column 0 the western one.
+      extent: ``(x_min, x_max, y_min, y_max)`` — or ``(lat_min, lat_max, lon_min, lon_max)``
+        in degrees with ``latlon=True`` — the outer edges of the raster.
+      latlon: the extent is latitudes and longitudes: steps are great-circle metres and the
+        instances it builds take (lat, lon) points and show km.
+    Raises:
+      ValueError: naming the field and value.
+    """
+
+    mask: Any
+    extent: tuple[float, float, float, float]
+    latlon: bool = False
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.latlon, (bool, np.bool_)):
+            raise ValueError(f"latlon: must be a bool, got {self.latlon!r}")
+        object.__setattr__(self, "latlon", bool(self.latlon))
+        object.__setattr__(self, "mask", _mask_array(self.mask))
+        object.__setattr__(self, "extent", _check_extent(self.extent, self.latlon))
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def land(cls, box, resolution_km: float = 1.0) -> Terrain:
+        """Land cells of ``box = (lat_min, lat_max, lon_min, lon_max)`` from ``global-land-mask``
+        (ground robots), sampled at the centres of cells about ``resolution_km`` on a side
+        (east–west at the box's middle latitude). Needs ``pip install 'sine_jax[geo]'``."""
+        return cls._globe(box, resolution_km, land=True)
+
+    @classmethod
+    def sea(cls, box, resolution_km: float = 1.0) -> Terrain:
+        """Sea cells of ``box`` (marine robots): the complement of :meth:`land`."""
+        return cls._globe(box, resolution_km, land=False)
+
+    @classmethod
+    def _globe(cls, box, resolution_km: float, land: bool) -> Terrain:
+        la0, la1, lo0, lo1 = _check_extent(box, latlon=True)
+        res = float(resolution_km)
+        if not (math.isfinite(res) and res > 0):
+            raise ValueError(f"resolution_km: must be positive and finite, got {resolution_km!r}")
+        rows = max(1, math.ceil((la1 - la0) * _KM_PER_DEG / res))
+        cos_mid = max(math.cos(math.radians((la0 + la1) / 2)), 1e-6)
+        cols = max(1, math.ceil((lo1 - lo0) * _KM_PER_DEG * cos_mid / res))
+        if rows * cols > MAX_CELLS:
+            raise ValueError(
+                f"resolution_km: {res:g} km gives {rows}×{cols} cells over {box!r}, above {MAX_CELLS}"
+            )
+        try:
+            from global_land_mask import globe
+        except ImportError:
+            raise ImportError(
+                "Terrain.land / Terrain.sea need global-land-mask: pip install 'sine_jax[geo]'"
+            ) from None
+        lat = la0 + (np.arange(rows) + 0.5) * (la1 - la0) / rows
+        lon = lo0 + (np.arange(cols) + 0.5) * (lo1 - lo0) / cols
+        lon = (lon + 180.0) % 360.0 - 180.0
+        LAT, LON = np.meshgrid(lat, lon, indexing="ij")
+        is_land = np.asarray(globe.is_land(LAT, LON), dtype=bool)
+        return cls(is_land if land else ~is_land, (la0, la1, lo0, lo1), latlon=True)
+
+    @classmethod
+    def from_geotiff(cls, path, band: int = 1) -> Terrain:
+        """A terrain from one band of a north-up GeoTIFF (``pip install 'sine_jax[geotiff]'``:
+        rasterio). Nodata, non-finite and values ≤ 0 are impassable; other values are per-cell
+        costs (≥ 1: a 0/1 raster is a plain mask). A geographic CRS gives a lat/lon terrain,
+        any other (or none) a planar one in the CRS's units.
+
+        Raises:
+          ImportError: rasterio is not installed.
+          ValueError: naming the file: unreadable, rotated, or costs below 1.
+        """
+        try:
+            import rasterio
+        except ImportError:
+            raise ImportError(
+                "Terrain.from_geotiff needs rasterio: pip install 'sine_jax[geotiff]'"
+            ) from None
+        try:
+            with rasterio.open(path) as src:
+                if not 1 <= int(band) <= src.count:
+                    raise ValueError(f"band: {path}: has bands 1..{src.count}, got {band!r}")
+                data = src.read(int(band), masked=True)
+                t = src.transform
+                left, bottom, right, top = src.bounds
+                geographic = bool(src.crs is not None and src.crs.is_geographic)
+        except rasterio.errors.RasterioError as e:
+            raise ValueError(f"path: {path}: cannot read a GeoTIFF ({e})") from None
+        if t.b != 0 or t.d != 0:
+            raise ValueError(
+                f"path: {path}: a rotated or sheared raster (transform {tuple(t)[:6]}) is not supported"
+            )
+        values = np.ma.filled(data.astype(np.float64), np.nan)
+        values[~(values > 0)] = np.inf  # nodata, nan and values <= 0: impassable
+        if t.e < 0:  # north-up: row 0 is the top; ours is the southern edge
+            values = values[::-1]
+        try:
+            if geographic:
+                return cls(values, (bottom, top, left, right), latlon=True)
+            return cls(values, (left, right, bottom, top))
+        except ValueError as e:
+            raise ValueError(f"path: {path}: {e}") from None
+
+    # ------------------------------------------------------------------ geometry
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(rows, cols)``."""
+        return self.mask.shape
+
+    @property
+    def passable(self) -> np.ndarray:
+        """``(rows, cols)`` bool: the traversable cells."""
+        return self.mask if self.mask.dtype == bool else np.isfinite(self.mask)
+
+    @property
+    def cost(self) -> np.ndarray:
+        """``(rows, cols)`` float64 cost multipliers (1 on a bool mask's cells, ``inf``: impassable)."""
+        if self.mask.dtype == bool:
+            return np.where(self.mask, 1.0, np.inf)
+        return self.mask
+
+    def _axes(self) -> tuple[np.ndarray, np.ndarray]:
+        """Cell-centre coordinates: (row values: y / lat, column values: x / lon)."""
+        rows, cols = self.shape
+        if self.latlon:
+            a0, a1, b0, b1 = self.extent  # lat, lon
+            return a0 + (np.arange(rows) + 0.5) * (a1 - a0) / rows, b0 + (np.arange(cols) + 0.5) * (
+                b1 - b0
+            ) / cols
+        x0, x1, y0, y1 = self.extent
+        return y0 + (np.arange(rows) + 0.5) * (y1 - y0) / rows, x0 + (np.arange(cols) + 0.5) * (
+            x1 - x0
+        ) / cols
+
+    def centres(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """``(p, 2)`` centres of cells ``(rows, cols)`` in the points' space: (x, y) planar,
+        (lat, lon) degrees for lat/lon."""
+        yv, xv = self._axes()
+        y, x = yv[np.asarray(rows)], xv[np.asarray(cols)]
+        return np.stack([y, x], axis=-1) if self.latlon else np.stack([x, y], axis=-1)
+
+    def cells(self, points) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(rows, cols, inside)`` of each point's cell; ``inside`` is ``False`` outside the
+        extent (its row and column then clipped). Points are (x, y), or (lat, lon) degrees
+        (longitudes taken modulo 360 into the extent)."""
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        nr, nc = self.shape
+        if self.latlon:
+            a0, a1, b0, b1 = self.extent
+            y = p[:, 0]
+            x = b0 + (p[:, 1] - b0) % 360.0
+        else:
+            b0, b1, a0, a1 = self.extent
+            x, y = p[:, 0], p[:, 1]
+        inside = (y >= a0) & (y <= a1) & (x >= b0) & (x <= b1)
+        r = np.clip(np.floor((y - a0) / (a1 - a0) * nr), 0, nr - 1).astype(np.int64)
+        c = np.clip(np.floor((x - b0) / (b1 - b0) * nc), 0, nc - 1).astype(np.int64)
+        return r, c, inside
+
+    def _wrap(self, points: np.ndarray) -> np.ndarray:
+        """Points with lat/lon longitudes moved by whole turns into the extent."""
+        if not self.latlon:
+            return points
+        out = points.copy()
+        b0 = self.extent[2]
+        out[:, 1] = b0 + (points[:, 1] - b0) % 360.0
+        return out
+
+    def _step(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Straight lengths between point rows ``a`` and ``b`` (planar units, or metres)."""
+        both = np.concatenate([a, b])
+        i = np.arange(len(a))
+        return pair_distances(both, i, i + len(a), "haversine" if self.latlon else "euclidean")
+
+    def content_hash(self) -> str:
+        """A stable hash of the raster, extent and kind (for caches)."""
+        h = hashlib.sha256()
+        h.update(f"{self.shape}|{self.mask.dtype}|{self.extent}|{self.latlon}".encode())
+        h.update(np.ascontiguousarray(self.mask).tobytes())
+        return h.hexdigest()[:24]
+
+    def __repr__(self) -> str:
+        kind = "lat/lon" if self.latlon else "planar"
+        frac = float(self.passable.mean())
+        return (
+            f"Terrain({self.shape[0]}×{self.shape[1]} {kind}, extent={self.extent}, {frac:.0%} traversable)"
+        )
+
+    # ------------------------------------------------------------------ the graph
+    def graph(self):
+        """``(csr, node)``: the symmetric sparse grid graph over the traversable cells
+        (``scipy.sparse.csr_matrix``, weights = step length × mean cost) and the ``(rows,
+        cols)`` int64 map from cells to graph nodes (``-1``: impassable)."""
+        from scipy.sparse import csr_matrix
+
+        nr, nc = self.shape
+        ok = self.passable
+        cost = self.cost
+        node = np.full((nr, nc), -1, dtype=np.int64)
+        node[ok] = np.arange(int(ok.sum()))
+        yv, xv = self._axes()
+        r0 = np.arange(nr)
+        r1 = np.minimum(r0 + 1, nr - 1)
+        if self.latlon:
+            dlon = xv[1] - xv[0] if nc > 1 else 0.0
+            zero = np.zeros(nr)
+            here = np.stack([yv, zero], 1)
+            east = self._step(here, np.stack([yv, zero + dlon], 1))  # per row: shrinks with cos(lat)
+            north = self._step(here, np.stack([yv[r1], zero], 1))
+            diag = self._step(here, np.stack([yv[r1], zero + dlon], 1))
+        else:
+            x0, x1, y0, y1 = self.extent
+            dx, dy = (x1 - x0) / nc, (y1 - y0) / nr
+            east, north, diag = np.full(nr, dx), np.full(nr, dy), np.full(nr, math.hypot(dx, dy))
+        r, c = np.nonzero(ok)
+        us, vs, ws = [], [], []
+        for dr, dc, length in ((0, 1, east), (1, 0, north), (1, 1, diag), (1, -1, diag)):
+            r2, c2 = r + dr, c + dc
+            keep = (r2 < nr) & (c2 >= 0) & (c2 < nc)
+            ra, ca, rb, cb = r[keep], c[keep], r2[keep], c2[keep]
+            keep = ok[rb, cb]
+            if dr and dc:  # a diagonal: both cells it passes between are traversable
+                keep &= ok[ra, cb] & ok[rb, ca]
+            ra, ca, rb, cb = ra[keep], ca[keep], rb[keep], cb[keep]
+            w = length[ra] * 0.5 * (cost[ra, ca] + cost[rb, cb])
+            a, b = node[ra, ca], node[rb, cb]
+            us += [a, b]
+            vs += [b, a]
+            ws += [w, w]
+        n = int(ok.sum())
+        u, v, w = np.concatenate(us), np.concatenate(vs), np.concatenate(ws)
+        return csr_matrix((w, (u, v)), shape=(n, n)), node
+
+    def components(self) -> np.ndarray:
+        """``(rows, cols)`` int64 label of each cell's connected region of the grid graph
+        (``0`` the largest, ``1`` the next, …; ``-1`` impassable): targets must share one."""
+        from scipy.sparse.csgraph import connected_components
+
+        g, node = self.graph()
+        _, lab = connected_components(g, directed=False)
+        rank = np.argsort(np.argsort(-np.bincount(lab), kind="stable"), kind="stable")
+        out = np.full(self.shape, -1, dtype=np.int64)
+        out[node >= 0] = rank[lab]
+        return out
+
+    # ------------------------------------------------------------------ the metric
+    def instance(
+        self, points, labels: Sequence | None = None, name: str = "terrain", *, cache: bool = True
+    ) -> Instance:
+        """The :class:`~sine_jax.Instance` of shortest-path distances between ``points``.
+
+        Args:
+          points: ``(n, 2)`` target positions: (x, y) planar, (lat, lon) degrees for lat/lon
+            (longitudes moved by whole turns into the extent, as the instance's coords).
+          labels: ``n`` node labels (``inst.meta["labels"]``), used in error messages too.
+          name: the instance name.
+          cache: read and write the on-disk cache (``SINE_JAX_NO_CACHE=1`` turns it off).
+        Returns:
+          an explicit-metric instance: weights = the shortest-path matrix (planar units, or
+          metres for lat/lon, marked ``meta["latlon"]`` and ``meta["length_unit"] = "m"``),
+          coords = the points, ``leg_path(i, j)`` = the path of each leg.
+        Raises:
+          ValueError: a point outside the extent or in an impassable cell, or two points with
+            no path between them — naming the points (index and label).
+        """
+        p = np.asarray(points, dtype=np.float64)
+        if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] < 1:
+            raise ValueError(f"points: expected an (n, 2) array with n >= 1, got shape {p.shape}")
+        if not np.all(np.isfinite(p)):
+            bad = int(np.argwhere(~np.isfinite(p))[0, 0])
+            raise ValueError(f"points: point {bad} has a non-finite coordinate {p[bad].tolist()}")
+        p = self._wrap(p)
+        n = p.shape[0]
+        if labels is not None:
+            labels = [str(v) for v in labels]
+            if len(labels) != n:
+                raise ValueError(f"labels: {len(labels)} labels for {n} points")
+
+        def who(i: int) -> str:
+            return f"point {i}" + (f" ({labels[i]!r})" if labels is not None else "")
+
+        r, c, inside = self.cells(p)
+        if not inside.all():
+            i = int(np.argmin(inside))
+            raise ValueError(
+                f"points: {who(i)} at {p[i].tolist()} lies outside the terrain's extent {self.extent}"
+            )
+        ok = self.passable[r, c]
+        if not ok.all():
+            i = int(np.argmin(ok))
+            raise ValueError(
+                f"points: {who(i)} at {p[i].tolist()} lies in an impassable cell (row {r[i]}, column {c[i]})"
+            )
+        h = hashlib.sha256(np.ascontiguousarray(p).tobytes()).hexdigest()[:16]
+        key = _cache.make_key("terrain", self.content_hash(), points=h, n=n, v=_CACHE_VERSION)
+        kept: dict[str, Any] = {}
+
+        def compute() -> dict[str, np.ndarray]:
+            d, legs = _shortest_paths(self, p, r, c, who)
+            kept["legs"] = legs
+            return {"weights": d}
+
+        weights = _cache.cached(key, compute, use_cache=cache)["weights"]
+        legs = kept.get("legs") or TerrainLegs(self, p, r, c)
+        meta: dict[str, Any] = {"terrain": repr(self)}
+        if labels is not None:
+            meta["labels"] = labels
+        if self.latlon:
+            meta.update(latlon=True, length_unit="m")
+        return Instance(name=name, coords=p, metric="explicit", weights=weights, meta=meta, legs=legs)
+
+
+def _shortest_paths(terrain: Terrain, p, r, c, who) -> tuple[np.ndarray, TerrainLegs]:
+    """The ``(n, n)`` point distances and their legs (Dijkstra from each distinct cell)."""
+    from scipy.sparse.csgraph import dijkstra
+
+    legs = TerrainLegs(terrain, p, r, c)
+    g, nodes = legs.g, legs.node  # graph node of each point
+    src, inv = np.unique(nodes, return_inverse=True)
+    n_g = g.shape[0]
+    keep_pred = len(src) * n_g * 4 <= PRED_BYTES
+    pred = np.empty((len(src), n_g), dtype=np.int32) if keep_pred else None
+    cell_d = np.empty((len(src), len(src)))
+    batch = max(1, BATCH_BYTES // max(12 * n_g, 1))
+    for s in range(0, len(src), batch):
+        d, pr = dijkstra(g, directed=True, indices=src[s : s + batch], return_predecessors=True)
+        cell_d[s : s + batch] = d[:, src]
+        if pred is not None:
+            pred[s : s + batch] = pr
+    d = legs.offset[:, None] + cell_d[inv][:, inv] + legs.offset[None, :]
+    same = inv[:, None] == inv[None, :]
+    if same.any():  # two points in one cell: the straight segment
+        si, sj = np.nonzero(same)
+        d[si, sj] = terrain._step(legs.points[si], legs.points[sj]) * legs.cell_cost[si]
+    if not np.isfinite(d).all():
+        i, j = (int(v) for v in np.argwhere(~np.isfinite(d))[0])
+        raise ValueError(
+            f"points: {who(j)} cannot be reached from {who(i)}: no path through traversable cells "
+            f"(Terrain.components() labels the connected regions)"
+        )
+    d = np.minimum(d, d.T)  # the graph is symmetric; this removes rounding differences
+    np.fill_diagonal(d, 0.0)
+    if pred is not None:
+        legs.keep(src, pred)
+    return d, legs
+
+
+class TerrainLegs:
+    """The shortest path of every leg of a terrain instance (its :attr:`Instance.legs`).
+
+    ``legs(i, j)`` is the ``(p, 2)`` polyline from point ``i`` to point ``j``: the point, the
+    centres of the cells the path passes, the other point (two points in one cell: the
+    straight segment). Paths come from Dijkstra predecessors — those of the metric's own run
+    while they are small (:data:`PRED_BYTES`), else one single-source run per start point on
+    demand (the most recent kept) — so the object stays small and picklable.
+    """
+
+    def __init__(self, terrain: Terrain, points: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> None:
+        self.terrain = terrain
+        self.g, cell_node = terrain.graph()
+        self.points = np.asarray(points, dtype=np.float64)
+        self.node = cell_node[rows, cols]
+        ok = terrain.passable
+        self.centre = terrain.centres(*np.nonzero(ok))  # (graph nodes, 2)
+        self.cell_cost = terrain.cost[rows, cols]
+        self.offset = terrain._step(self.points, self.centre[self.node]) * self.cell_cost
+        self._src: dict[int, int] = {}
+        self._pred: np.ndarray | None = None
+        self._lazy: OrderedDict[int, np.ndarray] = OrderedDict()
+        self._lazy_max = max(1, PRED_BYTES // max(4 * self.g.shape[0], 1))
+
+    def keep(self, sources: np.ndarray, pred: np.ndarray) -> None:
+        """Keep the predecessor rows ``pred`` of graph nodes ``sources``."""
+        self._src = {int(s): k for k, s in enumerate(sources)}
+        self._pred = pred
+
+    def _tree(self, s: int) -> np.ndarray:
+        if self._pred is not None and s in self._src:
+            return self._pred[self._src[s]]
+        if s in self._lazy:
+            self._lazy.move_to_end(s)
+            return self._lazy[s]
+        from scipy.sparse.csgraph import dijkstra
+
+        _, pr = dijkstra(self.g, directed=True, indices=s, return_predecessors=True)
+        self._lazy[s] = pr
+        if len(self._lazy) > self._lazy_max:
+            self._lazy.popitem(last=False)
+        return pr
+
+    def cells(self, i: int, j: int) -> np.ndarray:
+        """Graph nodes (cells) of the path from point ``i``'s cell to point ``j``'s, in order."""
+        a, b = int(self.node[i]), int(self.node[j])
+        tree = self._tree(a)
+        path = [b]
+        while path[-1] != a:
+            v = int(tree[path[-1]])
+            if v < 0:
+                raise ValueError(f"legs: no path from point {i} to point {j}")
+            path.append(v)
+        return np.asarray(path[::-1], dtype=np.int64)
+
+    def __call__(self, i: int, j: int) -> np.ndarray:
+        p = self.points
+        if self.node[i] == self.node[j]:
+            return p[[i, j]].copy()
+        mid = self.centre[self.cells(i, j)]
+        head = p[i : i + 1] if not np.array_equal(p[i], mid[0]) else p[:0]  # a point at its centre: once
+        tail = p[j : j + 1] if not np.array_equal(p[j], mid[-1]) else p[:0]
+        return np.concatenate([head, mid, tail])
+
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        state["_lazy"] = OrderedDict()  # a cache, rebuilt on demand
+        return state
