@@ -18,10 +18,11 @@ from .problem import (
     read_csv_coords,
     read_csv_latlon,
     read_csv_matrix,
+    read_fleet_csv,
     resolve_instance,
 )
 from .solution_io import read_json, read_solution_json, write_solution_json, write_tours
-from .solver import Result, solve, solve_batch
+from .solver import InfeasibleError, Result, solve, solve_batch
 from .terrain import Terrain
 
 CACHE_DIR = _cache.enable()  # JAX's persistent compilation cache (SINE_JAX_NO_CACHE=1 disables)
@@ -34,7 +35,8 @@ except PackageNotFoundError:  # a source tree that was never installed
 __all__ = ["Evaluation", "Instance", "Problem", "__version__", "evaluate", "validate"]
 __all__ += ["generators", "load_tour", "load_tsplib", "resolve_instance", "write_solution_json"]
 __all__ += ["read_csv_coords", "read_csv_latlon", "read_csv_matrix", "read_solution_json", "write_tours"]
+__all__ += ["read_fleet_csv"]
 __all__ += ["Bound", "lower_bound", "read_json"]
 __all__ += ["routes_geojson", "write_geojson", "write_html", "write_stops_csv"]
-__all__ += ["ALGORITHMS", "Result", "pareto", "priors", "solve", "solve_batch"]
+__all__ += ["ALGORITHMS", "InfeasibleError", "Result", "pareto", "priors", "solve", "solve_batch"]
 __all__ += ["Terrain"]

@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import math
 import os
 import signal
 import sys
@@ -145,7 +146,13 @@ def _add_problem_args(p: argparse.ArgumentParser, robots_required: bool = True) 
         "(uniform-200, clustered-200-k5-s1, geographic-50)",
     )
     g = p.add_argument_group("problem")
-    g.add_argument("-m", "--robots", type=int, required=robots_required, metavar="M", help="team size m")
+    g.add_argument(
+        "-m",
+        "--robots",
+        type=int,
+        metavar="M",
+        help="team size m" + (" (required unless --fleet gives it)" if robots_required else ""),
+    )
     dep = g.add_mutually_exclusive_group()
     dep.add_argument(
         "--depot", metavar="I|LABEL", help="one shared depot: node I (0-based) or the node labelled LABEL"
@@ -165,6 +172,26 @@ def _add_problem_args(p: argparse.ArgumentParser, robots_required: bool = True) 
     )
     g.add_argument(
         "--max-targets", metavar="N[,N..]", help="per-robot maximum target count (one or m values)"
+    )
+    f = p.add_argument_group("fleet (needs starts: --depot / --depots, or --fleet)")
+    f.add_argument(
+        "--ends",
+        metavar="start|open|I,J,..",
+        help="where routes end: back at the start (default), open (at the last target), or per "
+        "robot (m entries: start, open or a node id / label; an end node is not a target)",
+    )
+    f.add_argument("--speeds", metavar="V[,V..]", help="robot speeds (one or m values; J is then in time)")
+    f.add_argument(
+        "--max-length",
+        metavar="X[,X..]",
+        help="most length per route (one or m values, in the unit lengths are shown in: km for "
+        "lat/lon; 'inf' = none); a hard limit",
+    )
+    f.add_argument(
+        "--fleet",
+        metavar="FILE.csv",
+        help="one robot per row: start, end, speed, max_length (or max_length_km / _m) columns; "
+        "sets --robots, --depots, --ends, --speeds and --max-length",
     )
     g.add_argument(
         "--rounding",
@@ -537,13 +564,58 @@ def make_problem(args) -> Any:
         else ([_node(v, "depots") for v in args.depots.split(",")] if args.depots else None)
     )
     lo, hi = _bounds(args.min_targets, "min-targets"), _bounds(args.max_targets, "max-targets")
-    if args.robots is None:
+    fleet = _fleet(args, inst)
+    robots = fleet.pop("n_robots", args.robots)
+    if "depots" in fleet:
+        if args.robots is not None and args.robots != robots:
+            raise UsageError(f"robots: --robots {args.robots} but --fleet lists {robots} robots")
+        if depots is not None:
+            raise UsageError("depots: --fleet gives every robot's start; drop --depot / --depots")
+        depots = fleet.pop("depots")
+    if robots is None:
         raise UsageError("robots: --robots M is required")
     if args.balanced:
         if lo is not None or hi is not None:
             raise UsageError("balanced: --balanced sets the bounds; drop --min-targets/--max-targets")
-        return sj.Problem.balanced(inst, args.robots, depots)
-    return sj.Problem(inst, args.robots, depots, min_targets=lo, max_targets=hi)
+        base = sj.Problem.balanced(inst, robots, depots)
+        lo, hi = base.min_targets, base.max_targets
+    return sj.Problem(inst, robots, depots, min_targets=lo, max_targets=hi, **fleet)
+
+
+def _float_list(text: str, what: str) -> float | list[float]:
+    try:
+        vals = [float(v) for v in text.split(",") if v.strip() != ""]
+    except ValueError:
+        raise UsageError(f"{what}: expected comma-separated numbers, got {text!r}") from None
+    if not vals:
+        raise UsageError(f"{what}: expected at least one number, got {text!r}")
+    return vals[0] if len(vals) == 1 else vals
+
+
+def _fleet(args, inst) -> dict[str, Any]:
+    """The fleet keywords of :class:`~sine_jax.Problem` from ``--fleet`` (a table) or
+    ``--ends`` / ``--speeds`` / ``--max-length`` (lengths in the unit they are shown in)."""
+    import sine_jax as sj
+
+    from .problem.instance import length_unit
+
+    flags = {k: getattr(args, k, None) for k in ("ends", "speeds", "max_length")}
+    if getattr(args, "fleet", None):
+        given = [f"--{k.replace('_', '-')}" for k, v in flags.items() if v is not None]
+        if given:
+            raise UsageError(f"fleet: --fleet gives every robot's {given[0][2:]}; drop {given[0]}")
+        return sj.read_fleet_csv(args.fleet, inst)
+    out: dict[str, Any] = {}
+    if flags["ends"] is not None:
+        vals = [v.strip() for v in flags["ends"].split(",")]
+        out["ends"] = vals[0] if vals in (["start"], ["open"]) else [_node(v, "ends") for v in vals]
+    if flags["speeds"] is not None:
+        out["speeds"] = _float_list(flags["speeds"], "speeds")
+    if flags["max_length"] is not None:
+        scale = length_unit(inst)[1]
+        lim = _float_list(flags["max_length"], "max-length")
+        out["max_length"] = [v * scale for v in lim] if isinstance(lim, list) else lim * scale
+    return out
 
 
 def _run_kwargs(args) -> dict[str, Any]:
@@ -729,15 +801,18 @@ def cmd_solve(args) -> int:
 
 def _route_text(problem, k: int, route) -> str:
     """Robot ``k``'s visiting order: node ids (with their labels when the instance has them),
-    from and back to its depot."""
+    from its start to its end."""
     labels = problem.instance.meta.get("labels")
 
     def name(v) -> str:
         return f"{int(v)} ({labels[int(v)]})" if labels is not None else str(int(v))
 
     nodes = " ".join(name(v) for v in route)
-    dep = problem.robot_depots
-    return f"{name(dep[k])} → {nodes} → {name(dep[k])}" if dep is not None else nodes
+    if problem.robot_depots is None:
+        return nodes
+    end = int(problem.robot_ends[k])
+    start = name(problem.robot_depots[k])
+    return f"{start} → {nodes} → " + ("(open: ends here)" if end < 0 else name(end))
 
 
 def _route_outputs(args) -> tuple[str | None, ...]:
@@ -951,12 +1026,16 @@ def _saved(args) -> tuple[Any, dict]:
     except (ValueError, OSError) as e:
         raise UsageError(f"instance: cannot read {source!r} ({e}); give it with --instance") from None
     dep = raw.get("depots")
+    ends, limit = raw.get("ends", "start"), raw.get("max_length")
     problem = sj.Problem(
         inst,
         raw.get("n_robots", 1),
         tuple(dep) if isinstance(dep, list) else dep,
         min_targets=raw.get("min_targets"),
         max_targets=raw.get("max_targets"),
+        ends=tuple(ends) if isinstance(ends, list) else ends,
+        speeds=raw.get("speeds"),
+        max_length=None if limit is None else [math.inf if v is None else v for v in limit],
     )
     return problem, read_json(path, problem)
 

@@ -17,8 +17,9 @@ import numpy as np
 from . import priors
 from .colony.types import ColonyConfig, ProblemArrays
 from .local_search.form import build_colony_ls
+from .objectives import device_limit
 from .priors.partitions import balanced_sizes
-from .problem.problem import Problem
+from .problem.problem import Problem, slot_distances
 
 # ------------------------------------------------------------------------------ shape buckets
 #: Sizes that set a compiled program's shapes are rounded up to buckets (:func:`bucket`):
@@ -201,18 +202,17 @@ def build_arrays(problem: Problem, layout: Layout, mst_edges: np.ndarray, n_cand
       mst_edges: ``(n−1, 2)`` global backbone edges ``T*``.
       n_cand: candidate-list length (0 = dense).
     """
-    inst = problem.instance
     m, W = layout.members.shape
     valid = layout.members >= 0
-    safe = np.where(valid, layout.members, 0)
+    # Robot k's block in time units: its legs (the depot slot's column is its end:
+    # slot_distances) over its speed.
     dist = np.zeros((m, W, W))
+    end_of = np.full(W, -1, dtype=np.int64)
     for k in range(m):
-        idx = safe[k]
-        dist[k] = inst.pair(idx[:, None], idx[None, :])
+        if layout.has_depot:
+            end_of[W - 1] = k
+        dist[k] = slot_distances(problem, layout.members[k], end_of) / problem.speed[k]
     both = valid[:, :, None] & valid[:, None, :]
-    dist = np.where(both, dist, 0.0)
-    for k in range(m):
-        np.fill_diagonal(dist[k], 0.0)
     pos = dist[dist > 0]
     tiny = (pos.min() if pos.size else 1.0) * 1e-3
     # η = 1/d, duplicate points (d = 0) get a tiny positive d so η stays finite.
@@ -273,6 +273,7 @@ def build_arrays(problem: Problem, layout: Layout, mst_edges: np.ndarray, n_cand
         nn_lengths=jnp.asarray(np.maximum(nn_len, tiny), jnp.float32),
         lo=jnp.asarray(problem.bounds[0], jnp.int32),
         hi=jnp.asarray(problem.bounds[1], jnp.int32),
+        limit=None if problem.max_length is None else jnp.asarray(device_limit(problem), jnp.float32),
     )
 
 

@@ -56,12 +56,13 @@ class Evaluation:
         return float(t.max()) if t.size else 0.0
 
 
-def validate(problem: Problem, routes: Sequence) -> list[np.ndarray]:
+def validate(problem: Problem, routes: Sequence, check_range: bool = True) -> list[np.ndarray]:
     """Check that ``routes`` is a feasible solution of ``problem``; return them normalised.
 
     Feasible: ``n_robots`` routes, each non-empty, no depot (or end node) inside a route, every
     target visited exactly once, each route's size within the problem's bounds and its length
-    within the robot's ``max_length`` (relative tolerance 1e-9).
+    within the robot's ``max_length`` (relative tolerance 1e-9; ``check_range=False``: not
+    checked).
 
     Raises:
       ValueError: naming the route or node at fault.
@@ -94,7 +95,7 @@ def validate(problem: Problem, routes: Sequence) -> list[np.ndarray]:
     missing = [int(t) for t in problem.targets if seen[t] < 0]
     if missing:
         raise ValueError(f"routes: target {missing[0]} is not visited ({len(missing)} missing)")
-    if problem.max_length is not None:
+    if check_range and problem.max_length is not None:
         over = range_excess(problem, route_lengths(problem, rs))
         if np.any(over > 0):
             k = int(np.argmax(over))
@@ -150,7 +151,12 @@ def objective(lengths, lam: float = 1.0, mu: float = 0.0, overlap_count=0.0):
 
 
 def evaluate(
-    problem: Problem, routes: Sequence, lam: float = 1.0, mu: float = 0.0, check: bool = True
+    problem: Problem,
+    routes: Sequence,
+    lam: float = 1.0,
+    mu: float = 0.0,
+    check: bool = True,
+    check_range: bool = True,
 ) -> Evaluation:
     """Score a solution: lengths, total, max, objective ``J(λ, μ)`` and overlap.
 
@@ -160,11 +166,12 @@ def evaluate(
       lam: weight ``λ ∈ [0, 1]`` of the total against the max.
       mu: overlap penalty ``μ >= 0``.
       check: validate the solution first (raises ``ValueError`` when infeasible).
+      check_range: with ``check``, a route past its robot's ``max_length`` is infeasible too.
     Returns:
       an :class:`Evaluation`.
     """
     check_lam_mu(lam, mu)
-    rs = validate(problem, routes) if check else as_routes(routes)
+    rs = validate(problem, routes, check_range) if check else as_routes(routes)
     lengths = route_lengths(problem, rs)
     times = lengths / problem.speed
     ov = overlap(problem, rs)
@@ -203,7 +210,30 @@ def tour_lengths(tours: jax.Array, arrays) -> jax.Array:
     return arrays.dist[k, u, v].sum(-1)
 
 
-def device_objective(lengths: jax.Array, params) -> jax.Array:
-    """J(λ) of ``lengths`` (robots on the last axis) with ``λ = params.lam`` (overlap is 0 by
-    construction on device: partitioned tours share no target, so they share no edge)."""
-    return j_lambda(lengths, params.lam)
+#: Device range limits are shrunk by this relative margin, so that a route the float32 device
+#: code keeps within its limit is within it in the host's float64 evaluation too.
+RANGE_MARGIN = 1e-5
+#: Weight of the range penalty: ``J + RANGE_PENALTY · Σ_k L_k · Σ_k max(0, L_k/R_k − 1)``, so a
+#: route 1 % past its limit costs ten times the solution's total (times on device).
+RANGE_PENALTY = 1e3
+
+
+def device_limit(problem: Problem) -> np.ndarray:
+    """``(m,)`` float64 limit on each robot's time ``L_k / v_k`` on device: ``max_length / v``
+    less :data:`RANGE_MARGIN`, ``inf`` without a range."""
+    return problem.length_limit / problem.speed * (1.0 - RANGE_MARGIN)
+
+
+def range_penalty(times: jax.Array, limit: jax.Array) -> jax.Array:
+    """The penalty of routes past their limits (robots on the last axis; 0 within them)."""
+    rel = jnp.maximum(times / limit - 1.0, 0.0).sum(-1)
+    return RANGE_PENALTY * rel * times.sum(-1)
+
+
+def device_objective(lengths: jax.Array, params, limit: jax.Array | None = None) -> jax.Array:
+    """J(λ) of ``lengths`` (robots on the last axis; times, in the block form) with
+    ``λ = params.lam``, plus :func:`range_penalty` past ``limit`` (``(m,)``, e.g.
+    ``arrays.limit``). Overlap is 0 by construction on device: partitioned tours share no
+    target, so they share no edge."""
+    j = j_lambda(lengths, params.lam)
+    return j if limit is None else j + range_penalty(lengths, limit)

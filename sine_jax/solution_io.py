@@ -87,6 +87,12 @@ def problem_fields(problem: Problem) -> dict:
         "min_targets": problem.min_targets,
         "max_targets": problem.max_targets,
     }
+    if problem.ends != "start":
+        out["ends"] = problem.ends
+    if problem.speeds is not None:
+        out["speeds"] = problem.speeds
+    if problem.max_length is not None:
+        out["max_length"] = problem.max_length
     labels = inst.meta.get("labels")
     if labels is not None and problem.robot_depots is not None:
         out["depot_labels"] = [str(labels[int(d)]) for d in problem.robot_depots]
@@ -105,8 +111,8 @@ def check_problem(rec: dict, problem: Problem, where: str) -> None:
     h = want["instance"]["hash"]
     if inst.get("hash") not in (None, h):
         raise ValueError(f"{where}: instance.hash: {inst.get('hash')!r} does not match the problem's {h!r}")
-    for key in ("n_robots", "depots", "min_targets", "max_targets"):
-        if key in rec and rec[key] != want[key]:
+    for key in ("n_robots", "depots", "min_targets", "max_targets", "ends", "speeds", "max_length"):
+        if rec.get(key) != want.get(key) and (key in rec or key in want):
             raise ValueError(f"{where}: {key}: the file has {rec[key]!r}, the problem {want[key]!r}")
 
 
@@ -325,15 +331,20 @@ def write_tours(
     d = Path(directory)
     d.mkdir(parents=True, exist_ok=True)
     prefix = prefix or problem.instance.name
-    dep = problem.robot_depots
+    ends = problem.robot_ends
     paths = []
     for k, r in enumerate(rs):
-        nodes = r if dep is None else np.concatenate([[dep[k]], r])
+        nodes = problem.route_nodes(k, r)
+        open_path = ends is not None and ends[k] < 0
+        # a tour file's cycle closes by itself: drop the repeated start (an open path has none)
+        if ends is None or ends[k] == nodes[0]:
+            nodes = nodes[:-1]
         name = f"{prefix}.robot{k}"
+        shape = ", an open path" if open_path else ""
         lines = [
             f"NAME : {name}.tour",
             f"COMMENT : robot {k} of {problem.n_robots} on {problem.instance.name}, "
-            f"{nodes.size} nodes, length {ev.lengths[k]:.17g}",
+            f"{nodes.size} nodes{shape}, length {ev.lengths[k]:.17g}",
             "TYPE : TOUR",
             f"DIMENSION : {problem.n}",
             "TOUR_SECTION",

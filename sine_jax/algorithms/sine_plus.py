@@ -36,7 +36,7 @@ from ..colony.engine import Spec
 from ..colony.types import Params
 from ..layout import Prepared, prepare
 from ..local_search.core import local_search
-from ..local_search.form import flat_targets, slot_ls_arrays
+from ..local_search.form import flat_ends, flat_targets, slot_ls_arrays
 from ..local_search.ils import ILSOptions, ils_chunk, ils_init, to_flat, to_local
 from ..objectives import device_objective, tour_lengths
 from ..pheromone import rules as R
@@ -104,7 +104,7 @@ class PlusImprove(NamedTuple):
         better = jax.vmap(improve)(tours[top])
         tours = tours.at[top].set(better)
         lengths = lengths.at[top].set(tour_lengths(better, arrays))
-        return tours, lengths, device_objective(lengths, params)
+        return tours, lengths, device_objective(lengths, params, arrays.limit)
 
 
 _ENGINE = Spec(rule=plus_rule(), seed_best=True, seed_deposit=True)
@@ -126,7 +126,9 @@ def prepare_plus(
     lay = prep.layout
     flat = lay.members.reshape(-1)
     slots = lay.members.shape[0] * (lay.width - int(lay.has_depot))  # target slots (one block)
-    ls = slot_ls_arrays(problem, flat, flat_targets(lay), n_cand=N_CAND_LS, capacity=slots)
+    ls = slot_ls_arrays(
+        problem, flat, flat_targets(lay), n_cand=N_CAND_LS, capacity=slots, end_of=flat_ends(lay)
+    )
     return replace(prep, arrays=prep.arrays._replace(ls=ls))
 
 
@@ -238,11 +240,14 @@ def choose_partition(problem: Problem, lams) -> str:
     parts better than from the cut — measured on lin318, m = 3, λ = 0, 60 s: k-means +0.55 %,
     split-max +2.45 % over LKH-3; benchmarks/RESULTS.md), or a λ sweep across the threshold.
     Measured at λ = 1, 30 s (bounds 1 … ⌈n/m⌉, shared depot, m = 4): lin318 split 50 645 vs
-    k-means 52 213; rat99 1 736.5 vs 1 750.5.
+    k-means 52 213; rat99 1 736.5 vs 1 750.5. Robot speeds or a range: k-means (its sizes
+    follow the speeds: :func:`~sine_jax.priors.partitions.balanced_sizes`).
     """
     lo, hi = problem.bounds
     if problem.mode == "per_robot" or int((hi - lo).max()) <= 1:
         return "kmeans"
+    if problem.speeds is not None or problem.max_length is not None:
+        return "kmeans"  # the cut prices routes by length alone: k-means' sizes follow the speeds
     edge = 1.0 / (problem.n_robots + 1)
     return "split" if all(lam >= edge for lam in lams) else "kmeans"
 

@@ -83,7 +83,11 @@ def init_state(key: jax.Array, arrays: ProblemArrays, params: Params, cfg: Colon
     tau = init_tau(arrays, params, cfg, spec)
     if spec.tau_init is not None:
         tau = spec.tau_init(tau, arrays, params, cfg)
-    best_obj = device_objective(arrays.seed_lengths, params) if spec.seed_best else jnp.float32(jnp.inf)
+    best_obj = (
+        device_objective(arrays.seed_lengths, params, arrays.limit)
+        if spec.seed_best
+        else jnp.float32(jnp.inf)
+    )
     return State(
         tau=tau,
         best_tours=arrays.seed_tours,
@@ -108,7 +112,7 @@ def iteration(state: State, arrays: ProblemArrays, params: Params, n_iters, cfg:
     else:
         tours, tau = spec.construct(key, state, arrays, p, cfg, n_iters)
     lengths = tour_lengths(tours, arrays)  # (A, m)
-    obj = device_objective(lengths, params)  # (A,)
+    obj = device_objective(lengths, params, arrays.limit)  # (A,)
     if spec.improve is not None:
         tours, lengths, obj = spec.improve(tours, lengths, obj, arrays, params, cfg)
     elif cfg.ls_ants > 0:  # local_search=: improve the best ants in place (they deposit)

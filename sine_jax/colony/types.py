@@ -101,7 +101,9 @@ class Params(NamedTuple):
 class ProblemArrays(NamedTuple):
     """Device arrays of one prepared problem (built on the host by :func:`sine_jax.layout.prepare`)."""
 
-    dist: jax.Array  # (m, W, W) float32 local distances (0 on padding)
+    dist: jax.Array  # (m, W, W) float32 local legs in time units (distance / robot k's speed),
+    #                  travelled row → column: the depot slot's column is robot k's end
+    #                  (sine_jax.problem.problem.slot_distances); 0 on padding
     log_eta: jax.Array  # (m, W, W) float32 log(1/d), duplicate points get a tiny d
     backbone: jax.Array  # (m, W, W) float32 1 on B_k = T* ∩ (V_k × V_k) (depot edges included);
     #                      log ψ = log(ω)·backbone, so ω stays a traced Param
@@ -114,6 +116,7 @@ class ProblemArrays(NamedTuple):
     nn_lengths: jax.Array  # (m,) float32 nearest-neighbour cycle per block (τ0 scale, C^nn)
     lo: jax.Array  # (m,) int32 min targets per robot (joint allocation)
     hi: jax.Array  # (m,) int32 max targets per robot (joint allocation)
+    limit: jax.Array | None  # (m,) float32 most time per robot (max_length / speed); None = no range
     # local_search= only (None otherwise; sine_jax.local_search.form.build_colony_ls):
     ls: Any = None  # LSArrays over N LS nodes
     ls_ids: Any = None  # (m, W) int32 LS node of each local slot, -1 on padding

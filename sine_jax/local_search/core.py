@@ -1,10 +1,13 @@
 """Local search on device: 2-opt, relocate and Or-opt (segments of 2–3, either orientation)
 inside a route; relocate, swap, Or-opt and (with depots) 2-opt* between robots.
 
-All moves are scored by the change of ``J = λ·Σ L_k + (1−λ)·max L_k`` (plus a tiny tie-break
-on the total, so that at λ = 0 shortening a robot that is not the longest still counts), are
-driven by candidate lists, respect per-robot size bounds, and run in a fixed-shape
-``lax.while_loop`` (best improvement, one move per trip, capped).
+All moves are scored by the change of ``J = λ·Σ T_k + (1−λ)·max T_k`` over the robots' times
+``T_k = L_k / v_k`` (plus a tiny tie-break on the total, so that at λ = 0 shortening a robot
+that is not the longest still counts), are driven by candidate lists, respect per-robot size
+bounds, and run in a fixed-shape ``lax.while_loop`` (best improvement, one move per trip,
+capped). Range limits are lexicographic: a move that takes the routes further past their
+limits is never made, one that brings them closer always beats one that does not, and among
+the rest ``J`` decides (so a search that starts within the limits stays there).
 
 Representation ("LS form"): depots are given one private copy per robot (node ``n + k``), so
 every route is a cycle over its own nodes and the three route shapes look the same:
@@ -12,6 +15,12 @@ every route is a cycle over its own nodes and the three route shapes look the sa
 * ``routes``: ``(m, L)`` int32 node ids, ``-1`` padding; with depots slot 0 holds robot
   ``k``'s depot copy and never moves;
 * ``cnt``: ``(m,)`` int32 entries per route (depot copy included).
+
+Distances ``D`` are travelled row → column, and arriving at robot ``k``'s depot copy is
+arriving at its end (:func:`~sine_jax.problem.problem.slot_distances`): the closing leg of a
+cycle is the leg to the end (0 on an open path). The moves keep the depot copy at slot 0 and
+reverse only segments of targets, so each delta below reads every changed leg in its
+direction of travel.
 """
 
 from __future__ import annotations
@@ -36,6 +45,10 @@ class LSArrays(NamedTuple):
     is_target: jax.Array  # (N,) bool
     lo: jax.Array  # (m,) int32 min targets per robot
     hi: jax.Array  # (m,) int32 max targets per robot
+    # None when every robot has speed 1 / no robot has a range (then the score is computed
+    # exactly as without them, and nothing is spent on them):
+    inv_speed: jax.Array | None = None  # (m,) float32 1 / v_k (time per unit of length)
+    limit: jax.Array | None = None  # (m,) float32 most time per robot (objectives.device_limit)
 
 
 class LSState(NamedTuple):
@@ -84,9 +97,34 @@ def route_lengths(D: jax.Array, routes: jax.Array, cnt: jax.Array) -> jax.Array:
     return route_legs(D, routes, cnt).sum(-1)
 
 
-def score(lengths: jax.Array, lam) -> jax.Array:
-    """LS score over the last axis: ``J(λ) + TIE·Σ L``."""
-    return j_lambda(lengths, lam) + TIE * lengths.sum(-1)
+def score(times: jax.Array, lam) -> jax.Array:
+    """LS score over the last axis: ``J(λ) + TIE·Σ T``."""
+    return j_lambda(times, lam) + TIE * times.sum(-1)
+
+
+def excess(times: jax.Array, arrays: LSArrays) -> jax.Array:
+    """How far the routes' times go past their limits, summed over the last axis (0 within)."""
+    if arrays.limit is None:
+        return jnp.zeros(times.shape[:-1], times.dtype)
+    return jnp.maximum(times - arrays.limit, 0.0).sum(-1)
+
+
+def rank(lengths: jax.Array, arrays: LSArrays, lam) -> tuple[jax.Array, jax.Array]:
+    """``(excess, score)`` of route lengths: what the search minimises, in that order."""
+    t = lengths if arrays.inv_speed is None else lengths * arrays.inv_speed
+    return excess(t, arrays), score(t, lam)
+
+
+def lex_less(a: tuple, b: tuple) -> jax.Array:
+    """``a < b`` for ``(excess, score)`` pairs: less excess first (beyond a relative 1e-6 of
+    the scores), then a lower score."""
+    tol = 1e-6 * jnp.maximum(jnp.abs(a[1]), jnp.abs(b[1]))
+    return (a[0] < b[0] - tol) | ((a[0] <= b[0] + tol) & (a[1] < b[1]))
+
+
+#: Gains of moves that reduce the range excess are that reduction times this: far below the
+#: gain of any move that leaves the excess as it is (lexicographic order in one float32).
+EXCESS_SCALE = 1e20
 
 
 def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
@@ -100,7 +138,8 @@ def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
     succ, pred, pos, rid = topology(routes, cnt, N)
     legs = route_legs(D, routes, cnt)
     L = legs.sum(-1)
-    cur = score(L, lam)
+    ex_cur, cur = rank(L, arrays, lam)
+    tol = 1e-6 * jnp.abs(cur)
     n_t = cnt - int(has_depot)
     a = jnp.broadcast_to(jnp.arange(N)[:, None], (N, K))
     c = arrays.cand
@@ -111,7 +150,11 @@ def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
 
     def new_score(r1, d1, r2, d2):
         Ln = L + d1[..., None] * eye[r1] + d2[..., None] * eye[r2]
-        return score(Ln, lam) - cur
+        ex, sc = rank(Ln, arrays, lam)
+        if arrays.limit is None:
+            return sc - cur
+        dex = ex - ex_cur
+        return jnp.where(dex > tol, jnp.inf, jnp.where(dex < -tol, dex * EXCESS_SCALE, sc - cur))
 
     big = jnp.float32(jnp.inf)
     # --- 2-opt inside a route: make (a, c) an edge.

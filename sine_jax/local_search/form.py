@@ -5,7 +5,8 @@ from __future__ import annotations
 import jax.numpy as jnp
 import numpy as np
 
-from ..problem.problem import Problem
+from ..objectives import device_limit
+from ..problem.problem import Problem, slot_distances
 from .core import LSArrays
 
 
@@ -24,6 +25,7 @@ def slot_ls_arrays(
     n_cand: int = 10,
     max_route: int | None = None,
     capacity: int | None = None,
+    end_of: np.ndarray | None = None,
 ) -> LSArrays:
     """:class:`LSArrays` over LS nodes that stand for ``nodes`` (``(N,)`` original node of each,
     ``-1`` = a padding slot: distance 0 to everything).
@@ -33,16 +35,15 @@ def slot_ls_arrays(
     (which every move family rejects). ``capacity``: targets a block can hold (a bucketed
     layout's, :func:`sine_jax.layout.bucket`), so that the candidate lists' length follows it
     rather than the largest block's actual size (default). Size bounds from the problem,
-    ``hi`` capped at ``max_route`` targets when given.
+    ``hi`` capped at ``max_route`` targets when given. ``end_of``: ``(N,)`` the robot whose
+    start (depot copy) each LS node is, ``-1`` elsewhere (arriving there = arriving at that
+    robot's end: :func:`~sine_jax.problem.problem.slot_distances`); speeds and range limits
+    from the problem (:func:`~sine_jax.layout.device_limit`'s rule).
     """
     nodes = np.asarray(nodes, dtype=np.int64)
     N = nodes.size
     block = np.zeros(N, np.int64) if block is None else np.asarray(block)
-    valid = nodes >= 0
-    safe = np.where(valid, nodes, 0)
-    D = problem.instance.pair(safe[:, None], safe[None, :]).astype(np.float64)
-    D = np.where(valid[:, None] & valid[None, :], D, 0.0)
-    np.fill_diagonal(D, 0.0)
+    D = slot_distances(problem, nodes, np.full(N, -1) if end_of is None else end_of)
     per_block = np.bincount(block[is_target], minlength=int(block.max()) + 1)
     K = max(1, min(n_cand, (int(per_block.max()) if capacity is None else int(capacity)) - 1))
     Dm = np.where(is_target[None, :] & (block[:, None] == block[None, :]), D, np.inf)
@@ -58,6 +59,8 @@ def slot_ls_arrays(
         is_target=jnp.asarray(is_target),
         lo=jnp.asarray(lo, jnp.int32),
         hi=jnp.asarray(hi, jnp.int32),
+        inv_speed=None if problem.speeds is None else jnp.asarray(1.0 / problem.speed, jnp.float32),
+        limit=None if problem.max_length is None else jnp.asarray(device_limit(problem), jnp.float32),
     )
 
 
@@ -66,7 +69,10 @@ def build_ls_arrays(problem: Problem, n_cand: int = 10) -> LSArrays:
     orig = ext_nodes(problem)
     is_target = np.zeros(orig.size, bool)
     is_target[problem.targets] = True
-    return slot_ls_arrays(problem, orig, is_target, n_cand=n_cand)
+    end_of = np.full(orig.size, -1)
+    if problem.robot_depots is not None:
+        end_of[problem.n :] = np.arange(problem.n_robots)
+    return slot_ls_arrays(problem, orig, is_target, n_cand=n_cand, end_of=end_of)
 
 
 def ls_width(problem: Problem) -> int:
@@ -133,7 +139,20 @@ def build_colony_ls(problem: Problem, layout, n_cand: int = 10):
         slot = (np.arange(N) % W).astype(np.int32)
         block = np.arange(N) // W
         is_target = flat_targets(layout)
-    return slot_ls_arrays(problem, nodes, is_target, block, n_cand, max_route=S, capacity=S), ids, slot
+    end_of = np.full(N, -1)
+    if layout.has_depot:
+        end_of[ids[:, W - 1]] = np.arange(m)
+    ls = slot_ls_arrays(problem, nodes, is_target, block, n_cand, max_route=S, capacity=S, end_of=end_of)
+    return ls, ids, slot
+
+
+def flat_ends(layout) -> np.ndarray:
+    """``(m·W,)`` the robot whose depot each flat slot ``k·W + s`` holds, ``-1`` elsewhere."""
+    m, W = layout.members.shape
+    out = np.full(m * W, -1, dtype=np.int64)
+    if layout.has_depot:
+        out[np.arange(m) * W + W - 1] = np.arange(m)
+    return out
 
 
 def flat_targets(layout) -> np.ndarray:

@@ -40,7 +40,7 @@ def _searched(tours, arrays, params, cfg):
     """``(B, m, W)`` tours after local search, with their lengths and J."""
     better = improve_tours(tours, arrays, params.lam, cfg)
     bl = tour_lengths(better, arrays)
-    return better, bl, device_objective(bl, params)
+    return better, bl, device_objective(bl, params, arrays.limit)
 
 
 def improve_ants(tours, lengths, obj, arrays, params, cfg):

@@ -3,8 +3,9 @@
 Each round kicks the best solution (double bridge on one route, random relocations / swaps,
 optionally a cross-exchange between robots: :mod:`.perturb`), runs the full local search with
 moves between robots under ``J(λ)`` and the size bounds, and keeps the result if it is better
-(acceptance = improvement). The state lives in the "flat slot" LS form (node id ``k·W + s`` =
-slot ``s`` of colony block ``k``), so a colony's tours enter it without copies.
+(acceptance = improvement: less range excess, then a lower score). The state lives in the
+"flat slot" LS form (node id ``k·W + s`` = slot ``s`` of colony block ``k``), so a colony's
+tours enter it without copies.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from .core import LSArrays, local_search, route_lengths, score
+from .core import LSArrays, lex_less, local_search, rank, route_lengths
 from .perturb import cross_kick, double_bridge, kick
 
 
@@ -44,7 +45,8 @@ class ILSState(NamedTuple):
     cnt: jax.Array  # (m,)
     best_routes: jax.Array  # (m, L)
     best_cnt: jax.Array  # (m,)
-    best_score: jax.Array  # ()
+    best_score: jax.Array  # () LS score (core.score) of the best
+    best_excess: jax.Array  # () its range excess (core.excess; 0 within the limits)
     step: jax.Array  # () int32
     key: jax.Array
 
@@ -56,8 +58,8 @@ def ils_init(key, tours, ls: LSArrays, lam, width: int, route_width: int | None 
     r, c = to_flat(tours, width)
     if route_width is not None and route_width > r.shape[1]:
         r = jnp.pad(r, ((0, 0), (0, route_width - r.shape[1])), constant_values=-1)
-    sc = score(route_lengths(ls.D, r, c), lam)
-    return ILSState(r, c, r, c, sc, jnp.int32(0), key)
+    ex, sc = rank(route_lengths(ls.D, r, c), ls, lam)
+    return ILSState(r, c, r, c, sc, ex, jnp.int32(0), key)
 
 
 def ils_chunk(st: ILSState, ls: LSArrays, lam, n_steps, has_depot: bool, opt: ILSOptions, length: int):
@@ -73,14 +75,15 @@ def ils_chunk(st: ILSState, ls: LSArrays, lam, n_steps, has_depot: bool, opt: IL
             if opt.kick_cross > 0:
                 r = cross_kick(jax.random.fold_in(k, 2), r, c, ls, opt.kick_cross)
             s = local_search(r, c, ls, lam, has_depot, inter=True, max_moves=opt.moves)
-            sc = score(route_lengths(ls.D, s.routes, s.cnt), lam)
-            take = sc < st.best_score
+            ex, sc = rank(route_lengths(ls.D, s.routes, s.cnt), ls, lam)
+            take = lex_less((ex, sc), (st.best_excess, st.best_score))
             return ILSState(
                 s.routes,
                 s.cnt,
                 jnp.where(take, s.routes, st.best_routes),
                 jnp.where(take, s.cnt, st.best_cnt),
                 jnp.where(take, sc, st.best_score),
+                jnp.where(take, ex, st.best_excess),
                 st.step + 1,
                 st.key,
             ), st.best_score

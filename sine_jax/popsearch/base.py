@@ -10,7 +10,7 @@ from ..local_search.hook import polish_best
 from ..objectives import device_objective
 
 
-def track_best(state, tours: jax.Array, lengths: jax.Array, params, arrays=None, cfg=None):
+def track_best(state, tours: jax.Array, lengths: jax.Array, params, arrays, cfg=None):
     """Score ``(P, m, W)`` tours by ``J(λ)`` and fold the best into ``state``'s best-so-far.
 
     With ``local_search=`` (``cfg.ls_ants > 0``) the ``ls_ants`` best individuals and the
@@ -18,7 +18,7 @@ def track_best(state, tours: jax.Array, lengths: jax.Array, params, arrays=None,
     initial population is not searched, its best is at the first generation).
     Returns ``(best_tours, best_lengths, best_obj, (best_obj, mean_obj, iter_best_obj))``.
     """
-    obj = device_objective(lengths, params)
+    obj = device_objective(lengths, params, arrays.limit)
     bt, bl, bo, _, ib = keep_best(state.best_tours, state.best_lengths, state.best_obj, tours, lengths, obj)
     if cfg is not None and cfg.ls_ants > 0:
         # The pool is the top individuals (the iteration best among them) and the previous

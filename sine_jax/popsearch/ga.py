@@ -74,7 +74,7 @@ class GADriver:
         pop = random_genomes(k0, arrays.size, cfg.n_ants, S)
         tours, lengths = self._score(pop, arrays, cfg)
         inf = GAState(pop, lengths, tours[0], lengths[0], jnp.float32(jnp.inf), jnp.int32(0), k1)
-        bt, bl, bo, _ = base.track_best(inf, tours, lengths, params)
+        bt, bl, bo, _ = base.track_best(inf, tours, lengths, params, arrays)
         return inf._replace(best_tours=bt, best_lengths=bl, best_obj=bo)
 
     def iteration(self, state: GAState, arrays, params, n_iters, cfg, spec):

@@ -117,7 +117,7 @@ class SADriver:
             A, m
         )
         st = SAState(tours, lengths, t0, tours[0], lengths[0], jnp.float32(jnp.inf), jnp.int32(0), k2)
-        bt, bl, bo, _ = base.track_best(st, tours, lengths, params)
+        bt, bl, bo, _ = base.track_best(st, tours, lengths, params, arrays)
         return st._replace(best_tours=bt, best_lengths=bl, best_obj=bo)
 
     def iteration(self, state: SAState, arrays, params, n_iters, cfg, spec):

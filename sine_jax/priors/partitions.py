@@ -68,11 +68,14 @@ def partition_info() -> dict:
 
 
 def balanced_sizes(problem: Problem) -> np.ndarray:
-    """Per-robot target counts: as even as the bounds allow, summing to ``n_targets``.
+    """Per-robot target counts: as even as the bounds allow, summing to ``n_targets`` — in
+    proportion to the robots' speeds when they differ (a robot twice as fast gets about twice
+    the targets).
 
-    Without binding bounds these are ``⌊n_t/m⌋`` or ``⌈n_t/m⌉`` (the larger ones to the first
-    robots). With bounds ``lo ≤ s ≤ hi``: water filling — the smallest level ``L`` with
-    ``Σ clip(L, lo, hi) ≥ n_t``, then the first robots get the remainder.
+    Without binding bounds and with equal speeds these are ``⌊n_t/m⌋`` or ``⌈n_t/m⌉`` (the
+    larger ones to the first robots). With bounds ``lo ≤ s ≤ hi``: water filling — the
+    smallest level ``L`` with ``Σ clip(⌊L·w_k⌋, lo, hi) ≥ n_t`` (``w`` the speeds over their
+    smallest), then the first robots that gain at that level get the remainder.
 
     Returns:
       ``(m,)`` int64.
@@ -81,16 +84,23 @@ def balanced_sizes(problem: Problem) -> np.ndarray:
     n_t = problem.n_targets
     lo = lo.astype(np.int64)
     hi = hi.astype(np.int64)
-    # Smallest L with sum(clip(L, lo, hi)) >= n_t (exists: sum(hi) >= n_t).
-    a, b = 0, int(hi.max())
+    w = problem.speed / problem.speed.min()
+
+    def sizes(level: float) -> np.ndarray:
+        return np.clip(np.floor(level * w + 1e-9).astype(np.int64), lo, hi)
+
+    # Smallest level with sum(sizes) >= n_t (exists: sum(hi) >= n_t). The sizes only change at
+    # levels k / w_i: search those.
+    steps = np.unique((np.arange(int(hi.max()) + 1)[:, None] / w[None, :]).ravel())
+    a, b = 0, steps.size - 1
     while a < b:
         mid = (a + b) // 2
-        if np.clip(mid, lo, hi).sum() >= n_t:
+        if sizes(steps[mid]).sum() >= n_t:
             b = mid
         else:
             a = mid + 1
-    s = np.clip(a - 1, lo, hi)
-    room = np.flatnonzero(np.clip(a, lo, hi) > s)
+    s = sizes(steps[a - 1]) if a > 0 else np.clip(np.zeros_like(lo), lo, hi)
+    room = np.flatnonzero(sizes(steps[a]) > s)
     s[room[: n_t - int(s.sum())]] += 1
     return s.astype(np.int64)
 

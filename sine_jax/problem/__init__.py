@@ -1,7 +1,7 @@
 """HOST layer: instances, readers, generators and the multi-robot problem."""
 
 from . import generators
-from .csv import read_csv, read_csv_coords, read_csv_latlon, read_csv_matrix
+from .csv import read_csv, read_csv_coords, read_csv_latlon, read_csv_matrix, read_fleet_csv
 from .generators import resolve_instance
 from .instance import MAX_DENSE_NODES, Instance, pair_distances
 from .problem import Problem, as_routes
@@ -22,6 +22,7 @@ __all__ = [
     "read_csv_coords",
     "read_csv_latlon",
     "read_csv_matrix",
+    "read_fleet_csv",
     "resolve_instance",
     "write_tsplib",
 ]

@@ -427,3 +427,82 @@ def read_csv(
     if format == "matrix":
         return _matrix_instance(t, name)
     return _coords_instance(t, "euclidean", name, "exact", ignore_columns)
+
+
+# ----------------------------------------------------------------------------- fleets
+#: Columns of a fleet table (:func:`read_fleet_csv`); ``max_length`` may carry a unit suffix.
+FLEET_COLUMNS = ("start", "end", "speed", "max_length", "max_length_km", "max_length_m", "robot")
+
+
+def read_fleet_csv(path: str | os.PathLike, instance: Instance) -> dict[str, Any]:
+    """A fleet table: one row per robot, under a header naming its columns.
+
+    Columns: ``start`` (required: a node id or label), ``end`` (``start`` — the default —,
+    ``open``, or a node), ``speed`` (default 1), ``max_length`` (in the unit lengths are shown
+    in, km for lat/lon instances; ``max_length_km`` / ``max_length_m`` say it; empty or
+    ``inf``: none), and an optional ``robot`` name column that is not read.
+
+    Returns:
+      the :class:`~sine_jax.Problem` keywords ``n_robots``, ``depots``, ``ends``, ``speeds``
+      and ``max_length`` (in the instance's own length unit).
+    Raises:
+      ValueError: naming the file, the line and the column at fault.
+    """
+    from .instance import length_unit
+
+    p = Path(path)
+    rows, lines = _load(p)
+    if not rows:
+        raise ValueError(f"{p}: file: no header and no rows")
+    header = [c.strip().lower() for c in rows[0]]
+    t = _Table(p, header, rows[0], lines[0], rows[1:], lines[1:])
+    if not t.rows:
+        raise ValueError(f"{p}: file: a header but no robots")
+    unknown = [c for c in header if c not in FLEET_COLUMNS]
+    if unknown:
+        raise t.fail(f"line {t.header_line}", f"column {unknown[0]!r}: expected {', '.join(FLEET_COLUMNS)}")
+    if "start" not in header:
+        raise t.fail(f"line {t.header_line}", "column 'start': every robot needs a start node")
+    ranges = [c for c in header if c.startswith("max_length")]
+    if len(ranges) > 1:
+        raise t.fail(f"line {t.header_line}", f"columns {ranges}: give max_length once")
+    _check_width(t)
+    unit, scale = length_unit(instance)
+    per_unit = {"max_length": 1.0, "max_length_km": 1.0, "max_length_m": 1e-3}
+    if ranges and ranges[0] != "max_length" and unit != "km":
+        raise t.fail(f"line {t.header_line}", f"column {ranges[0]!r}: {instance.name}'s lengths have no unit")
+
+    def node(v: str) -> int | str:
+        try:
+            return int(v)
+        except ValueError:
+            return v
+
+    col = {c: j for j, c in enumerate(header)}
+    starts: list[int | str] = []
+    ends: list[int | str] = []
+    speeds: list[float] = []
+    limits: list[float] = []
+    for row, line in zip(t.rows, t.lines):
+        cells = [c.strip() for c in row]
+        if not cells[col["start"]]:
+            raise t.fail(f"line {line}", "start: empty; every robot needs a start node")
+        starts.append(node(cells[col["start"]]))
+        e = cells[col["end"]] if "end" in col else ""
+        ends.append("start" if e == "" else e.lower() if e.lower() in ("start", "open") else node(e))
+        for name, out, default in (("speed", speeds, 1.0), (ranges[0] if ranges else "", limits, np.inf)):
+            v = cells[col[name]] if name in col else ""
+            try:
+                x = default if v == "" else float(v)
+            except ValueError:
+                raise t.fail(f"line {line}", f"{name}: non-numeric value {v[:40]!r}") from None
+            if name.startswith("max_length") and np.isfinite(x):
+                x *= per_unit[name] * scale
+            out.append(x)
+    return {
+        "n_robots": len(starts),
+        "depots": tuple(starts),
+        "ends": tuple(ends),
+        "speeds": tuple(speeds) if any(s != 1.0 for s in speeds) else None,
+        "max_length": tuple(limits) if any(np.isfinite(limits)) else None,
+    }

@@ -340,6 +340,28 @@ class Problem:
         return f"Problem({self.instance.name}, n={self.n}, robots={self.n_robots}, {self.mode}{extra})"
 
 
+def slot_distances(problem: Problem, nodes, end_of) -> np.ndarray:
+    """``(N, N)`` float64 distances between slots standing for ``nodes`` (``-1`` = padding:
+    distance 0 to everything), travelled row → column: a slot with ``end_of[j] = k ≥ 0`` is
+    robot ``k``'s start, and arriving there means arriving at robot ``k``'s end — the start
+    again on closed routes, 0 on an open path, the end node's distance otherwise. So a closed
+    cycle of slots through robot ``k``'s start slot has exactly robot ``k``'s route length
+    (every device form measures routes this way)."""
+    nodes = np.asarray(nodes, dtype=np.int64)
+    valid = nodes >= 0
+    safe = np.where(valid, nodes, 0)
+    D = problem.instance.pair(safe[:, None], safe[None, :]).astype(np.float64)
+    ends = problem.robot_ends
+    end_of = np.asarray(end_of, dtype=np.int64)
+    if ends is not None and not problem.closed:
+        for j in np.flatnonzero(end_of >= 0):
+            e = int(ends[end_of[j]])
+            D[:, j] = 0.0 if e == OPEN else problem.instance.pair(safe, np.full_like(safe, e))
+    D = np.where(valid[:, None] & valid[None, :], D, 0.0)
+    np.fill_diagonal(D, 0.0)
+    return D
+
+
 def as_routes(routes: Sequence) -> list[np.ndarray]:
     """Normalise a route list to a list of 1-D int64 arrays (raises ValueError otherwise)."""
     out = []

@@ -3,10 +3,11 @@
 
 from ..layout import Prepared, prepare
 from .api import DEFAULT_N_ITERS, check_settings, params_for, solve, solve_batch
-from .result import Result, result_from_routes
+from .result import InfeasibleError, Result, result_from_routes
 
 __all__ = [
     "DEFAULT_N_ITERS",
+    "InfeasibleError",
     "Prepared",
     "Result",
     "check_settings",

@@ -27,7 +27,7 @@ from ..layout import Prepared, check_int, ls_options, prepare, with_local_search
 from ..objectives import check_lam_mu
 from ..problem.problem import Problem
 from . import loop, sharding
-from .result import Result, result_from_routes
+from .result import Result, check_range, result_from_routes
 
 # ------------------------------------------------------------------------------ parameters
 #: Range of every Params field but λ and μ (objectives.check_lam_mu): (low, high, low open,
@@ -366,7 +366,7 @@ def _results(
         if out.signal is not None:
             res.extra["signal"] = out.signal
         results.append(res)
-    return results
+    return check_range(prep.problem, results)
 
 
 def solve_batch(

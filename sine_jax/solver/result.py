@@ -6,7 +6,32 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..objectives import Evaluation, evaluate
+from ..objectives import Evaluation, evaluate, range_excess
+
+
+class InfeasibleError(ValueError):
+    """A run found no solution within the robots' ``max_length``. ``results`` holds what it
+    found (the routes past the range included), so nothing of the run is lost."""
+
+    def __init__(self, message: str, results: list):
+        super().__init__(message)
+        self.results = results
+
+
+def check_range(problem, results: list) -> list:
+    """``results``, or :class:`InfeasibleError` when one of them has a route past its range."""
+    for res in results:
+        over = range_excess(problem, res.lengths)
+        if np.any(over > 0):
+            k = int(np.argmax(over))
+            lim = problem.length_limit[k]
+            raise InfeasibleError(
+                f"max_length: the best solution found (seed {res.seed}) has robot {k} at "
+                f"{res.lengths[k]:.6g}, past its max_length {lim:.6g}; no solution within the range "
+                f"was found (more time, more robots or a longer range may help)",
+                results,
+            )
+    return results
 
 
 @dataclass
@@ -60,7 +85,7 @@ def result_from_routes(problem, spec, seed, p, routes, H, done, reason, runtime,
 
     ``H`` is the ``(T, 3)`` per-iteration history (best, mean, iteration best)."""
     lam, mu = float(np.asarray(p.lam)), float(np.asarray(p.mu))
-    ev = evaluate(problem, routes, lam=lam, mu=mu)
+    ev = evaluate(problem, routes, lam=lam, mu=mu, check_range=False)
     params = {k: float(np.asarray(v)) for k, v in p._asdict().items()}
     return Result(
         routes=routes,
