@@ -6,7 +6,10 @@ problem arrays are replicated. The jit-compiled, ``vmap``-ed iteration is then p
 XLA's SPMD partitioner: each device runs its slice, with results identical to one device.
 
 Multi-host: call ``jax.distributed.initialize()`` in every process before the first solve; the
-mesh then spans ``jax.devices()`` of all hosts (see README "Many devices").
+mesh then spans ``jax.devices()`` of all hosts (see README "Many devices"). Every process
+passes the same host values (the same call), each places the slices of its own devices
+(:func:`jax.make_array_from_callback`), and results come back to every process whole
+(:func:`to_host`: ``process_allgather``).
 """
 
 from __future__ import annotations
@@ -30,17 +33,41 @@ def mesh() -> Mesh:
     return Mesh(np.asarray(jax.devices()), ("batch",))
 
 
+def _place(x, s: NamedSharding):
+    """One leaf on sharding ``s``: ``device_put`` in one process; across processes each builds
+    its own devices' slices from the (identical) host value — PRNG keys through their data."""
+    if jax.process_count() == 1:
+        return jax.device_put(x, s)
+    if isinstance(x, jax.Array) and jax.dtypes.issubdtype(x.dtype, jax.dtypes.prng_key):
+        data = _place(jax.random.key_data(x), s)
+        return jax.jit(lambda d: jax.random.wrap_key_data(d, impl=jax.random.key_impl(x)), out_shardings=s)(
+            data
+        )
+    h = np.asarray(x)
+    return jax.make_array_from_callback(h.shape, s, lambda idx: h[idx])
+
+
 def put_batched(tree, enabled: bool = True):
     """Place a pytree whose leaves have a leading batch axis (a multiple of the device count)
     sharded over that axis; unchanged on one device or when ``enabled`` is false."""
     if not enabled or n_devices() == 1:
         return tree
     s = NamedSharding(mesh(), PartitionSpec("batch"))
-    return jax.device_put(tree, s)
+    return jax.tree.map(lambda x: _place(x, s), tree)
 
 
 def put_replicated(tree, enabled: bool = True):
     """Replicate a pytree on every device (no-op on one device)."""
     if not enabled or n_devices() == 1:
         return tree
-    return jax.device_put(tree, NamedSharding(mesh(), PartitionSpec()))
+    s = NamedSharding(mesh(), PartitionSpec())
+    return jax.tree.map(lambda x: _place(x, s), tree)
+
+
+def to_host(x) -> np.ndarray:
+    """A device array as numpy, whole: gathered from every process when it spans several."""
+    if isinstance(x, jax.Array) and not x.is_fully_addressable:
+        from jax.experimental import multihost_utils
+
+        return np.asarray(multihost_utils.process_allgather(x, tiled=True))
+    return np.asarray(x)

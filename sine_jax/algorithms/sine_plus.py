@@ -42,6 +42,7 @@ from ..objectives import device_objective, tour_lengths
 from ..pheromone import rules as R
 from ..pheromone.base import chain
 from ..problem.problem import Problem
+from ..sharding import to_host
 from .spec import UNBOUNDED, AlgorithmSpec, Phase
 
 N_CAND_LS = 10
@@ -204,10 +205,10 @@ def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | N
 
     def run(st):
         st, hs = chunk(st, ls, params, n_steps)
-        return st, np.asarray(hs)
+        return st, to_host(hs)
 
     def routes(st, b):
-        r, c = np.asarray(st.best_routes[b]), np.asarray(st.best_cnt[b])
+        r, c = to_host(st.best_routes)[b], to_host(st.best_cnt)[b]
         out = []
         for k in range(prep.problem.n_robots):
             g = members[r[k, : c[k]]]

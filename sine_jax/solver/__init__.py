@@ -1,5 +1,5 @@
 """HOST driver: ``solve`` / ``solve_batch`` over the one loop (:mod:`.loop`), the
-:class:`Result`, sharding over devices and Ctrl-C handling."""
+:class:`Result` and Ctrl-C handling (sharding over devices: :mod:`sine_jax.sharding`)."""
 
 from ..layout import Prepared, prepare
 from .api import DEFAULT_N_ITERS, check_settings, params_for, solve, solve_batch

@@ -20,13 +20,14 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import algorithms as _alg
+from .. import sharding
 from ..algorithms.spec import AlgorithmSpec, Phase
 from ..colony import engine
 from ..colony.types import as_params
 from ..layout import Prepared, check_int, ls_options, prepare, with_local_search
 from ..objectives import check_lam_mu
 from ..problem.problem import Problem
-from . import loop, sharding
+from . import loop
 from .result import Result, check_range, result_from_routes
 
 # ------------------------------------------------------------------------------ parameters
@@ -202,7 +203,7 @@ def _colony_phase(prep: Prepared, run, n_iters: int, time_share: float, batched:
         budget=n_iters,
         length=prep.cfg.chunk,
         routes=lambda st, b: prep.layout.to_routes(
-            np.asarray(st.best_tours[b] if batched else st.best_tours)
+            sharding.to_host(st.best_tours)[b] if batched else sharding.to_host(st.best_tours)
         ),
         best=lambda st: st.best_tours,
         time_share=time_share,
@@ -444,7 +445,7 @@ def solve_batch(
 
     def run(states):
         states, h = _chunk_batch(states, arrays, pj, n_j, cfg, espec)
-        return states, np.stack([np.asarray(x) for x in h], axis=-1)  # (B, chunk, 3)
+        return states, np.stack([sharding.to_host(x) for x in h], axis=-1)  # (B, chunk, 3)
 
     more = [] if spec.phases is None else spec.phases(replace(prep, arrays=arrays), pj, keys, opt, time_limit)
     phases = [_colony_phase(prep, run, n_iters, 0.5 if more else 1.0), *more]
