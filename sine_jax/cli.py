@@ -173,7 +173,7 @@ def _add_problem_args(p: argparse.ArgumentParser, robots_required: bool = True) 
     g.add_argument(
         "--max-targets", metavar="N[,N..]", help="per-robot maximum target count (one or m values)"
     )
-    f = p.add_argument_group("fleet (needs starts: --depot / --depots, or --fleet)")
+    f = p.add_argument_group("fleet and terrain (--ends needs starts: --depot / --depots or --fleet)")
     f.add_argument(
         "--ends",
         metavar="start|open|I,J,..",
@@ -186,6 +186,19 @@ def _add_problem_args(p: argparse.ArgumentParser, robots_required: bool = True) 
         metavar="X[,X..]",
         help="most length per route (one or m values, in the unit lengths are shown in: km for "
         "lat/lon; 'inf' = none); a hard limit",
+    )
+    f.add_argument(
+        "--terrain",
+        metavar="land|sea|FILE.tif",
+        help="distances along shortest paths: over land or sea (lat/lon points; global-land-mask) "
+        "or through a GeoTIFF's cells (the points in its coordinates)",
+    )
+    f.add_argument(
+        "--terrain-km",
+        type=float,
+        default=1.0,
+        metavar="KM",
+        help="cell size of --terrain land|sea (default 1 km)",
     )
     f.add_argument(
         "--fleet",
@@ -558,6 +571,8 @@ def make_problem(args) -> Any:
         format=getattr(args, "format", "auto"),
         ignore_columns=getattr(args, "ignore_columns", False),
     )
+    if getattr(args, "terrain", None):
+        inst = terrain_instance(inst, {"kind": args.terrain, "resolution_km": args.terrain_km})
     depots = (
         _node(args.depot, "depot")
         if args.depot is not None
@@ -580,6 +595,35 @@ def make_problem(args) -> Any:
         base = sj.Problem.balanced(inst, robots, depots)
         lo, hi = base.min_targets, base.max_targets
     return sj.Problem(inst, robots, depots, min_targets=lo, max_targets=hi, **fleet)
+
+
+def terrain_instance(inst, spec: dict) -> Any:
+    """``inst``'s points with shortest-path distances through a terrain (:class:`sine_jax.Terrain`):
+    ``spec = {"kind": "land" | "sea" | a GeoTIFF path, "resolution_km": r, "box": …}`` — the
+    land mask's cells of about ``r`` km over ``box`` (default: the points' bounding box, 10 %
+    wider) or the GeoTIFF's raster. The spec (box filled in) is kept in
+    ``meta["terrain_spec"]``, so a saved solution rebuilds the same instance."""
+    import sine_jax as sj
+
+    from .plotting.geo import latlon_bbox
+    from .problem.instance import is_latlon
+
+    kind = str(spec["kind"])
+    spec = dict(spec)
+    if kind in ("land", "sea"):
+        if not is_latlon(inst) or inst.coords is None:
+            raise UsageError(f"terrain: --terrain {kind} needs lat/lon points; {inst.name} is planar")
+        box = tuple(spec.get("box") or latlon_bbox(sj.Problem(inst, 1)))
+        spec["box"] = list(box)
+        km = float(spec.get("resolution_km") or 1.0)
+        terrain = (sj.Terrain.land if kind == "land" else sj.Terrain.sea)(box, resolution_km=km)
+    else:
+        terrain = sj.Terrain.from_geotiff(kind)
+        spec["kind"] = os.path.abspath(kind)
+    meta = inst.meta
+    out = terrain.instance(inst.coords, labels=meta.get("labels"), name=inst.name)
+    extra = {k: meta[k] for k in ("source",) if k in meta}
+    return out.replace(meta={**out.meta, **extra, "terrain_spec": spec})
 
 
 def _float_list(text: str, what: str) -> float | list[float]:
@@ -1025,6 +1069,8 @@ def _saved(args) -> tuple[Any, dict]:
         )
     except (ValueError, OSError) as e:
         raise UsageError(f"instance: cannot read {source!r} ({e}); give it with --instance") from None
+    if isinstance(inst_rec.get("terrain"), dict):
+        inst = terrain_instance(inst, inst_rec["terrain"])
     dep = raw.get("depots")
     ends, limit = raw.get("ends", "start"), raw.get("max_length")
     problem = sj.Problem(

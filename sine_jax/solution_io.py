@@ -79,6 +79,8 @@ def problem_fields(problem: Problem) -> dict:
     }
     if inst.meta.get("source") is not None:
         block["source"] = str(inst.meta["source"])
+    if inst.meta.get("terrain_spec") is not None:
+        block["terrain"] = inst.meta["terrain_spec"]
     out = {
         "instance": block,
         "n_robots": problem.n_robots,
