@@ -2,18 +2,23 @@
 
 Usage:
   python benchmarks/speed.py [--sizes 51,200,1002,1577,5915] [--ants 50,400] [--batches 1,8,32]
-                             [--iters 5] [--no-baselines] [--robots 1]
+                             [--iters 5] [--no-baselines] [--robots 1] [--batch-max-n 1577]
+                             [--plus-sizes 1002] [--json OUT]
 
 For every instance size and ant count: compile time, construction ant-steps per second
 (ants × targets ÷ seconds of construction alone), a full iteration (construct + update), peak
-host memory (ru_maxrss) and, once per size, batch scaling (seeds in one solve_batch). Then, side
-by side on the same instances and budgets, scikit-opt's ACA_TSP and a numpy Ant System
-written the usual way (loop over ants, vectorised over nodes).
+host memory (ru_maxrss) and peak device memory (the accelerator's ``peak_bytes_in_use``; "-" on
+a CPU) and, for sizes up to ``--batch-max-n``, batch scaling (seeds in one solve_batch). For
+``--plus-sizes``: sine+'s colony iterations and ILS rounds per second (4 robots, one shared
+depot). Then, side by side on the same instances and budgets, scikit-opt's ACA_TSP and a numpy
+Ant System written the usual way (loop over ants, vectorised over nodes). ``--json`` also writes
+every row as JSON (what benchmarks/gpu.sh keeps).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import resource
 import sys
 import time
@@ -44,6 +49,20 @@ def _instance(n):
 
 def peak_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def device_peak_mb() -> float | None:
+    """The accelerator's peak bytes in use so far (MB), or None on a CPU backend."""
+    dev = jax.devices()[0]
+    if dev.platform == "cpu":
+        return None
+    stats = dev.memory_stats() or {}
+    peak = stats.get("peak_bytes_in_use")
+    return None if peak is None else peak / 2**20
+
+
+def _mb(x: float | None) -> str:
+    return "-" if x is None else f"{x:.0f}"
 
 
 def bench_construct(prep, reps=3):
@@ -93,19 +112,30 @@ def main() -> None:
     ap.add_argument("--iters", type=int, default=5)
     ap.add_argument("--robots", type=int, default=1)
     ap.add_argument("--no-baselines", action="store_true")
+    ap.add_argument("--batch-max-n", type=int, default=1577, help="largest size of the batch table")
+    ap.add_argument("--plus-sizes", default="", help="sizes for sine+'s iterations/s (e.g. 1002)")
+    ap.add_argument("--json", default=None, help="also write every row as JSON lines here")
     args = ap.parse_args()
     sizes = [int(s) for s in args.sizes.split(",")]
     ants = [int(a) for a in args.ants.split(",")]
+    rows = []
+
+    def keep(table, **row):
+        rows.append({"table": table, **row})
+        if args.json:
+            Path(args.json).write_text("".join(json.dumps(r) + "\n" for r in rows))
+
+    dev = jax.devices()[0]
     print(
-        f"# Speed — {machine()}, {args.robots} robot(s), 20-candidate lists above 128 targets per robot, "
-        f"{time.strftime('%Y-%m-%d')}"
+        f"# Speed — {machine()}, device {dev.device_kind} ({dev.platform}), {args.robots} robot(s), "
+        f"20-candidate lists above 128 targets per robot, {time.strftime('%Y-%m-%d')}"
     )
     print()
     print(
         "| n | ants | compile s | construction ant-steps/s | full iteration s "
-        "| ant-steps/s (iteration) | peak MB |"
+        "| ant-steps/s (iteration) | peak host MB | peak device MB |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for n in sizes:
         inst = _instance(n)
         prob = sj.Problem.balanced(inst, args.robots)
@@ -116,16 +146,28 @@ def main() -> None:
             t = time.perf_counter()
             solve(prob, "sine", seed=1, n_ants=A, n_iters=args.iters, prepared=prep)
             it = (time.perf_counter() - t) / args.iters
+            dmb = device_peak_mb()
             print(
                 f"| {inst.n} | {A} | {comp:.1f} | {A * prob.n_targets / per:.3g} | {it:.3f} | "
-                f"{A * prob.n_targets / it:.3g} | {peak_mb():.0f} |",
+                f"{A * prob.n_targets / it:.3g} | {peak_mb():.0f} | {_mb(dmb)} |",
                 flush=True,
             )
+            keep(
+                "single",
+                n=inst.n,
+                ants=A,
+                compile_s=comp,
+                construct_steps_s=A * prob.n_targets / per,
+                iteration_s=it,
+                steps_s=A * prob.n_targets / it,
+                peak_host_mb=peak_mb(),
+                peak_device_mb=dmb,
+            )
     print()
-    print("| n | batch (seeds) | s per iteration of the whole batch | ant-steps/s |")
-    print("|---|---|---|---|")
+    print("| n | batch (seeds) | s per iteration of the whole batch | ant-steps/s | peak device MB |")
+    print("|---|---|---|---|---|")
     for n in sizes:
-        if n > 1577:
+        if n > args.batch_max_n:
             continue
         inst = _instance(n)
         prob = sj.Problem.balanced(inst, args.robots)
@@ -135,7 +177,40 @@ def main() -> None:
             t = time.perf_counter()
             solve_batch(prob, "sine", seeds=range(b, 2 * b), n_ants=50, n_iters=args.iters, prepared=prep)
             it = (time.perf_counter() - t) / args.iters
-            print(f"| {inst.n} | {b} | {it:.3f} | {b * 50 * prob.n_targets / it:.3g} |", flush=True)
+            dmb = device_peak_mb()
+            print(
+                f"| {inst.n} | {b} | {it:.3f} | {b * 50 * prob.n_targets / it:.3g} | {_mb(dmb)} |", flush=True
+            )
+            keep(
+                "batch",
+                n=inst.n,
+                batch=b,
+                iteration_s=it,
+                steps_s=b * 50 * prob.n_targets / it,
+                peak_device_mb=dmb,
+            )
+    plus = [int(x) for x in args.plus_sizes.split(",") if x.strip()]
+    if plus:
+        print()
+        print("| n | sine+ colony iterations/s | sine+ ILS rounds/s | peak device MB |")
+        print("|---|---|---|---|")
+    for n in plus:
+        prob = sj.Problem(_instance(n), 4, depots=0)
+        kw = dict(n_ants=50, seed=0)
+
+        def took(prob=prob, kw=kw, **more) -> float:
+            t = time.perf_counter()
+            sj.solve(prob, "sine+", **kw, **more)
+            return time.perf_counter() - t
+
+        took(n_iters=2, ils_steps=2)  # compile
+        # differences of two runs: the host preparation and compilation cancel out
+        col = 40 / (took(n_iters=41, ils_steps=1) - took(n_iters=1, ils_steps=1))
+        ils = 40 / (took(n_iters=1, ils_steps=41) - took(n_iters=1, ils_steps=1))
+        r = sj.solve(prob, "sine+", n_iters=1, ils_steps=1, **kw)
+        dmb = device_peak_mb()
+        print(f"| {prob.n} | {col:.3g} | {ils:.3g} | {_mb(dmb)} |", flush=True)
+        keep("plus", n=prob.n, colony_it_s=col, ils_rounds_s=ils, peak_device_mb=dmb, total=r.total)
     if args.no_baselines:
         return
     print()
