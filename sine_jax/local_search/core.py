@@ -138,7 +138,7 @@ def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
     succ, pred, pos, rid = topology(routes, cnt, N)
     legs = route_legs(D, routes, cnt)
     L = legs.sum(-1)
-    ex_cur, cur = rank(L, arrays, lam)
+    _, cur = rank(L, arrays, lam)
     tol = 1e-6 * jnp.abs(cur)
     n_t = cnt - int(has_depot)
     a = jnp.broadcast_to(jnp.arange(N)[:, None], (N, K))
@@ -146,15 +146,29 @@ def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
     ra, rc = rid[a], rid[c]
     pa, pc = pos[a], pos[c]
     routed = (ra >= 0) & (rc >= 0)
-    eye = jax.nn.one_hot(jnp.arange(m), m, dtype=D.dtype)  # (m, m)
+    # Scores in O(1) per move: a move changes at most two routes (r1, r2), so the new max is the
+    # larger of their new times and the longest of the other routes — the first of the three
+    # longest that is neither r1 nor r2.
+    spd = arrays.inv_speed
+    T = L if spd is None else L * spd
+    t_max = T.max()
+    top_v, top_i = jax.lax.top_k(T, min(3, m))
 
     def new_score(r1, d1, r2, d2):
-        Ln = L + d1[..., None] * eye[r1] + d2[..., None] * eye[r2]
-        ex, sc = rank(Ln, arrays, lam)
+        same = r1 == r2
+        t1 = T[r1] + (d1 + jnp.where(same, d2, 0.0)) * (1.0 if spd is None else spd[r1])
+        t2 = jnp.where(same, -jnp.inf, T[r2] + d2 * (1.0 if spd is None else spd[r2]))
+        rest = jnp.full_like(d1, -jnp.inf)
+        for q in reversed(range(top_v.shape[0])):
+            rest = jnp.where((top_i[q] != r1) & (top_i[q] != r2), top_v[q], rest)
+        d_t = t1 - T[r1] + jnp.where(same, 0.0, t2 - T[r2])
+        gain = (lam + TIE) * d_t + (1.0 - lam) * (jnp.maximum(rest, jnp.maximum(t1, t2)) - t_max)
         if arrays.limit is None:
-            return sc - cur
-        dex = ex - ex_cur
-        return jnp.where(dex > tol, jnp.inf, jnp.where(dex < -tol, dex * EXCESS_SCALE, sc - cur))
+            return gain
+        lim = arrays.limit
+        dex = jnp.maximum(t1 - lim[r1], 0.0) - jnp.maximum(T[r1] - lim[r1], 0.0)
+        dex = dex + jnp.where(same, 0.0, jnp.maximum(t2 - lim[r2], 0.0) - jnp.maximum(T[r2] - lim[r2], 0.0))
+        return jnp.where(dex > tol, jnp.inf, jnp.where(dex < -tol, dex * EXCESS_SCALE, gain))
 
     big = jnp.float32(jnp.inf)
     # --- 2-opt inside a route: make (a, c) an edge.
