@@ -517,7 +517,7 @@ class TerrainLegs:
     def cells(self, i: int, j: int) -> np.ndarray:
         """Graph nodes (cells) of the path from point ``i``'s cell to point ``j``'s, in order."""
         a, b = int(self.node[i]), int(self.node[j])
-        tree, cell, step = memoryview(self._tree(a)), memoryview(self._cell), self._step_of
+        tree, cell, step = self._tree(a).data, self._cell.data, self._step_of  # memoryviews: fast scalars
         v, g = b, int(self._flat[b])
         path = [b]
         while v != a:
