@@ -889,8 +889,9 @@ def _write_route_outputs(problem, solution, args) -> None:
 def _routes_ax(problem, routes, ax=None, backbone=None, title=None):
     """plot_routes, with the land/sea background for lat/lon instances when available."""
     from . import plotting
+    from .problem.instance import is_latlon
 
-    if problem.instance.metric == "haversine":
+    if is_latlon(problem.instance):
         import matplotlib.pyplot as plt
 
         if ax is None:
@@ -1184,6 +1185,7 @@ def cmd_info(args) -> int:
     import numpy as np
 
     from .algorithms import ALGORITHMS
+    from .problem.instance import is_latlon
 
     if args.algorithms:
         rows = [[name, spec.faithful, _short(spec.doc)] for name, spec in ALGORITHMS.items()]
@@ -1204,7 +1206,7 @@ def cmd_info(args) -> int:
         info["comment"] = inst.meta.get("comment") or inst.meta.get("COMMENT")
     if inst.coords is not None:
         lo, hi = inst.coords.min(0), inst.coords.max(0)
-        ax_names = ("lat", "lon") if inst.metric in ("haversine", "geo") else ("x", "y")
+        ax_names = ("lat", "lon") if is_latlon(inst) else ("x", "y")
         info["bbox"] = {a: [float(lo[i]), float(hi[i])] for i, a in enumerate(ax_names)}
     problem = make_problem(args) if args.robots is not None else sj.Problem(inst, 1)
     t = time.perf_counter()
