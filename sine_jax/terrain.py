@@ -18,7 +18,10 @@ cell centres — planar units, or great-circle metres for lat/lon (east–west s
 cos(latitude)).
 
 **Points.** A point runs straight to its cell's centre (that length times the cell's cost),
-then along the grid; two points in one cell are joined straight. A leg's polyline starts and
+then along the grid; two points in one cell are joined straight. A point in an impassable cell
+(a coastal start a few hundred metres off a 1 km land mask) is *snapped*: joined straight to
+the nearest traversable cell centre within ``snap`` cells (default :data:`SNAP_CELLS`; ``0``:
+refused), recorded in ``inst.meta["snapped"]``. A leg's polyline starts and
 ends at the exact points and passes every cell centre in between. Distances are a
 shortest-path metric, so the triangle inequality holds and the MST, Christofides and
 partitions work on them unchanged.
@@ -51,7 +54,10 @@ MAX_CELLS = 50_000_000
 PRED_BYTES = 256 * 2**20
 #: Bytes of distance rows one Dijkstra batch holds.
 BATCH_BYTES = 128 * 2**20
-_CACHE_VERSION = 1
+#: Default ``snap`` of :meth:`Terrain.instance`: a point in an impassable cell is joined to the
+#: nearest traversable cell centre at most this many cells away (rows and columns).
+SNAP_CELLS = 2
+_CACHE_VERSION = 2
 _KM_PER_DEG = math.radians(1.0) * EARTH_RADIUS_M / 1000.0
 
 
@@ -348,9 +354,60 @@ class Terrain:
         out[node >= 0] = rank[lab]
         return out
 
+    def largest_region(self) -> Terrain:
+        """This terrain with only its largest connected region (:meth:`components` label 0)
+        traversable: islands, lakes' shores and one-cell artefacts become impassable, so points
+        on them are snapped onto the main region (within ``snap`` cells) or named in the error."""
+        keep = self.components() == 0
+        if self.mask.dtype == bool:
+            return Terrain(keep, self.extent, self.latlon)
+        return Terrain(np.where(keep, self.mask, np.inf), self.extent, self.latlon)
+
+    def snap_cells(self, points, snap: int = SNAP_CELLS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(rows, cols, moved)``: the cell each point is joined to. A point in a traversable
+        cell keeps its own; one in an impassable cell gets the traversable cell whose centre is
+        nearest it (straight length: planar, or great-circle) among those at most ``snap`` rows
+        and columns away (``moved`` True); ``rows = cols = -1`` where there is none or the point
+        lies outside the extent. Points as in :meth:`cells`."""
+        snap = _check_snap(snap)
+        p = self._wrap(np.asarray(points, dtype=np.float64).reshape(-1, 2))
+        r, c, inside = self.cells(p)
+        return self._snap(p, r, c, inside, snap)
+
+    def _snap(self, p, r, c, inside, snap: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        ok = self.passable
+        r, c = r.copy(), c.copy()
+        moved = np.zeros(len(r), dtype=bool)
+        for i in np.flatnonzero(~(inside & ok[r, c])):
+            found = False
+            if inside[i] and snap > 0:
+                r0, c0 = max(int(r[i]) - snap, 0), max(int(c[i]) - snap, 0)
+                rr, cc = np.nonzero(ok[r0 : int(r[i]) + snap + 1, c0 : int(c[i]) + snap + 1])
+                if len(rr):
+                    rr, cc = rr + r0, cc + c0
+                    d = self._step(np.repeat(p[i : i + 1], len(rr), axis=0), self.centres(rr, cc))
+                    k = int(np.argmin(d))  # ties: the first in row order, so always the same cell
+                    r[i], c[i], moved[i], found = rr[k], cc[k], True, True
+            if not found:
+                r[i] = c[i] = -1
+        return r, c, moved
+
+    def point_regions(self, points, snap: int = SNAP_CELLS) -> np.ndarray:
+        """The connected region (:meth:`components`: 0 the largest) of the cell each point is
+        joined to (:meth:`snap_cells`), ``-1`` where none: the points of one instance must share
+        a region, e.g. ``points[t.point_regions(points) == 0]``."""
+        r, c, _ = self.snap_cells(points, snap)
+        return np.where(r >= 0, self.components()[np.maximum(r, 0), np.maximum(c, 0)], -1)
+
     # ------------------------------------------------------------------ the metric
     def instance(
-        self, points, labels: Sequence | None = None, name: str = "terrain", *, cache: bool = True
+        self,
+        points,
+        labels: Sequence | None = None,
+        name: str = "terrain",
+        *,
+        snap: int = SNAP_CELLS,
+        cache: bool = True,
     ) -> Instance:
         """The :class:`~sine_jax.Instance` of shortest-path distances between ``points``.
 
@@ -359,15 +416,24 @@ class Terrain:
             (longitudes moved by whole turns into the extent, as the instance's coords).
           labels: ``n`` node labels (``inst.meta["labels"]``), used in error messages too.
           name: the instance name.
+          snap: a point in an impassable cell is joined straight to the nearest traversable
+            cell centre at most ``snap`` rows and columns away (:meth:`snap_cells`; the segment
+            costs its length times that cell's cost, and the leg paths start at the exact
+            point). ``0``: such a point is an error. Snapped points are listed in
+            ``meta["snapped"]``: ``{"point", "label", "cell", "centre", "offset"}`` each
+            (``offset``: the straight length to the centre, in the instance's units).
           cache: read and write the on-disk cache (``SINE_JAX_NO_CACHE=1`` turns it off).
         Returns:
           an explicit-metric instance: weights = the shortest-path matrix (planar units, or
           metres for lat/lon, marked ``meta["latlon"]`` and ``meta["length_unit"] = "m"``),
           coords = the points, ``leg_path(i, j)`` = the path of each leg.
         Raises:
-          ValueError: a point outside the extent or in an impassable cell, or two points with
-            no path between them — naming the points (index and label).
+          ValueError: points outside the extent, in an impassable cell with no traversable one
+            within ``snap`` cells, or in regions not connected to the others (an island) —
+            naming the points (index and label). :meth:`point_regions` labels each point's
+            region and :meth:`largest_region` drops the others.
         """
+        snap = _check_snap(snap)
         p = np.asarray(points, dtype=np.float64)
         if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] < 1:
             raise ValueError(f"points: expected an (n, 2) array with n >= 1, got shape {p.shape}")
@@ -384,20 +450,32 @@ class Terrain:
         def who(i: int) -> str:
             return f"point {i}" + (f" ({labels[i]!r})" if labels is not None else "")
 
-        r, c, inside = self.cells(p)
+        def where(i: int) -> str:
+            return f"{who(i)} at {p[i].tolist()}"
+
+        r0, c0, inside = self.cells(p)
         if not inside.all():
-            i = int(np.argmin(inside))
+            out = np.flatnonzero(~inside)
             raise ValueError(
-                f"points: {who(i)} at {p[i].tolist()} lies outside the terrain's extent {self.extent}"
+                f"points: {_listing(out, where)} {_lies(out)} outside the terrain's extent {self.extent}"
             )
-        ok = self.passable[r, c]
-        if not ok.all():
-            i = int(np.argmin(ok))
+        r, c, moved = self._snap(p, r0, c0, inside, snap)
+        if (r < 0).any():
+            lost = np.flatnonzero(r < 0)
+            within = (
+                f", with no traversable cell within {snap} cell{'s' if snap > 1 else ''} (snap={snap})"
+                if snap
+                else " (snap=0)"
+            )
             raise ValueError(
-                f"points: {who(i)} at {p[i].tolist()} lies in an impassable cell (row {r[i]}, column {c[i]})"
+                f"points: {_listing(lost, lambda i: f'{where(i)} (row {r0[i]}, column {c0[i]})')} "
+                f"{_lies(lost)} in {'an impassable cell' if len(lost) == 1 else 'impassable cells'}{within}"
             )
-        h = hashlib.sha256(np.ascontiguousarray(p).tobytes()).hexdigest()[:16]
-        key = _cache.make_key("terrain", self.content_hash(), points=h, n=n, v=_CACHE_VERSION)
+        h = hashlib.sha256(np.ascontiguousarray(p).tobytes())
+        h.update(np.ascontiguousarray(np.stack([r, c])).tobytes())
+        key = _cache.make_key(
+            "terrain", self.content_hash(), points=h.hexdigest()[:16], n=n, v=_CACHE_VERSION
+        )
         kept: dict[str, Any] = {}
 
         def compute() -> dict[str, np.ndarray]:
@@ -412,7 +490,42 @@ class Terrain:
             meta["labels"] = labels
         if self.latlon:
             meta.update(latlon=True, length_unit="m")
+        if moved.any():
+            meta["snapped"] = [
+                {
+                    "point": int(i),
+                    **({"label": labels[i]} if labels is not None else {}),
+                    "cell": [int(r[i]), int(c[i])],
+                    "centre": legs.centre[legs.node[i]].tolist(),
+                    "offset": float(legs.offset[i]),
+                }
+                for i in np.flatnonzero(moved)
+            ]
         return Instance(name=name, coords=p, metric="explicit", weights=weights, meta=meta, legs=legs)
+
+
+#: Points an error message names before "and k more".
+_SHOW = 8
+
+
+def _check_snap(snap) -> int:
+    if isinstance(snap, (bool, np.bool_)) or not isinstance(snap, (int, np.integer)) or snap < 0:
+        raise ValueError(f"snap: expected a whole number of cells >= 0, got {snap!r}")
+    return int(snap)
+
+
+def _lies(idx) -> str:
+    return "lies" if len(idx) == 1 else "lie"
+
+
+def _listing(idx, name) -> str:
+    """``point 3 (…)`` / ``points 3 (…), 7 (…) and 2 more``: ``name(i)`` starts with "point "."""
+    idx = [int(i) for i in idx]
+    shown = [name(i) for i in idx[:_SHOW]]
+    if len(idx) == 1:
+        return shown[0]
+    more = f" and {len(idx) - _SHOW} more" if len(idx) > _SHOW else ""
+    return "points " + ", ".join(x.removeprefix("point ") for x in shown) + more
 
 
 def _shortest_paths(terrain: Terrain, p, r, c, who) -> tuple[np.ndarray, TerrainLegs]:
@@ -438,10 +551,18 @@ def _shortest_paths(terrain: Terrain, p, r, c, who) -> tuple[np.ndarray, Terrain
         si, sj = np.nonzero(same)
         d[si, sj] = terrain._step(legs.points[si], legs.points[sj]) * legs.cell_cost[si]
     if not np.isfinite(d).all():
-        i, j = (int(v) for v in np.argwhere(~np.isfinite(d))[0])
+        # reachability is an equivalence: group the points by the first point each reaches
+        group = np.argmax(np.isfinite(d), axis=1)
+        first, size = np.unique(group, return_counts=True)
+        main = int(first[np.argmax(size)])  # the largest group (ties: the earliest point's)
+        cut = np.flatnonzero(group != main)
+        k = len(first) - 1
         raise ValueError(
-            f"points: {who(j)} cannot be reached from {who(i)}: no path through traversable cells "
-            f"(Terrain.components() labels the connected regions)"
+            f"points: {_listing(cut, who)} cannot be reached from {who(main)}: no path through "
+            f"traversable cells joins {'it' if len(cut) == 1 else 'them'} to the "
+            f"{int(size.max())} point{'s' if size.max() > 1 else ''} of the largest connected group "
+            f"({k} other region{'s' if k > 1 else ''}, e.g. an island; Terrain.point_regions() "
+            f"labels each point's region, Terrain.largest_region() keeps only the largest)"
         )
     d = np.minimum(d, d.T)  # the graph is symmetric; this removes rounding differences
     np.fill_diagonal(d, 0.0)

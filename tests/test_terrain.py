@@ -113,13 +113,98 @@ def test_latlon_cell_sizes_are_geodesic():
     assert path.shape == (100, 2) and np.allclose(path[:, 0], 60.0)
 
 
+# ----------------------------------------------------------------------------- snapping
+def test_a_point_one_cell_into_a_wall_snaps_to_the_cell_beside_it():
+    t = _wall_with_gap()
+    # (2.3, 0.5) is in the wall cell (row 0, column 2); the nearest open centre is (1.5, 0.5),
+    # 0.8 away ((3.5, 0.5) is 1.2 away). From there: up column 1 to row 4 (4), east through the
+    # gap to (3.5, 4.5) (2), diagonally down (√2) and down column 4 (3).
+    inst = t.instance([[2.3, 0.5], [4.5, 0.5], [1.5, 0.5]], labels=["w", "b", "c"], cache=False)
+    assert inst.weights[0, 1] == pytest.approx(0.8 + 9 + SQ2)
+    assert inst.weights[0, 1] == pytest.approx(0.8 + inst.weights[2, 1])  # the offset + the path
+    assert inst.weights[0, 2] == pytest.approx(0.8)  # one cell: the straight segment
+    path = inst.leg_path(0, 1)
+    assert path[:2].tolist() == [[2.3, 0.5], [1.5, 0.5]] and path[-1].tolist() == [4.5, 0.5]
+    assert _cell_ok(t, path[1:]).all() and _segments_stay_passable(t, path[1:])
+    assert _polyline_length(path) == pytest.approx(inst.weights[0, 1])
+    assert inst.meta["snapped"] == [
+        {"point": 0, "label": "w", "cell": [0, 1], "centre": [1.5, 0.5], "offset": pytest.approx(0.8)}
+    ]
+    assert inst.coords[0].tolist() == [2.3, 0.5]  # the point itself, not the centre
+    assert "snapped" not in t.instance([[0.5, 0.5], [4.5, 0.5]], cache=False).meta
+    rows, cols, moved = t.snap_cells([[2.3, 0.5], [4.5, 0.5], [2.7, 2.5]])
+    assert rows.tolist() == [0, 0, 2] and cols.tolist() == [1, 4, 3] and moved.tolist() == [True, False, True]
+
+
+def test_snap_reach_and_the_strict_error():
+    # One row: two open cells at the ends, 7 impassable between; (4.5, 0.5) is 4 cells from both.
+    row = np.full((1, 9), np.inf)
+    row[0, [0, 8]] = 1.0
+    t = sj.Terrain(row, (0, 9, 0, 1))
+    pts = [[4.5, 0.5], [0.2, 0.5], [8.5, 0.5]]
+    with pytest.raises(ValueError, match=r"point 0 .* no traversable cell within 2 cells \(snap=2\)"):
+        t.instance(pts, cache=False)
+    with pytest.raises(ValueError, match=r"point 0 at \[4\.5, 0\.5\] \(row 0, column 4\) .*\(snap=0\)"):
+        t.instance(pts, snap=0, cache=False)
+    with pytest.raises(ValueError, match=r"point 2 cannot be reached from point 0"):  # 0 snapped to cell 0
+        t.instance(pts, snap=4, cache=False)
+    inst = t.instance(pts[:2], snap=4, cache=False)  # a tie (4 and 4): the first cell in row order
+    assert inst.meta["snapped"][0]["cell"] == [0, 0] and inst.weights[0, 1] == pytest.approx(4 + 0.3)
+    two = t.snap_cells([[4.5, 0.5], [3.5, 0.5], [9.5, 0.5]], snap=3)
+    assert two[0].tolist() == [-1, 0, -1] and two[2].tolist() == [False, True, False]  # outside: -1
+    for bad in (-1, 1.5, True, "2"):
+        with pytest.raises(ValueError, match=r"snap: expected a whole number of cells"):
+            t.instance(pts, snap=bad, cache=False)
+
+
+def test_islands_are_named_and_largest_region_snaps_onto_the_main_one():
+    m = np.zeros((5, 6), bool)
+    m[:, :4] = True  # the mainland: columns 0-3
+    m[2, 5] = True  # a one-cell island, two cells east of the mainland
+    t = sj.Terrain(m, (0, 6, 0, 5))
+    pts = [[0.5, 0.5], [3.5, 4.5], [5.5, 2.5], [1.5, 1.5]]
+    labels = ["a", "b", "isle", "c"]
+    with pytest.raises(
+        ValueError,
+        match=r"points: point 2 \('isle'\) cannot be reached from point 0 \('a'\): .* the 3 points of the "
+        r"largest connected group \(1 other region.*Terrain\.largest_region",
+    ):
+        t.instance(pts, labels=labels, cache=False)
+    assert t.point_regions(pts).tolist() == [0, 0, 1, 0]
+    main = t.largest_region()
+    assert not main.passable[2, 5] and main.passable[:, :4].all() and main.shape == t.shape
+    assert main.point_regions(pts).tolist() == [0, 0, 0, 0]  # the island point snapped (2 cells)
+    inst = main.instance(pts, labels=labels, cache=False)
+    assert inst.meta["snapped"][0]["point"] == 2 and inst.meta["snapped"][0]["centre"] == [3.5, 2.5]
+    assert inst.weights[2, 1] == pytest.approx(2.0 + 2.0)  # 2 straight to (3.5, 2.5), then up 2
+    costs = sj.Terrain(np.where(m, 2.0, np.inf), (0, 6, 0, 5)).largest_region()
+    assert costs.mask.dtype == np.float64 and np.isinf(costs.mask[2, 5]) and costs.mask[0, 0] == 2.0
+    # several islands: every point off the largest group is named
+    m2 = m.copy()
+    m2[4, 5] = True
+    with pytest.raises(
+        ValueError, match=r"points 2 \('isle'\), 4 \('isle2'\) cannot be reached .*2 other regions"
+    ):
+        sj.Terrain(m2, (0, 6, 0, 5)).instance([*pts, [5.5, 4.5]], labels=[*labels, "isle2"], cache=False)
+
+
 # ----------------------------------------------------------------------------- errors
 def test_bad_points_name_the_point():
     t = _wall_with_gap()
-    with pytest.raises(ValueError, match=r"point 1 \('b'\) at \[2\.5, 1\.5\] lies in an impassable cell"):
-        t.instance([[0.5, 0.5], [2.5, 1.5]], labels=["a", "b"], cache=False)
-    with pytest.raises(ValueError, match=r"point 0 \('a'\) .* outside the terrain's extent"):
+    with pytest.raises(
+        ValueError,
+        match=r"points: point 1 \('b'\) at \[2\.5, 1\.5\] \(row 1, column 2\) lies in an impassable cell "
+        r"\(snap=0\)",
+    ):
+        t.instance([[0.5, 0.5], [2.5, 1.5]], labels=["a", "b"], snap=0, cache=False)
+    with pytest.raises(
+        ValueError, match=r"points: point 0 \('a'\) at \[-0\.5, 0\.5\] lies outside the terrain's extent"
+    ):
         t.instance([[-0.5, 0.5], [1.5, 1.5]], labels=["a", "b"], cache=False)
+    with pytest.raises(
+        ValueError, match=r"points: points 0 at \[-0\.5, 0\.5\], 2 at \[1\.5, 5\.5\] lie outside"
+    ):
+        t.instance([[-0.5, 0.5], [1.5, 1.5], [1.5, 5.5]], cache=False)
     m = np.ones((3, 3), bool)
     m[:, 1] = False  # a wall with no gap
     with pytest.raises(ValueError, match=r"point 1 \('far'\) cannot be reached from point 0 \('near'\)"):
