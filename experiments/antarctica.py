@@ -20,6 +20,21 @@ scenario:
 The instance holds the ``n`` targets followed by the ``m`` start nodes; distances are haversine
 metres (:meth:`sine_jax.Instance.from_latlon`). The paper reports its Antarctica lengths in
 pixels of the satellite image (Appendix), so its numbers and ours differ in units and scale.
+
+**Terrain variant** (``terrain="land"``, ``configs/antarctica_terrain.toml``): ground robots
+drive over land only. :func:`land_terrain` is ``sj.Terrain.land`` over the same box at
+``resolution_km`` (1 km, the land mask's own resolution); its largest connected land region
+(:meth:`sine_jax.Terrain.components` label 0: the mainland; Inexpressible Island in the south
+is a separate region) is where everything lies:
+
+* targets: the same sampler, keeping only points whose raster cell is a mainland cell (a
+  subsequence of the straight-line scenario's stream: mostly the same points);
+* starts: the same farthest-point choice over the coastal cells whose terrain cell — or the
+  cell :meth:`sine_jax.Terrain.snap_cells` snaps them to, a coastal point being at most a few
+  hundred metres off the 1 km raster's land — is a mainland cell; the instance records the
+  snapped ones (``meta["snapped"]``);
+* distances: shortest paths over the land cells (:meth:`sine_jax.Terrain.instance`), or with
+  ``distances="haversine"`` straight lines between the same points (the control).
 """
 
 from __future__ import annotations
@@ -50,8 +65,31 @@ def box(dlat: float = DLAT, dlon: float = DLON) -> tuple[float, float, float, fl
     return SITE[0] - dlat, SITE[0] + dlat, SITE[1] - dlon, SITE[1] + dlon
 
 
-def sample_land(n: int, seed: int = 0, dlat: float = DLAT, dlon: float = DLON) -> np.ndarray:
-    """``(n, 2)`` (lat, lon) points on land, uniform in area inside :func:`box`."""
+@lru_cache(maxsize=4)
+def land_terrain(resolution_km: float = 1.0, dlat: float = DLAT, dlon: float = DLON) -> sj.Terrain:
+    """The land of :func:`box` as a :class:`sine_jax.Terrain` (cells of ``resolution_km``)."""
+    _globe()
+    return sj.Terrain.land(box(dlat, dlon), resolution_km=float(resolution_km))
+
+
+@lru_cache(maxsize=4)
+def _mainland(resolution_km: float, dlat: float, dlon: float) -> np.ndarray:
+    return land_terrain(resolution_km, dlat, dlon).components() == 0
+
+
+def on_mainland(points, resolution_km: float = 1.0, dlat: float = DLAT, dlon: float = DLON, snap: int = 0):
+    """Bool per (lat, lon) point: its cell of :func:`land_terrain` — or the cell it snaps to within
+    ``snap`` cells — belongs to the largest connected land region."""
+    t = land_terrain(resolution_km, dlat, dlon)
+    r, c, _ = t.snap_cells(points, snap)
+    return (r >= 0) & _mainland(resolution_km, dlat, dlon)[np.maximum(r, 0), np.maximum(c, 0)]
+
+
+def sample_land(
+    n: int, seed: int = 0, dlat: float = DLAT, dlon: float = DLON, mainland_km: float | None = None
+) -> np.ndarray:
+    """``(n, 2)`` (lat, lon) points on land, uniform in area inside :func:`box`; with
+    ``mainland_km``, only those in a mainland cell of :func:`land_terrain` at that resolution."""
     if not isinstance(n, (int, np.integer)) or n < 1:
         raise ValueError(f"n: must be a positive integer, got {n!r}")
     globe = _globe()
@@ -64,6 +102,8 @@ def sample_land(n: int, seed: int = 0, dlat: float = DLAT, dlon: float = DLON) -
         lat = np.degrees(np.arcsin(rng.uniform(min(s0, s1), max(s0, s1), size=k)))
         lon = rng.uniform(lo0, lo1, size=k)
         keep = np.asarray(globe.is_land(lat, lon), dtype=bool)
+        if mainland_km is not None:
+            keep &= on_mainland(np.stack([lat, lon], axis=1), mainland_km, dlat, dlon)
         out.append(np.stack([lat[keep], lon[keep]], axis=1))
     return np.concatenate(out)[:n]
 
@@ -82,9 +122,15 @@ def ocean(land: np.ndarray) -> np.ndarray:
 
 @lru_cache(maxsize=8)
 def coast_points(
-    k: int = N_COAST, dlat: float = DLAT, dlon: float = DLON, resolution: int = 400
+    k: int = N_COAST,
+    dlat: float = DLAT,
+    dlon: float = DLON,
+    resolution: int = 400,
+    mainland_km: float | None = None,
 ) -> np.ndarray:
-    """``(k, 2)`` fixed (lat, lon) coastal points in :func:`box`, in farthest-point order."""
+    """``(k, 2)`` fixed (lat, lon) coastal points in :func:`box`, in farthest-point order; with
+    ``mainland_km``, only those that lie in — or snap to (:data:`sine_jax.terrain.SNAP_CELLS`) —
+    a mainland cell of :func:`land_terrain` at that resolution."""
     globe = _globe()
     la0, la1, lo0, lo1 = box(dlat, dlon)
     lat = np.linspace(la0, la1, resolution)
@@ -101,6 +147,10 @@ def coast_points(
     coast[[0, -1], :] = False  # the box edge is not a coast
     coast[:, [0, -1]] = False
     pts = np.stack([LAT[coast], LON[coast]], axis=1)
+    if mainland_km is not None:
+        from sine_jax.terrain import SNAP_CELLS
+
+        pts = pts[on_mainland(pts, mainland_km, dlat, dlon, snap=SNAP_CELLS)]
     if len(pts) < k:
         raise ValueError(f"coast: only {len(pts)} coastal cells in the box, need {k}")
     # planar metric on the small box: longitude scaled by cos(lat)
@@ -116,20 +166,50 @@ def coast_points(
 
 
 def instance(
-    n: int, n_robots: int, seed: int = 0, name: str | None = None, dlat: float = DLAT, dlon: float = DLON
+    n: int,
+    n_robots: int,
+    seed: int = 0,
+    name: str | None = None,
+    dlat: float = DLAT,
+    dlon: float = DLON,
+    terrain: str | None = None,
+    resolution_km: float = 1.0,
+    distances: str | None = None,
 ):
     """The scenario for ``n`` targets and ``n_robots`` robots.
 
+    Args:
+      terrain: ``None`` (the paper's straight-line scenario) or ``"land"`` (ground robots:
+        targets and starts on the mainland of :func:`land_terrain` at ``resolution_km``).
+      distances: with ``terrain``: ``"terrain"`` (default: shortest paths over land) or
+        ``"haversine"`` (straight lines between the same points: the control).
     Returns:
       ``(Instance, depots)``: ``n + m`` nodes (targets ``0..n-1``, robot ``k`` starts at node
-      ``n + k``), haversine metres; ``depots`` the list of the ``m`` start nodes.
+      ``n + k``), metres; ``depots`` the list of the ``m`` start nodes.
     """
     m = int(n_robots)
-    targets = sample_land(int(n), seed, dlat, dlon)
-    starts = coast_points(max(N_COAST, m), dlat, dlon)[:m]
-    ll = np.concatenate([targets, starts])
     nm = name or (f"antarctica-{n}" + (f"-s{seed}" if seed else ""))
-    inst = sj.Instance.from_latlon(
-        ll, name=nm, generator="antarctica", seed=int(seed), site=SITE, n_targets=int(n)
-    )
+    meta = dict(generator="antarctica", seed=int(seed), site=SITE, n_targets=int(n))
+    if terrain is None:
+        if distances not in (None, "haversine"):
+            raise ValueError(f"distances: {distances!r} needs terrain = 'land'")
+        targets = sample_land(int(n), seed, dlat, dlon)
+        starts = coast_points(max(N_COAST, m), dlat, dlon)[:m]
+        ll = np.concatenate([targets, starts])
+        return sj.Instance.from_latlon(ll, name=nm, **meta), list(range(int(n), int(n) + m))
+    if terrain != "land":
+        raise ValueError(f"terrain: the Antarctica scenario supports 'land' (ground robots), got {terrain!r}")
+    if distances not in (None, "terrain", "haversine"):
+        raise ValueError(f"distances: expected 'terrain' or 'haversine', got {distances!r}")
+    km = float(resolution_km)
+    targets = sample_land(int(n), seed, dlat, dlon, mainland_km=km)
+    starts = coast_points(max(N_COAST, m), dlat, dlon, mainland_km=km)[:m]
+    ll = np.concatenate([targets, starts])
+    meta.update(terrain_kind="land", resolution_km=km)
+    labels = [f"t{i + 1:02d}" for i in range(int(n))] + [f"start_{k}" for k in range(m)]
+    if distances == "haversine":
+        inst = sj.Instance.from_latlon(ll, name=nm, labels=labels, **meta)
+    else:
+        inst = land_terrain(km, dlat, dlon).instance(ll, labels=labels, name=nm)
+        inst = inst.replace(meta={**inst.meta, **meta})
     return inst, list(range(int(n), int(n) + m))

@@ -8,8 +8,15 @@ A spec is a string (a TSPLIB name or a generator name such as ``"uniform-200-s3"
 
 ``generator`` is ``uniform``, ``clustered``, ``geographic`` (keyword arguments of
 :mod:`sine_jax.problem.generators`) or ``antarctica`` (:mod:`experiments.antarctica`: targets
-on land near the paper's site plus one coastal start node per robot). The spec is stored with
-every result, so a report can rebuild the problem (for route maps) from the JSONL alone.
+on land near the paper's site plus one coastal start node per robot; ``terrain = "land"`` and
+``resolution_km`` make it the ground-robot variant, distances along land paths —
+``distances = "haversine"`` keeps straight lines between the same points)::
+
+    {name = "antarctica-50-terrain", generator = "antarctica", n = 50, seed = 0, terrain = "land",
+     resolution_km = 1.0}
+
+The spec is stored with every result, so a report can rebuild the problem (for route maps)
+from the JSONL alone.
 """
 
 from __future__ import annotations
