@@ -298,14 +298,25 @@ DEVICE_BYTES_PER_ENTRY = 20
 #: Device bytes per (ant, robot, slot) of one iteration: tours, visited masks, the step's
 #: logits and noise rows, the lengths' gathers.
 DEVICE_BYTES_PER_ANT_SLOT = 16
+#: Bytes per entry of the local search's ``N × N`` distances (sine+'s ILS, ``local_search=``):
+#: the host's float64 build and the float32 device copy (the candidate search goes by row
+#: chunks of :data:`~sine_jax.problem.problem.PAIR_CHUNK` entries, a constant on top).
+HOST_BYTES_PER_LS_ENTRY = 8
+DEVICE_BYTES_PER_LS_ENTRY = 4
 
 
-def memory_estimate(m: int, width: int, n_ants: int = 0) -> dict[str, int]:
+def memory_estimate(m: int, width: int, n_ants: int = 0, ls_nodes: int = 0) -> dict[str, int]:
     """Bytes the dense block layout of ``m`` blocks of width ``W`` needs, with ``n_ants`` ants
-    per iteration: ``{"host", "device"}`` (on a CPU backend both live in host memory)."""
+    per iteration and a local search over ``ls_nodes`` LS nodes: ``{"host", "device"}`` (on a
+    CPU backend both live in host memory). ``tests/test_memory.py`` checks it against the
+    measured peak of a preparation."""
     entries = int(m) * int(width) ** 2
     ants = int(n_ants) * int(m) * int(width) * DEVICE_BYTES_PER_ANT_SLOT
-    return {"host": entries * HOST_BYTES_PER_ENTRY, "device": entries * DEVICE_BYTES_PER_ENTRY + ants}
+    ls = int(ls_nodes) ** 2
+    return {
+        "host": entries * HOST_BYTES_PER_ENTRY + ls * HOST_BYTES_PER_LS_ENTRY,
+        "device": entries * DEVICE_BYTES_PER_ENTRY + ants + ls * DEVICE_BYTES_PER_LS_ENTRY,
+    }
 
 
 def available_memory() -> dict[str, int | None]:
@@ -335,11 +346,11 @@ def available_memory() -> dict[str, int | None]:
     return {"host": host, "device": device}
 
 
-def check_memory(problem: Problem, width: int, n_ants: int = 0) -> None:
+def check_memory(problem: Problem, width: int, n_ants: int = 0, ls_nodes: int = 0) -> None:
     """Refuse up front (``ValueError`` naming the size, the estimate and the way out) a layout
     whose estimate does not fit the memory available now."""
     m = problem.n_robots
-    est = memory_estimate(m, width, n_ants)
+    est = memory_estimate(m, width, n_ants, ls_nodes)
     avail = available_memory()
     host_need = est["host"] + (est["device"] if avail["device"] is None else 0)
     gib = 2.0**30
@@ -351,8 +362,10 @@ def check_memory(problem: Problem, width: int, n_ants: int = 0) -> None:
     if problems:
         raise ValueError(
             f"problem: {problem.instance.name} with {m} robot(s) and {n_ants} ants needs {m} dense "
-            f"block(s) of {width} × {width} slots: about {' and '.join(problems)} (estimate); use "
-            f"more robots (blocks of about ⌈n/m⌉ targets), fewer ants or a smaller instance"
+            f"block(s) of {width} × {width} slots"
+            + (f" and a local search over {ls_nodes} nodes" if ls_nodes else "")
+            + f": about {' and '.join(problems)} (estimate); use more robots (blocks of about "
+            f"⌈n/m⌉ targets), fewer ants or a smaller instance"
         )
 
 

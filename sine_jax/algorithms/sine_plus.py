@@ -34,7 +34,7 @@ import numpy as np
 from .. import _exported
 from ..colony.engine import Spec
 from ..colony.types import Params
-from ..layout import Prepared, prepare
+from ..layout import Prepared, check_memory, prepare
 from ..local_search.core import local_search
 from ..local_search.form import flat_ends, flat_targets, slot_ls_arrays
 from ..local_search.ils import ILSOptions, ils_chunk, ils_init, to_flat, to_local
@@ -126,6 +126,7 @@ def prepare_plus(
     prep = prepare(problem, n_ants, partition, candidates, seed=seed, chunk=chunk)
     lay = prep.layout
     flat = lay.members.reshape(-1)
+    check_memory(problem, lay.width, n_ants, ls_nodes=flat.size)
     slots = lay.members.shape[0] * (lay.width - int(lay.has_depot))  # target slots (one block)
     ls = slot_ls_arrays(
         problem, flat, flat_targets(lay), n_cand=N_CAND_LS, capacity=slots, end_of=flat_ends(lay)

@@ -6,7 +6,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..objectives import device_limit
-from ..problem.problem import Problem, slot_distances
+from ..problem.problem import PAIR_CHUNK, Problem, slot_distances
 from .core import LSArrays
 
 
@@ -46,10 +46,15 @@ def slot_ls_arrays(
     D = slot_distances(problem, nodes, np.full(N, -1) if end_of is None else end_of)
     per_block = np.bincount(block[is_target], minlength=int(block.max()) + 1)
     K = max(1, min(n_cand, (int(per_block.max()) if capacity is None else int(capacity)) - 1))
-    Dm = np.where(is_target[None, :] & (block[:, None] == block[None, :]), D, np.inf)
-    np.fill_diagonal(Dm, np.inf)
-    cand = np.argsort(Dm, axis=1, kind="stable")[:, :K]
-    cand = np.where(np.isfinite(np.take_along_axis(Dm, cand, 1)), cand, np.arange(N)[:, None])
+    # Nearest targets of the same block, row chunk by row chunk (no (N, N) temporaries).
+    cand = np.empty((N, K), dtype=np.int64)
+    step = max(1, PAIR_CHUNK // max(N, 1))
+    for s in range(0, N, step):
+        rows = np.arange(s, min(s + step, N))
+        Dm = np.where(is_target[None, :] & (block[rows, None] == block[None, :]), D[rows], np.inf)
+        Dm[rows - s, rows] = np.inf
+        c = np.argsort(Dm, axis=1, kind="stable")[:, :K]
+        cand[rows] = np.where(np.isfinite(np.take_along_axis(Dm, c, 1)), c, rows[:, None])
     lo, hi = problem.bounds
     if max_route is not None:
         hi = np.minimum(hi, max_route)

@@ -340,6 +340,11 @@ class Problem:
         return f"Problem({self.instance.name}, n={self.n}, robots={self.n_robots}, {self.mode}{extra})"
 
 
+#: Entries per chunk of :func:`slot_distances` (and the LS candidate search): the temporaries of
+#: a chunk stay near 100 MB whatever the size.
+PAIR_CHUNK = 4_000_000
+
+
 def slot_distances(problem: Problem, nodes, end_of) -> np.ndarray:
     """``(N, N)`` float64 distances between slots standing for ``nodes`` (``-1`` = padding:
     distance 0 to everything), travelled row → column: a slot with ``end_of[j] = k ≥ 0`` is
@@ -350,14 +355,20 @@ def slot_distances(problem: Problem, nodes, end_of) -> np.ndarray:
     nodes = np.asarray(nodes, dtype=np.int64)
     valid = nodes >= 0
     safe = np.where(valid, nodes, 0)
-    D = problem.instance.pair(safe[:, None], safe[None, :]).astype(np.float64)
+    N = safe.size
+    D = np.empty((N, N), dtype=np.float64)
+    step = max(1, PAIR_CHUNK // max(N, 1))  # rows per chunk: no (N, N, 2) temporaries
+    for s in range(0, N, step):
+        D[s : s + step] = problem.instance.pair(safe[s : s + step, None], safe[None, :])
     ends = problem.robot_ends
     end_of = np.asarray(end_of, dtype=np.int64)
     if ends is not None and not problem.closed:
         for j in np.flatnonzero(end_of >= 0):
             e = int(ends[end_of[j]])
             D[:, j] = 0.0 if e == OPEN else problem.instance.pair(safe, np.full_like(safe, e))
-    D = np.where(valid[:, None] & valid[None, :], D, 0.0)
+    if not valid.all():
+        D[~valid] = 0.0
+        D[:, ~valid] = 0.0
     np.fill_diagonal(D, 0.0)
     return D
 

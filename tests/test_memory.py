@@ -1,0 +1,47 @@
+"""The memory model (``layout.memory_estimate``) against the measured peak of a preparation."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+SCRIPT = textwrap.dedent(
+    """
+    import json, resource, sys
+    import numpy as np, sine_jax as sj
+    from sine_jax.algorithms.sine_plus import prepare_plus
+    from sine_jax.layout import memory_estimate
+    n, m = int(sys.argv[1]), int(sys.argv[2])
+    inst = sj.Instance.from_coords(np.random.default_rng(0).uniform(0, 1000, (n, 2)), name=f"u{n}")
+    prob = sj.Problem(inst, m)
+    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    prep = prepare_plus(prob, n_ants=20, partition="kmeans")
+    prep.arrays.ls.D.block_until_ready()
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    est = memory_estimate(m, prep.layout.width, 20, ls_nodes=prep.layout.members.size)
+    print(json.dumps({"base": base, "peak": peak, "host": est["host"], "device": est["device"]}))
+    """
+)
+
+
+def _measure(n: int, m: int) -> dict:
+    env = dict(os.environ, JAX_PLATFORMS="cpu", SINE_JAX_NO_CACHE="1")
+    out = subprocess.run(
+        [sys.executable, "-c", SCRIPT, str(n), str(m)], env=env, capture_output=True, text=True, timeout=600
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def test_estimate_bounds_the_measured_peak():
+    """3000 targets, one robot (a 3072-wide block, sine+'s LS over the same 3072 slots): the
+    peak host memory of the preparation above the process's start lies within 0.6–1.3 × the
+    estimate (on a CPU backend the device arrays live in host memory too)."""
+    r = _measure(3000, 1)
+    grown = r["peak"] - r["base"]
+    est = r["host"] + r["device"]
+    assert est > 1e9 * 0.4  # a size where the model, not the baseline, dominates
+    assert 0.6 * est <= grown <= 1.3 * est, (grown / 2**20, est / 2**20)
