@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import subprocess
 import sys
 import time
 import warnings
@@ -35,7 +34,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from benchmarks._common import machine  # noqa: E402
+from benchmarks._common import commit, machine  # noqa: E402
 
 #: (name, instance, m, mode): mode "s" = shared depot node 0, "p" = per-robot depots.
 MINSUM_CELLS = [
@@ -67,19 +66,6 @@ LKH3_MINMAX = {
     ("pcb1173", 5): 12357.02,
     ("pcb1173", 10): 7525.07,
 }
-
-
-def commit() -> str:
-    try:
-        out = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True
-        )
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "-uno"], cwd=ROOT, capture_output=True, text=True
-        )
-        return out.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
-    except OSError:
-        return "unknown"
 
 
 def minsum_problem(instance: str, m: int, mode: str):

@@ -33,6 +33,8 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from _common import commit  # noqa: E402
 
 CELL = """
 import json, time
@@ -48,18 +50,6 @@ print(json.dumps({{"import": t1 - t0, "solve": t2 - t1, "runtime": r.runtime,
 
 #: The targets this benchmark is held to (50 targets).
 TARGETS = {"warm": 3.0, "cold": 10.0}
-
-
-def _git_commit() -> str:
-    try:
-        head = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True
-        ).stdout.strip()
-        status = ["git", "status", "--porcelain"]
-        dirty = subprocess.run(status, cwd=ROOT, capture_output=True, text=True).stdout
-        return head + (" (uncommitted changes)" if dirty.strip() else "")
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
 
 
 def _jax_version() -> str:
@@ -98,7 +88,7 @@ def main(argv=None) -> int:
     print("# Time to the first solution (sine+, fresh process, import included)")
     print()
     print(f"- machine: {platform.platform()}, {platform.machine()}, {os.cpu_count()} CPU cores")
-    print(f"- python {platform.python_version()}, jax {_jax_version()}, commit {_git_commit()}")
+    print(f"- python {platform.python_version()}, jax {_jax_version()}, commit {commit()}")
     given = sys.argv[1:] if argv is None else argv
     print(f"- command: python benchmarks/{Path(__file__).name} {' '.join(given)}")
     print(

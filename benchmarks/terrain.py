@@ -24,7 +24,6 @@ import argparse
 import os
 import platform
 import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -32,19 +31,10 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from _common import commit  # noqa: E402
+
 sys.path.insert(0, str(ROOT))
-
-
-def _git_commit() -> str:
-    try:
-        head = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True
-        ).stdout.strip()
-        status = ["git", "status", "--porcelain"]
-        dirty = subprocess.run(status, cwd=ROOT, capture_output=True, text=True).stdout
-        return head + (" (uncommitted changes)" if dirty.strip() else "")
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
 
 
 def land_points(terrain, n: int, seed: int = 0) -> np.ndarray:
@@ -80,7 +70,7 @@ def main(argv=None) -> int:
     print()
     print(f"- machine: {platform.platform()}, {platform.machine()}, {os.cpu_count()} CPU cores")
     print(f"- python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}")
-    print(f"- commit {_git_commit()}")
+    print(f"- commit {commit()}")
     print(f"- command: python benchmarks/{Path(__file__).name} {' '.join(given)}")
     print(f"- box (lat_min, lat_max, lon_min, lon_max): {tuple(round(v, 4) for v in box())}")
     print()
