@@ -213,3 +213,48 @@ def instance(
         inst = land_terrain(km, dlat, dlon).instance(ll, labels=labels, name=nm)
         inst = inst.replace(meta={**inst.meta, **meta})
     return inst, list(range(int(n), int(n) + m))
+
+
+def land_check(problem, routes, samples: int = 9) -> dict:
+    """Whether the drawn routes stay on land: every vertex of each robot's path
+    (:func:`sine_jax.plotting.route_path`, what the maps draw) tested with
+    ``global_land_mask.globe.is_land``; on a terrain instance also every vertex that is not one
+    of the route's stops (i.e. a cell centre) tested against the raster's traversable cells;
+    and ``samples`` points inside every segment (straight in lat/lon) tested with the mask.
+
+    Returns:
+      ``{"paths", "vertices", "vertices_on_land", "stops_in_closed_cells", "centres_off_cells",
+      "segment_points", "segment_points_on_land"}`` — counts; the two raster counts are ``None``
+      on a straight-line instance.
+    """
+    from sine_jax.plotting import route_path
+
+    globe = _globe()
+    inst = problem.instance
+    t = getattr(inst.legs, "terrain", None)
+    out = dict.fromkeys(
+        ("paths", "vertices", "vertices_on_land", "segment_points", "segment_points_on_land"), 0
+    )
+    out.update(stops_in_closed_cells=0 if t else None, centres_off_cells=0 if t else None)
+    s = np.linspace(0.0, 1.0, samples + 2)[1:-1, None]
+    for k, route in enumerate(routes):
+        path = route_path(problem, k, np.asarray(route, dtype=np.int64))
+        if len(path) < 2:
+            continue
+        stops = inst.coords[problem.route_nodes(k, np.asarray(route, dtype=np.int64))]
+        is_stop = (path[:, None, :] == stops[None, :, :]).all(-1).any(1)
+        out["paths"] += 1
+        out["vertices"] += len(path)
+        out["vertices_on_land"] += int(np.asarray(globe.is_land(path[:, 0], path[:, 1]), dtype=bool).sum())
+        if t is not None:
+            r, c, inside = t.cells(path)
+            open_ = inside & t.passable[r, c]
+            out["stops_in_closed_cells"] += int((is_stop & ~open_).sum())
+            out["centres_off_cells"] += int((~is_stop & ~open_).sum())
+        a, b = path[:-1], path[1:]
+        pts = (a[None, :, :] + s[:, :, None] * (b - a)[None, :, :]).reshape(-1, 2)
+        out["segment_points"] += len(pts)
+        out["segment_points_on_land"] += int(
+            np.asarray(globe.is_land(pts[:, 0], pts[:, 1]), dtype=bool).sum()
+        )
+    return out

@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from sine_jax import stats as S
+from sine_jax.problem.instance import length_unit
 
 from . import paper
 from .instances import build_problem
@@ -545,6 +546,224 @@ def routes_report(recs, header, rep: dict) -> tuple[list, list, dict]:
     return tables, [], {}
 
 
+# ------------------------------------------------------------------------------ terrain
+def _is_terrain(r) -> bool:
+    spec = r.get("instance_spec") or {}
+    return bool(spec.get("terrain")) and spec.get("distances", "terrain") == "terrain"
+
+
+def _means(recs, inst, m, alg) -> tuple[float, float, int]:
+    rs = [r for r in recs if r["instance"] == inst and r["robots"] == m and r["algorithm"] == alg]
+    if not rs:
+        return math.nan, math.nan, 0
+    return float(np.mean([r["total"] for r in rs])), float(np.mean([r["max"] for r in rs])), len(rs)
+
+
+def _km(x: float, div: float) -> str:
+    return "" if not np.isfinite(x) else f"{x / div:.1f}"
+
+
+def _ratio(a: float, b: float) -> str:
+    return "" if not (np.isfinite(a) and np.isfinite(b) and b > 0) else f"{a / b:.3f}"
+
+
+def _straight_length(r, control_recs) -> float:
+    """Total length of a terrain run's routes measured in straight lines (haversine) on the same
+    points: the control instance's problem (same nodes, same starts)."""
+    import sine_jax as sj
+
+    c = next(x for x in control_recs if x["robots"] == r["robots"])
+    return float(sj.evaluate(_problem(c), [np.asarray(x) for x in r["routes"]]).total)
+
+
+def terrain_tables(recs, header, rep: dict, d: Path) -> tuple[list, list]:
+    """Straight-line vs terrain: per team size, the means of the terrain instances beside their
+    straight-line control on the same points (``report.control``) and beside the straight-line
+    study's instances (``report.straight_instance`` in ``report.straight_study``, a results
+    folder relative to this one: other points)."""
+    recs = _single_setting(recs)
+    algs = _order_algs(r["algorithm"] for r in recs)
+    lead = "sine+" if "sine+" in algs else algs[0]
+    tables: list = []
+    md: list = []
+    div = 1000.0  # metres -> km: the Antarctica studies are lat/lon
+    for ter, ctl in (rep.get("control") or {}).items():
+        crecs = [r for r in recs if r["instance"] == ctl]
+        trecs = [r for r in recs if r["instance"] == ter]
+        if not crecs or not trecs:
+            continue
+        robots = sorted({r["robots"] for r in trecs} & {r["robots"] for r in crecs})
+        t = S.Table(
+            f"Straight line vs terrain on the same points: {ter} vs {ctl}, {name(lead)} "
+            "(mean over seeds, km)",
+            [
+                "Robots",
+                "straight total",
+                "terrain total",
+                "terrain / straight",
+                "terrain routes, straight length",
+                "straight max",
+                "terrain max",
+                "terrain / straight (max)",
+            ],
+        )
+        t.header = list(header)
+        t.label = f"tab:terrain-vs-straight-{ter}"
+        for m in robots:
+            ct, cm, _ = _means(recs, ctl, m, lead)
+            tt, tm, _ = _means(recs, ter, m, lead)
+            runs = [r for r in trecs if r["robots"] == m and r["algorithm"] == lead]
+            rs = float(np.mean([_straight_length(r, crecs) for r in runs])) if runs else math.nan
+            t.add_row(
+                [
+                    S.Cell(text=str(m)),
+                    S.Cell(text=_km(ct, div), extra={"value": ct}),
+                    S.Cell(text=_km(tt, div), extra={"value": tt}),
+                    S.Cell(text=_ratio(tt, ct)),
+                    S.Cell(text=_km(rs, div), extra={"value": rs}),
+                    S.Cell(text=_km(cm, div), extra={"value": cm}),
+                    S.Cell(text=_km(tm, div), extra={"value": tm}),
+                    S.Cell(text=_ratio(tm, cm)),
+                ]
+            )
+        t.notes = [
+            f"{ctl} has exactly the targets and starts of {ter} with haversine (straight-line) "
+            f"distances; {ter} measures every leg along its shortest path over the 1 km land cells. "
+            "'terrain routes, straight length': the terrain runs' own routes measured in straight "
+            "lines, so terrain total / this is the detour of the paths alone."
+        ]
+        tables.append(t)
+        r2 = S.Table(
+            f"Terrain / straight-line ratio of the mean total and mean max, {ter} vs {ctl}, every algorithm",
+            ["Robots"] + [name(a) for a in algs],
+        )
+        r2.header = list(header)
+        r2.label = f"tab:terrain-ratio-{ter}"
+        for m in robots:
+            row = [S.Cell(text=str(m))]
+            for a in algs:
+                ct, cm, _ = _means(recs, ctl, m, a)
+                tt, tm, _ = _means(recs, ter, m, a)
+                row.append(S.Cell(text=f"{_ratio(tt, ct)} / {_ratio(tm, cm)}"))
+            r2.add_row(row)
+        r2.notes = [
+            "total / max: mean over the seeds on the terrain divided by the same on the straight lines."
+        ]
+        tables.append(r2)
+    si = rep.get("straight_instance") or {}
+    other = d / rep["straight_study"] if rep.get("straight_study") else None
+    if si and other is not None:
+        try:
+            srecs = _single_setting(read_records(other))
+        except (OSError, ValueError):
+            srecs = []
+        if not srecs:
+            md.append(f"(The straight-line study {other} has no results here; its comparison is left out.)\n")
+        else:
+            t = S.Table(
+                f"The terrain study beside the straight-line study ({other.parent.name}/{other.name}), "
+                f"{name(lead)} (mean over seeds, km)",
+                [
+                    "Instance",
+                    "Robots",
+                    "straight study total",
+                    "terrain total",
+                    "ratio",
+                    "straight study max",
+                    "terrain max",
+                    "ratio (max)",
+                ],
+            )
+            t.header = list(header)
+            t.label = "tab:terrain-vs-straight-study"
+            for ter, st in si.items():
+                for m in sorted({r["robots"] for r in recs if r["instance"] == ter}):
+                    ct, cm, n_s = _means(srecs, st, m, lead)
+                    tt, tm, _ = _means(recs, ter, m, lead)
+                    if not n_s:
+                        continue
+                    t.add_row(
+                        [
+                            S.Cell(text=f"{ter} / {st}"),
+                            S.Cell(text=str(m)),
+                            S.Cell(text=_km(ct, div), extra={"value": ct}),
+                            S.Cell(text=_km(tt, div), extra={"value": tt}),
+                            S.Cell(text=_ratio(tt, ct)),
+                            S.Cell(text=_km(cm, div), extra={"value": cm}),
+                            S.Cell(text=_km(tm, div), extra={"value": tm}),
+                            S.Cell(text=_ratio(tm, cm)),
+                        ]
+                    )
+            t.notes = [
+                "Not the same points: the straight-line study's targets and starts include some on "
+                "Inexpressible Island (its second start among them), which ground robots on the "
+                "mainland cannot reach; the terrain instances keep to the mainland (the same sampler, "
+                "so most targets coincide, and starts chosen the same way among mainland coastal "
+                "points). The control table above compares like with like."
+            ]
+            tables.append(t)
+    return tables, md
+
+
+def land_check_section(recs, instances) -> str:
+    """The land check (:func:`experiments.antarctica.land_check`) over the routes the maps draw
+    (each algorithm's lowest seed), per map instance and team size, and over every run."""
+    from .antarctica import land_check
+
+    recs = _single_setting(recs)
+    keys = ("paths", "vertices", "vertices_on_land", "stops_in_closed_cells", "centres_off_cells")
+    keys += ("segment_points", "segment_points_on_land")
+
+    def add(tot, c):
+        for k in keys:
+            if c[k] is not None:
+                tot[k] = tot.get(k, 0) + c[k]
+
+    lines = [
+        "### Do the drawn routes stay on land?",
+        "",
+        "Every vertex of every robot's path as the maps draw it (`sine_jax.plotting.route_path`: "
+        "the stops and, on a terrain instance, the centres of the cells each leg passes) tested "
+        "with `global_land_mask.globe.is_land`; on a terrain instance also every vertex that is not "
+        "a stop against the 1 km raster's land cells; and 9 points inside every segment of the "
+        "path (straight in lat/lon) with the mask (`experiments/antarctica.py: land_check`).",
+        "",
+        "| Routes | Robots | paths | vertices | vertices on land | stops in sea cells of the raster "
+        "| cell centres off land cells | segment points on land |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    runs_total: dict = {}
+    for mi in instances:
+        geo = [r for r in recs if r["instance"] == mi]
+        for m in sorted({r["robots"] for r in geo}):
+            sel = [r for r in geo if r["robots"] == m]
+            problem = _problem(sel[0])
+            tot: dict = {}
+            algs = list(dict.fromkeys(r["algorithm"] for r in sel))
+            for a in algs:
+                r = min((r for r in sel if r["algorithm"] == a), key=lambda r: r["seed"])
+                add(tot, land_check(problem, r["routes"]))
+            for r in sel:
+                add(runs_total.setdefault(mi, {}), land_check(problem, r["routes"]))
+            lines.append(_land_row(f"{mi} maps ({len(algs)} panels)", str(m), tot))
+    for mi, tot in runs_total.items():
+        n = len([r for r in recs if r["instance"] == mi])
+        lines.append(_land_row(f"{mi}: all {n} runs", "all", tot))
+    return "\n".join(lines) + "\n"
+
+
+def _land_row(label: str, m: str, tot: dict) -> str:
+    def n(k):
+        return "—" if k not in tot else str(tot[k])
+
+    seg, on = tot.get("segment_points", 0), tot.get("segment_points_on_land", 0)
+    share = f"{on} of {seg} ({100 * on / max(seg, 1):.2f} %)"
+    return (
+        f"| {label} | {m} | {n('paths')} | {n('vertices')} | {n('vertices_on_land')} | "
+        f"{n('stops_in_closed_cells')} | {n('centres_off_cells')} | {share} |"
+    )
+
+
 # ------------------------------------------------------------------------------ figures
 def _plt():
     import matplotlib
@@ -604,9 +823,11 @@ def _draw_routes(problem, routes, ax, title):
     try:
         from sine_jax.plotting import plot_routes
     except ImportError:  # pragma: no cover - checkouts without sine_jax.plotting
+        from sine_jax.problem.instance import is_latlon, latlon_degrees
+
         xy = np.asarray(problem.instance.coords)
-        if problem.instance.metric == "haversine":
-            xy = xy[:, ::-1]
+        if is_latlon(problem.instance):
+            xy = latlon_degrees(problem.instance)[:, ::-1]
         for r in routes:
             r = np.asarray(r, dtype=int)
             dep = [] if problem.robot_depots is None else [int(problem.robot_depots[len(ax.lines)])]
@@ -643,8 +864,8 @@ def route_panels(recs, path: Path, title: str, background: bool = False) -> Path
             from sine_jax.plotting import plot_map_background
 
             plot_map_background(ax, bbox, resolution=250)
-        unit = 1000.0 if problem.instance.metric == "haversine" else 1.0
-        u = " km" if unit > 1 else ""
+        unit_name, unit = length_unit(problem.instance)  # km for haversine and lat/lon terrains
+        u = f" {unit_name}" if unit_name else ""
         _draw_routes(
             problem,
             [np.asarray(x) for x in r["routes"]],
@@ -753,21 +974,30 @@ def report(directory, figures: bool = True) -> list[Path]:
     figs: list = []
     if kind == "tables":
         tables, md_extra, csvs = tables_report(recs, header, rep)
-        mi = rep.get("map_instance")
+        mis = rep.get("map_instance") or []
+        mis = [mis] if isinstance(mis, str) else list(mis)
         if figures and csvs.get("friedman.csv"):
             figs.append(rank_figure(csvs["friedman.csv"], d / "friedman.png", f"{title}: Friedman ranks"))
         if figures:
-            geo = [r for r in recs if r["instance"] == mi] if mi else []
-            for m in sorted({r["robots"] for r in geo}):
-                sel = [r for r in geo if r["robots"] == m]
-                figs.append(
-                    route_panels(
-                        sel,
-                        d / f"routes_{mi}_m{m}.png",
-                        f"{mi}, {m} robots (seed {min(r['seed'] for r in sel)})",
-                        background=True,
+            for mi in mis:
+                geo = [r for r in _single_setting(recs) if r["instance"] == mi]
+                for m in sorted({r["robots"] for r in geo}):
+                    sel = [r for r in geo if r["robots"] == m]
+                    figs.append(
+                        route_panels(
+                            sel,
+                            d / f"routes_{mi}_m{m}.png",
+                            f"{mi}, {m} robots (seed {min(r['seed'] for r in sel)})"
+                            + (": routes along their land paths" if _is_terrain(sel[0]) else ""),
+                            background=True,
+                        )
                     )
-                )
+        if rep.get("control") or rep.get("straight_instance"):
+            t_extra, md_terrain = terrain_tables(recs, header, rep, d)
+            tables = t_extra + tables  # the headline first
+            md_extra = md_terrain + md_extra
+        if rep.get("land_check"):
+            md_extra = [land_check_section(recs, mis), *md_extra]
     elif kind == "ablation":
         tables, md_extra, csvs = ablation_report(recs, header, rep)
         if figures:
