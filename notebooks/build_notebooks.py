@@ -1,5 +1,6 @@
-"""Regenerate the example notebooks: ``python notebooks/build_notebooks.py``. Notebooks 01–03
-are stored without outputs; 04 (:data:`STORED_OUTPUTS`) is executed here and stored with them.
+"""Regenerate the example notebooks: ``python notebooks/build_notebooks.py [NAME.ipynb ...]``.
+Notebooks 01–03 are stored without outputs; 04 and 05 (:data:`STORED_OUTPUTS`) are executed
+here and stored with them (only the named ones, when names are given).
 
 The notebooks are the committed artefacts; this script is their source, so edits stay
 reviewable as Python. Budgets are small: each notebook runs in well under a minute on a laptop
@@ -248,8 +249,123 @@ NB["04_field_latlon.ipynb"] = [
         "```"
     ),
 ]
+NB["05_terrain.ipynb"] = [
+    new_markdown_cell(
+        "# Terrain: ground robots that cannot drive across the sea\n\n"
+        "The 43 Terra Nova Bay points of `04_field_latlon.ipynb`, but the robots drive on land: "
+        "every distance is the shortest path through the land cells of a 1 km raster "
+        "(`sj.Terrain.land`, from `global-land-mask`), and every route is drawn along its path. "
+        "This notebook is stored with its outputs."
+    ),
+    new_code_cell(
+        "%matplotlib inline\n"
+        "import pathlib\n"
+        "import matplotlib.pyplot as plt\n"
+        "import numpy as np\n"
+        "import sine_jax as sj\n"
+        "from sine_jax import plotting\n\n"
+        "DATA = pathlib.Path(sj.__file__).resolve().parents[1] / 'notebooks' / 'data'\n"
+        "field = sj.resolve_instance(DATA / 'terra_nova_43.csv')  # label, lat, lon: haversine\n"
+        "labels = np.array(field.meta['labels'])\n"
+        "box = plotting.latlon_bbox(sj.Problem(field, 1))  # the points' box, 10 % wider\n"
+        "land = sj.Terrain.land(box, resolution_km=1.0)\n"
+        "land"
+    ),
+    new_markdown_cell(
+        "Build the terrain instance. A point in a sea cell of the raster (a coastal start a few "
+        "hundred metres off the 1 km land) is *snapped*: joined straight to the nearest land cell "
+        "within 2 cells (`snap=`). Points on land that no land path joins to the others are an error "
+        "that names them — here `coast_2` and `t09` are on Inexpressible Island:"
+    ),
+    new_code_cell(
+        "try:\n"
+        "    land.instance(field.coords, labels=labels)\n"
+        "except ValueError as e:\n"
+        "    print(e)\n"
+        "regions = land.point_regions(field.coords)  # 0: the largest connected land region\n"
+        "print('off the mainland:', labels[regions != 0].tolist())"
+    ),
+    new_markdown_cell(
+        "Keep the mainland points. The instance's weights are the land paths' lengths in metres "
+        "(shown in km); `meta['snapped']` lists the snapped points."
+    ),
+    new_code_cell(
+        "keep = regions == 0\n"
+        "inst = land.instance(field.coords[keep], labels=labels[keep], name='terra-nova-land')\n"
+        "print(inst)\n"
+        "for s in inst.meta.get('snapped', []):\n"
+        "    print(f\"snapped {s['label']}: {s['offset']:.0f} m to the land cell centred at \"\n"
+        "          f\"{np.round(s['centre'], 4).tolist()}\")\n"
+        "fig, ax = plt.subplots(figsize=(6, 4.2))\n"
+        "la0, la1, lo0, lo1 = land.extent\n"
+        "ax.imshow(land.passable, origin='lower', extent=(lo0, lo1, la0, la1), aspect='auto',\n"
+        "          cmap='Greys', alpha=0.35)\n"
+        "ax.plot(field.coords[keep, 1], field.coords[keep, 0], 'k.', label='kept')\n"
+        "ax.plot(field.coords[~keep, 1], field.coords[~keep, 0], 'rx', ms=9, label='on the island')\n"
+        "ax.set(xlabel='longitude (°)', ylabel='latitude (°)', title='the 1 km land raster')\n"
+        "ax.legend(loc='lower right');"
+    ),
+    new_markdown_cell(
+        "## Solve and draw the routes along their land paths\n\n"
+        "Three robots, two from `coast_1` and one from `coast_3`, min-max (λ = 0), `sine+` for a few "
+        "seconds. The plots and exports draw each leg along `inst.leg_path(i, j)`."
+    ),
+    new_code_cell(
+        "problem = sj.Problem(inst, 3, depots=['coast_1', 'coast_1', 'coast_3'])\n"
+        "res = sj.solve(problem, 'sine+', lam=0.0, time_limit=4, seed=0)\n"
+        "print(res.summary('km', 1000.0))\n"
+        "fig, ax = plt.subplots(figsize=(7, 4.6))\n"
+        "plotting.plot_map_background(ax, plotting.latlon_bbox(problem))\n"
+        "plotting.plot_routes(problem, res.routes, ax=ax, title='over land, 3 robots, min-max');"
+    ),
+    new_markdown_cell(
+        "## Straight lines vs terrain\n\n"
+        "The same points and starts with straight-line (haversine) distances, solved the same way; "
+        "and the terrain routes measured in straight lines (the detour of the paths alone)."
+    ),
+    new_code_cell(
+        "straight = sj.Instance.from_latlon(inst.coords, name='terra-nova-straight',\n"
+        "                                   labels=inst.meta['labels'])\n"
+        "sprob = sj.Problem(straight, 3, depots=['coast_1', 'coast_1', 'coast_3'])\n"
+        "sres = sj.solve(sprob, 'sine+', lam=0.0, time_limit=4, seed=0)\n"
+        "again = sj.evaluate(sprob, res.routes)  # the terrain routes, straight\n"
+        "print(f\"{'':34s} {'total km':>9s} {'max km':>8s}\")\n"
+        "for what, r in [('straight-line distances', sres), ('terrain distances', res),\n"
+        "                ('terrain routes measured straight', again)]:\n"
+        "    print(f'{what:34s} {r.total / 1000:9.1f} {r.max / 1000:8.1f}')\n"
+        "i, j = (inst.meta['labels'].index(x) for x in ('coast_1', 'coast_3'))\n"
+        "print(f'coast_1 → coast_3: {straight.dist[i, j] / 1000:.1f} km straight, '\n"
+        "      f'{inst.weights[i, j] / 1000:.1f} km over land ({len(inst.leg_path(i, j))} vertices)')"
+    ),
+    new_markdown_cell(
+        "## A fleet on land: open paths and speeds\n\n"
+        "The robots need not drive back (`ends='open'`: each route ends at its last target), and "
+        "the third robot is 1.5× as fast: J is then in time, `L_k / v_k`."
+    ),
+    new_code_cell(
+        "fleet = sj.Problem(inst, 3, depots=['coast_1', 'coast_1', 'coast_3'], ends='open',\n"
+        "                   speeds=[1.0, 1.0, 1.5])\n"
+        "fres = sj.solve(fleet, 'sine+', lam=0.0, time_limit=4, seed=0)\n"
+        "ev = sj.evaluate(fleet, fres.routes, lam=0.0)\n"
+        "for k, r in enumerate(fres.routes):\n"
+        "    print(f'robot {k} (speed {fleet.speeds[k]:g}): {len(r):2d} targets, '\n"
+        "          f'{ev.lengths[k] / 1000:6.1f} km, time {ev.times[k] / 1000:6.1f} (km / speed)')\n"
+        "fig, ax = plt.subplots(figsize=(7, 4.6))\n"
+        "plotting.plot_map_background(ax, plotting.latlon_bbox(fleet))\n"
+        "plotting.plot_routes(fleet, fres.routes, ax=ax, title='open paths, speeds 1, 1, 1.5');"
+    ),
+    new_markdown_cell(
+        "The same from a shell (the terrain spec is kept in the JSON, so `evaluate` and `plot` "
+        "rebuild the land instance):\n\n"
+        "```\n"
+        "sine-jax solve mainland.csv -m 3 --depots coast_1,coast_1,coast_3 --lam 0 --terrain land \\\n"
+        "    --time-limit 30 --json out/land.json --plot out/land.png\n"
+        "sine-jax evaluate out/land.json\n"
+        "```"
+    ),
+]
 #: Notebooks stored with their outputs (executed by ``main``); the others are stored stripped.
-STORED_OUTPUTS = ("04_field_latlon.ipynb",)
+STORED_OUTPUTS = ("04_field_latlon.ipynb", "05_terrain.ipynb")
 
 
 def write_field_csv() -> None:
@@ -267,14 +383,21 @@ def write_field_csv() -> None:
     FIELD_CSV.write_text("label,lat,lon\n" + "\n".join(rows) + "\n")
 
 
-def main() -> None:
+def main(names: list[str] | None = None) -> None:
+    """Write every notebook, or only ``names`` (``python notebooks/build_notebooks.py
+    05_terrain.ipynb``: a stored notebook is re-executed only when it is named or none are)."""
     import os
     import sys
 
     from nbclient import NotebookClient
 
+    unknown = sorted(set(names or ()) - set(NB))
+    if unknown:
+        raise SystemExit(f"build_notebooks: no notebook {', '.join(unknown)}; known: {', '.join(NB)}")
     write_field_csv()
     for name, cells in NB.items():
+        if names and name not in names:
+            continue
         nb = new_notebook(cells=cells)
         for i, cell in enumerate(nb.cells):  # stable ids: a rebuild changes only what was edited
             cell.id = f"{Path(name).stem[:2]}-{i:02d}"
@@ -291,4 +414,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    import sys
+
+    main(sys.argv[1:] or None)

@@ -25,19 +25,25 @@ def venv_kernel(monkeypatch):
 
 
 #: Stored with their outputs (``notebooks/build_notebooks.py`` executes them); the rest stripped.
-STORED = {"04_field_latlon.ipynb"}
+STORED = {"04_field_latlon.ipynb", "05_terrain.ipynb"}
 
 
 def test_notebooks_found():
-    """The four example notebooks exist."""
+    """The five example notebooks exist."""
     names = [p.name for p in NOTEBOOKS]
-    assert names == ["01_quickstart.ipynb", "02_priors.ipynb", "03_pareto.ipynb", "04_field_latlon.ipynb"]
+    assert names == [
+        "01_quickstart.ipynb",
+        "02_priors.ipynb",
+        "03_pareto.ipynb",
+        "04_field_latlon.ipynb",
+        "05_terrain.ipynb",
+    ]
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
 def test_notebook_outputs_stripped_or_stored(path):
-    """Notebooks 01–03 carry no outputs or execution counts; 04 carries the outputs of one run,
-    in order, no errors, and stays small."""
+    """Notebooks 01–03 carry no outputs or execution counts; 04 and 05 carry the outputs of one
+    run, in order, no errors, and stay small."""
     nb = nbformat.read(path, as_version=4)
     code = [c for c in nb.cells if c.cell_type == "code"]
     if path.name not in STORED:
@@ -46,7 +52,7 @@ def test_notebook_outputs_stripped_or_stored(path):
     assert [c.execution_count for c in code] == list(range(1, len(code) + 1))
     assert all(c.outputs for c in code), "every code cell of a stored notebook shows its output"
     assert not [o for c in code for o in c.outputs if o.output_type == "error"]
-    assert sum(1 for c in code for o in c.outputs if "image/png" in o.get("data", {})) >= 2  # map, front
+    assert sum(1 for c in code for o in c.outputs if "image/png" in o.get("data", {})) >= 2  # maps, front
     assert path.stat().st_size < 400_000
 
 
