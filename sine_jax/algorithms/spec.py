@@ -44,6 +44,8 @@ class AlgorithmSpec:
       ants: ``(minimum, multiple)``: ``n_ants`` must be at least the first and a multiple of
         the second (GA: more individuals than elites; DL-ACO: ants split into 2 colonies).
       joint: supports ``partition="joint"`` (built through the shared construction).
+      colony_share: with later ``phases`` and a ``time_limit``, the share of it the colony
+        phase may spend (the later phases get the rest).
     """
 
     name: str
@@ -63,6 +65,7 @@ class AlgorithmSpec:
     engine_for: Callable[..., Spec] | None = None
     ants: tuple[int, int] = (1, 1)
     joint: bool = True
+    colony_share: float = 0.5
 
     def __post_init__(self):
         unknown = set(self.defaults) - set(self.params._fields)
