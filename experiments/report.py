@@ -711,8 +711,15 @@ def land_check_section(recs, instances) -> str:
     from .antarctica import land_check
 
     recs = _single_setting(recs)
-    keys = ("paths", "vertices", "vertices_on_land", "stops_in_closed_cells", "centres_off_cells")
-    keys += ("segment_points", "segment_points_on_land")
+    keys = (
+        "paths",
+        "vertices",
+        "vertices_on_land",
+        "stops_in_closed_cells",
+        "centres_off_cells",
+        "segment_points",
+        "segment_points_on_land",
+    )
 
     def add(tot, c):
         for k in keys:
@@ -732,7 +739,6 @@ def land_check_section(recs, instances) -> str:
         "| cell centres off land cells | segment points on land |",
         "|---|---|---|---|---|---|---|---|",
     ]
-    runs_total: dict = {}
     for mi in instances:
         geo = [r for r in recs if r["instance"] == mi]
         for m in sorted({r["robots"] for r in geo}):
@@ -743,12 +749,26 @@ def land_check_section(recs, instances) -> str:
             for a in algs:
                 r = min((r for r in sel if r["algorithm"] == a), key=lambda r: r["seed"])
                 add(tot, land_check(problem, r["routes"]))
-            for r in sel:
-                add(runs_total.setdefault(mi, {}), land_check(problem, r["routes"]))
             lines.append(_land_row(f"{mi} maps ({len(algs)} panels)", str(m), tot))
-    for mi, tot in runs_total.items():
-        n = len([r for r in recs if r["instance"] == mi])
-        lines.append(_land_row(f"{mi}: all {n} runs", "all", tot))
+    # every run of the mapped instances and of every terrain instance
+    every = list(dict.fromkeys([*instances, *(r["instance"] for r in recs if _is_terrain(r))]))
+    for mi in every:
+        geo = [r for r in recs if r["instance"] == mi]
+        tot = {}
+        for m in sorted({r["robots"] for r in geo}):
+            sel = [r for r in geo if r["robots"] == m]
+            problem = _problem(sel[0])
+            for r in sel:
+                add(tot, land_check(problem, r["routes"]))
+        if geo:
+            lines.append(_land_row(f"{mi}: all {len(geo)} runs", "all", tot))
+    lines += [
+        "",
+        "Stops in sea cells of the raster are starts snapped onto the land (`meta['snapped']` of the "
+        "instance: the join from the exact coastal point to its land cell's centre); segment points "
+        "off land on a terrain instance lie on those joins or where a segment between two land cell "
+        "centres crosses a sea pixel of the mask finer than the raster's cells.",
+    ]
     return "\n".join(lines) + "\n"
 
 
