@@ -129,7 +129,8 @@ def solution_dict(
 ) -> dict:
     """The JSON-ready record of a solution (validated and scored by ``sine_jax.evaluate``):
     :func:`problem_fields`, the routes (0-based node ids; ``route_labels`` too when the
-    instance has labels), per-robot lengths, total, max, ``J(λ, μ)``, and ``info``."""
+    instance has labels), per-robot lengths (and times, lengths over the speeds, when the robots
+    have speeds), total, max, ``J(λ, μ)``, and ``info``."""
 
     ev = evaluate(problem, routes, lam=lam, mu=mu)
     rs = as_routes(routes)
@@ -140,6 +141,7 @@ def solution_dict(
     out.update(
         {
             "lengths": ev.lengths.tolist(),
+            **({"times": ev.times.tolist()} if problem.speeds is not None else {}),
             "total": ev.total,
             "max": ev.max,
             "objective": ev.objective,
