@@ -201,6 +201,14 @@ def _add_problem_args(p: argparse.ArgumentParser, robots_required: bool = True) 
         help="cell size of --terrain land|sea (default 1 km)",
     )
     f.add_argument(
+        "--terrain-snap",
+        type=int,
+        default=None,
+        metavar="CELLS",
+        help="a point in an impassable cell joins the nearest open cell within CELLS cells "
+        "(default sine_jax.terrain.SNAP_CELLS = 2; 0: an error)",
+    )
+    f.add_argument(
         "--fleet",
         metavar="FILE.csv",
         help="one robot per row: start, end, speed, max_length (or max_length_km / _m) columns; "
@@ -572,7 +580,16 @@ def make_problem(args) -> Any:
         ignore_columns=getattr(args, "ignore_columns", False),
     )
     if getattr(args, "terrain", None):
-        inst = terrain_instance(inst, {"kind": args.terrain, "resolution_km": args.terrain_km})
+        spec = {"kind": args.terrain, "resolution_km": args.terrain_km, "snap": args.terrain_snap}
+        inst = terrain_instance(inst, spec)
+        unit, scale = _unit(sj.Problem(inst, 1))
+        for s in inst.meta.get("snapped", []) if not getattr(args, "quiet", False) else []:
+            who = f"{s['point']}" + (f" ({s['label']})" if s.get("label") else "")
+            print(
+                f"terrain: point {who} lies in an impassable cell; joined to the nearest open cell, "
+                f"{s['offset'] / scale:.3g} {unit} away".rstrip(),
+                file=sys.stderr,
+            )
     depots = (
         _node(args.depot, "depot")
         if args.depot is not None
@@ -621,7 +638,9 @@ def terrain_instance(inst, spec: dict) -> Any:
         terrain = sj.Terrain.from_geotiff(kind)
         spec["kind"] = os.path.abspath(kind)
     meta = inst.meta
-    out = terrain.instance(inst.coords, labels=meta.get("labels"), name=inst.name)
+    snap = spec.get("snap")
+    snap = sj.terrain.SNAP_CELLS if snap is None else int(snap)
+    out = terrain.instance(inst.coords, labels=meta.get("labels"), name=inst.name, snap=snap)
     extra = {k: meta[k] for k in ("source",) if k in meta}
     return out.replace(meta={**out.meta, **extra, "terrain_spec": spec})
 

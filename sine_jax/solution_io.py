@@ -141,7 +141,7 @@ def solution_dict(
     out.update(
         {
             "lengths": ev.lengths.tolist(),
-            **({"times": ev.times.tolist()} if problem.speeds is not None else {}),
+            **({"times": ev.times.tolist()} if problem.speeds is not None and ev.times is not None else {}),
             "total": ev.total,
             "max": ev.max,
             "objective": ev.objective,
