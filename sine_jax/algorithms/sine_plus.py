@@ -17,8 +17,8 @@ Pipeline (everything after the host priors runs on device, ``vmap``-ed over seed
 The colony works in SINE's block layout; the LS in the "flat slot" form (node id ``k·W + s``
 = slot ``s`` of block ``k``), so the colony's tours enter the LS without copies. Both phases
 run in the solver's one loop (:func:`sine_jax.solver.loop.run`), which shares ``time_limit``
-between them: the colony stops once :data:`COLONY_SHARE` of it is spent, the ILS runs until it
-is spent.
+between them: the colony stops once :data:`COLONY_SHARE` (half) of it is spent, the ILS runs
+until it is spent.
 """
 
 from __future__ import annotations
@@ -47,11 +47,13 @@ from ..sharding import to_host
 from .spec import UNBOUNDED, AlgorithmSpec, Phase
 
 N_CAND_LS = 10
-#: Share of ``time_limit`` sine+'s colony phase may spend; the ILS gets the rest. Measured at 30 s,
-#: seed 0 (benchmarks/plus_ablation.py, RESULTS.md): with half the budget the colony left the ILS
-#: too little — lin318 m = 3 min-max 16 373, rat783 m = 8 min-sum 12 535, pr1002 m = 4 317 672;
-#: with a tenth 15 981, 12 126, 310 705; one colony iteration only 15 954, 12 329, 310 300.
-COLONY_SHARE = 0.1
+#: Share of ``time_limit`` sine+'s colony phase may spend; the ILS gets the rest. Measured with
+#: seed 0 (RESULTS.md, HISTORY.md): a tenth beat half at 30 s on three cells (lin318 m = 3
+#: min-max 15 981 against 16 373, rat783 m = 8 and pr1002 m = 4 min-sum), but at 120 s over
+#: LKH-3's 8 min-max cells half gave a mean gap of +1.81 % and a tenth +2.85 %, and on the 30 s
+#: PyVRP panel a tenth was worse on the small cells (rat99 m = 4 1 759 against 1 736) and better
+#: only on the two largest: half stays.
+COLONY_SHARE = 0.5
 
 
 class PlusOptions(NamedTuple):
