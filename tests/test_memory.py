@@ -8,23 +8,33 @@ import subprocess
 import sys
 import textwrap
 
+import pytest
+
 SCRIPT = textwrap.dedent(
     """
-    import json, resource, sys
+    import json, sys
     import numpy as np, sine_jax as sj
     from sine_jax.algorithms.sine_plus import prepare_plus
     from sine_jax.layout import memory_estimate
+    def hwm():
+        # this process's own peak (VmHWM; ru_maxrss would keep the forking parent's across exec)
+        for line in open("/proc/self/status"):
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) * 1024
     n, m = int(sys.argv[1]), int(sys.argv[2])
     inst = sj.Instance.from_coords(np.random.default_rng(0).uniform(0, 1000, (n, 2)), name=f"u{n}")
     prob = sj.Problem(inst, m)
-    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    base = hwm()
     prep = prepare_plus(prob, n_ants=20, partition="kmeans")
     prep.arrays.ls.D.block_until_ready()
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    peak = hwm()
     est = memory_estimate(m, prep.layout.width, 20, ls_nodes=prep.layout.members.size)
     print(json.dumps({"base": base, "peak": peak, "host": est["host"], "device": est["device"]}))
     """
 )
+
+
+pytestmark = pytest.mark.skipif(not os.path.exists("/proc/self/status"), reason="needs Linux /proc")
 
 
 def _measure(n: int, m: int) -> dict:
