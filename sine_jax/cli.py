@@ -573,6 +573,8 @@ def make_problem(args) -> Any:
     """The :class:`~sine_jax.Problem` described by the problem arguments."""
     import sine_jax as sj
 
+    from .problem.instance import length_unit
+
     inst = sj.resolve_instance(
         args.instance,
         rounding=getattr(args, "rounding", "exact"),
@@ -582,7 +584,7 @@ def make_problem(args) -> Any:
     if getattr(args, "terrain", None):
         spec = {"kind": args.terrain, "resolution_km": args.terrain_km, "snap": args.terrain_snap}
         inst = terrain_instance(inst, spec)
-        unit, scale = _unit(sj.Problem(inst, 1))
+        unit, scale = length_unit(inst)
         for s in inst.meta.get("snapped", []) if not getattr(args, "quiet", False) else []:
             who = f"{s['point']}" + (f" ({s['label']})" if s.get("label") else "")
             print(

@@ -49,12 +49,6 @@ class Evaluation:
     mu: float
     times: np.ndarray | None = None
 
-    @property
-    def max_time(self) -> float:
-        """The longest robot's time ``max_k L_k / v_k``."""
-        t = self.lengths if self.times is None else self.times
-        return float(t.max()) if t.size else 0.0
-
 
 def validate(problem: Problem, routes: Sequence, check_range: bool = True) -> list[np.ndarray]:
     """Check that ``routes`` is a feasible solution of ``problem``; return them normalised.

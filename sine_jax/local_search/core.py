@@ -138,8 +138,6 @@ def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
     succ, pred, pos, rid = topology(routes, cnt, N)
     legs = route_legs(D, routes, cnt)
     L = legs.sum(-1)
-    _, cur = rank(L, arrays, lam)
-    tol = 1e-6 * jnp.abs(cur)
     n_t = cnt - int(has_depot)
     a = jnp.broadcast_to(jnp.arange(N)[:, None], (N, K))
     c = arrays.cand
@@ -151,6 +149,8 @@ def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
     # longest that is neither r1 nor r2.
     spd = arrays.inv_speed
     T = L if spd is None else L * spd
+    cur = score(T, lam)
+    tol = 1e-6 * jnp.abs(cur)
     t_max = T.max()
     top_v, top_i = jax.lax.top_k(T, min(3, m))
 

@@ -38,7 +38,7 @@ def slot_ls_arrays(
     ``hi`` capped at ``max_route`` targets when given. ``end_of``: ``(N,)`` the robot whose
     start (depot copy) each LS node is, ``-1`` elsewhere (arriving there = arriving at that
     robot's end: :func:`~sine_jax.problem.problem.slot_distances`); speeds and range limits
-    from the problem (:func:`~sine_jax.layout.device_limit`'s rule).
+    from the problem (:func:`~sine_jax.objectives.device_limit`).
     """
     nodes = np.asarray(nodes, dtype=np.int64)
     N = nodes.size

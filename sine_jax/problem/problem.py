@@ -269,11 +269,6 @@ class Problem:
         """``(m,)`` float64 maximum route lengths (``inf`` when none are given)."""
         return np.asarray(self.max_length if self.max_length is not None else (np.inf,) * self.n_robots)
 
-    @property
-    def has_fleet(self) -> bool:
-        """Anything beyond identical robots on closed routes: separate ends, speeds or a range."""
-        return not self.closed or self.speeds is not None or self.max_length is not None
-
     def route_nodes(self, k: int, route) -> np.ndarray:
         """Every node robot ``k`` passes along ``route`` (its targets), in order: start,
         targets and end (the start again on closed routes, nothing more on open paths); a
