@@ -1,6 +1,8 @@
 """Two local processes (``jax.distributed.initialize`` with a localhost coordinator, 2 CPU
 devices each) run ``solve_batch`` over the global set of 4 devices and get exactly the results
-of one process with 4 devices (and of the unsharded run)."""
+of one process with 4 devices (and of the unsharded run). It takes 74–92 s on the 2-core CI
+machine (three fresh processes, each compiling sine and sine+), so it runs with ``-m slow``
+(``make test-all``)."""
 
 from __future__ import annotations
 
@@ -10,6 +12,8 @@ import socket
 import subprocess
 import sys
 import textwrap
+
+import pytest
 
 SCRIPT = textwrap.dedent(
     """
@@ -70,16 +74,17 @@ def _run(nproc: int, devices_each: int) -> list[dict]:
     for p in procs:
         try:
             so, se = p.communicate(timeout=300)
-        finally:
+        except BaseException:  # a hung process (or an interrupt): stop every one of them
             for q in procs:
-                if q.poll() is None:
-                    q.kill()
+                q.kill()
+            raise
         assert p.returncode == 0, se[-3000:]
         line = [x for x in so.splitlines() if x.startswith("RESULT ")][-1]
         outs.append(json.loads(line[len("RESULT ") :]))
     return outs
 
 
+@pytest.mark.slow
 def test_two_processes_equal_one():
     two = _run(2, 2)
     (one,) = _run(1, 4)
