@@ -95,7 +95,7 @@ def test_predicted_gain_equals_actual_change(depots):
     for lam in (0.0, 1.0):
         R, c = (jnp.asarray(x) for x in to_ls(prob, _random_solution(prob, rng)))
         for _ in range(60):
-            gain, cur, mv = bm(R, c, jnp.float32(lam))
+            gain, cur, mv, _ = bm(R, c, jnp.float32(lam))
             if float(gain) >= 0:
                 break
             R2, c2 = ap(R, c, mv)
@@ -147,3 +147,65 @@ def test_move_segment_matches_reference():
         out, oc = np.asarray(out), np.asarray(oc)
         assert out[0, : oc[0]].tolist() == ref0 and out[1, : oc[1]].tolist() == ref1
         assert np.all(out[0, oc[0] :] == -1) and np.all(out[1, oc[1] :] == -1)
+
+
+@pytest.mark.parametrize("depots", [None, 0, (0, 1, 2)])
+def test_soft_bounds_predicted_gain_counts_the_penalty(depots):
+    """With soft upper bounds every best move's predicted change equals the change of
+    score + weight · (targets over the bounds) after applying it; routes may grow past ``hi``
+    (at a price) but never past the row's width, and never below ``lo``."""
+    from sine_jax.local_search.core import best_move, score, size_excess
+    from sine_jax.local_search.moves import apply_move as _apply
+
+    rng = np.random.default_rng(11)
+    inst = sj.Instance.from_coords(rng.uniform(0, 100, (36, 2)), name="u36")
+    prob = sj.Problem(inst, 3, depots=depots, min_targets=8, max_targets=12)
+    has_depot = prob.mode != "free"
+    width = 14 + int(has_depot)  # room for two targets over the bound
+    for w in (1.0, 40.0):
+        A = build_ls_arrays(prob, 6)._replace(size_weight=jnp.float32(w))
+        bm = jax.jit(lambda R, c, lam, A=A: best_move(R, c, A, lam, has_depot, True))
+        ap = jax.jit(lambda R, c, mv: _apply(R, c, *mv))
+
+        def potential(R, c, lam, A=A, w=w):
+            return float(score(route_lengths(A.D, R, c), lam)) + w * float(size_excess(c, A, has_depot))
+
+        over = 0
+        for lam in (0.0, 1.0):
+            R, c = (jnp.asarray(x) for x in to_ls(prob, _random_solution(prob, rng), width=width))
+            for _ in range(60):
+                gain, _cur, mv, _ = bm(R, c, jnp.float32(lam))
+                if float(gain) >= 0:
+                    break
+                before = potential(R, c, lam)
+                R, c = ap(R, c, mv)
+                assert potential(R, c, lam) - before == pytest.approx(float(gain), rel=1e-3, abs=1e-3)
+                n_t = np.asarray(c) - int(has_depot)
+                assert n_t.min() >= 8 and n_t.max() <= width - int(has_depot)
+                over = max(over, int(n_t.max()) - 12)
+        if w == 1.0:
+            assert over > 0  # a cheap penalty lets routes overfill
+
+
+@pytest.mark.parametrize("lam", [0.0, 1.0])
+def test_dont_look_bits_with_a_sweep_end_in_a_full_local_optimum(lam):
+    """The active-node search (don't-look bits, 8 nodes a trip) with its final sweep ends where
+    a scan of every node finds no improving move, and lowers J like the full search."""
+    from sine_jax.local_search.core import EPS, best_move
+
+    rng = np.random.default_rng(4)
+    inst = sj.Instance.from_coords(rng.uniform(0, 100, (60, 2)), name="u60")
+    prob = sj.Problem(inst, 3, depots=0, min_targets=10, max_targets=30)
+    A = build_ls_arrays(prob, 8)
+    R, c = (jnp.asarray(x) for x in to_ls(prob, _random_solution(prob, rng)))
+    full = local_search(R, c, A, lam, True, inter=True, max_moves=2000)
+    act = local_search(R, c, A, lam, True, inter=True, max_moves=2000, active=8)
+    gain, cur, _mv, _ = best_move(act.routes, act.cnt, A, jnp.float32(lam), True, True)
+    assert float(gain) >= -EPS * max(abs(float(cur)), 1e-9)
+    j0 = sj.evaluate(prob, from_ls(prob, R, c), lam=lam).objective
+    j_full = sj.evaluate(prob, from_ls(prob, full.routes, full.cnt), lam=lam).objective
+    j_act = sj.evaluate(prob, from_ls(prob, act.routes, act.cnt), lam=lam).objective
+    assert j_act < 0.8 * j0 and j_act < 1.1 * j_full
+    # no node marked: nothing changed, nothing to do
+    none = local_search(R, c, A, lam, True, max_moves=50, active=8, dirty=jnp.zeros(A.cand.shape[0], bool))
+    assert int(none.moves) == 0 and np.array_equal(np.asarray(none.routes), np.asarray(R))

@@ -166,3 +166,28 @@ def test_default_partition_follows_the_problem():
     (d,) = sj.solve_batch(shared, "sine+", lams=[1.0], **kw)
     (e,) = sj.solve_batch(shared, "sine+", lams=[1.0], partition="split", **kw)
     assert [r.tolist() for r in d.routes] == [r.tolist() for r in e.routes]
+
+
+def test_soft_bounds_on_tight_capacities_stay_within_the_bounds():
+    """Where an upper bound binds (here 3 robots at a shared depot, ≤ 10 targets each for 29),
+    sine+'s ILS overfills routes at a price and repairs them: every seed's answer is within the
+    bounds, and the automatic options are chosen from the problem."""
+    from sine_jax.algorithms import sine_plus as P
+
+    inst = sj.generators.uniform(30, seed=3)
+    prob = sj.Problem(inst, 3, depots=0, min_targets=1, max_targets=10)
+    iopt = P.ils_options(prob, P.PlusOptions())
+    assert iopt.soft and iopt.active == P.ACTIVE and not iopt.sweep
+    free = P.ils_options(sj.Problem(inst, 3, depots=0), P.PlusOptions())
+    assert not free.soft and free.active == 0  # no bound binds: full scans, as before
+    paper = P.ils_options(sj.Problem.balanced(inst, 4, depots=0), P.PlusOptions())
+    assert not paper.soft  # ⌊n/m⌋..⌈n/m⌉ leaves nothing to overfill into
+    for seed in range(4):
+        r = sj.solve(prob, "sine+", lam=1.0, seed=seed, n_iters=4, ils_steps=40)
+        ev = sj.evaluate(prob, r.routes, lam=1.0)  # validates the bounds
+        assert max(len(x) for x in r.routes) <= 10
+        assert ev.total == pytest.approx(r.total)
+    hard = sj.solve(prob, "sine+", lam=1.0, seed=0, n_iters=4, ils_steps=40, soft=False)
+    sj.evaluate(prob, hard.routes, lam=1.0)
+    with pytest.raises(ValueError, match="soft"):
+        sj.solve(prob, "sine+", lam=1.0, n_iters=2, soft="yes")

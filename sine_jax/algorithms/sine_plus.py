@@ -65,6 +65,10 @@ class PlusOptions(NamedTuple):
     ils_moves: int = 400  # move cap of each full LS
     kick: int = 4  # random relocations per perturbation
     kick_cross: int = 8  # longest segment of the cross-exchange kick between robots (0 = off)
+    # None = automatic (:func:`ils_options`):
+    soft: bool | None = None  # soft upper size bounds in the ILS (HGS's penalised capacity)
+    active: int | None = None  # nodes the ILS's LS scans per trip (don't-look bits; 0 = every node)
+    sweep: bool | None = None  # with ``active``: each LS ends with a sweep through every node
 
 
 def parse_options(opts: dict) -> PlusOptions:
@@ -72,12 +76,17 @@ def parse_options(opts: dict) -> PlusOptions:
     for k, v in opts.items():
         if k not in PlusOptions._fields:
             raise ValueError(f"{k}: unknown sine+ option; known: {', '.join(PlusOptions._fields)}")
-        if k == "ils_steps" and v is None:
+        if k in ("ils_steps", "active") and v is None:
             continue
-        lo = 0 if k in ("kick", "kick_cross") else 1
+        if k in ("soft", "sweep"):
+            if v is not None and not isinstance(v, (bool, np.bool_)):
+                raise ValueError(f"{k}: must be True, False or None (automatic), got {v!r}")
+            continue
+        lo = 0 if k in ("kick", "kick_cross", "active") else 1
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
             raise ValueError(f"{k}: must be an integer >= {lo}, got {v!r}")
-    return PlusOptions()._replace(**{k: (None if v is None else int(v)) for k, v in opts.items()})  # type: ignore[arg-type]
+    conv = {k: (v if v is None else bool(v) if k in ("soft", "sweep") else int(v)) for k, v in opts.items()}
+    return PlusOptions()._replace(**conv)  # type: ignore[arg-type]
 
 
 def default_ils_steps(problem: Problem) -> int:
@@ -142,11 +151,49 @@ def prepare_plus(
     return replace(prep, arrays=prep.arrays._replace(ls=ls))
 
 
-def route_width(problem: Problem) -> int:
+#: Nodes the ILS's local search scans per trip with soft bounds (don't-look bits).
+ACTIVE = 32
+
+
+def soft_bounds(problem: Problem, opt: PlusOptions) -> bool:
+    """Whether the ILS treats the upper size bounds as soft (``opt.soft``; automatic: where
+    one can bind — it is below what the other robots' lower bounds leave — and the bounds
+    leave room, wider than the paper's ⌊n/m⌋..⌈n/m⌉)."""
+    if opt.soft is not None:
+        return bool(opt.soft)
+    lo, hi = problem.bounds
+    binds = bool((hi < problem.n_targets - (lo.sum() - lo)).any())
+    return binds and int((hi - lo).max()) > 1
+
+
+def ils_options(problem: Problem, opt: PlusOptions) -> ILSOptions:
+    """The ILS's static options, the automatic ones chosen from the problem.
+
+    With soft bounds (:func:`soft_bounds`) the local search scans :data:`ACTIVE` dirty nodes
+    per trip and ends when none is left (no final sweep); otherwise it scans every node on
+    every trip. Measured on rat783 with 8 robots at a shared depot (≤ 98 targets each, λ = 1,
+    300 rounds after one colony iteration; seed 0): full scans with hard bounds 12 453.5 in
+    12.2 s, don't-look bits with hard bounds 12 189.9 in 7.2 s, with soft bounds and a sweep
+    12 207.7 in 22.8 s, soft without the sweep 12 104.0 in 4.2 s. On min-max (lin318, 3
+    robots, λ = 0, 600 rounds) don't-look bits lose: full 16 027 in 12.8 s, with a sweep
+    16 176 in 11.8 s, without 16 886 in 4.5 s — gains there move with the longest route,
+    which marks no node dirty."""
+    soft = soft_bounds(problem, opt)
+    active = (ACTIVE if soft else 0) if opt.active is None else opt.active
+    sweep = (not soft) if opt.sweep is None else opt.sweep
+    return ILSOptions(opt.ils_moves, opt.kick, opt.kick_cross, soft, active, sweep)
+
+
+def route_width(problem: Problem, soft: bool = False) -> int:
     """Entries per route in the ILS's LS form: the largest size the bounds allow (targets),
     plus the depot copy (the ILS rounds it up by :func:`sine_jax.layout.bucket` with a
-    bucketed layout)."""
-    return int(np.max(problem.bounds[1])) + int(problem.mode != "free")
+    bucketed layout). With soft bounds a route may hold a tenth more (at least 2), within
+    what the other robots' lower bounds leave."""
+    lo, hi = problem.bounds
+    top = int(np.max(hi))
+    if soft:
+        top = min(top + max(2, -(-top // 10)), problem.n_targets - int(lo.sum() - lo.min()))
+    return top + int(problem.mode != "free")
 
 
 def _per_run(f, batched: bool, *xs):
@@ -185,14 +232,14 @@ def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | N
     ls, cfg = prep.arrays.ls, prep.cfg
     members = prep.layout.members.reshape(-1)
     depots = Problem.depot_list(prep.problem.depots)
-    iopt = ILSOptions(opt.ils_moves, opt.kick, opt.kick_cross)
+    iopt = ils_options(prep.problem, opt)
     if opt.ils_steps is not None:
         steps = opt.ils_steps
     else:
         steps = UNBOUNDED if time_limit is not None else default_ils_steps(prep.problem)
     length = 1 if time_limit is not None else max(1, min(10, steps))
     n_steps = jnp.int32(steps)
-    rw = max(cfg.width, prep.layout.rounded(route_width(prep.problem)))
+    rw = max(cfg.width, prep.layout.rounded(route_width(prep.problem, iopt.soft)))
     ils_keys = jax.vmap(lambda k: jax.random.fold_in(k, 7919))(keys)
     batched = keys.shape[0] > 1  # a batch of one runs unbatched (_per_run)
     init: Any = partial(_ils_init_b, width=cfg.width, route_width=rw, batched=batched)

@@ -9,6 +9,12 @@ capped). Range limits are lexicographic: a move that takes the routes further pa
 limits is never made, one that brings them closer always beats one that does not, and among
 the rest ``J`` decides (so a search that starts within the limits stays there).
 
+Two options serve large, tightly bounded problems (sine+'s ILS turns them on where an upper
+size bound binds): **soft upper bounds** (``LSArrays.size_weight``: a route may hold more
+than ``hi`` targets, each one over costing that weight, as HGS penalises excess capacity), and
+**don't-look bits** (``local_search(active=A)``: a trip scans the moves of ``A`` nodes whose
+route neighbours changed, not all ``N``).
+
 Representation ("LS form"): depots are given one private copy per robot (node ``n + k``), so
 every route is a cycle over its own nodes and the three route shapes look the same:
 
@@ -49,6 +55,10 @@ class LSArrays(NamedTuple):
     # exactly as without them, and nothing is spent on them):
     inv_speed: jax.Array | None = None  # (m,) float32 1 / v_k (time per unit of length)
     limit: jax.Array | None = None  # (m,) float32 most time per robot (objectives.device_limit)
+    # None: ``hi`` is hard (a move past it is never made). Else the upper bounds are soft: each
+    # target over ``hi`` adds this weight (in score units) to the score, and only the route
+    # width bounds the sizes (HGS's penalised capacity; :func:`size_excess` reports the rest).
+    size_weight: jax.Array | None = None  # () float32
 
 
 class LSState(NamedTuple):
@@ -115,6 +125,11 @@ def rank(lengths: jax.Array, arrays: LSArrays, lam) -> tuple[jax.Array, jax.Arra
     return excess(t, arrays), score(t, lam)
 
 
+def size_excess(cnt: jax.Array, arrays: LSArrays, has_depot: bool) -> jax.Array:
+    """Targets over the robots' upper bounds, summed (0 within them: what soft bounds allow)."""
+    return jnp.maximum(cnt - int(has_depot) - arrays.hi, 0).sum(-1)
+
+
 def lex_less(a: tuple, b: tuple) -> jax.Array:
     """``a < b`` for ``(excess, score)`` pairs: less excess first (beyond a relative 1e-6 of
     the scores), then a lower score."""
@@ -127,21 +142,30 @@ def lex_less(a: tuple, b: tuple) -> jax.Array:
 EXCESS_SCALE = 1e20
 
 
-def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
-    """Score every candidate move; return the best one as ``(gain, kind, r, r2, i, j, v, w)``.
+def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool, rows=None, topo=None):
+    """Score candidate moves; return ``(gain, cur, move, row_gain)``: the best move as
+    ``(kind, r, r2, i, j, v, w, seg, rev)`` and its ``gain``, the change of the LS score
+    (negative = improving), the current score ``cur`` and each scanned node's best gain.
 
-    ``gain`` is the change of the LS score (negative = improving).
+    ``rows``: ``(A,)`` the nodes whose moves are scanned (``-1``: none; default every node);
+    ``topo``: the routes' :func:`topology` when the caller has it.
     """
     D = arrays.D
     N, K = arrays.cand.shape
     m = routes.shape[0]
-    succ, pred, pos, rid = topology(routes, cnt, N)
+    succ, pred, pos, rid = topology(routes, cnt, N) if topo is None else topo
     legs = route_legs(D, routes, cnt)
     L = legs.sum(-1)
     n_t = cnt - int(has_depot)
-    a = jnp.broadcast_to(jnp.arange(N)[:, None], (N, K))
-    c = arrays.cand
-    ra, rc = rid[a], rid[c]
+    if rows is None:
+        a = jnp.broadcast_to(jnp.arange(N)[:, None], (N, K))
+        c = arrays.cand
+        ra, rc = rid[a], rid[c]
+    else:
+        a = jnp.broadcast_to(jnp.maximum(rows, 0)[:, None], (rows.shape[0], K))
+        c = arrays.cand[a[:, 0]]
+        ra, rc = rid[a], rid[c]
+        ra = jnp.where(rows[:, None] >= 0, ra, -1)  # an unused row: no move
     pa, pc = pos[a], pos[c]
     routed = (ra >= 0) & (rc >= 0)
     # Scores in O(1) per move: a move changes at most two routes (r1, r2), so the new max is the
@@ -154,7 +178,25 @@ def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
     t_max = T.max()
     top_v, top_i = jax.lax.top_k(T, min(3, m))
 
-    def new_score(r1, d1, r2, d2):
+    soft = arrays.size_weight is not None
+    # a route's most targets: its bound, or (soft bounds) what its row can hold
+    cap = jnp.full_like(arrays.hi, routes.shape[1] - int(has_depot)) if soft else arrays.hi
+
+    def size_pen(r, ds):
+        """Change of the soft-bound penalty when route ``r`` changes by ``ds`` targets."""
+        over = lambda s: jnp.maximum(s - arrays.hi[r], 0)  # noqa: E731
+        return arrays.size_weight * (over(n_t[r] + ds) - over(n_t[r])).astype(T.dtype)
+
+    def new_score(r1, d1, r2, d2, s1=None, s2=None):
+        """Score change when routes ``r1`` / ``r2`` change length by ``d1`` / ``d2`` (and, with
+        soft bounds, size by ``s1`` / ``s2`` targets)."""
+        if soft and s1 is not None:
+            same_ = r1 == r2
+            pen = jnp.where(same_, 0.0, size_pen(r1, s1) + size_pen(r2, s2))
+            return _new_score(r1, d1, r2, d2) + pen
+        return _new_score(r1, d1, r2, d2)
+
+    def _new_score(r1, d1, r2, d2):
         same = r1 == r2
         t1 = T[r1] + (d1 + jnp.where(same, d2, 0.0)) * (1.0 if spd is None else spd[r1])
         t2 = jnp.where(same, -jnp.inf, T[r2] + d2 * (1.0 if spd is None else spd[r2]))
@@ -196,15 +238,16 @@ def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
         intra = r_anc == ra
         ok = routed & arrays.is_target[a] & (anchor != a) & (anchor != qa_) & (r_anc >= 0)
         if inter:
-            room = (n_t[ra] - 1 >= arrays.lo[ra]) & (n_t[r_anc] + 1 <= arrays.hi[r_anc])
+            room = (n_t[ra] - 1 >= arrays.lo[ra]) & (n_t[r_anc] + 1 <= cap[r_anc])
             ok = ok & (intra | room)
         else:
             ok = ok & intra
         d_intra = ins - gain_rm
+        one = jnp.ones_like(ra)
         g = jnp.where(
             intra,
             new_score(ra, d_intra, ra, 0.0 * d_intra),
-            new_score(ra, -gain_rm, jnp.maximum(r_anc, 0), ins),
+            new_score(ra, -gain_rm, jnp.maximum(r_anc, 0), ins, -one, one),
         )
         return jnp.where(ok, g, big), anchor
 
@@ -247,13 +290,9 @@ def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
         nt_c = pos[qc] + cnt[rA] - pa - 1
         ok_st = routed & (ra != rc) & arrays.is_target[c]
         ok_st = (
-            ok_st
-            & (nt_a >= arrays.lo[rA])
-            & (nt_a <= arrays.hi[rA])
-            & (nt_c >= arrays.lo[rC])
-            & (nt_c <= arrays.hi[rC])
+            ok_st & (nt_a >= arrays.lo[rA]) & (nt_a <= cap[rA]) & (nt_c >= arrays.lo[rC]) & (nt_c <= cap[rC])
         )
-        g_st = new_score(rA, new_a - L[rA], rC, new_c - L[rC])
+        g_st = new_score(rA, new_a - L[rA], rC, new_c - L[rC], nt_a - n_t[rA], nt_c - n_t[rC])
         fams.append((jnp.where(ok_st, g_st, big), 5, None, 1, 0))
 
     # --- Or-opt: the segment a, succ(a)[, succ²(a)] (route order, no wrap past the route's
@@ -279,15 +318,16 @@ def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
             ok = ok_seg & ~inside & (r_anc >= 0)
             if inter:
                 room = (n_t[ra] - seg >= arrays.lo[ra]) & (
-                    n_t[jnp.maximum(r_anc, 0)] + seg <= arrays.hi[jnp.maximum(r_anc, 0)]
+                    n_t[jnp.maximum(r_anc, 0)] + seg <= cap[jnp.maximum(r_anc, 0)]
                 )
                 ok = ok & (intra | room)
             else:
                 ok = ok & intra
+            sg = jnp.full_like(ra, seg)
             g = jnp.where(
                 intra,
                 new_score(ra, ins - rm, ra, 0.0 * rm),
-                new_score(ra, -rm - inner, jnp.maximum(r_anc, 0), ins + inner),
+                new_score(ra, -rm - inner, jnp.maximum(r_anc, 0), ins + inner, -sg, sg),
             )
             fams.append((jnp.where(ok, g, big), 4, anchor, seg, rev))
 
@@ -306,11 +346,20 @@ def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool):
     r2 = jnp.where(kind == 3, rid[cv], rid[anc])
     i = jnp.where(kind <= 1, jnp.minimum(pos[av], pos[cv]), pos[av])
     j = jnp.select([kind <= 1, kind == 3], [jnp.maximum(pos[av], pos[cv]), pos[cv]], pos[anc])
-    return gain, cur, (kind, r, r2, i, j, av, cv, seg, rev)
+    return gain, cur, (kind, r, r2, i, j, av, cv, seg, rev), G.min(axis=(0, 2))
 
 
 def local_search(
-    routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool = True, max_moves: int = 1000
+    routes,
+    cnt,
+    arrays: LSArrays,
+    lam,
+    has_depot: bool,
+    inter: bool = True,
+    max_moves: int = 1000,
+    active: int = 0,
+    dirty=None,
+    sweep: bool = True,
 ):
     """Best-improvement local search to a local optimum (or ``max_moves``).
 
@@ -321,15 +370,28 @@ def local_search(
       has_depot: slot 0 of every route is a fixed depot copy.
       inter: allow moves between robots (relocate across, swap); else intra-route only.
       max_moves: cap on applied moves (static).
+      active: 0 (default): every trip scans every node's moves. ``A > 0``: don't-look bits — a
+        trip scans the moves of ``A`` nodes marked dirty (those whose route neighbours changed
+        since they were last found without an improving move; ``dirty``: ``(N,)`` bool, the
+        initial marks, default all; none: nothing changed, the routes are returned as they
+        are) and makes the best one; once no node is dirty, every node is
+        marked once more, and only a sweep through all of them that finds nothing ends the
+        search. The result is a local optimum of the same neighbourhood, at a fraction of the
+        cost per move when ``A ≪ N`` (and one scan program, so one compilation).
     Returns:
       :class:`LSState` with the improved routes.
     """
+    if active <= 0 or active >= arrays.cand.shape[0]:
+        return _full_search(routes, cnt, arrays, lam, has_depot, inter, max_moves)
+    return _active_search(routes, cnt, arrays, lam, has_depot, inter, max_moves, active, dirty, sweep)
 
+
+def _full_search(routes, cnt, arrays, lam, has_depot, inter, max_moves):
     def cond(s: LSState):
         return (s.moves < max_moves) & (s.last_gain < 0)
 
     def body(s: LSState):
-        gain, cur, mv = best_move(s.routes, s.cnt, arrays, lam, has_depot, inter)
+        gain, cur, mv, _ = best_move(s.routes, s.cnt, arrays, lam, has_depot, inter)
         take = gain < -EPS * jnp.maximum(jnp.abs(cur), 1e-9)
         nr, nc = apply_move(s.routes, s.cnt, *mv)
         routes = jnp.where(take, nr, s.routes)
@@ -338,3 +400,45 @@ def local_search(
 
     s0 = LSState(routes, cnt, jnp.int32(0), jnp.float32(-1.0))
     return jax.lax.while_loop(cond, body, s0)
+
+
+def changed_nodes(before, after) -> jax.Array:
+    """``(N,)`` bool: nodes whose successor, predecessor or robot differ between two
+    :func:`topology` results (the ends of every edge a move or kick changed)."""
+    return (before[0] != after[0]) | (before[1] != after[1]) | (before[3] != after[3])
+
+
+def _active_search(routes, cnt, arrays, lam, has_depot, inter, max_moves, A, dirty, final_sweep=True):
+    N = arrays.cand.shape[0]
+    dirty = jnp.ones(N, bool) if dirty is None else dirty
+
+    def cond(c):
+        return (c[0].moves < max_moves) & c[4]
+
+    def body(c):
+        s, dirty, topo, sweep, _ = c
+        # No dirty node left: sweep every node once more (A at a time); a sweep that finds
+        # nothing proves a local optimum and ends the search.
+        done = ~dirty.any() & (sweep | (not final_sweep))
+        fresh = ~dirty.any() & ~sweep & final_sweep
+        dirty = dirty | fresh
+        sweep = sweep | fresh
+        rows = jnp.nonzero(dirty, size=A, fill_value=-1)[0].astype(jnp.int32)
+        gain, cur, mv, row_gain = best_move(
+            s.routes, s.cnt, arrays, lam, has_depot, inter, rows=rows, topo=topo
+        )
+        bar = -EPS * jnp.maximum(jnp.abs(cur), 1e-9)
+        take = (gain < bar) & ~done
+        nr, nc = apply_move(s.routes, s.cnt, *mv)
+        routes = jnp.where(take, nr, s.routes)
+        cnt = jnp.where(take, nc, s.cnt)
+        # Scanned nodes without an improving move are clean (until a route neighbour changes).
+        clean = jnp.zeros(N + 1, bool).at[jnp.where(rows >= 0, rows, N)].set(row_gain >= bar)[:N]
+        new_topo = topology(routes, cnt, N)
+        dirty = (dirty & ~clean) | changed_nodes(topo, new_topo)
+        st = LSState(routes, cnt, s.moves + take.astype(jnp.int32), jnp.where(take, gain, 0.0))
+        return st, dirty, new_topo, sweep & ~take, ~done
+
+    s0 = LSState(routes, cnt, jnp.int32(0), jnp.float32(-1.0))
+    init = (s0, dirty, topology(routes, cnt, N), jnp.bool_(False), dirty.any())
+    return jax.lax.while_loop(cond, body, init)[0]

@@ -3,7 +3,10 @@
 Each round kicks the best solution (double bridge on one route, random relocations / swaps,
 optionally a cross-exchange between robots: :mod:`.perturb`), runs the full local search with
 moves between robots under ``J(λ)`` and the size bounds, and keeps the result if it is better
-(acceptance = improvement: less range excess, then a lower score). The state lives in the
+(acceptance = improvement: less range excess, then a lower score). With soft bounds
+(``ILSOptions.soft``) the LS may overfill routes at an adaptive price and an overfull result
+is repaired at ten times that price; only results within the bounds are kept. Each round's LS
+starts from the nodes the kick changed (don't-look bits, ``ILSOptions.active``). The state lives in the
 "flat slot" LS form (node id ``k·W + s`` = slot ``s`` of colony block ``k``), so a colony's
 tours enter it without copies.
 """
@@ -15,7 +18,17 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from .core import LSArrays, lex_less, local_search, rank, route_lengths
+from .core import (
+    LSArrays,
+    LSState,
+    changed_nodes,
+    lex_less,
+    local_search,
+    rank,
+    route_lengths,
+    size_excess,
+    topology,
+)
 from .perturb import cross_kick, double_bridge, kick
 
 
@@ -25,6 +38,17 @@ class ILSOptions(NamedTuple):
     moves: int = 400  # move cap of each full LS
     kick: int = 4  # random relocations per perturbation
     kick_cross: int = 8  # longest segment of the cross-exchange kick (0 = off)
+    soft: bool = False  # soft upper size bounds in the LS, then a repair (HGS's penalised capacity)
+    active: int = 0  # nodes scanned per LS trip (don't-look bits; 0: every node every trip)
+    sweep: bool = True  # with ``active``: end each LS with a sweep through every node
+
+
+#: Soft bounds: the share of rounds whose LS should end within the bounds (the penalty weight
+#: adapts towards it, as HGS's does towards its target of feasible individuals), the step of that
+#: adaptation (in log weight per round) and the repair's weight (times the current one).
+FEASIBLE_SHARE = 0.45
+WEIGHT_STEP = 0.1
+REPAIR_FACTOR = 10.0
 
 
 def to_flat(tours: jax.Array, W: int):
@@ -49,6 +73,7 @@ class ILSState(NamedTuple):
     best_excess: jax.Array  # () its range excess (core.excess; 0 within the limits)
     step: jax.Array  # () int32
     key: jax.Array
+    weight: jax.Array  # () float32 penalty per target over a bound (soft bounds; else unused)
 
 
 def ils_init(key, tours, ls: LSArrays, lam, width: int, route_width: int | None = None) -> ILSState:
@@ -59,7 +84,13 @@ def ils_init(key, tours, ls: LSArrays, lam, width: int, route_width: int | None 
     if route_width is not None and route_width > r.shape[1]:
         r = jnp.pad(r, ((0, 0), (0, route_width - r.shape[1])), constant_values=-1)
     ex, sc = rank(route_lengths(ls.D, r, c), ls, lam)
-    return ILSState(r, c, r, c, sc, ex, jnp.int32(0), key)
+    # first soft-bound weight: the mean distance from a target to its nearest candidate (a
+    # typical insertion detour), in time where robots have speeds
+    near = jnp.where(ls.is_target, ls.D[jnp.arange(ls.D.shape[0]), ls.cand[:, 0]], 0.0)
+    w = near.sum() / jnp.maximum(ls.is_target.sum(), 1)
+    if ls.inv_speed is not None:
+        w = w * ls.inv_speed.mean()
+    return ILSState(r, c, r, c, sc, ex, jnp.int32(0), key, jnp.maximum(w, 1e-6).astype(jnp.float32))
 
 
 def ils_chunk(st: ILSState, ls: LSArrays, lam, n_steps, has_depot: bool, opt: ILSOptions, length: int):
@@ -74,9 +105,42 @@ def ils_chunk(st: ILSState, ls: LSArrays, lam, n_steps, has_depot: bool, opt: IL
             r, c = kick(k, r, st.best_cnt, ls, has_depot, opt.kick)
             if opt.kick_cross > 0:
                 r = cross_kick(jax.random.fold_in(k, 2), r, c, ls, opt.kick_cross)
-            s = local_search(r, c, ls, lam, has_depot, inter=True, max_moves=opt.moves)
+            weight = st.weight
+            N = ls.cand.shape[0]
+            # the kick's changes: the first LS trips scan only their ends
+            dirty = changed_nodes(topology(st.best_routes, st.best_cnt, N), topology(r, c, N))
+
+            def search(r, c, arrays, dirty=None):
+                return local_search(
+                    r, c, arrays, lam, has_depot, True, opt.moves, opt.active, dirty, opt.sweep
+                )
+
+            def overfull(r, c):  # the targets of the routes over their bounds
+                rid = topology(r, c, N)[3]
+                return (c - int(has_depot) > ls.hi)[jnp.maximum(rid, 0)] & (rid >= 0)
+
+            if opt.soft:
+                # HGS's penalised capacity: the LS may overfill routes at a price; an overfull
+                # result is repaired by a second pass at a higher price (the same program, in
+                # a loop of two), and the price adapts so that about FEASIBLE_SHARE of the
+                # rounds end within the bounds by themselves.
+                def soft_pass(i, carry):
+                    r, c, over = carry
+                    arrays = ls._replace(size_weight=st.weight * jnp.where(i == 0, 1.0, REPAIR_FACTOR))
+                    go = (i == 0) | over
+                    s = search(r, c, arrays, jnp.where(i == 0, dirty, overfull(r, c)) & go)
+                    return s.routes, s.cnt, jnp.where(i == 0, size_excess(s.cnt, ls, has_depot) > 0, over)
+
+                r, c, over = jax.lax.fori_loop(0, 2, soft_pass, (r, c, jnp.bool_(False)))
+                s = LSState(r, c, jnp.int32(0), jnp.float32(0.0))
+                step = WEIGHT_STEP * (over.astype(jnp.float32) - (1.0 - FEASIBLE_SHARE))
+                weight = st.weight * jnp.exp(step)
+                feasible = size_excess(s.cnt, ls, has_depot) == 0
+            else:
+                s = search(r, c, ls, dirty)
+                feasible = True
             ex, sc = rank(route_lengths(ls.D, s.routes, s.cnt), ls, lam)
-            take = lex_less((ex, sc), (st.best_excess, st.best_score))
+            take = feasible & lex_less((ex, sc), (st.best_excess, st.best_score))
             return ILSState(
                 s.routes,
                 s.cnt,
@@ -86,6 +150,7 @@ def ils_chunk(st: ILSState, ls: LSArrays, lam, n_steps, has_depot: bool, opt: IL
                 jnp.where(take, ex, st.best_excess),
                 st.step + 1,
                 st.key,
+                weight,
             ), st.best_score
 
         def skip(st):
