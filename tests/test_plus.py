@@ -178,6 +178,7 @@ def test_soft_bounds_on_tight_capacities_stay_within_the_bounds():
     prob = sj.Problem(inst, 3, depots=0, min_targets=1, max_targets=10)
     iopt = P.ils_options(prob, P.PlusOptions())
     assert iopt.soft and iopt.active == P.ACTIVE and not iopt.sweep
+    assert P.ils_options(prob, P.PlusOptions(), n_nodes=4 * P.ACTIVE).active == 0  # small: full scans
     free = P.ils_options(sj.Problem(inst, 3, depots=0), P.PlusOptions())
     assert not free.soft and free.active == 0  # no bound binds: full scans, as before
     paper = P.ils_options(sj.Problem.balanced(inst, 4, depots=0), P.PlusOptions())

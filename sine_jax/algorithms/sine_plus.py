@@ -166,12 +166,16 @@ def soft_bounds(problem: Problem, opt: PlusOptions) -> bool:
     return binds and int((hi - lo).max()) > 1
 
 
-def ils_options(problem: Problem, opt: PlusOptions) -> ILSOptions:
-    """The ILS's static options, the automatic ones chosen from the problem.
+def ils_options(problem: Problem, opt: PlusOptions, n_nodes: int | None = None) -> ILSOptions:
+    """The ILS's static options, the automatic ones chosen from the problem (and ``n_nodes``,
+    the LS form's node count, when known).
 
-    With soft bounds (:func:`soft_bounds`) the local search scans :data:`ACTIVE` dirty nodes
-    per trip and ends when none is left (no final sweep); otherwise it scans every node on
-    every trip. Measured on rat783 with 8 robots at a shared depot (≤ 98 targets each, λ = 1,
+    With soft bounds (:func:`soft_bounds`) and more than ``4 · ACTIVE`` LS nodes the local
+    search scans :data:`ACTIVE` dirty nodes per trip and ends when none is left (no final
+    sweep); otherwise it scans every node on every trip (on small problems a full scan is
+    cheap, and the don't-look search's program costs about 2 s more to compile cold).
+
+    Measured on rat783 with 8 robots at a shared depot (≤ 98 targets each, λ = 1,
     300 rounds after one colony iteration; seed 0): full scans with hard bounds 12 453.5 in
     12.2 s, don't-look bits with hard bounds 12 189.9 in 7.2 s, with soft bounds and a sweep
     12 207.7 in 22.8 s, soft without the sweep 12 104.0 in 4.2 s. On min-max (lin318, 3
@@ -179,7 +183,8 @@ def ils_options(problem: Problem, opt: PlusOptions) -> ILSOptions:
     16 176 in 11.8 s, without 16 886 in 4.5 s — gains there move with the longest route,
     which marks no node dirty."""
     soft = soft_bounds(problem, opt)
-    active = (ACTIVE if soft else 0) if opt.active is None else opt.active
+    large = n_nodes is None or n_nodes > 4 * ACTIVE
+    active = (ACTIVE if soft and large else 0) if opt.active is None else opt.active
     sweep = (not soft) if opt.sweep is None else opt.sweep
     return ILSOptions(opt.ils_moves, opt.kick, opt.kick_cross, soft, active, sweep)
 
@@ -232,7 +237,7 @@ def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | N
     ls, cfg = prep.arrays.ls, prep.cfg
     members = prep.layout.members.reshape(-1)
     depots = Problem.depot_list(prep.problem.depots)
-    iopt = ils_options(prep.problem, opt)
+    iopt = ils_options(prep.problem, opt, int(ls.cand.shape[0]))
     if opt.ils_steps is not None:
         steps = opt.ils_steps
     else:
