@@ -71,6 +71,9 @@ class PlusOptions(NamedTuple):
     sweep: bool | None = None  # with ``active``: each LS ends with a sweep through every node
 
 
+_SWITCHES = ("soft", "sweep")  # the options that are True, False or None (automatic)
+
+
 def parse_options(opts: dict) -> PlusOptions:
     """:class:`PlusOptions` from keywords (``ValueError`` naming a bad one)."""
     for k, v in opts.items():
@@ -78,14 +81,14 @@ def parse_options(opts: dict) -> PlusOptions:
             raise ValueError(f"{k}: unknown sine+ option; known: {', '.join(PlusOptions._fields)}")
         if k in ("ils_steps", "active") and v is None:
             continue
-        if k in ("soft", "sweep"):
+        if k in _SWITCHES:
             if v is not None and not isinstance(v, (bool, np.bool_)):
                 raise ValueError(f"{k}: must be True, False or None (automatic), got {v!r}")
             continue
         lo = 0 if k in ("kick", "kick_cross", "active") else 1
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
             raise ValueError(f"{k}: must be an integer >= {lo}, got {v!r}")
-    conv = {k: (v if v is None else bool(v) if k in ("soft", "sweep") else int(v)) for k, v in opts.items()}
+    conv = {k: (v if v is None else bool(v) if k in _SWITCHES else int(v)) for k, v in opts.items()}
     return PlusOptions()._replace(**conv)  # type: ignore[arg-type]
 
 
@@ -162,8 +165,13 @@ def soft_bounds(problem: Problem, opt: PlusOptions) -> bool:
     if opt.soft is not None:
         return bool(opt.soft)
     lo, hi = problem.bounds
-    binds = bool((hi < problem.n_targets - (lo.sum() - lo)).any())
-    return binds and int((hi - lo).max()) > 1
+    return bool((hi < _room(problem)).any()) and int((hi - lo).max()) > 1
+
+
+def _room(problem: Problem) -> np.ndarray:
+    """``(m,)`` the most targets each robot can hold: what the others' lower bounds leave."""
+    lo = problem.bounds[0]
+    return problem.n_targets - (lo.sum() - lo)
 
 
 def ils_options(problem: Problem, opt: PlusOptions, n_nodes: int | None = None) -> ILSOptions:
@@ -194,10 +202,9 @@ def route_width(problem: Problem, soft: bool = False) -> int:
     plus the depot copy (the ILS rounds it up by :func:`sine_jax.layout.bucket` with a
     bucketed layout). With soft bounds a route may hold a tenth more (at least 2), within
     what the other robots' lower bounds leave."""
-    lo, hi = problem.bounds
-    top = int(np.max(hi))
+    top = int(np.max(problem.bounds[1]))
     if soft:
-        top = min(top + max(2, -(-top // 10)), problem.n_targets - int(lo.sum() - lo.min()))
+        top = min(top + max(2, -(-top // 10)), int(_room(problem).min()))
     return top + int(problem.mode != "free")
 
 

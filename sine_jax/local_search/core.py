@@ -160,11 +160,11 @@ def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool, 
     if rows is None:
         a = jnp.broadcast_to(jnp.arange(N)[:, None], (N, K))
         c = arrays.cand
-        ra, rc = rid[a], rid[c]
     else:
         a = jnp.broadcast_to(jnp.maximum(rows, 0)[:, None], (rows.shape[0], K))
         c = arrays.cand[a[:, 0]]
-        ra, rc = rid[a], rid[c]
+    ra, rc = rid[a], rid[c]
+    if rows is not None:
         ra = jnp.where(rows[:, None] >= 0, ra, -1)  # an unused row: no move
     pa, pc = pos[a], pos[c]
     routed = (ra >= 0) & (rc >= 0)
@@ -190,13 +190,6 @@ def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool, 
     def new_score(r1, d1, r2, d2, s1=None, s2=None):
         """Score change when routes ``r1`` / ``r2`` change length by ``d1`` / ``d2`` (and, with
         soft bounds, size by ``s1`` / ``s2`` targets)."""
-        if soft and s1 is not None:
-            same_ = r1 == r2
-            pen = jnp.where(same_, 0.0, size_pen(r1, s1) + size_pen(r2, s2))
-            return _new_score(r1, d1, r2, d2) + pen
-        return _new_score(r1, d1, r2, d2)
-
-    def _new_score(r1, d1, r2, d2):
         same = r1 == r2
         t1 = T[r1] + (d1 + jnp.where(same, d2, 0.0)) * (1.0 if spd is None else spd[r1])
         t2 = jnp.where(same, -jnp.inf, T[r2] + d2 * (1.0 if spd is None else spd[r2]))
@@ -205,12 +198,16 @@ def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool, 
             rest = jnp.where((top_i[q] != r1) & (top_i[q] != r2), top_v[q], rest)
         d_t = t1 - T[r1] + jnp.where(same, 0.0, t2 - T[r2])
         gain = (lam + TIE) * d_t + (1.0 - lam) * (jnp.maximum(rest, jnp.maximum(t1, t2)) - t_max)
-        if arrays.limit is None:
-            return gain
-        lim = arrays.limit
-        dex = jnp.maximum(t1 - lim[r1], 0.0) - jnp.maximum(T[r1] - lim[r1], 0.0)
-        dex = dex + jnp.where(same, 0.0, jnp.maximum(t2 - lim[r2], 0.0) - jnp.maximum(T[r2] - lim[r2], 0.0))
-        return jnp.where(dex > tol, jnp.inf, jnp.where(dex < -tol, dex * EXCESS_SCALE, gain))
+        if arrays.limit is not None:
+            lim = arrays.limit
+            dex = jnp.maximum(t1 - lim[r1], 0.0) - jnp.maximum(T[r1] - lim[r1], 0.0)
+            dex = dex + jnp.where(
+                same, 0.0, jnp.maximum(t2 - lim[r2], 0.0) - jnp.maximum(T[r2] - lim[r2], 0.0)
+            )
+            gain = jnp.where(dex > tol, jnp.inf, jnp.where(dex < -tol, dex * EXCESS_SCALE, gain))
+        if soft and s1 is not None:
+            gain = gain + jnp.where(same, 0.0, size_pen(r1, s1) + size_pen(r2, s2))
+        return gain
 
     big = jnp.float32(jnp.inf)
     # --- 2-opt inside a route: make (a, c) an edge.
@@ -374,7 +371,7 @@ def local_search(
         trip scans the moves of ``A`` nodes marked dirty (those whose route neighbours changed
         since they were last found without an improving move; ``dirty``: ``(N,)`` bool, the
         initial marks, default all; none: nothing changed, the routes are returned as they
-        are) and makes the best one; once no node is dirty, every node is
+        are; full scans ignore it) and makes the best one; once no node is dirty, every node is
         marked once more, and only a sweep through all of them that finds nothing ends the
         search. The result is a local optimum of the same neighbourhood, at a fraction of the
         cost per move when ``A ≪ N`` (and one scan program, so one compilation).

@@ -20,7 +20,6 @@ import jax.numpy as jnp
 
 from .core import (
     LSArrays,
-    LSState,
     changed_nodes,
     lex_less,
     local_search,
@@ -107,8 +106,10 @@ def ils_chunk(st: ILSState, ls: LSArrays, lam, n_steps, has_depot: bool, opt: IL
                 r = cross_kick(jax.random.fold_in(k, 2), r, c, ls, opt.kick_cross)
             weight = st.weight
             N = ls.cand.shape[0]
-            # the kick's changes: the first LS trips scan only their ends
-            dirty = changed_nodes(topology(st.best_routes, st.best_cnt, N), topology(r, c, N))
+            # the kick's changes: the first LS trips scan only their ends (full scans need none)
+            dirty = None
+            if opt.active > 0:
+                dirty = changed_nodes(topology(st.best_routes, st.best_cnt, N), topology(r, c, N))
 
             def search(r, c, arrays, dirty=None):
                 return local_search(
@@ -127,25 +128,28 @@ def ils_chunk(st: ILSState, ls: LSArrays, lam, n_steps, has_depot: bool, opt: IL
                 def soft_pass(i, carry):
                     r, c, over = carry
                     arrays = ls._replace(size_weight=st.weight * jnp.where(i == 0, 1.0, REPAIR_FACTOR))
-                    go = (i == 0) | over
-                    s = search(r, c, arrays, jnp.where(i == 0, dirty, overfull(r, c)) & go)
+                    marks = None
+                    if dirty is not None:
+                        go = (i == 0) | over
+                        marks = jnp.where(i == 0, dirty, overfull(r, c)) & go
+                    s = search(r, c, arrays, marks)
                     return s.routes, s.cnt, jnp.where(i == 0, size_excess(s.cnt, ls, has_depot) > 0, over)
 
                 r, c, over = jax.lax.fori_loop(0, 2, soft_pass, (r, c, jnp.bool_(False)))
-                s = LSState(r, c, jnp.int32(0), jnp.float32(0.0))
                 step = WEIGHT_STEP * (over.astype(jnp.float32) - (1.0 - FEASIBLE_SHARE))
                 weight = st.weight * jnp.exp(step)
-                feasible = size_excess(s.cnt, ls, has_depot) == 0
+                feasible = size_excess(c, ls, has_depot) == 0
             else:
                 s = search(r, c, ls, dirty)
+                r, c = s.routes, s.cnt
                 feasible = True
-            ex, sc = rank(route_lengths(ls.D, s.routes, s.cnt), ls, lam)
+            ex, sc = rank(route_lengths(ls.D, r, c), ls, lam)
             take = feasible & lex_less((ex, sc), (st.best_excess, st.best_score))
             return ILSState(
-                s.routes,
-                s.cnt,
-                jnp.where(take, s.routes, st.best_routes),
-                jnp.where(take, s.cnt, st.best_cnt),
+                r,
+                c,
+                jnp.where(take, r, st.best_routes),
+                jnp.where(take, c, st.best_cnt),
                 jnp.where(take, sc, st.best_score),
                 jnp.where(take, ex, st.best_excess),
                 st.step + 1,
