@@ -183,7 +183,8 @@ def ils_options(problem: Problem, opt: PlusOptions, n_nodes: int | None = None) 
     sweep); otherwise it scans every node on every trip (on small problems a full scan is
     cheap, and the don't-look search's program costs about 2 s more to compile cold).
 
-    Measured on rat783 with 8 robots at a shared depot (≤ 98 targets each, λ = 1,
+    Measured once (an ad-hoc script, not a benchmark of ``benchmarks/``) on rat783 with 8
+    robots at a shared depot (≤ 98 targets each, λ = 1,
     300 rounds after one colony iteration; seed 0): full scans with hard bounds 12 453.5 in
     12.2 s, don't-look bits with hard bounds 12 189.9 in 7.2 s, with soft bounds and a sweep
     12 207.7 in 22.8 s, soft without the sweep 12 104.0 in 4.2 s. On min-max (lin318, 3
