@@ -209,3 +209,37 @@ def test_dont_look_bits_with_a_sweep_end_in_a_full_local_optimum(lam):
     # no node marked: nothing changed, nothing to do
     none = local_search(R, c, A, lam, True, max_moves=50, active=8, dirty=jnp.zeros(A.cand.shape[0], bool))
     assert int(none.moves) == 0 and np.array_equal(np.asarray(none.routes), np.asarray(R))
+
+
+@pytest.mark.parametrize("lam", [0.0, 1.0])
+def test_ils_record_to_record_travel(lam):
+    """ILS rounds with ``accept`` kick the latest result within that share above the best:
+    the current solution wanders (it differs from the best in some rounds) but never leaves
+    the band, the best never worsens and is what its routes measure; with ``accept = 0`` the
+    current solution is the best in every round."""
+    from sine_jax.local_search.core import rank
+    from sine_jax.local_search.ils import ILSOptions, ILSState, ils_chunk
+
+    rng = np.random.default_rng(5)
+    inst = sj.Instance.from_coords(rng.uniform(0, 100, (40, 2)), name="u40")
+    prob = sj.Problem(inst, 3, depots=0, min_targets=5, max_targets=20)
+    A = build_ls_arrays(prob, 8)
+    R, c = (jnp.asarray(x) for x in to_ls(prob, _random_solution(prob, rng)))
+    ex, sc = rank(route_lengths(A.D, R, c), A, lam)
+    for acc in (0.0, 0.05):
+        st = ILSState(R, c, R, c, sc, ex, jnp.int32(0), jax.random.key(0), jnp.float32(1.0))
+        opt = ILSOptions(moves=200, accept=acc)
+        chunk = jax.jit(lambda s, opt=opt: ils_chunk(s, A, lam, jnp.int32(10**6), True, opt, 1)[0])
+        best, apart = float(sc), 0
+        for _ in range(40):
+            st = chunk(st)
+            b = float(st.best_score)
+            assert b <= best * (1 + 1e-6)
+            best = b
+            _, cur = rank(route_lengths(A.D, st.routes, st.cnt), A, lam)
+            assert float(cur) <= b * (1 + acc) * (1 + 1e-5)
+            _, mb = rank(route_lengths(A.D, st.best_routes, st.best_cnt), A, lam)
+            assert float(mb) == pytest.approx(b, rel=1e-5)
+            apart += int(not np.array_equal(np.asarray(st.routes), np.asarray(st.best_routes)))
+        sj.evaluate(prob, from_ls(prob, st.best_routes, st.best_cnt), lam=lam)  # within the bounds
+        assert (apart > 0) == (acc > 0)

@@ -178,11 +178,12 @@ def test_soft_bounds_on_tight_capacities_stay_within_the_bounds():
     prob = sj.Problem(inst, 3, depots=0, min_targets=1, max_targets=10)
     iopt = P.ils_options(prob, P.PlusOptions())
     assert iopt.soft and iopt.active == P.ACTIVE and not iopt.sweep
+    assert iopt.accept == P.RECORD_DEVIATION  # record-to-record travel with soft bounds
     assert P.ils_options(prob, P.PlusOptions(), n_nodes=4 * P.ACTIVE).active == 0  # small: full scans
     free = P.ils_options(sj.Problem(inst, 3, depots=0), P.PlusOptions())
-    assert not free.soft and free.active == 0  # no bound binds: full scans, as before
+    assert not free.soft and free.active == 0 and free.accept == 0  # no bound binds: as before
     paper = P.ils_options(sj.Problem.balanced(inst, 4, depots=0), P.PlusOptions())
-    assert not paper.soft  # ⌊n/m⌋..⌈n/m⌉ leaves nothing to overfill into
+    assert not paper.soft and paper.accept == 0  # ⌊n/m⌋..⌈n/m⌉ leaves nothing to overfill into
     for seed in range(4):
         r = sj.solve(prob, "sine+", lam=1.0, seed=seed, n_iters=4, ils_steps=40)
         ev = sj.evaluate(prob, r.routes, lam=1.0)  # validates the bounds
@@ -192,3 +193,5 @@ def test_soft_bounds_on_tight_capacities_stay_within_the_bounds():
     sj.evaluate(prob, hard.routes, lam=1.0)
     with pytest.raises(ValueError, match="soft"):
         sj.solve(prob, "sine+", lam=1.0, n_iters=2, soft="yes")
+    with pytest.raises(ValueError, match="accept"):
+        sj.solve(prob, "sine+", lam=1.0, n_iters=2, accept=1.5)

@@ -69,6 +69,7 @@ class PlusOptions(NamedTuple):
     soft: bool | None = None  # soft upper size bounds in the ILS (HGS's penalised capacity)
     active: int | None = None  # nodes the ILS's LS scans per trip (don't-look bits; 0 = every node)
     sweep: bool | None = None  # with ``active``: each LS ends with a sweep through every node
+    accept: float | None = None  # ILS rounds kick results up to this share above the best (0: the best)
 
 
 _SWITCHES = ("soft", "sweep")  # the options that are True, False or None (automatic)
@@ -79,7 +80,11 @@ def parse_options(opts: dict) -> PlusOptions:
     for k, v in opts.items():
         if k not in PlusOptions._fields:
             raise ValueError(f"{k}: unknown sine+ option; known: {', '.join(PlusOptions._fields)}")
-        if k in ("ils_steps", "active") and v is None:
+        if k in ("ils_steps", "active", "accept") and v is None:
+            continue
+        if k == "accept":
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.number)) or not 0 <= v < 1:
+                raise ValueError(f"accept: must be a number in [0, 1), got {v!r}")
             continue
         if k in _SWITCHES:
             if v is not None and not isinstance(v, (bool, np.bool_)):
@@ -88,8 +93,13 @@ def parse_options(opts: dict) -> PlusOptions:
         lo = 0 if k in ("kick", "kick_cross", "active") else 1
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
             raise ValueError(f"{k}: must be an integer >= {lo}, got {v!r}")
-    conv = {k: (v if v is None else bool(v) if k in _SWITCHES else int(v)) for k, v in opts.items()}
-    return PlusOptions()._replace(**conv)  # type: ignore[arg-type]
+
+    def cast(k, v):
+        if v is None:
+            return None
+        return bool(v) if k in _SWITCHES else float(v) if k == "accept" else int(v)
+
+    return PlusOptions()._replace(**{k: cast(k, v) for k, v in opts.items()})  # type: ignore[arg-type]
 
 
 def default_ils_steps(problem: Problem) -> int:
@@ -157,6 +167,15 @@ def prepare_plus(
 #: Nodes the ILS's local search scans per trip with soft bounds (don't-look bits).
 ACTIVE = 32
 
+#: With soft bounds, each ILS round kicks the latest result within this share above the best
+#: (record-to-record travel), not the best itself: on four routes of 250 targets a pure descent
+#: stalls in one deep local optimum. Ad-hoc runs (30 s, seed 0, not a benchmark) on the PyVRP
+#: panel's pr1002 with 4 robots at a shared depot: 305 054 with 0, 301 063 with 0.003, 295 441
+#: with 0.01, 299 312 with 0.02, 306 715 with 0.04; rat783 with 8 robots 11 619 with 0, 11 429
+#: with 0.01. On min-max it was mixed (60 s: lin318 m = 3 +0.45 → +0.99 %, rat783 m = 10
+#: +5.33 → +3.02 % over LKH-3), so hard-bounded problems keep the pure descent.
+RECORD_DEVIATION = 0.01
+
 
 def soft_bounds(problem: Problem, opt: PlusOptions) -> bool:
     """Whether the ILS treats the upper size bounds as soft (``opt.soft``; automatic: where
@@ -181,7 +200,8 @@ def ils_options(problem: Problem, opt: PlusOptions, n_nodes: int | None = None) 
     With soft bounds (:func:`soft_bounds`) and more than ``4 · ACTIVE`` LS nodes the local
     search scans :data:`ACTIVE` dirty nodes per trip and ends when none is left (no final
     sweep); otherwise it scans every node on every trip (on small problems a full scan is
-    cheap, and the don't-look search's program costs about 2 s more to compile cold).
+    cheap, and the don't-look search's program costs about 2 s more to compile cold). With
+    soft bounds the ILS also accepts results up to :data:`RECORD_DEVIATION` above the best.
 
     Measured once (an ad-hoc script, not a benchmark of ``benchmarks/``) on rat783 with 8
     robots at a shared depot (≤ 98 targets each, λ = 1,
@@ -195,7 +215,8 @@ def ils_options(problem: Problem, opt: PlusOptions, n_nodes: int | None = None) 
     large = n_nodes is None or n_nodes > 4 * ACTIVE
     active = (ACTIVE if soft and large else 0) if opt.active is None else opt.active
     sweep = (not soft) if opt.sweep is None else opt.sweep
-    return ILSOptions(opt.ils_moves, opt.kick, opt.kick_cross, soft, active, sweep)
+    accept = (RECORD_DEVIATION if soft else 0.0) if opt.accept is None else opt.accept
+    return ILSOptions(opt.ils_moves, opt.kick, opt.kick_cross, soft, active, sweep, accept)
 
 
 def route_width(problem: Problem, soft: bool = False) -> int:

@@ -1,9 +1,10 @@
 """Iterated local search over the whole team (sine+'s second phase), on device.
 
-Each round kicks the best solution (double bridge on one route, random relocations / swaps,
+Each round kicks the current solution (double bridge on one route, random relocations / swaps,
 optionally a cross-exchange between robots: :mod:`.perturb`), runs the full local search with
-moves between robots under ``J(λ)`` and the size bounds, and keeps the result if it is better
-(acceptance = improvement: less range excess, then a lower score). With soft bounds
+moves between robots under ``J(λ)`` and the size bounds, and keeps the result as the best if it
+is better (less range excess, then a lower score). The current solution is the best, or with
+``ILSOptions.accept`` (record-to-record travel) the latest result within that share of it. With soft bounds
 (``ILSOptions.soft``) the LS may overfill routes at an adaptive price and an overfull result
 is repaired at ten times that price; only results within the bounds are kept. Each round's LS
 starts from the nodes the kick changed (don't-look bits, ``ILSOptions.active``). The state lives in the
@@ -40,6 +41,7 @@ class ILSOptions(NamedTuple):
     soft: bool = False  # soft upper size bounds in the LS, then a repair (HGS's penalised capacity)
     active: int = 0  # nodes scanned per LS trip (don't-look bits; 0: every node every trip)
     sweep: bool = True  # with ``active``: end each LS with a sweep through every node
+    accept: float = 0.0  # record-to-record travel: rounds kick results up to this share above the best
 
 
 #: Soft bounds: the share of rounds whose LS should end within the bounds (the penalty weight
@@ -64,7 +66,7 @@ def to_local(routes: jax.Array, W: int):
 
 
 class ILSState(NamedTuple):
-    routes: jax.Array  # (m, L) int32 current solution, LS form over flat slots
+    routes: jax.Array  # (m, L) int32 current solution (the one each round kicks), LS form over flat slots
     cnt: jax.Array  # (m,)
     best_routes: jax.Array  # (m, L)
     best_cnt: jax.Array  # (m,)
@@ -100,8 +102,8 @@ def ils_chunk(st: ILSState, ls: LSArrays, lam, n_steps, has_depot: bool, opt: IL
     def body(st: ILSState, _):
         def do(st):
             k = jax.random.fold_in(st.key, st.step)
-            r = double_bridge(jax.random.fold_in(k, 1), st.best_routes, st.best_cnt, has_depot)
-            r, c = kick(k, r, st.best_cnt, ls, has_depot, opt.kick)
+            r = double_bridge(jax.random.fold_in(k, 1), st.routes, st.cnt, has_depot)
+            r, c = kick(k, r, st.cnt, ls, has_depot, opt.kick)
             if opt.kick_cross > 0:
                 r = cross_kick(jax.random.fold_in(k, 2), r, c, ls, opt.kick_cross)
             weight = st.weight
@@ -109,7 +111,7 @@ def ils_chunk(st: ILSState, ls: LSArrays, lam, n_steps, has_depot: bool, opt: IL
             # the kick's changes: the first LS trips scan only their ends (full scans need none)
             dirty = None
             if opt.active > 0:
-                dirty = changed_nodes(topology(st.best_routes, st.best_cnt, N), topology(r, c, N))
+                dirty = changed_nodes(topology(st.routes, st.cnt, N), topology(r, c, N))
 
             def search(r, c, arrays, dirty=None):
                 return local_search(
@@ -145,9 +147,14 @@ def ils_chunk(st: ILSState, ls: LSArrays, lam, n_steps, has_depot: bool, opt: IL
                 feasible = True
             ex, sc = rank(route_lengths(ls.D, r, c), ls, lam)
             take = feasible & lex_less((ex, sc), (st.best_excess, st.best_score))
+            # record-to-record travel (Dueck, 1993): the next round kicks this result if it
+            # is at most ``accept`` above the best (accept = 0: only a new best, so the
+            # current solution is the best)
+            record = (st.best_excess, st.best_score * (1.0 + opt.accept))
+            move = take | (feasible & lex_less((ex, sc), record))
             return ILSState(
-                r,
-                c,
+                jnp.where(move, r, st.routes),
+                jnp.where(move, c, st.cnt),
                 jnp.where(take, r, st.best_routes),
                 jnp.where(take, c, st.best_cnt),
                 jnp.where(take, sc, st.best_score),
