@@ -99,7 +99,7 @@ def parse_options(opts: dict) -> PlusOptions:
             return None
         return bool(v) if k in _SWITCHES else float(v) if k == "accept" else int(v)
 
-    return PlusOptions()._replace(**{k: cast(k, v) for k, v in opts.items()})  # type: ignore[arg-type]
+    return PlusOptions()._replace(**{k: cast(k, v) for k, v in opts.items()})
 
 
 def default_ils_steps(problem: Problem) -> int:
