@@ -4,12 +4,12 @@ Each round kicks the current solution (double bridge on one route, random reloca
 optionally a cross-exchange between robots: :mod:`.perturb`), runs the full local search with
 moves between robots under ``J(λ)`` and the size bounds, and keeps the result as the best if it
 is better (less range excess, then a lower score). The current solution is the best, or with
-``ILSOptions.accept`` (record-to-record travel) the latest result within that share of it. With soft bounds
-(``ILSOptions.soft``) the LS may overfill routes at an adaptive price and an overfull result
-is repaired at ten times that price; only results within the bounds are kept. Each round's LS
-starts from the nodes the kick changed (don't-look bits, ``ILSOptions.active``). The state lives in the
-"flat slot" LS form (node id ``k·W + s`` = slot ``s`` of colony block ``k``), so a colony's
-tours enter it without copies.
+``ILSOptions.accept`` (record-to-record travel) the latest result at most that share above the
+best. With soft bounds (``ILSOptions.soft``) the LS may overfill routes at an adaptive price
+and an overfull result is repaired at ten times that price; only results within the bounds
+are kept. Each round's LS starts from the nodes the kick changed (don't-look bits,
+``ILSOptions.active``). The state lives in the "flat slot" LS form (node id ``k·W + s`` = slot
+``s`` of colony block ``k``), so a colony's tours enter it without copies.
 """
 
 from __future__ import annotations
@@ -147,11 +147,12 @@ def ils_chunk(st: ILSState, ls: LSArrays, lam, n_steps, has_depot: bool, opt: IL
                 feasible = True
             ex, sc = rank(route_lengths(ls.D, r, c), ls, lam)
             take = feasible & lex_less((ex, sc), (st.best_excess, st.best_score))
-            # record-to-record travel (Dueck, 1993): the next round kicks this result if it
-            # is at most ``accept`` above the best (accept = 0: only a new best, so the
-            # current solution is the best)
-            record = (st.best_excess, st.best_score * (1.0 + opt.accept))
-            move = take | (feasible & lex_less((ex, sc), record))
+            move = take  # accept = 0: only a new best moves on, so the current solution is the best
+            if opt.accept > 0:
+                # record-to-record travel (Dueck, 1993): the next round kicks this result if
+                # it is at most ``accept`` above the best
+                record = (st.best_excess, st.best_score * (1.0 + opt.accept))
+                move = take | (feasible & lex_less((ex, sc), record))
             return ILSState(
                 jnp.where(move, r, st.routes),
                 jnp.where(move, c, st.cnt),
