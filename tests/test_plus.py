@@ -184,6 +184,10 @@ def test_soft_bounds_on_tight_capacities_stay_within_the_bounds():
     assert not free.soft and free.active == 0 and free.accept == 0  # no bound binds: as before
     paper = P.ils_options(sj.Problem.balanced(inst, 4, depots=0), P.PlusOptions())
     assert not paper.soft and paper.accept == 0  # ⌊n/m⌋..⌈n/m⌉ leaves nothing to overfill into
+    # the colony's share of a time limit: a tenth with soft bounds, half elsewhere, or as given
+    assert P.colony_share(prob, P.PlusOptions()) == P.SOFT_COLONY_SHARE
+    assert P.colony_share(sj.Problem(inst, 3, depots=0), None) == P.COLONY_SHARE
+    assert P.colony_share(prob, P.parse_options({"colony_share": 1})) == 1.0
     for seed in range(4):
         r = sj.solve(prob, "sine+", lam=1.0, seed=seed, n_iters=4, ils_steps=40)
         ev = sj.evaluate(prob, r.routes, lam=1.0)  # validates the bounds
@@ -195,3 +199,19 @@ def test_soft_bounds_on_tight_capacities_stay_within_the_bounds():
         sj.solve(prob, "sine+", lam=1.0, n_iters=2, soft="yes")
     with pytest.raises(ValueError, match="accept"):
         sj.solve(prob, "sine+", lam=1.0, n_iters=2, accept=1.5)
+    for bad in (0, 1.5, True, "half"):
+        with pytest.raises(ValueError, match="colony_share"):
+            sj.solve(prob, "sine+", lam=1.0, n_iters=2, colony_share=bad)
+
+
+def test_colony_share_splits_the_time_limit():
+    """``colony_share`` is the colony's part of ``time_limit``: a vanishing share leaves the
+    whole budget to the ILS (no colony iteration), the whole of it lets the colony run."""
+    inst = sj.generators.uniform(30, seed=3)
+    prob = sj.Problem(inst, 3, depots=0, min_targets=1, max_targets=10)
+    none = sj.solve(prob, "sine+", lam=1.0, time_limit=1.5, colony_share=1e-6)
+    assert len(none.history["best"]) == 0 and len(none.history["ils_best"]) > 0
+    sj.evaluate(prob, none.routes, lam=1.0)
+    whole = sj.solve(prob, "sine+", lam=1.0, time_limit=1.5, colony_share=1.0)
+    assert len(whole.history["best"]) > 0
+    sj.evaluate(prob, whole.routes, lam=1.0)

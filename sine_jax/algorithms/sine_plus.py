@@ -17,8 +17,8 @@ Pipeline (everything after the host priors runs on device, ``vmap``-ed over seed
 The colony works in SINE's block layout; the LS in the "flat slot" form (node id ``k·W + s``
 = slot ``s`` of block ``k``), so the colony's tours enter the LS without copies. Both phases
 run in the solver's one loop (:func:`sine_jax.solver.loop.run`), which shares ``time_limit``
-between them: the colony stops once :data:`COLONY_SHARE` (half) of it is spent, the ILS runs
-until it is spent.
+between them: the colony stops once its share of it is spent (:func:`colony_share`: half, or a
+tenth where the ILS's size bounds are soft), the ILS runs until it is spent.
 """
 
 from __future__ import annotations
@@ -47,13 +47,17 @@ from ..sharding import to_host
 from .spec import UNBOUNDED, AlgorithmSpec, Phase
 
 N_CAND_LS = 10
-#: Share of ``time_limit`` sine+'s colony phase may spend; the ILS gets the rest. Measured with
-#: seed 0 (RESULTS.md, HISTORY.md): a tenth beat half at 30 s on three cells (lin318 m = 3
-#: min-max 15 981 against 16 373, rat783 m = 8 and pr1002 m = 4 min-sum), but at 120 s over
-#: LKH-3's 8 min-max cells half gave a mean gap of +1.81 % and a tenth +2.85 %, and on the 30 s
-#: PyVRP panel a tenth was worse on the small cells (rat99 m = 4 1 759 against 1 736) and better
-#: only on the two largest: half stays.
+#: Share of ``time_limit`` sine+'s colony phase may spend where the ILS keeps hard bounds
+#: (min-max, free cycles, the paper's setting); the ILS gets the rest. Measured with seed 0
+#: (RESULTS.md, HISTORY.md): at 120 s over LKH-3's 8 min-max cells half gave a mean gap of
+#: +1.81 % and a tenth +2.85 %.
 COLONY_SHARE = 0.5
+#: The same share where the ILS's bounds are soft (:func:`soft_bounds`: the min-sum panels
+#: with a binding upper bound): there the ILS, not the colony, finds the answer. Measured with
+#: seed 0 (ad-hoc runs, RESULTS.md): pr1002 m = 4 at 120 s 290 184 with a tenth against
+#: 302 587 with half; at 30 s rat99 m = 4, lin318 m = 4, rat783 m = 8 and pr1002 m = 4 no
+#: worse with a tenth.
+SOFT_COLONY_SHARE = 0.1
 
 
 class PlusOptions(NamedTuple):
@@ -70,9 +74,15 @@ class PlusOptions(NamedTuple):
     active: int | None = None  # nodes the ILS's LS scans per trip (don't-look bits; 0 = every node)
     sweep: bool | None = None  # with ``active``: each LS ends with a sweep through every node
     accept: float | None = None  # ILS rounds kick results up to this share above the best (0: the best)
+    colony_share: float | None = None  # share of time_limit the colony may spend (:func:`colony_share`)
 
 
 _SWITCHES = ("soft", "sweep")  # the options that are True, False or None (automatic)
+#: The options that are fractions: (lower test, upper test, the interval in words).
+_SHARES = {
+    "accept": (lambda v: v >= 0, lambda v: v < 1, "[0, 1)"),
+    "colony_share": (lambda v: v > 0, lambda v: v <= 1, "(0, 1]"),
+}
 
 
 def parse_options(opts: dict) -> PlusOptions:
@@ -80,11 +90,13 @@ def parse_options(opts: dict) -> PlusOptions:
     for k, v in opts.items():
         if k not in PlusOptions._fields:
             raise ValueError(f"{k}: unknown sine+ option; known: {', '.join(PlusOptions._fields)}")
-        if k in ("ils_steps", "active", "accept") and v is None:
+        if k in ("ils_steps", "active", "accept", "colony_share") and v is None:
             continue
-        if k == "accept":
-            if isinstance(v, bool) or not isinstance(v, (int, float, np.number)) or not 0 <= v < 1:
-                raise ValueError(f"accept: must be a number in [0, 1), got {v!r}")
+        if k in _SHARES:
+            lo_ok, hi_ok, text = _SHARES[k]
+            real = not isinstance(v, bool) and isinstance(v, (int, float, np.number))
+            if not (real and lo_ok(v) and hi_ok(v)):
+                raise ValueError(f"{k}: must be a number in {text}, got {v!r}")
             continue
         if k in _SWITCHES:
             if v is not None and not isinstance(v, (bool, np.bool_)):
@@ -97,7 +109,7 @@ def parse_options(opts: dict) -> PlusOptions:
     def cast(k, v):
         if v is None:
             return None
-        return bool(v) if k in _SWITCHES else float(v) if k == "accept" else int(v)
+        return bool(v) if k in _SWITCHES else float(v) if k in _SHARES else int(v)
 
     return PlusOptions()._replace(**{k: cast(k, v) for k, v in opts.items()})
 
@@ -185,6 +197,16 @@ def soft_bounds(problem: Problem, opt: PlusOptions) -> bool:
         return bool(opt.soft)
     lo, hi = problem.bounds
     return bool((hi < _room(problem)).any()) and int((hi - lo).max()) > 1
+
+
+def colony_share(problem: Problem, opt: PlusOptions | None) -> float:
+    """The share of ``time_limit`` the colony phase may spend (``opt.colony_share``;
+    automatic: :data:`SOFT_COLONY_SHARE` where the ILS's bounds are soft, else
+    :data:`COLONY_SHARE`)."""
+    opt = PlusOptions() if opt is None else opt
+    if opt.colony_share is not None:
+        return opt.colony_share
+    return SOFT_COLONY_SHARE if soft_bounds(problem, opt) else COLONY_SHARE
 
 
 def _room(problem: Problem) -> np.ndarray:
@@ -351,7 +373,7 @@ SPEC = AlgorithmSpec(
     faithful="ours",
     partition=choose_partition,
     chunk=25,
-    colony_share=COLONY_SHARE,
+    colony_share=colony_share,
     options=PlusOptions,
     parse_options=parse_options,
     prepare=prepare_plus,

@@ -45,7 +45,9 @@ class AlgorithmSpec:
         the second (GA: more individuals than elites; DL-ACO: ants split into 2 colonies).
       joint: supports ``partition="joint"`` (built through the shared construction).
       colony_share: with later ``phases`` and a ``time_limit``, the share of it the colony
-        phase may spend (the later phases get the rest).
+        phase may spend (the later phases get the rest); or a function
+        ``colony_share(problem, options) -> share`` (sine+:
+        :func:`~sine_jax.algorithms.sine_plus.colony_share`).
     """
 
     name: str
@@ -65,7 +67,7 @@ class AlgorithmSpec:
     engine_for: Callable[..., Spec] | None = None
     ants: tuple[int, int] = (1, 1)
     joint: bool = True
-    colony_share: float = 0.5
+    colony_share: float | Callable[..., float] = 0.5
 
     def __post_init__(self):
         unknown = set(self.defaults) - set(self.params._fields)

@@ -448,7 +448,8 @@ def solve_batch(
         return states, np.stack([sharding.to_host(x) for x in h], axis=-1)  # (B, chunk, 3)
 
     more = [] if spec.phases is None else spec.phases(replace(prep, arrays=arrays), pj, keys, opt, time_limit)
-    phases = [_colony_phase(prep, run, n_iters, spec.colony_share if more else 1.0), *more]
+    share = spec.colony_share(prep.problem, opt) if callable(spec.colony_share) else spec.colony_share
+    phases = [_colony_phase(prep, run, n_iters, share if more else 1.0), *more]
     tc = time.perf_counter()
     states = _init_batch(keys, arrays, pj, cfg, espec)  # its first call compiles (counted)
     out = loop.run(
