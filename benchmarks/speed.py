@@ -3,7 +3,7 @@
 Usage:
   python benchmarks/speed.py [--sizes 51,200,1002,1577,5915] [--ants 50,400] [--batches 1,8,32]
                              [--iters 5] [--no-baselines] [--robots 1] [--batch-max-n 1577]
-                             [--plus-sizes 1002] [--json OUT]
+                             [--plus-sizes 1002] [--json OUT] [--layout auto|dense]
 
 For every instance size and ant count: compile time, construction ant-steps per second
 (ants × targets ÷ seconds of construction alone), a full iteration (construct + update), peak
@@ -67,7 +67,7 @@ def _mb(x: float | None) -> str:
 
 def bench_construct(prep, reps=3):
     p = as_params(Params())
-    tau = jnp.ones((prep.cfg.n_robots, prep.cfg.width, prep.cfg.width), jnp.float32)
+    tau = jnp.ones(prep.arrays.log_eta.shape, jnp.float32)  # (m, W, W), or (m, W, K) sparse
     lg = logits(tau, prep.arrays, p)
     f = jax.jit(lambda k: construct(k, lg, prep.cfg, prep.arrays))
     t = time.perf_counter()
@@ -115,7 +115,14 @@ def main() -> None:
     ap.add_argument("--batch-max-n", type=int, default=1577, help="largest size of the batch table")
     ap.add_argument("--plus-sizes", default="", help="sizes for sine+'s iterations/s (e.g. 1002)")
     ap.add_argument("--json", default=None, help="also write every row as JSON lines here")
+    ap.add_argument(
+        "--layout",
+        choices=["auto", "dense"],
+        default="auto",
+        help="the colony's layout: auto (sparse wherever candidate lists are on) or dense",
+    )
     args = ap.parse_args()
+    sparse = "auto" if args.layout == "auto" else False
     sizes = [int(s) for s in args.sizes.split(",")]
     ants = [int(a) for a in args.ants.split(",")]
     rows = []
@@ -128,7 +135,7 @@ def main() -> None:
     dev = jax.devices()[0]
     print(
         f"# Speed — {machine()}, device {dev.device_kind} ({dev.platform}), {args.robots} robot(s), "
-        f"20-candidate lists above 128 targets per robot, {time.strftime('%Y-%m-%d')}"
+        f"20-candidate lists above 128 targets per robot, {args.layout} layout, {time.strftime('%Y-%m-%d')}"
     )
     print()
     print(
@@ -140,7 +147,7 @@ def main() -> None:
         inst = _instance(n)
         prob = sj.Problem.balanced(inst, args.robots)
         for A in ants:
-            prep = prepare(prob, A, chunk=args.iters)
+            prep = prepare(prob, A, chunk=args.iters, sparse=sparse)
             comp, per = bench_construct(prep)
             solve(prob, "sine", seed=0, n_ants=A, n_iters=args.iters, prepared=prep)
             t = time.perf_counter()
@@ -171,7 +178,7 @@ def main() -> None:
             continue
         inst = _instance(n)
         prob = sj.Problem.balanced(inst, args.robots)
-        prep = prepare(prob, 50, chunk=args.iters)
+        prep = prepare(prob, 50, chunk=args.iters, sparse=sparse)
         for b in [int(x) for x in args.batches.split(",")]:
             solve_batch(prob, "sine", seeds=range(b), n_ants=50, n_iters=args.iters, prepared=prep)
             t = time.perf_counter()

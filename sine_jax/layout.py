@@ -193,7 +193,9 @@ def build_layout(
 FALLBACK_CAND = 64
 
 
-def build_arrays(problem: Problem, layout: Layout, mst_edges: np.ndarray, n_cand: int) -> ProblemArrays:
+def build_arrays(
+    problem: Problem, layout: Layout, mst_edges: np.ndarray, n_cand: int, sparse: bool = False
+) -> ProblemArrays:
     """Device arrays for the partitioned colony.
 
     Args:
@@ -201,6 +203,9 @@ def build_arrays(problem: Problem, layout: Layout, mst_edges: np.ndarray, n_cand
       layout: slots (see :func:`build_layout`).
       mst_edges: ``(n−1, 2)`` global backbone edges ``T*``.
       n_cand: candidate-list length (0 = dense).
+      sparse: log η and the backbone only on the first ``n_cand`` candidates of each slot,
+        ``(m, W, n_cand)`` (:class:`~sine_jax.colony.types.ColonyConfig`'s ``sparse``; needs
+        ``n_cand > 0``).
     """
     m, W = layout.members.shape
     valid = layout.members >= 0
@@ -212,23 +217,8 @@ def build_arrays(problem: Problem, layout: Layout, mst_edges: np.ndarray, n_cand
         if layout.has_depot:
             end_of[W - 1] = k
         dist[k] = slot_distances(problem, layout.members[k], end_of) / problem.speed[k]
-    both = valid[:, :, None] & valid[:, None, :]
-    pos = dist[dist > 0]
-    tiny = (pos.min() if pos.size else 1.0) * 1e-3
-    # η = 1/d, duplicate points (d = 0) get a tiny positive d so η stays finite.
-    log_eta = -np.log(np.where(dist > 0, dist, tiny))
-
-    # Backbone restricted to blocks: B_k = T* ∩ (V_k × V_k), depot edges of robot k included.
-    backbone = np.zeros((m, W, W), dtype=np.float32)
-    slot_of = {}
-    for k in range(m):
-        for s in np.flatnonzero(valid[k]):
-            slot_of.setdefault(int(layout.members[k, s]), []).append((k, int(s)))
-    for a, b in np.asarray(mst_edges, dtype=np.int64):
-        for ka, sa in slot_of.get(int(a), []):
-            for kb, sb in slot_of.get(int(b), []):
-                if ka == kb:
-                    backbone[ka, sa, sb] = backbone[ka, sb, sa] = 1.0
+    low = float(np.min(dist, where=dist > 0, initial=np.inf))  # the shortest leg, no copy
+    tiny = (low if np.isfinite(low) else 1.0) * 1e-3
 
     # Candidate lists inside each block, nearest first (real target slots only; padded with the
     # row's own slot, which is always visited). Construction samples among the first ``n_cand``
@@ -244,8 +234,45 @@ def build_arrays(problem: Problem, layout: Layout, mst_edges: np.ndarray, n_cand
             dk[np.arange(s), np.arange(s)] = np.inf
             kk = min(K, s - 1)
             nn = np.argsort(dk, axis=1, kind="stable")[:, :kk]
+            del dk
             rows = np.flatnonzero(valid[k])
             cand[k, rows, :kk] = nn[rows]
+
+    # η = 1/d, duplicate points (d = 0) get a tiny positive d so η stays finite; the backbone
+    # restricted to blocks: B_k = T* ∩ (V_k × V_k), depot edges of robot k included. Dense: on
+    # every entry; sparse: on the candidate entries (k, s, j) = edge (s, cand[k, s, j]).
+    if sparse:
+        if n_cand <= 0:
+            raise ValueError(f"sparse: the sparse layout needs candidate lists, got n_cand={n_cand}")
+        cols = cand[..., :n_cand]
+        d = np.take_along_axis(dist, cols, axis=2)
+        both = valid[:, :, None] & np.take_along_axis(valid[:, None, :], cols.reshape(m, 1, -1), 2).reshape(
+            cols.shape
+        )
+    else:
+        d = dist
+        both = valid[:, :, None] & valid[:, None, :]
+    log_eta = np.where(both, -np.log(np.where(d > 0, d, tiny)), 0.0).astype(np.float32)
+    del d, both
+    backbone = np.zeros(log_eta.shape, dtype=np.float32)
+    edges = np.asarray(mst_edges, dtype=np.int64).reshape(-1, 2)
+    if sparse and edges.size:  # entry (k, s, j) is on B_k iff (members[k, s], members[k, cand]) ∈ T*
+        n_all = int(max(layout.members.max(), edges.max())) + 1
+        keys = np.concatenate([edges[:, 0] * n_all + edges[:, 1], edges[:, 1] * n_all + edges[:, 0]])
+        for k in range(m):
+            a = layout.members[k][:, None]
+            b = layout.members[k][cols[k]]
+            backbone[k] = (a >= 0) & (b >= 0) & np.isin(a * n_all + b, keys)
+    elif edges.size:
+        slot_of: dict[int, list[tuple[int, int]]] = {}
+        for k in range(m):
+            for s in np.flatnonzero(valid[k]):
+                slot_of.setdefault(int(layout.members[k, s]), []).append((k, int(s)))
+        for a, b in edges:
+            for ka, sa in slot_of.get(int(a), []):
+                for kb, sb in slot_of.get(int(b), []):
+                    if ka == kb:
+                        backbone[ka, sa, sb] = backbone[ka, sb, sa] = 1.0
 
     # Seed tours: the (Christofides-ordered) members in slot order, and NN reference lengths.
     seed = np.full((m, W), -1, dtype=np.int32)
@@ -263,7 +290,7 @@ def build_arrays(problem: Problem, layout: Layout, mst_edges: np.ndarray, n_cand
         nn_len[k] = nearest_neighbour_length(dist[k][np.ix_(sub, sub)])
     return ProblemArrays(
         dist=jnp.asarray(dist, jnp.float32),
-        log_eta=jnp.asarray(np.where(both, log_eta, 0.0), jnp.float32),
+        log_eta=jnp.asarray(log_eta),
         backbone=jnp.asarray(backbone),
         valid=jnp.asarray(valid),
         size=jnp.asarray(layout.size, jnp.int32),
@@ -295,6 +322,12 @@ class Prepared:
 #: ``prepare`` 2.47 GB against the estimate's 2.38 GB plus JAX's ~0.3 GB baseline.
 HOST_BYTES_PER_ENTRY = 48
 DEVICE_BYTES_PER_ENTRY = 20
+#: The same in the sparse layout, per ``W × W`` entry: the host's float64 distances and the
+#: candidate sort's temporaries, the float32 device distances; and per candidate entry
+#: (host and device alike): log η, backbone, τ and the logits in float32 plus their float64 build.
+SPARSE_HOST_BYTES_PER_ENTRY = 40
+SPARSE_DEVICE_BYTES_PER_ENTRY = 4
+SPARSE_BYTES_PER_CAND = 40
 #: Device bytes per (ant, robot, slot) of one iteration: tours, visited masks, the step's
 #: logits and noise rows, the lengths' gathers.
 DEVICE_BYTES_PER_ANT_SLOT = 16
@@ -305,17 +338,26 @@ HOST_BYTES_PER_LS_ENTRY = 8
 DEVICE_BYTES_PER_LS_ENTRY = 4
 
 
-def memory_estimate(m: int, width: int, n_ants: int = 0, ls_nodes: int = 0) -> dict[str, int]:
-    """Bytes the dense block layout of ``m`` blocks of width ``W`` needs, with ``n_ants`` ants
-    per iteration and a local search over ``ls_nodes`` LS nodes: ``{"host", "device"}`` (on a
-    CPU backend both live in host memory). ``tests/test_memory.py`` checks it against the
-    measured peak of a preparation."""
+def memory_estimate(
+    m: int, width: int, n_ants: int = 0, ls_nodes: int = 0, n_cand: int = 0
+) -> dict[str, int]:
+    """Bytes the block layout of ``m`` blocks of width ``W`` needs, with ``n_ants`` ants per
+    iteration and a local search over ``ls_nodes`` LS nodes: ``{"host", "device"}`` (on a CPU
+    backend both live in host memory). ``n_cand > 0``: the sparse layout (only the distances
+    stay ``W × W``; τ, log η, the backbone and the logits are ``W × n_cand`` per block).
+    ``tests/test_memory.py`` checks it against the measured peak of a preparation."""
     entries = int(m) * int(width) ** 2
     ants = int(n_ants) * int(m) * int(width) * DEVICE_BYTES_PER_ANT_SLOT
     ls = int(ls_nodes) ** 2
+    if n_cand > 0:
+        few = int(m) * int(width) * int(n_cand)
+        host = entries * SPARSE_HOST_BYTES_PER_ENTRY + few * SPARSE_BYTES_PER_CAND
+        device = entries * SPARSE_DEVICE_BYTES_PER_ENTRY + few * SPARSE_BYTES_PER_CAND
+    else:
+        host, device = entries * HOST_BYTES_PER_ENTRY, entries * DEVICE_BYTES_PER_ENTRY
     return {
-        "host": entries * HOST_BYTES_PER_ENTRY + ls * HOST_BYTES_PER_LS_ENTRY,
-        "device": entries * DEVICE_BYTES_PER_ENTRY + ants + ls * DEVICE_BYTES_PER_LS_ENTRY,
+        "host": host + ls * HOST_BYTES_PER_LS_ENTRY,
+        "device": device + ants + ls * DEVICE_BYTES_PER_LS_ENTRY,
     }
 
 
@@ -346,11 +388,11 @@ def available_memory() -> dict[str, int | None]:
     return {"host": host, "device": device}
 
 
-def check_memory(problem: Problem, width: int, n_ants: int = 0, ls_nodes: int = 0) -> None:
+def check_memory(problem: Problem, width: int, n_ants: int = 0, ls_nodes: int = 0, n_cand: int = 0) -> None:
     """Refuse up front (``ValueError`` naming the size, the estimate and the way out) a layout
-    whose estimate does not fit the memory available now."""
+    whose estimate does not fit the memory available now (``n_cand > 0``: the sparse one)."""
     m = problem.n_robots
-    est = memory_estimate(m, width, n_ants, ls_nodes)
+    est = memory_estimate(m, width, n_ants, ls_nodes, n_cand)
     avail = available_memory()
     host_need = est["host"] + (est["device"] if avail["device"] is None else 0)
     gib = 2.0**30
@@ -361,8 +403,8 @@ def check_memory(problem: Problem, width: int, n_ants: int = 0, ls_nodes: int = 
         problems.append(f"{est['device'] / gib:.1f} GiB on the device, {avail['device'] / gib:.1f} GiB there")
     if problems:
         raise ValueError(
-            f"problem: {problem.instance.name} with {m} robot(s) and {n_ants} ants needs {m} dense "
-            f"block(s) of {width} × {width} slots"
+            f"problem: {problem.instance.name} with {m} robot(s) and {n_ants} ants needs {m} "
+            f"{'sparse ' if n_cand else 'dense '}block(s) of {width} × {width} slots"
             + (f" and a local search over {ls_nodes} nodes" if ls_nodes else "")
             + f": about {' and '.join(problems)} (estimate); use more robots (blocks of about "
             f"⌈n/m⌉ targets), fewer ants or a smaller instance"
@@ -384,6 +426,7 @@ def prepare(
     chunk: int = 50,
     greedy: bool = False,
     bucketed: bool = True,
+    sparse: bool | str = "auto",
 ) -> Prepared:
     """Compute the host priors and build the device arrays.
 
@@ -400,6 +443,12 @@ def prepare(
       greedy: compile in the greedy choice (``Params.q0``).
       bucketed: round the block width up by :func:`bucket` (padding slots), so that nearby
         problem sizes reuse the compiled programs; ``False``: the exact width.
+      sparse: hold τ, log η and the backbone only on the candidate edges, ``(m, W, K)``
+        instead of ``(m, W, W)`` (:class:`~sine_jax.colony.types.ColonyConfig`'s ``sparse``):
+        ``"auto"`` (default) wherever candidate lists are on and the partition is fixed
+        (joint allocation reads the dense arrays); ``True`` requires that; ``False``: dense.
+        The solver passes ``False`` for the algorithms whose rules need the dense τ
+        (:func:`sine_jax.colony.engine.supports_sparse`).
     """
     n_ants = check_int("n_ants", n_ants)
     chunk = check_int("chunk", chunk)
@@ -432,8 +481,16 @@ def prepare(
         n_cand = DEFAULT_CAND if layout.width > AUTO_CAND_WIDTH else 0
     else:
         n_cand = check_int("candidates", candidates, lo=0)
-    check_memory(problem, layout.width, n_ants)
-    arrays = build_arrays(problem, layout, mst.edges, n_cand)
+    if sparse not in ("auto", True, False):
+        raise ValueError(f"sparse: must be 'auto', True or False, got {sparse!r}")
+    if sparse is True and (n_cand == 0 or joint):
+        raise ValueError(
+            "sparse: the sparse layout needs candidate lists (candidates > 0) and a fixed "
+            f"partition, got candidates={candidates!r}, partition={partition if joint else 'fixed'!r}"
+        )
+    sparse = bool(n_cand > 0 and not joint) if sparse == "auto" else bool(sparse)
+    check_memory(problem, layout.width, n_ants, n_cand=n_cand if sparse else 0)
+    arrays = build_arrays(problem, layout, mst.edges, n_cand, sparse=sparse)
     cfg = ColonyConfig(
         n_ants=n_ants,
         n_robots=problem.n_robots,
@@ -443,14 +500,17 @@ def prepare(
         chunk=chunk,
         greedy=greedy,
         joint=joint,
+        sparse=sparse,
     )
-    _check_arrays(arrays, problem.n_robots, layout.width)
+    _check_arrays(arrays, problem.n_robots, layout.width, cfg.n_cand if sparse else layout.width)
     return Prepared(problem, layout, arrays, cfg, {"mst": mst, "christofides": ch, "labels": labels})
 
 
-def _check_arrays(arrays: ProblemArrays, m: int, W: int) -> None:
-    """Shapes and dtypes the device code relies on (chex asserts; a mismatch is a bug here)."""
-    chex.assert_shape([arrays.dist, arrays.log_eta, arrays.backbone], (m, W, W))
+def _check_arrays(arrays: ProblemArrays, m: int, W: int, K: int) -> None:
+    """Shapes and dtypes the device code relies on (chex asserts; a mismatch is a bug here);
+    ``K`` the entries per slot of log η and the backbone (``W`` dense)."""
+    chex.assert_shape(arrays.dist, (m, W, W))
+    chex.assert_shape([arrays.log_eta, arrays.backbone], (m, W, K))
     chex.assert_shape([arrays.valid, arrays.seed_tours], (m, W))
     chex.assert_shape([arrays.size, arrays.seed_lengths, arrays.nn_lengths, arrays.lo, arrays.hi], (m,))
     chex.assert_type([arrays.dist, arrays.log_eta, arrays.seed_lengths], jnp.float32)

@@ -1,5 +1,7 @@
 """Device colony engine and the faithful SINE: correctness, invariants, determinism."""
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -120,32 +122,40 @@ def test_batch_grid_over_params(small_problem):
     ]
 
 
-def _sampler_setup(n_cand):
+def _sampler_setup(n_cand, sparse=False):
     rng = np.random.default_rng(0)
     xy = rng.uniform(0, 10, (7, 2))
     prob = sj.Problem(sj.Instance.from_coords(xy, name="u7"), 1, depots=0)
-    prep = prepare(prob, n_ants=1, candidates=n_cand)
+    prep = prepare(prob, n_ants=1, candidates=n_cand, sparse=sparse)
     W = prep.cfg.width
     tau = jnp.asarray(rng.uniform(0.2, 3.0, (1, W, W)), jnp.float32)
     tau = (tau + jnp.swapaxes(tau, 1, 2)) / 2
+    if sparse:  # the same pheromone on the candidate entries
+        tau = jnp.take_along_axis(tau, prep.arrays.cand[..., : prep.cfg.n_cand], axis=2)
     p = as_params(Params(alpha=1.3, beta=2.0, gamma=1.0, omega=4.0))
     return prep, tau, p
 
 
-@pytest.mark.parametrize("n_cand", [0, 3])
-def test_sampler_matches_distribution(n_cand):
-    """Empirical first-step frequencies match normalised τ^α η^β ψ^γ (χ² test)."""
-    prep, tau, p = _sampler_setup(n_cand)
+@pytest.mark.parametrize("n_cand,sparse", [(0, False), (3, False), (3, True)])
+def test_sampler_matches_distribution(n_cand, sparse):
+    """Empirical first-step frequencies match normalised τ^α η^β ψ^γ (χ² test), in the dense
+    layout, with candidate lists, and in the sparse layout (logits on the candidate entries)."""
+    prep, tau, p = _sampler_setup(n_cand, sparse)
+    assert prep.cfg.sparse == sparse
     W = prep.cfg.width
     logit = _logits(tau, prep.arrays, p)
     A = 20000
-    cfg = ColonyConfig(n_ants=A, n_robots=1, width=W, has_depot=True, n_cand=prep.cfg.n_cand)
+    cfg = ColonyConfig(n_ants=A, n_robots=1, width=W, has_depot=True, n_cand=prep.cfg.n_cand, sparse=sparse)
     tours = jax.jit(lambda k: _construct(k, logit, cfg, prep.arrays))(jax.random.key(1))
     first = np.asarray(tours[:, 0, 1])
-    row = np.asarray(logit[0, W - 1, : W - 1], np.float64)  # from the depot slot
     allowed = np.arange(int(prep.arrays.size[0]))  # the real targets (the rest: bucket padding)
     if n_cand:
         allowed = np.asarray(prep.arrays.cand[0, W - 1, : prep.cfg.n_cand])
+    if sparse:
+        row = np.zeros(W - 1)
+        row[allowed] = np.asarray(logit[0, W - 1], np.float64)  # entry j is candidate j
+    else:
+        row = np.asarray(logit[0, W - 1, : W - 1], np.float64)  # from the depot slot
     prob = np.zeros(W - 1)
     prob[allowed] = np.exp(row[allowed] - row[allowed].max())
     prob /= prob.sum()
@@ -179,10 +189,15 @@ def test_one_candidate_is_nearest_neighbour(monkeypatch, fallback_len):
     rng = np.random.default_rng(7)
     inst = sj.Instance.from_coords(rng.uniform(0, 100, (60, 2)), name="u60")
     prob = sj.Problem(inst, 1, depots=0)
-    prep = prepare(prob, n_ants=12, candidates=1)
-    tau = jnp.ones((1, prep.cfg.width, prep.cfg.width), jnp.float32)
-    logit = _logits(tau, prep.arrays, as_params(Params()))
-    tours = np.asarray(jax.jit(lambda k: _construct(k, logit, prep.cfg, prep.arrays))(jax.random.key(0)))
+    for sparse in (False, True):  # the sparse layout's dense pass reads the distances
+        prep = prepare(prob, n_ants=12, candidates=1, sparse=sparse)
+        tau = jnp.ones((1, prep.cfg.width, 1 if sparse else prep.cfg.width), jnp.float32)
+        logit = _logits(tau, prep.arrays, as_params(Params()))
+        tours = jax.jit(_construct, static_argnums=2)(jax.random.key(0), logit, prep.cfg, prep.arrays)
+        _check_nn(prep, np.asarray(tours))
+
+
+def _check_nn(prep, tours):
     d = np.asarray(prep.arrays.dist[0])
     W, S = prep.cfg.width, int(prep.arrays.size[0])
     assert S < W - 1  # the bucketed width has padding slots, which the tour never enters
@@ -199,12 +214,14 @@ def test_one_candidate_is_nearest_neighbour(monkeypatch, fallback_len):
 
 def test_vmapped_construction_folds_and_matches():
     """``vmap`` (and nested ``vmap``) of construction — folded into one batch of rows by its
-    custom_vmap rule — gives exactly the tours of separate calls, with candidate lists on."""
+    custom_vmap rule — gives exactly the tours of separate calls, with candidate lists on (the
+    sparse layout: τ on the candidate entries)."""
     rng = np.random.default_rng(3)
     inst = sj.Instance.from_coords(rng.uniform(0, 100, (50, 2)), name="u50")
     prep = prepare(sj.Problem.balanced(inst, 2), n_ants=5, candidates=3)
+    assert prep.cfg.sparse
     W = prep.cfg.width
-    tau = jax.random.uniform(jax.random.key(9), (2, 3, 2, W, W)) + 0.5
+    tau = jax.random.uniform(jax.random.key(9), (2, 3, 2, W, 3)) + 0.5
     p = as_params(Params())
     keys = jax.random.split(jax.random.key(4), 6).reshape(2, 3)
 
@@ -341,3 +358,40 @@ def test_preparation_counts_toward_the_time_limit(small_problem):
     assert res.n_iters == 5 and res.stop_reason == "time_limit" and res.history["best"].shape == (5,)
     ev = sj.evaluate(small_problem, res.routes, lam=res.params["lam"])
     assert np.isclose(ev.objective, res.objective)
+
+
+@pytest.mark.parametrize("depots", [None, 0])
+def test_sparse_layout_gives_the_dense_runs(depots):
+    """The sparse layout (τ, log η and the backbone on the candidate entries only) builds
+    exactly the tours of the dense layout with the same candidate lists, for SINE, the Ant
+    System and sine+ (whose ILS follows), with free cycles and a shared depot; both layouts'
+    stuck fallbacks (5 candidates of 20 targets per robot: often all visited) pick the same
+    slot. Algorithms whose rules need the dense τ get it, and refuse a sparse preparation."""
+    from sine_jax.algorithms.sine_plus import prepare_plus
+
+    inst = sj.generators.uniform(60, seed=1)
+    prob = sj.Problem(inst, 3, depots=depots)
+    for alg in ("sine", "aco", "sine+"):
+        runs = []
+        for sparse in (False, True):
+            if alg == "sine+":
+                prep = prepare_plus(prob, 8, "kmeans", candidates=5)
+                if not sparse:
+                    dense = prepare(prob, 8, "kmeans", candidates=5, sparse=False)
+                    prep = dataclasses.replace(dense, arrays=dense.arrays._replace(ls=prep.arrays.ls))
+            else:
+                prep = prepare(prob, 8, "kmeans", candidates=5, sparse=sparse)
+            assert prep.cfg.sparse == sparse and prep.cfg.n_cand == 5
+            assert prep.arrays.log_eta.shape[-1] == (5 if sparse else prep.cfg.width)
+            extra = {"ils_steps": 5} if alg == "sine+" else {}
+            r = sj.solve(prob, alg, prepared=prep, n_ants=8, n_iters=30, seed=3, **extra)
+            runs.append((r.objective, [x.tolist() for x in r.routes], r.history["best"].tolist()))
+        assert runs[0] == runs[1], alg
+    r = sj.solve(prob, "mmas", n_ants=4, n_iters=2, candidates=5)  # prepared dense by the solver
+    sj.evaluate(prob, r.routes)
+    with pytest.raises(ValueError, match="sparse"):
+        sj.solve(prob, "mmas", prepared=prepare(prob, 4, candidates=5), n_ants=4, n_iters=2)
+    with pytest.raises(ValueError, match="sparse"):
+        prepare(prob, 4, candidates=0, sparse=True)
+    with pytest.raises(ValueError, match="sparse"):
+        prepare(prob, 4, candidates=5, sparse="yes")

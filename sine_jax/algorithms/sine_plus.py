@@ -168,7 +168,7 @@ def prepare_plus(
     prep = prepare(problem, n_ants, partition, candidates, seed=seed, chunk=chunk)
     lay = prep.layout
     flat = lay.members.reshape(-1)
-    check_memory(problem, lay.width, n_ants, ls_nodes=flat.size)
+    check_memory(problem, lay.width, n_ants, ls_nodes=flat.size, n_cand=prep.cfg.n_cand * prep.cfg.sparse)
     slots = lay.members.shape[0] * (lay.width - int(lay.has_depot))  # target slots (one block)
     ls = slot_ls_arrays(
         problem, flat, flat_targets(lay), n_cand=N_CAND_LS, capacity=slots, end_of=flat_ends(lay)

@@ -31,7 +31,8 @@ BULK_NOISE_MAX = 1 << 23
 
 
 def logits(tau: jax.Array, arrays: ProblemArrays, params: Params) -> jax.Array:
-    """``α·log τ + β·log η + γ·log ψ`` for every block: ``(m, W, W)`` float32.
+    """``α·log τ + β·log η + γ·log ψ`` for every block: ``(m, W, W)`` float32, or
+    ``(m, W, n_cand)`` on the candidate entries in the sparse layout.
 
     ``log ψ = log(ω)·1[(i, j) ∈ T*]`` (the paper's structural bias, eq. ψ).
     """
@@ -62,7 +63,8 @@ def construct(
 
     Args:
       key: PRNG key for this iteration's construction.
-      logit: ``(m, W, W)`` log-desirabilities (see :func:`logits`).
+      logit: ``(m, W, W)`` log-desirabilities (see :func:`logits`); ``(m, W, n_cand)`` in the
+        sparse layout (``cfg.sparse``).
       cfg: static config.
       arrays: prepared problem arrays.
       greedy_q0: probability of the pseudo-random-proportional greedy choice (ACS); 0 = pure
@@ -86,7 +88,7 @@ def construct(
 
 @functools.cache
 def _folded(cfg: ColonyConfig):
-    """``f(seed (C, 2), start (C, B), logit (C, m, W, W), q0 (C,), arrays) -> (C, B, W)`` whose
+    """``f(seed (C, 2), start (C, B), logit (C, m, W, W or K), q0 (C,), arrays) -> (C, B, W)`` whose
     ``vmap`` folds the mapped axis into ``C`` (recursively, so nested ``vmap``s fold too)."""
 
     @jax.custom_batching.custom_vmap
@@ -134,9 +136,14 @@ def _rows(seed, start, logit, q0, arrays: ProblemArrays, cfg: ColonyConfig) -> j
         # (shared, row id robot·W + slot) and their log-desirabilities (per colony, block·W + slot).
         cand = arrays.cand[..., :K]
         cand_f = cand.reshape(m * W, K)
-        cl_f = jnp.take_along_axis(logit, cand[None], axis=3).reshape(C * m * W, K)
+        if cfg.sparse:  # the logits are already the candidate entries'
+            cl_f = logit.reshape(C * m * W, K)
+            # nearest unvisited = largest −d (log η is monotone in d; duplicates at d = 0 first)
+            leta_f = -arrays.dist.reshape(m * W, W)
+        else:
+            cl_f = jnp.take_along_axis(logit, cand[None], axis=3).reshape(C * m * W, K)
+            leta_f = arrays.log_eta.reshape(m * W, W)
         ext_f = arrays.cand.reshape(m * W, -1)
-        leta_f = arrays.log_eta.reshape(m * W, W)
         F = min(R, FALLBACK_ROWS)
         width = K
     else:

@@ -9,7 +9,7 @@ import jax.numpy as jnp
 
 from ..local_search.hook import improve_ants, polish_best
 from ..objectives import device_objective, tour_lengths
-from ..pheromone.base import Batch, Rule, add_edges
+from ..pheromone.base import Batch, Rule, add_edges, sparse_cand
 from .construct import construct, logits
 from .types import ColonyConfig, Params, ProblemArrays, State
 
@@ -67,15 +67,34 @@ def keep_best(best_tours, best_lengths, best_obj, tours, lengths, obj):
 def init_tau(arrays: ProblemArrays, params: Params, cfg: ColonyConfig, spec: Spec) -> jax.Array:
     """``τ0_k = tau0 · n_ants · Q / C^nn_k`` on every real edge of block ``k`` (the AS
     convention m/C^nn, Dorigo & Stützle 2004), plus the optional one-off seed deposit
-    ``seed_weight · Q / L_seed,k`` on the Christofides seed tour's edges."""
+    ``seed_weight · Q / L_seed,k`` on the Christofides seed tour's edges. In the sparse layout
+    (``cfg.sparse``) the same values on the candidate entries only."""
     valid = arrays.valid
-    both = valid[:, :, None] & valid[:, None, :]
+    if cfg.sparse:
+        m, W, K = arrays.log_eta.shape
+        both = valid[:, :, None] & jnp.take_along_axis(
+            valid[:, None, :], arrays.cand[..., :K].reshape(m, 1, W * K), axis=2
+        ).reshape(m, W, K)
+    else:
+        both = valid[:, :, None] & valid[:, None, :]
     t0 = params.tau0 * cfg.n_ants * params.Q / arrays.nn_lengths  # (m,)
     tau = jnp.where(both, t0[:, None, None], 1.0)
     if spec.seed_deposit:
         w = params.seed_weight * params.Q / jnp.maximum(arrays.seed_lengths, 1e-12)
-        tau = add_edges(tau, arrays.seed_tours[None], w[None])
+        tau = add_edges(tau, arrays.seed_tours[None], w[None], cand=sparse_cand(tau, arrays))
     return tau.astype(jnp.float32)
+
+
+def supports_sparse(spec: Spec) -> bool:
+    """Whether the engine can run ``spec`` in the sparse layout: the shared construction, the
+    default τ0, no schedule, and update rules that all work on it (:attr:`Rule.sparse`)."""
+    return (
+        spec.driver is None
+        and spec.construct is None
+        and spec.tau_init is None
+        and spec.schedule is None
+        and spec.rule.sparse
+    )
 
 
 def init_state(key: jax.Array, arrays: ProblemArrays, params: Params, cfg: ColonyConfig, spec: Spec) -> State:

@@ -40,6 +40,12 @@ class ColonyConfig:
         robots too (joint allocation only).
       lockstep: set by ``solve_batch`` for its ``vmap``-ed runs (see
         :func:`sine_jax.colony.engine.masked_scan`).
+      sparse: the sparse layout (with candidates, ``n_cand > 0``): τ, log η and the backbone
+        are held only on each slot's ``n_cand`` candidate edges, ``(m, W, n_cand)``, entry
+        ``(k, s, j)`` being edge ``(s, cand[k, s, j])``; the logits are computed only there and
+        the stuck fallback reads the distances. Construction reads nothing else, so a sparse run
+        gives exactly the tours of a dense one with the same candidates
+        (:func:`sine_jax.layout.prepare`'s ``sparse``).
     """
 
     n_ants: int
@@ -54,6 +60,7 @@ class ColonyConfig:
     ls_moves: int = 100  # move cap per local search
     ls_inter: bool = False  # moves between robots (joint allocation)
     lockstep: bool = False  # a vmap-ed batch whose runs advance together (engine.masked_scan)
+    sparse: bool = False  # τ, log η, backbone on the candidate entries only, (m, W, n_cand)
 
     @property
     def n_steps(self) -> int:
@@ -106,7 +113,9 @@ class ProblemArrays(NamedTuple):
     #                  (sine_jax.problem.problem.slot_distances); 0 on padding
     log_eta: jax.Array  # (m, W, W) float32 log(1/d), duplicate points get a tiny d
     backbone: jax.Array  # (m, W, W) float32 1 on B_k = T* ∩ (V_k × V_k) (depot edges included);
-    #                      log ψ = log(ω)·backbone, so ω stays a traced Param
+    #                      log ψ = log(ω)·backbone, so ω stays a traced Param.
+    #                      Sparse layout (ColonyConfig.sparse): both (m, W, n_cand), on the
+    #                      entries cand[..., :n_cand]
     valid: jax.Array  # (m, W) bool real slot (target or depot)
     size: jax.Array  # (m,) int32 targets per robot
     cand: jax.Array  # (m, W, K2) int32 nearest slots, nearest first (self-index padding), K2 ≥
@@ -126,7 +135,7 @@ class ProblemArrays(NamedTuple):
 class State(NamedTuple):
     """Evolving arrays of one colony run."""
 
-    tau: jax.Array  # (m, W, W) float32 pheromone
+    tau: jax.Array  # (m, W, W) float32 pheromone; (m, W, n_cand) in the sparse layout
     best_tours: jax.Array  # (m, W) int32 local visiting order of the best-so-far solution
     best_lengths: jax.Array  # (m,) float32
     best_obj: jax.Array  # () float32 J(λ) of the best-so-far

@@ -31,17 +31,22 @@ class Batch(NamedTuple):
 
 
 class Rule(NamedTuple):
-    """An update rule: ``init(tau, arrays, params) -> state`` and ``update(...)``."""
+    """An update rule: ``init(tau, arrays, params) -> state`` and ``update(...)``.
+
+    ``sparse``: the rule also works on the sparse layout, where ``tau`` holds only the
+    candidate entries ``(m, W, K)`` (:mod:`sine_jax.colony.types`): it touches τ elementwise or
+    through :func:`add_edges` with :func:`sparse_cand`, and reads no dense ``(m, W, W)`` array."""
 
     init: Callable[..., Any]
     update: Callable[..., tuple[jax.Array, Any]]
+    sparse: bool = False
 
 
 class EmptyState(NamedTuple):
     pass
 
 
-def stateless(update_fn: Callable[..., jax.Array]) -> Rule:
+def stateless(update_fn: Callable[..., jax.Array], sparse: bool = False) -> Rule:
     """Wrap ``f(tau, batch, arrays, params) -> tau`` as a :class:`Rule` with no state."""
 
     def init(tau, arrays, params):
@@ -50,11 +55,12 @@ def stateless(update_fn: Callable[..., jax.Array]) -> Rule:
     def update(tau, state, batch, arrays, params):
         return update_fn(tau, batch, arrays, params), state
 
-    return Rule(init, update)
+    return Rule(init, update, sparse)
 
 
 def chain(*rules: Rule) -> Rule:
-    """Apply ``rules`` in order; the state is the tuple of their states."""
+    """Apply ``rules`` in order; the state is the tuple of their states (sparse-capable when
+    every rule is)."""
 
     def init(tau, arrays, params):
         return tuple(r.init(tau, arrays, params) for r in rules)
@@ -66,11 +72,22 @@ def chain(*rules: Rule) -> Rule:
             new_states.append(s)
         return tau, tuple(new_states)
 
-    return Rule(init, update)
+    return Rule(init, update, all(r.sparse for r in rules))
+
+
+def sparse_cand(tau: jax.Array, arrays) -> jax.Array | None:
+    """``(m, W, K)`` the candidate slots of the sparse layout's entries when ``tau`` is sparse
+    (its last axis shorter than the block width), else ``None`` (dense)."""
+    K, W = tau.shape[-1], arrays.valid.shape[-1]
+    return arrays.cand[..., :K] if K < W else None
 
 
 def add_edges(
-    tau: jax.Array, tours: jax.Array, weights: jax.Array, factor: jax.Array | None = None
+    tau: jax.Array,
+    tours: jax.Array,
+    weights: jax.Array,
+    factor: jax.Array | None = None,
+    cand: jax.Array | None = None,
 ) -> jax.Array:
     """``τ + Σ_t w_{t,k} · f_k(e) · E(tour_{t,k})``, symmetric, scattered straight into ``τ``.
 
@@ -79,24 +96,42 @@ def add_edges(
     the same scatter into zeros, for rules that need the Δ itself.
 
     Args:
-      tau: ``(m, W, W)`` pheromone.
+      tau: ``(m, W, W)`` pheromone, or ``(m, W, K)`` on the candidate entries ``cand``.
       tours: ``(T, m, W)`` local tours (``-1`` padding), closed implicitly.
       weights: ``(T, m)`` deposit per tour.
-      factor: optional ``(m, W, W)`` multiplier read at each deposited edge (e.g. SINE's
-        ``1 + κ·1[(i,j) ∈ B_k]``); must be symmetric.
+      factor: optional multiplier of ``tau``'s shape read at each deposited entry (e.g.
+        SINE's ``1 + κ·1[(i,j) ∈ B_k]``); must be symmetric.
+      cand: ``(m, W, K)`` with a sparse ``tau``: entry ``(k, u, j)`` is edge
+        ``(u, cand[k, u, j])``. A leg ``(u, v)`` deposits on ``(u, v)`` where ``v`` is among
+        ``u``'s candidates and on ``(v, u)`` where ``u`` is among ``v``'s: exactly the dense
+        update read at the candidate entries (no entry a construction reads is lost).
     """
     _T, m, W = tours.shape
     u, v = closed_legs(tours)  # (T, m, W)
     w = jnp.broadcast_to(weights[..., None], u.shape).astype(jnp.float32)
-    k = jnp.broadcast_to(jnp.arange(m)[None, :, None], u.shape)
-    if factor is not None:
-        w = w * factor[k, u, v]
     w = jnp.where(u == v, 0.0, w)  # padding self-loops deposit nothing
-    fwd = (k * W + u) * W + v
-    bwd = (k * W + v) * W + u
-    idx = jnp.concatenate([fwd.reshape(-1), bwd.reshape(-1)])
-    ww = jnp.concatenate([w.reshape(-1), w.reshape(-1)])
-    return tau.reshape(-1).at[idx].add(ww).reshape(tau.shape)
+    k = jnp.broadcast_to(jnp.arange(m)[None, :, None], u.shape)
+    if cand is None:
+        if factor is not None:
+            w = w * factor[k, u, v]
+        fwd = (k * W + u) * W + v
+        bwd = (k * W + v) * W + u
+        idx = jnp.concatenate([fwd.reshape(-1), bwd.reshape(-1)])
+        ww = jnp.concatenate([w.reshape(-1), w.reshape(-1)])
+        return tau.reshape(-1).at[idx].add(ww).reshape(tau.shape)
+    K = cand.shape[-1]
+
+    def entries(a, b):  # flat index of edge (a, b) in the sparse τ, and its weight (0: absent)
+        hit = cand[k, a] == b[..., None]  # (T, m, W, K)
+        j = jnp.argmax(hit, axis=-1)
+        wj = w if factor is None else w * factor[k, a, j]
+        present = jnp.any(hit, axis=-1) & (wj != 0.0)
+        return jnp.where(present, (k * W + a) * K + j, tau.size), wj
+
+    (fi, fw), (bi, bw) = entries(u, v), entries(v, u)
+    idx = jnp.concatenate([fi.reshape(-1), bi.reshape(-1)])
+    ww = jnp.concatenate([fw.reshape(-1), bw.reshape(-1)])
+    return tau.reshape(-1).at[idx].add(ww, mode="drop").reshape(tau.shape)
 
 
 def edge_deposit(tours: jax.Array, weights: jax.Array, width: int) -> jax.Array:

@@ -90,8 +90,21 @@ def _prepared_for(
         if prepared is not None and prepared.arrays.ls is None:
             raise ValueError(f"prepared: {spec.name!r} needs its own preparation (sine_plus.prepare_plus)")
         return prepared or spec.prepare(problem, n_ants, partition, candidates, seed=seed, chunk=chunk)
+    sparse_ok = spec.kind == "colony" and engine.supports_sparse(spec.engine)
+    if prepared is not None and prepared.cfg.sparse and not sparse_ok:
+        raise ValueError(
+            f"prepared: built with the sparse layout, which {spec.name!r} cannot run (its update "
+            f"reads the dense pheromone); use prepare(..., sparse=False)"
+        )
     prep = prepared or prepare(
-        problem, n_ants, partition, candidates, seed=seed, chunk=chunk, greedy=spec.greedy
+        problem,
+        n_ants,
+        partition,
+        candidates,
+        seed=seed,
+        chunk=chunk,
+        greedy=spec.greedy,
+        sparse="auto" if sparse_ok else False,
     )
     if prep.cfg.joint:
         _check_joint(spec)
