@@ -19,7 +19,7 @@ from .colony.types import ColonyConfig, ProblemArrays
 from .local_search.form import build_colony_ls
 from .objectives import device_limit
 from .priors.partitions import balanced_sizes
-from .problem.problem import Problem, slot_distances
+from .problem.problem import Problem, slot_distance_rows
 
 # ------------------------------------------------------------------------------ shape buckets
 #: Sizes that set a compiled program's shapes are rounded up to buckets (:func:`bucket`):
@@ -97,21 +97,34 @@ class Layout:
         return out
 
 
-def nearest_neighbour_length(d: np.ndarray, start: int = 0) -> float:
-    """Length of the greedy nearest-neighbour cycle over a small dense matrix ``d``."""
-    s = d.shape[0]
+def nearest_neighbour_length(d, start: int = 0, size: int | None = None) -> float:
+    """Length of the greedy nearest-neighbour cycle over a small dense matrix ``d``, or over
+    ``size`` nodes whose distance rows ``d(i)`` are computed on demand."""
+    row_of = d if callable(d) else d.__getitem__
+    s = d.shape[0] if size is None else size
     if s <= 1:
         return 0.0
     seen = np.zeros(s, bool)
     cur, total = start, 0.0
     seen[cur] = True
     for _ in range(s - 1):
-        row = np.where(seen, np.inf, d[cur])
-        nxt = int(np.argmin(row))
-        total += float(d[cur, nxt])
+        r = row_of(cur)
+        nxt = int(np.argmin(np.where(seen, np.inf, r)))
+        total += float(r[nxt])
         seen[nxt] = True
         cur = nxt
-    return total + float(d[cur, start])
+    return total + float(row_of(cur)[start])
+
+
+def _block_rows(problem: Problem, layout: Layout, k: int, rows: slice | None = None):
+    """Robot ``k``'s block distances in time units (its legs over its speed), float64, by
+    chunks of rows: ``(slice, (r, W))`` (:func:`~sine_jax.problem.problem.slot_distance_rows`)."""
+    W = layout.width
+    end_of = np.full(W, -1, dtype=np.int64)
+    if layout.has_depot:
+        end_of[W - 1] = k
+    for r, D in slot_distance_rows(problem, layout.members[k], end_of, rows):
+        yield r, D / problem.speed[k]
 
 
 def _in_order(problem: Problem, nodes: np.ndarray, order: np.ndarray | None) -> np.ndarray:
@@ -205,47 +218,67 @@ def build_arrays(
       n_cand: candidate-list length (0 = dense).
       sparse: log η and the backbone only on the first ``n_cand`` candidates of each slot,
         ``(m, W, n_cand)`` (:class:`~sine_jax.colony.types.ColonyConfig`'s ``sparse``; needs
-        ``n_cand > 0``).
+        ``n_cand > 0``). The distances are then built in float32 chunk by chunk of rows,
+        without a float64 ``W × W`` matrix (the same values after the cast).
     """
+    if sparse and n_cand <= 0:
+        raise ValueError(f"sparse: the sparse layout needs candidate lists, got n_cand={n_cand}")
     m, W = layout.members.shape
     valid = layout.members >= 0
-    # Robot k's block in time units: its legs (the depot slot's column is its end:
-    # slot_distances) over its speed.
-    dist = np.zeros((m, W, W))
-    end_of = np.full(W, -1, dtype=np.int64)
+    # Seed tours: the (Christofides-ordered) members in slot order (needs no distance).
+    seed = np.full((m, W), -1, dtype=np.int32)
+    seqs = []
+    offsets = np.concatenate([[0], np.cumsum(layout.seed_sizes)]) if layout.joint else None
     for k in range(m):
-        if layout.has_depot:
-            end_of[W - 1] = k
-        dist[k] = slot_distances(problem, layout.members[k], end_of) / problem.speed[k]
-    low = float(np.min(dist, where=dist > 0, initial=np.inf))  # the shortest leg, no copy
-    tiny = (low if np.isfinite(low) else 1.0) * 1e-3
+        own = range(offsets[k], offsets[k + 1]) if layout.joint else range(layout.size[k])
+        seq = np.array(([W - 1] if layout.has_depot else []) + list(own), dtype=np.int64)
+        seed[k, : len(seq)] = seq
+        seqs.append(seq)
 
-    # Candidate lists inside each block, nearest first (real target slots only; padded with the
-    # row's own slot, which is always visited). Construction samples among the first ``n_cand``
-    # and falls back to the first unvisited of the whole (longer) list.
+    # Robot k's block in time units: its legs (the depot slot's column is its end:
+    # slot_distances) over its speed, row chunk by row chunk. Candidate lists inside each
+    # block, nearest first (real target slots only; padded with the row's own slot, which is
+    # always visited): construction samples among the first ``n_cand`` and falls back to the
+    # first unvisited of the whole (longer) list.
     K = max(1, min(max(n_cand, FALLBACK_CAND), W - 1)) if n_cand > 0 else 1
+    n_cand = min(n_cand, K)  # a block narrower than the lists: every other slot
     cand = np.tile(np.arange(W)[None, :, None], (m, 1, K)).astype(np.int32)
-    if n_cand > 0:
-        for k in range(m):
-            s = layout.size[k]
-            if s <= 1:
-                continue
-            dk = dist[k, :, :s].copy()
-            dk[np.arange(s), np.arange(s)] = np.inf
-            kk = min(K, s - 1)
-            nn = np.argsort(dk, axis=1, kind="stable")[:, :kk]
-            del dk
-            rows = np.flatnonzero(valid[k])
-            cand[k, rows, :kk] = nn[rows]
+    dist = np.zeros((m, W, W), dtype=np.float32 if sparse else np.float64)
+    d_cand = np.zeros((m, W, n_cand)) if sparse else None  # float64 legs of the candidate entries
+    seed_len = np.zeros(m)
+    low = np.inf
+    for k in range(m):
+        s = int(layout.size[k])
+        seq = seqs[k]
+        succ = np.full(W, -1, dtype=np.int64)
+        succ[seq] = np.roll(seq, -1)
+        leg = np.zeros(W)
+        for r, D in _block_rows(problem, layout, k):
+            dist[k, r] = D
+            low = min(low, float(np.min(D, where=D > 0, initial=np.inf)))
+            i = np.arange(r.start, r.stop)
+            has = succ[i] >= 0
+            leg[i[has]] = D[has.nonzero()[0], succ[i[has]]]
+            if n_cand > 0 and s > 1:
+                dk = D[:, :s].copy()
+                mine = i < s
+                dk[mine.nonzero()[0], i[mine]] = np.inf
+                kk = min(K, s - 1)
+                nn = np.argsort(dk, axis=1, kind="stable")[:, :kk]
+                del dk
+                ok = valid[k, i]
+                cand[k, i[ok], :kk] = nn[ok]
+            if sparse:
+                d_cand[k, r] = np.take_along_axis(D, cand[k, r, :n_cand], axis=1)
+        seed_len[k] = leg[seq].sum() if len(seq) > 1 else 0.0
+    tiny = (low if np.isfinite(low) else 1.0) * 1e-3
 
     # η = 1/d, duplicate points (d = 0) get a tiny positive d so η stays finite; the backbone
     # restricted to blocks: B_k = T* ∩ (V_k × V_k), depot edges of robot k included. Dense: on
     # every entry; sparse: on the candidate entries (k, s, j) = edge (s, cand[k, s, j]).
     if sparse:
-        if n_cand <= 0:
-            raise ValueError(f"sparse: the sparse layout needs candidate lists, got n_cand={n_cand}")
         cols = cand[..., :n_cand]
-        d = np.take_along_axis(dist, cols, axis=2)
+        d = d_cand
         both = valid[:, :, None] & np.take_along_axis(valid[:, None, :], cols.reshape(m, 1, -1), 2).reshape(
             cols.shape
         )
@@ -253,7 +286,7 @@ def build_arrays(
         d = dist
         both = valid[:, :, None] & valid[:, None, :]
     log_eta = np.where(both, -np.log(np.where(d > 0, d, tiny)), 0.0).astype(np.float32)
-    del d, both
+    del d, d_cand, both
     backbone = np.zeros(log_eta.shape, dtype=np.float32)
     edges = np.asarray(mst_edges, dtype=np.int64).reshape(-1, 2)
     if sparse and edges.size:  # entry (k, s, j) is on B_k iff (members[k, s], members[k, cand]) ∈ T*
@@ -274,20 +307,18 @@ def build_arrays(
                     if ka == kb:
                         backbone[ka, sa, sb] = backbone[ka, sb, sa] = 1.0
 
-    # Seed tours: the (Christofides-ordered) members in slot order, and NN reference lengths.
-    seed = np.full((m, W), -1, dtype=np.int32)
-    seed_len = np.zeros(m)
+    # NN reference lengths (τ0 scale, C^nn): on the float64 matrix (dense) or row by row.
     nn_len = np.zeros(m)
-    offsets = np.concatenate([[0], np.cumsum(layout.seed_sizes)]) if layout.joint else None
     for k in range(m):
-        s = layout.size[k]
-        own = range(offsets[k], offsets[k + 1]) if layout.joint else range(s)
-        seq = ([W - 1] if layout.has_depot else []) + list(own)
-        seed[k, : len(seq)] = seq
-        legs = np.array(seq + seq[:1])
-        seed_len[k] = dist[k, legs[:-1], legs[1:]].sum()
-        sub = np.array(seq)
-        nn_len[k] = nearest_neighbour_length(dist[k][np.ix_(sub, sub)])
+        sub = seqs[k]
+        if sparse:
+
+            def row(c, k=k, sub=sub):
+                return next(_block_rows(problem, layout, k, slice(int(sub[c]), int(sub[c]) + 1)))[1][0, sub]
+
+            nn_len[k] = nearest_neighbour_length(row, size=len(sub))
+        else:
+            nn_len[k] = nearest_neighbour_length(dist[k][np.ix_(sub, sub)])
     return ProblemArrays(
         dist=jnp.asarray(dist, jnp.float32),
         log_eta=jnp.asarray(log_eta),
@@ -322,12 +353,18 @@ class Prepared:
 #: ``prepare`` 2.47 GB against the estimate's 2.38 GB plus JAX's ~0.3 GB baseline.
 HOST_BYTES_PER_ENTRY = 48
 DEVICE_BYTES_PER_ENTRY = 20
-#: The same in the sparse layout, per ``W × W`` entry: the host's float64 distances and the
-#: candidate sort's temporaries, the float32 device distances; and per candidate entry
-#: (host and device alike): log η, backbone, τ and the logits in float32 plus their float64 build.
-SPARSE_HOST_BYTES_PER_ENTRY = 40
+#: The same in the sparse layout, per ``W × W`` entry: the float32 distances on the host and on
+#: the device (measured: rl11849 with one robot, 1.21 GB above the process's start); and per
+#: candidate entry (host and device alike): log η, backbone, τ and the logits in float32 plus
+#: their float64 build.
+SPARSE_HOST_BYTES_PER_ENTRY = 4
 SPARSE_DEVICE_BYTES_PER_ENTRY = 4
 SPARSE_BYTES_PER_CAND = 40
+#: The sparse build's temporaries: a few float64 chunks of ``PAIR_CHUNK`` entries.
+SPARSE_CHUNK_BYTES = 4 * 8 * 4_000_000
+#: Host bytes per node pair of the priors' dense MST (the distance matrix and scipy's copies):
+#: measured 436 MB at 3000 nodes.
+PRIOR_BYTES_PER_PAIR = 48
 #: Device bytes per (ant, robot, slot) of one iteration: tours, visited masks, the step's
 #: logits and noise rows, the lengths' gathers.
 DEVICE_BYTES_PER_ANT_SLOT = 16
@@ -339,26 +376,40 @@ DEVICE_BYTES_PER_LS_ENTRY = 4
 
 
 def memory_estimate(
-    m: int, width: int, n_ants: int = 0, ls_nodes: int = 0, n_cand: int = 0
+    m: int, width: int, n_ants: int = 0, ls_nodes: int = 0, n_cand: int = 0, n_nodes: int = 0
 ) -> dict[str, int]:
     """Bytes the block layout of ``m`` blocks of width ``W`` needs, with ``n_ants`` ants per
-    iteration and a local search over ``ls_nodes`` LS nodes: ``{"host", "device"}`` (on a CPU
-    backend both live in host memory). ``n_cand > 0``: the sparse layout (only the distances
-    stay ``W × W``; τ, log η, the backbone and the logits are ``W × n_cand`` per block).
-    ``tests/test_memory.py`` checks it against the measured peak of a preparation."""
+    iteration and a local search over ``ls_nodes`` LS nodes: ``{"host", "device", "priors"}``.
+    ``n_cand > 0``: the sparse layout (the distances alone stay ``W × W``, built in float32 by
+    row chunks; τ, log η, the backbone and the logits are ``W × n_cand`` per block).
+    ``n_nodes``: the instance's size, for the host priors' transient peak before the blocks
+    are built (the dense MST up to :data:`~sine_jax.priors.DENSE_MST_MAX` nodes). On a CPU
+    backend the device arrays live in host memory too: the peak is then about
+    ``max(priors, host + device)`` (:func:`peak_bytes`). ``tests/test_memory.py`` checks it
+    against the measured peak of a preparation."""
     entries = int(m) * int(width) ** 2
     ants = int(n_ants) * int(m) * int(width) * DEVICE_BYTES_PER_ANT_SLOT
     ls = int(ls_nodes) ** 2
     if n_cand > 0:
         few = int(m) * int(width) * int(n_cand)
-        host = entries * SPARSE_HOST_BYTES_PER_ENTRY + few * SPARSE_BYTES_PER_CAND
+        host = entries * SPARSE_HOST_BYTES_PER_ENTRY + few * SPARSE_BYTES_PER_CAND + SPARSE_CHUNK_BYTES
         device = entries * SPARSE_DEVICE_BYTES_PER_ENTRY + few * SPARSE_BYTES_PER_CAND
     else:
         host, device = entries * HOST_BYTES_PER_ENTRY, entries * DEVICE_BYTES_PER_ENTRY
+    dense_mst = 0 < int(n_nodes) <= priors.DENSE_MST_MAX
     return {
         "host": host + ls * HOST_BYTES_PER_LS_ENTRY,
         "device": device + ants + ls * DEVICE_BYTES_PER_LS_ENTRY,
+        "priors": int(n_nodes) ** 2 * PRIOR_BYTES_PER_PAIR if dense_mst else 0,
     }
+
+
+def peak_bytes(est: dict[str, int], device_separate: bool = False) -> dict[str, int]:
+    """The peaks an estimate (:func:`memory_estimate`) implies: ``{"host", "device"}``; with
+    the device's memory apart from the host's (an accelerator) or not (a CPU backend)."""
+    if device_separate:
+        return {"host": max(est["priors"], est["host"]), "device": est["device"]}
+    return {"host": max(est["priors"], est["host"] + est["device"]), "device": 0}
 
 
 def available_memory() -> dict[str, int | None]:
@@ -392,9 +443,10 @@ def check_memory(problem: Problem, width: int, n_ants: int = 0, ls_nodes: int = 
     """Refuse up front (``ValueError`` naming the size, the estimate and the way out) a layout
     whose estimate does not fit the memory available now (``n_cand > 0``: the sparse one)."""
     m = problem.n_robots
-    est = memory_estimate(m, width, n_ants, ls_nodes, n_cand)
+    est = memory_estimate(m, width, n_ants, ls_nodes, n_cand, n_nodes=problem.n)
     avail = available_memory()
-    host_need = est["host"] + (est["device"] if avail["device"] is None else 0)
+    need = peak_bytes(est, device_separate=avail["device"] is not None)
+    host_need = need["host"]
     gib = 2.0**30
     problems = []
     if avail["host"] is not None and host_need > avail["host"]:
@@ -457,7 +509,23 @@ def prepare(
     # Before any prior: the narrowest layout possible (joint: every block holds all targets).
     fewest = problem.n_targets if joint else -(-problem.n_targets // problem.n_robots)
     narrowest = block_width(fewest, bool(dep), bucketed)
-    check_memory(problem, narrowest, n_ants)
+    if sparse not in ("auto", True, False):
+        raise ValueError(f"sparse: must be 'auto', True or False, got {sparse!r}")
+
+    def layout_cand(width: int) -> tuple[int, bool]:  # (n_cand, sparse) of a layout this wide
+        if candidates == "auto":
+            k = DEFAULT_CAND if width > AUTO_CAND_WIDTH else 0
+        else:
+            k = check_int("candidates", candidates, lo=0)
+        return k, (bool(k > 0 and not joint) if sparse == "auto" else bool(sparse))
+
+    if sparse is True and (joint or candidates == 0):
+        raise ValueError(
+            "sparse: the sparse layout needs candidate lists (candidates > 0) and a fixed "
+            f"partition, got candidates={candidates!r}, partition={partition!r}"
+        )
+    k0, sparse0 = layout_cand(narrowest)
+    check_memory(problem, narrowest, n_ants, n_cand=k0 * sparse0)
     mst = priors.mst(problem)
     ch = priors.christofides(problem)
     if joint:
@@ -477,18 +545,12 @@ def prepare(
                 raise ValueError(f"partition: expected {problem.n} labels, got shape {labels.shape}")
         _check_labels(problem, labels)
         layout = build_layout(problem, labels, order=ch.tour, bucketed=bucketed)
-    if candidates == "auto":
-        n_cand = DEFAULT_CAND if layout.width > AUTO_CAND_WIDTH else 0
-    else:
-        n_cand = check_int("candidates", candidates, lo=0)
-    if sparse not in ("auto", True, False):
-        raise ValueError(f"sparse: must be 'auto', True or False, got {sparse!r}")
-    if sparse is True and (n_cand == 0 or joint):
+    n_cand, sparse = layout_cand(layout.width)
+    if sparse and (n_cand == 0 or joint):
         raise ValueError(
             "sparse: the sparse layout needs candidate lists (candidates > 0) and a fixed "
             f"partition, got candidates={candidates!r}, partition={partition if joint else 'fixed'!r}"
         )
-    sparse = bool(n_cand > 0 and not joint) if sparse == "auto" else bool(sparse)
     check_memory(problem, layout.width, n_ants, n_cand=n_cand if sparse else 0)
     arrays = build_arrays(problem, layout, mst.edges, n_cand, sparse=sparse)
     cfg = ColonyConfig(

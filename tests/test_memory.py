@@ -15,7 +15,7 @@ SCRIPT = textwrap.dedent(
     import json, sys
     import numpy as np, sine_jax as sj
     from sine_jax.algorithms.sine_plus import prepare_plus
-    from sine_jax.layout import memory_estimate, prepare
+    from sine_jax.layout import memory_estimate, peak_bytes, prepare
     def hwm():
         # this process's own peak (VmHWM; ru_maxrss would keep the forking parent's across exec)
         for line in open("/proc/self/status"):
@@ -35,8 +35,10 @@ SCRIPT = textwrap.dedent(
         ls = prep.layout.members.size
     assert prep.cfg.sparse != dense
     peak = hwm()
-    est = memory_estimate(m, prep.layout.width, 20, ls_nodes=ls, n_cand=prep.cfg.n_cand * prep.cfg.sparse)
-    print(json.dumps({"base": base, "peak": peak, "host": est["host"], "device": est["device"]}))
+    est = memory_estimate(
+        m, prep.layout.width, 20, ls_nodes=ls, n_cand=prep.cfg.n_cand * prep.cfg.sparse, n_nodes=prob.n
+    )
+    print(json.dumps({"base": base, "peak": peak, "est": peak_bytes(est)["host"]}))
     """
 )
 
@@ -62,10 +64,11 @@ def test_estimate_bounds_the_measured_peak(layout):
     """3000 targets, one robot (a 3072-wide block; sparse: sine+'s preparation, with its LS over
     the same 3072 slots; dense: the colony's alone): the peak host memory of the preparation
     above the process's start lies within 0.6–1.3 × the estimate (on a CPU backend the device
-    arrays live in host memory too). Measured: sparse 438 MB against 510 MB estimated, dense
-    488 MB against 613 MB."""
+    arrays live in host memory too; the peak is the priors' dense MST or the blocks, whichever is
+    larger: ``layout.peak_bytes``). Measured: sparse 438 MB against 432 MB estimated (the MST's
+    peak), dense 455 MB against 643 MB."""
     r = _measure(3000, 1, layout)
     grown = r["peak"] - r["base"]
-    est = r["host"] + r["device"]
+    est = r["est"]
     assert est > 1e9 * 0.4  # a size where the model, not the baseline, dominates
     assert 0.6 * est <= grown <= 1.3 * est, (grown / 2**20, est / 2**20)

@@ -347,25 +347,37 @@ def slot_distances(problem: Problem, nodes, end_of) -> np.ndarray:
     again on closed routes, 0 on an open path, the end node's distance otherwise. So a closed
     cycle of slots through robot ``k``'s start slot has exactly robot ``k``'s route length
     (every device form measures routes this way)."""
+    N = np.asarray(nodes).size
+    D = np.empty((N, N), dtype=np.float64)
+    for rows, block in slot_distance_rows(problem, nodes, end_of):
+        D[rows] = block
+    return D
+
+
+def slot_distance_rows(problem: Problem, nodes, end_of, rows=None):
+    """The rows of :func:`slot_distances` (the same values) in chunks of about
+    :data:`PAIR_CHUNK` entries, without the ``(N, N)`` matrix: yields ``(slice, (r, N) float64)``
+    over ``rows`` (a ``slice`` of the slots; default all)."""
     nodes = np.asarray(nodes, dtype=np.int64)
     valid = nodes >= 0
     safe = np.where(valid, nodes, 0)
     N = safe.size
-    D = np.empty((N, N), dtype=np.float64)
-    step = max(1, PAIR_CHUNK // max(N, 1))  # rows per chunk: no (N, N, 2) temporaries
-    for s in range(0, N, step):
-        D[s : s + step] = problem.instance.pair(safe[s : s + step, None], safe[None, :])
+    rows = slice(0, N) if rows is None else rows
     ends = problem.robot_ends
     end_of = np.asarray(end_of, dtype=np.int64)
-    if ends is not None and not problem.closed:
-        for j in np.flatnonzero(end_of >= 0):
+    end_cols = np.flatnonzero(end_of >= 0) if ends is not None and not problem.closed else []
+    step = max(1, PAIR_CHUNK // max(N, 1))  # rows per chunk: no (N, N, 2) temporaries
+    for s in range(rows.start, rows.stop, step):
+        r = slice(s, min(s + step, rows.stop))
+        D = problem.instance.pair(safe[r, None], safe[None, :]).astype(np.float64)
+        for j in end_cols:
             e = int(ends[end_of[j]])
-            D[:, j] = 0.0 if e == OPEN else problem.instance.pair(safe, np.full_like(safe, e))
-    if not valid.all():
-        D[~valid] = 0.0
+            D[:, j] = 0.0 if e == OPEN else problem.instance.pair(safe[r], np.full(r.stop - r.start, e))
+        D[~valid[r]] = 0.0
         D[:, ~valid] = 0.0
-    np.fill_diagonal(D, 0.0)
-    return D
+        i = np.arange(r.start, r.stop)
+        D[i - r.start, i] = 0.0
+        yield r, D
 
 
 def as_routes(routes: Sequence) -> list[np.ndarray]:
