@@ -1,5 +1,6 @@
 """Which part of sine+'s answer comes from where: the same cells, the same wall time, with
-the colony phase on (the default: half the budget) and off (one colony iteration, the ILS gets
+the colony phase on (the default: its share of the budget, ``sine_plus.colony_share`` — half, or
+a tenth where the ILS's size bounds are soft) and off (one colony iteration, the ILS gets
 the rest), seed 0. Every solution is checked with ``sj.evaluate``.
 
     python benchmarks/plus_ablation.py [--time 30] [--cells lin318-3x,rat783-8s,...]

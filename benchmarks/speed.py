@@ -69,13 +69,15 @@ def bench_construct(prep, reps=3):
     p = as_params(Params())
     tau = jnp.ones(prep.arrays.log_eta.shape, jnp.float32)  # (m, W, W), or (m, W, K) sparse
     lg = logits(tau, prep.arrays, p)
-    f = jax.jit(lambda k: construct(k, lg, prep.cfg, prep.arrays))
+    # the arrays are arguments, as in the solver (captured as constants, XLA would fold
+    # operations on them at compile time: minutes and gigabytes on rl11849)
+    f = jax.jit(lambda k, lg, arrays: construct(k, lg, prep.cfg, arrays))
     t = time.perf_counter()
-    f(jax.random.key(0)).block_until_ready()
+    f(jax.random.key(0), lg, prep.arrays).block_until_ready()
     compile_s = time.perf_counter() - t
     t = time.perf_counter()
     for i in range(reps):
-        f(jax.random.key(i + 1)).block_until_ready()
+        f(jax.random.key(i + 1), lg, prep.arrays).block_until_ready()
     return compile_s, (time.perf_counter() - t) / reps
 
 

@@ -332,7 +332,21 @@ def build_arrays(
         lo=jnp.asarray(problem.bounds[0], jnp.int32),
         hi=jnp.asarray(problem.bounds[1], jnp.int32),
         limit=None if problem.max_length is None else jnp.asarray(device_limit(problem), jnp.float32),
+        cand_pos=jnp.asarray(_positions(cand[..., :n_cand], W)) if sparse else None,
     )
+
+
+def _positions(cols: np.ndarray, width: int) -> np.ndarray:
+    """``(m, W, W)`` int8 position map of candidate lists ``cols (m, W, K)``: ``pos[k, u, v]`` =
+    the first ``j`` with ``cols[k, u, j] = v``, −1 elsewhere."""
+    m, W, K = cols.shape
+    assert K <= 127, "int8 positions"
+    pos = np.full((m, width, width), -1, dtype=np.int8)
+    rows = np.arange(W)
+    for j in reversed(range(K)):  # the smallest j written last
+        for k in range(m):
+            pos[k, rows, cols[k, :, j]] = j
+    return pos
 
 
 # ------------------------------------------------------------------------------ preparation
@@ -353,12 +367,13 @@ class Prepared:
 #: ``prepare`` 2.47 GB against the estimate's 2.38 GB plus JAX's ~0.3 GB baseline.
 HOST_BYTES_PER_ENTRY = 48
 DEVICE_BYTES_PER_ENTRY = 20
-#: The same in the sparse layout, per ``W × W`` entry: the float32 distances on the host and on
-#: the device (measured: rl11849 with one robot, 1.21 GB above the process's start); and per
+#: The same in the sparse layout, per ``W × W`` entry: the float32 distances and the int8
+#: position map of the candidates (where a deposit lands), on the host and on the device
+#: (measured: rl11849 with one robot, a whole speed.py run peaked at 1.75 GB); and per
 #: candidate entry (host and device alike): log η, backbone, τ and the logits in float32 plus
 #: their float64 build.
-SPARSE_HOST_BYTES_PER_ENTRY = 4
-SPARSE_DEVICE_BYTES_PER_ENTRY = 4
+SPARSE_HOST_BYTES_PER_ENTRY = 5
+SPARSE_DEVICE_BYTES_PER_ENTRY = 5
 SPARSE_BYTES_PER_CAND = 40
 #: The sparse build's temporaries: a few float64 chunks of ``PAIR_CHUNK`` entries.
 SPARSE_CHUNK_BYTES = 4 * 8 * 4_000_000

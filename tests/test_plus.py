@@ -206,12 +206,15 @@ def test_soft_bounds_on_tight_capacities_stay_within_the_bounds():
 
 def test_colony_share_splits_the_time_limit():
     """``colony_share`` is the colony's part of ``time_limit``: a vanishing share leaves the
-    whole budget to the ILS (no colony iteration), the whole of it lets the colony run."""
+    whole budget to the ILS (no colony iteration), the whole of it lets the colony run its
+    budget. (A generous limit with bounded phases, so the test does not depend on the
+    machine's speed.)"""
     inst = sj.generators.uniform(30, seed=3)
     prob = sj.Problem(inst, 3, depots=0, min_targets=1, max_targets=10)
-    none = sj.solve(prob, "sine+", lam=1.0, time_limit=1.5, colony_share=1e-6)
-    assert len(none.history["best"]) == 0 and len(none.history["ils_best"]) > 0
+    kw = dict(lam=1.0, time_limit=120, n_ants=4, n_iters=3, ils_steps=2)
+    none = sj.solve(prob, "sine+", colony_share=1e-6, **kw)
+    assert len(none.history["best"]) == 0 and len(none.history["ils_best"]) == 2
     sj.evaluate(prob, none.routes, lam=1.0)
-    whole = sj.solve(prob, "sine+", lam=1.0, time_limit=1.5, colony_share=1.0)
-    assert len(whole.history["best"]) > 0
+    whole = sj.solve(prob, "sine+", colony_share=1.0, **kw)
+    assert len(whole.history["best"]) == 3 and len(whole.history["ils_best"]) == 2
     sj.evaluate(prob, whole.routes, lam=1.0)

@@ -24,6 +24,15 @@ from .types import ColonyConfig, Params, ProblemArrays
 
 #: Stuck rows (every candidate visited) handled per step without a dense pass over all rows.
 FALLBACK_ROWS = 8
+#: Rows per trip of the dense fallback pass (rows whose whole sorted list is visited). A
+#: construction of up to ``DENSE_ALL_MAX`` rows (one colony: ants × robots) makes one such trip
+#: and then, if rows are left, one pass over every row (the cheapest there); a larger one (a
+#: batch of colonies folded together) loops over trips of the rows left. Measured (speed.py,
+#: 2026-12-17, noisy to ±30 %): the loop cut a batch of 32 seeds × 50 ants from 2.32 to
+#: 1.57–2.08 s on pr1002 and from 8.30 to 2.21–2.47 s on fl1577, but slowed sine+'s colony on
+#: pr1002 with 4 robots (200 rows) from 13.9 to 8.7 iterations/s.
+DENSE_ROWS = 32
+DENSE_ALL_MAX = 512
 #: Construction steps per loop trip (fewer loop overheads on CPU).
 SCAN_UNROLL = 4
 #: Largest Gumbel-noise buffer (steps × rows × width entries) drawn in bulk per iteration.
@@ -138,13 +147,13 @@ def _rows(seed, start, logit, q0, arrays: ProblemArrays, cfg: ColonyConfig) -> j
         cand_f = cand.reshape(m * W, K)
         if cfg.sparse:  # the logits are already the candidate entries'
             cl_f = logit.reshape(C * m * W, K)
-            # nearest unvisited = largest −d (log η is monotone in d; duplicates at d = 0 first)
-            leta_f = -arrays.dist.reshape(m * W, W)
+            near_f, sign = arrays.dist.reshape(m * W, W), -1.0  # nearest = largest −d
         else:
             cl_f = jnp.take_along_axis(logit, cand[None], axis=3).reshape(C * m * W, K)
-            leta_f = arrays.log_eta.reshape(m * W, W)
+            near_f, sign = arrays.log_eta.reshape(m * W, W), 1.0
         ext_f = arrays.cand.reshape(m * W, -1)
         F = min(R, FALLBACK_ROWS)
+        G = min(R, DENSE_ROWS)
         width = K
     else:
         logit_f = logit.reshape(C * m * W, W)
@@ -185,7 +194,8 @@ def _rows(seed, start, logit, q0, arrays: ProblemArrays, cfg: ColonyConfig) -> j
             # it up on every step, unconditionally, in the longer distance-sorted list
             # ``arrays.cand`` (K2 ≥ K entries: F × K2 gathers). Only on steps where that leaves a
             # row unresolved (more than F stuck, or all K2 nearest visited) a cond runs the K2
-            # lookup for every row and then a dense O(W) pass for the rows still without a slot.
+            # lookup for every row and then a dense O(W) pass for the rows still without a slot,
+            # G of them per trip of a while loop (never a pass over every row of a batch).
             # Every row gets the same slot whichever path serves it.
             def lookup(sel):
                 e = ext_f[sid[sel]]  # (F or R, K2)
@@ -193,8 +203,8 @@ def _rows(seed, start, logit, q0, arrays: ProblemArrays, cfg: ColonyConfig) -> j
                 first = jnp.take_along_axis(e, argmax_last(~ve)[:, None], 1)[:, 0]
                 return first, jnp.all(ve, axis=-1)
 
-            def dense_rows(sel):
-                return argmax_last(jnp.where(visited[sel], NEG, leta_f[sid[sel]]))
+            def dense_rows(sel):  # sparse: log η is monotone in d (duplicates at d = 0 first)
+                return argmax_last(jnp.where(visited[sel], NEG, sign * near_f[sid[sel]]))
 
             idx = jnp.nonzero(stuck, size=F, fill_value=R)[0]
             first, lost = lookup(jnp.minimum(idx, R - 1))
@@ -204,12 +214,22 @@ def _rows(seed, start, logit, q0, arrays: ProblemArrays, cfg: ColonyConfig) -> j
             def slow(nxt):
                 first, lost = lookup(rows)
                 nxt = jnp.where(todo & ~lost, first, nxt)
+
+                def dense_some(c):  # the dense pass for up to G of the rows still without a slot
+                    nxt, rem = c
+                    idx = jnp.nonzero(rem, size=G, fill_value=R)[0]
+                    nxt = nxt.at[idx].set(dense_rows(jnp.minimum(idx, R - 1)), mode="drop")
+                    return nxt, rem.at[idx].set(False, mode="drop")
+
                 rem = todo & lost
-                idx = jnp.nonzero(rem, size=F, fill_value=R)[0]
-                nxt = nxt.at[idx].set(dense_rows(jnp.minimum(idx, R - 1)), mode="drop")
-                return jax.lax.cond(
-                    rem.sum() > F, lambda n: jnp.where(rem, dense_rows(rows), n), lambda n: n, nxt
-                )
+                if R <= DENSE_ALL_MAX:  # few rows: one pass over all of them is cheapest
+                    nxt, rem = dense_some((nxt, rem))
+                    return jax.lax.cond(
+                        jnp.any(rem), lambda n: jnp.where(rem, dense_rows(rows), n), lambda n: n, nxt
+                    )
+                # a batch's many rows: only those that need it, G at a time (O(stuck · W))
+                nxt, _ = jax.lax.while_loop(lambda c: jnp.any(c[1]), dense_some, (nxt, rem))
+                return nxt
 
             nxt = jax.lax.cond(jnp.any(todo), slow, lambda n: n, nxt)
         else:

@@ -126,6 +126,9 @@ class ProblemArrays(NamedTuple):
     lo: jax.Array  # (m,) int32 min targets per robot (joint allocation)
     hi: jax.Array  # (m,) int32 max targets per robot (joint allocation)
     limit: jax.Array | None  # (m,) float32 most time per robot (max_length / speed); None = no range
+    # Sparse layout only (None otherwise): (m, W, W) int8, cand_pos[k, u, v] = the first j with
+    # cand[k, u, j] = v (j < n_cand), −1 off the candidates: where a deposit on (u, v) lands.
+    cand_pos: Any = None
     # local_search= only (None otherwise; sine_jax.local_search.form.build_colony_ls):
     ls: Any = None  # LSArrays over N LS nodes
     ls_ids: Any = None  # (m, W) int32 LS node of each local slot, -1 on padding
