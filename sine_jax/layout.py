@@ -561,10 +561,10 @@ def prepare(
         _check_labels(problem, labels)
         layout = build_layout(problem, labels, order=ch.tour, bucketed=bucketed)
     n_cand, sparse = layout_cand(layout.width)
-    if sparse and (n_cand == 0 or joint):
+    if sparse and n_cand == 0:  # sparse=True with automatic candidates on a narrow layout
         raise ValueError(
-            "sparse: the sparse layout needs candidate lists (candidates > 0) and a fixed "
-            f"partition, got candidates={candidates!r}, partition={partition if joint else 'fixed'!r}"
+            f"sparse: the sparse layout needs candidate lists, and candidates='auto' turns them "
+            f"on only for blocks wider than {AUTO_CAND_WIDTH} slots (this one: {layout.width})"
         )
     check_memory(problem, layout.width, n_ants, n_cand=n_cand if sparse else 0)
     arrays = build_arrays(problem, layout, mst.edges, n_cand, sparse=sparse)

@@ -366,15 +366,17 @@ def slot_distance_rows(problem: Problem, nodes, end_of, rows=None):
     ends = problem.robot_ends
     end_of = np.asarray(end_of, dtype=np.int64)
     end_cols = np.flatnonzero(end_of >= 0) if ends is not None and not problem.closed else []
+    padded = not valid.all()
     step = max(1, PAIR_CHUNK // max(N, 1))  # rows per chunk: no (N, N, 2) temporaries
     for s in range(rows.start, rows.stop, step):
         r = slice(s, min(s + step, rows.stop))
-        D = problem.instance.pair(safe[r, None], safe[None, :]).astype(np.float64)
+        D = np.asarray(problem.instance.pair(safe[r, None], safe[None, :]), dtype=np.float64)
         for j in end_cols:
             e = int(ends[end_of[j]])
             D[:, j] = 0.0 if e == OPEN else problem.instance.pair(safe[r], np.full(r.stop - r.start, e))
-        D[~valid[r]] = 0.0
-        D[:, ~valid] = 0.0
+        if padded:
+            D[~valid[r]] = 0.0
+            D[:, ~valid] = 0.0
         i = np.arange(r.start, r.stop)
         D[i - r.start, i] = 0.0
         yield r, D
