@@ -19,8 +19,10 @@ traced instead.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import functools
 import hashlib
+import json
 from pathlib import Path
 from typing import Any
 
@@ -46,8 +48,9 @@ _REGISTERED: set[type] = set()
 
 
 def _register(x: Any) -> None:
-    """Let every NamedTuple class in ``x`` (a pytree of arguments) appear in an exported
-    program's arguments and results (registered once per class)."""
+    """Let every NamedTuple class and registered dataclass (its static fields JSON-encoded) in
+    ``x`` (a pytree of arguments) appear in an exported program's arguments and results
+    (registered once per class)."""
     if isinstance(x, tuple) and hasattr(x, "_fields"):
         cls = type(x)
         if cls not in _REGISTERED:
@@ -55,6 +58,16 @@ def _register(x: Any) -> None:
                 cls, serialized_name=f"{cls.__module__}.{cls.__qualname__}"
             )
             _REGISTERED.add(cls)
+    if dataclasses.is_dataclass(x) and not isinstance(x, type):  # a registered dataclass pytree
+        dcls = type(x)
+        if dcls not in _REGISTERED:
+            export.register_pytree_node_serialization(
+                dcls,
+                serialized_name=f"{dcls.__module__}.{dcls.__qualname__}",
+                serialize_auxdata=lambda aux: json.dumps(list(aux)).encode(),
+                deserialize_auxdata=lambda b: tuple(json.loads(b.decode())),
+            )
+            _REGISTERED.add(dcls)
     if isinstance(x, (tuple, list)):
         for v in x:
             _register(v)

@@ -17,7 +17,9 @@ import numpy as np
 from . import priors
 from .colony.types import ColonyConfig, ProblemArrays
 from .local_search.form import build_colony_ls
+from .metric import PointDistances
 from .objectives import device_limit
+from .priors._geometry import knn
 from .priors.partitions import balanced_sizes
 from .problem.problem import Problem, slot_distance_rows
 
@@ -116,6 +118,50 @@ def nearest_neighbour_length(d, start: int = 0, size: int | None = None) -> floa
     return total + float(row_of(cur)[start])
 
 
+def nearest_neighbour_points(problem: Problem, nodes: np.ndarray) -> float:
+    """:func:`nearest_neighbour_length` over ``nodes`` (from the first) without distance rows:
+    a k-d tree over the nodes' coordinates proposes the nearest unvisited ones (rebuilt over
+    the unvisited when half its points are visited), the metric's distance picks among them and
+    every unvisited node within one unit more (ties by position in ``nodes``, as the matrix
+    path). For the coordinate metrics of :func:`point_kind`."""
+    from scipy.spatial import cKDTree  # large layouts only
+
+    nodes = np.asarray(nodes, dtype=np.int64)
+    s = nodes.size
+    if s <= 1:
+        return 0.0
+    pts = np.asarray(problem.instance.coords, dtype=np.float64)[nodes]
+    p = {"manhattan": 1.0, "max": np.inf}.get(problem.instance.metric, 2.0)
+    alive = np.ones(s, bool)
+    alive[0] = False
+    ids = np.flatnonzero(alive)
+    tree = cKDTree(pts[ids])
+    cur, total = 0, 0.0
+    for left in range(s - 1, 0, -1):
+        k = 8
+        while True:
+            kk = min(k, ids.size)
+            _, ii = tree.query(pts[cur], k=kk, p=p)
+            got = ids[np.atleast_1d(ii)]
+            got = got[alive[got]]
+            if got.size or kk == ids.size:
+                break
+            k *= 4
+        d = _pair_rows(problem, np.full(got.size, nodes[cur]), nodes[got])
+        # every unvisited node a rounded metric may tie with the nearest (within 1 + its value)
+        ball = ids[np.asarray(tree.query_ball_point(pts[cur], r=float(d.min()) + 1.0, p=p), dtype=np.int64)]
+        got = np.union1d(got, ball[alive[ball]])
+        d = _pair_rows(problem, np.full(got.size, nodes[cur]), nodes[got])
+        j = int(got[np.lexsort((got, d))[0]])
+        total += float(d[got == j][0])
+        alive[j] = False
+        cur = j
+        if left > 1 and 2 * (left - 1) < ids.size:  # half the tree visited: rebuild it
+            ids = np.flatnonzero(alive)
+            tree = cKDTree(pts[ids])
+    return total + float(_pair_rows(problem, np.array([nodes[cur]]), np.array([nodes[0]]))[0])
+
+
 def _block_rows(problem: Problem, layout: Layout, k: int, rows: slice | None = None):
     """Robot ``k``'s block distances in time units (its legs over its speed), float64, by
     chunks of rows: ``(slice, (r, W))`` (:func:`~sine_jax.problem.problem.slot_distance_rows`)."""
@@ -201,13 +247,128 @@ def build_layout(
     )
 
 
+#: Above this many distance entries (``m·W²`` for a colony's blocks, ``N²`` for the local
+#: search's form) the distances are computed on device from the slots' coordinates
+#: (:class:`~sine_jax.metric.PointDistances`) wherever the metric allows it
+#: (:func:`point_kind`): 2²⁶ entries, 256 MB in float32. rl11849 with one robot has 151 M,
+#: 100 000 targets on 8 robots 1.25 G (colony) and 10 G (local search).
+POINT_MIN_ENTRIES = 1 << 26
+
+
+def point_kind(problem: Problem) -> str | None:
+    """The :data:`~sine_jax.metric.KINDS` entry that computes ``problem``'s distances on device,
+    or ``None`` where only a matrix can: explicit weights, terrain legs, the spherical and ATT
+    metrics, and routes that do not return to their start (an end node other than the start
+    makes the depot slot's column differ from its own coordinates)."""
+    inst = problem.instance
+    if inst.coords is None or inst.weights is not None or getattr(inst, "legs", None) is not None:
+        return None
+    if inst.metric not in ("euclidean", "ceil", "manhattan", "max") or not problem.closed:
+        return None
+    tsplib = inst.rounding == "tsplib"
+    if inst.metric == "ceil":
+        return "ceil" if tsplib else "euclidean"
+    return inst.metric + ("-nint" if tsplib else "")
+
+
+def use_points(problem: Problem, entries: int, points: bool | str = "auto") -> bool:
+    """Whether distances of ``entries`` matrix entries are computed from coordinates:
+    ``points="auto"`` above :data:`POINT_MIN_ENTRIES` where :func:`point_kind` allows it;
+    ``True`` requires that it does; ``False`` never."""
+    if points not in ("auto", True, False):
+        raise ValueError(f"points: must be 'auto', True or False, got {points!r}")
+    kind = point_kind(problem)
+    if points is True and kind is None:
+        raise ValueError(
+            f"points: distances from coordinates need a planar metric (euclidean, ceil, manhattan, "
+            f"max) on closed routes, got metric {problem.instance.metric!r}, ends {problem.ends!r}"
+        )
+    if points == "auto":
+        return kind is not None and int(entries) > POINT_MIN_ENTRIES
+    return bool(points)
+
+
+def point_distances(problem: Problem, members: np.ndarray, scale) -> PointDistances:
+    """:class:`~sine_jax.metric.PointDistances` of slots standing for ``members``
+    (``(*lead, N)`` node ids, ``-1`` padding), ``scale`` a ``lead``-shaped factor (``1 / speed``).
+    Coordinates are shifted to start at 0 before the float32 cast (less rounding)."""
+    c = np.asarray(problem.instance.coords, dtype=np.float64)
+    c = c - c.min(axis=0)
+    members = np.asarray(members)
+    xy = np.where(members[..., None] >= 0, c[np.maximum(members, 0)], 0.0)
+    return PointDistances(
+        xy=jnp.asarray(xy, jnp.float32),
+        valid=jnp.asarray(members >= 0),
+        scale=jnp.asarray(scale, jnp.float32),
+        kind=point_kind(problem) or "euclidean",
+    )
+
+
+def _pair_rows(problem: Problem, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """float64 distances between nodes ``a`` and ``b`` (broadcast; ``-1``: padding, 0)."""
+    ok = (a >= 0) & (b >= 0)
+    d = np.asarray(problem.instance.pair(np.maximum(a, 0), np.maximum(b, 0)), dtype=np.float64)
+    return np.where(ok, d, 0.0)
+
+
+def nearest_slots(problem: Problem, nodes: np.ndarray):
+    """``nearest(t, q, k)`` over slots standing for ``nodes`` (``(N,)`` node ids): for each slot
+    of ``q``, the ``k`` nearest slots of ``t`` (never itself), nearest first by the metric,
+    ties by slot — the order a sort of matrix rows gives. A k-d tree
+    (:func:`sine_jax.priors._geometry.knn`) proposes twice as many by the real distance, and the
+    metric's (rounded) distance orders them, so the lists are the matrix path's unless a tie
+    reaches past them. Returns ``(|q|, ≤ k)`` slots."""
+    nodes = np.asarray(nodes, dtype=np.int64)
+
+    def nearest(t: np.ndarray, q: np.ndarray, k: int) -> np.ndarray:
+        kk = min(int(k), t.size - 1 if np.isin(q, t).any() else t.size)
+        if kk <= 0:
+            return np.zeros((q.size, 0), dtype=np.int64)
+        slot_of = np.full(int(nodes.max()) + 1, -1, dtype=np.int64)
+        slot_of[nodes[t]] = t
+        near = knn(problem.instance, nodes[t], min(2 * kk, t.size), query=nodes[q])
+        d = _pair_rows(problem, nodes[q][:, None], near)
+        sl = slot_of[near]
+        order = np.lexsort((sl, d), axis=1)[:, :kk]
+        return np.take_along_axis(sl, order, 1)
+
+    return nearest
+
+
+def _point_block(problem: Problem, layout: Layout, k: int, K: int, n_cand: int, succ: np.ndarray):
+    """Robot ``k``'s candidate lists ``(W, K)`` (slots; nearest target slots first:
+    :func:`nearest_slots`), their first ``n_cand`` legs, the seed legs ``(W,)`` and the least
+    positive candidate leg, in time units — without a ``W × W`` matrix."""
+    W = layout.width
+    mem = layout.members[k]
+    s = int(layout.size[k])
+    cand = np.tile(np.arange(W)[:, None], (1, K)).astype(np.int32)
+    rows = np.flatnonzero(mem >= 0)
+    if s > 1:
+        near = nearest_slots(problem, mem)(np.arange(s), rows, K)
+        cand[rows, : near.shape[1]] = near
+    spd = float(problem.speed[k])
+    d_cand = _pair_rows(problem, mem[:, None], mem[cand[:, :n_cand]]) / spd
+    d_cand[mem < 0] = 0.0
+    has = succ >= 0
+    leg = np.zeros(W)
+    leg[has] = _pair_rows(problem, mem[has], mem[succ[has]]) / spd
+    pos = d_cand[d_cand > 0]
+    return cand, d_cand, leg, float(pos.min()) if pos.size else np.inf
+
+
 #: Length of the distance-sorted list in which a construction step whose ``n_cand`` candidates are
 #: all visited looks for the nearest unvisited slot before a dense pass.
 FALLBACK_CAND = 64
 
 
 def build_arrays(
-    problem: Problem, layout: Layout, mst_edges: np.ndarray, n_cand: int, sparse: bool = False
+    problem: Problem,
+    layout: Layout,
+    mst_edges: np.ndarray,
+    n_cand: int,
+    sparse: bool = False,
+    points: bool = False,
 ) -> ProblemArrays:
     """Device arrays for the partitioned colony.
 
@@ -220,7 +381,12 @@ def build_arrays(
         ``(m, W, n_cand)`` (:class:`~sine_jax.colony.types.ColonyConfig`'s ``sparse``; needs
         ``n_cand > 0``). The distances are then built in float32 chunk by chunk of rows,
         without a float64 ``W × W`` matrix (the same values after the cast).
+      points: (sparse only) no distance matrix at all: the device computes the distances from
+        the slots' coordinates (:func:`point_distances`), and the candidate lists come from a
+        k-d tree (:func:`_point_block`; ties in the tree's order).
     """
+    if points and not sparse:
+        raise ValueError("points: distances from coordinates need the sparse layout")
     if sparse and n_cand <= 0:
         raise ValueError(f"sparse: the sparse layout needs candidate lists, got n_cand={n_cand}")
     m, W = layout.members.shape
@@ -243,7 +409,7 @@ def build_arrays(
     K = max(1, min(max(n_cand, FALLBACK_CAND), W - 1)) if n_cand > 0 else 1
     n_cand = min(n_cand, K)  # a block narrower than the lists: every other slot
     cand = np.tile(np.arange(W)[None, :, None], (m, 1, K)).astype(np.int32)
-    dist = np.zeros((m, W, W), dtype=np.float32 if sparse else np.float64)
+    dist = None if points else np.zeros((m, W, W), dtype=np.float32 if sparse else np.float64)
     d_cand = np.zeros((m, W, n_cand)) if sparse else None  # float64 legs of the candidate entries
     seed_len = np.zeros(m)
     low = np.inf
@@ -252,6 +418,11 @@ def build_arrays(
         seq = seqs[k]
         succ = np.full(W, -1, dtype=np.int64)
         succ[seq] = np.roll(seq, -1)
+        if points:
+            cand[k], d_cand[k], leg, lo_k = _point_block(problem, layout, k, K, n_cand, succ)
+            low = min(low, lo_k)
+            seed_len[k] = leg[seq].sum() if len(seq) > 1 else 0.0
+            continue
         leg = np.zeros(W)
         for r, D in _block_rows(problem, layout, k):
             dist[k, r] = D
@@ -311,7 +482,9 @@ def build_arrays(
     nn_len = np.zeros(m)
     for k in range(m):
         sub = seqs[k]
-        if sparse:
+        if points:
+            nn_len[k] = nearest_neighbour_points(problem, layout.members[k][sub]) / problem.speed[k]
+        elif sparse:
 
             def row(c, k=k, sub=sub):
                 return next(_block_rows(problem, layout, k, slice(int(sub[c]), int(sub[c]) + 1)))[1][0, sub]
@@ -320,7 +493,9 @@ def build_arrays(
         else:
             nn_len[k] = nearest_neighbour_length(dist[k][np.ix_(sub, sub)])
     return ProblemArrays(
-        dist=jnp.asarray(dist, jnp.float32),
+        dist=point_distances(problem, layout.members, 1.0 / problem.speed)
+        if points
+        else jnp.asarray(dist, jnp.float32),
         log_eta=jnp.asarray(log_eta),
         backbone=jnp.asarray(backbone),
         valid=jnp.asarray(valid),
@@ -332,21 +507,7 @@ def build_arrays(
         lo=jnp.asarray(problem.bounds[0], jnp.int32),
         hi=jnp.asarray(problem.bounds[1], jnp.int32),
         limit=None if problem.max_length is None else jnp.asarray(device_limit(problem), jnp.float32),
-        cand_pos=jnp.asarray(_positions(cand[..., :n_cand], W)) if sparse else None,
     )
-
-
-def _positions(cols: np.ndarray, width: int) -> np.ndarray:
-    """``(m, W, W)`` int8 position map of candidate lists ``cols (m, W, K)``: ``pos[k, u, v]`` =
-    the first ``j`` with ``cols[k, u, j] = v``, −1 elsewhere."""
-    m, W, K = cols.shape
-    assert K <= 127, "int8 positions"
-    pos = np.full((m, width, width), -1, dtype=np.int8)
-    rows = np.arange(W)
-    for j in reversed(range(K)):  # the smallest j written last
-        for k in range(m):
-            pos[k, rows, cols[k, :, j]] = j
-    return pos
 
 
 # ------------------------------------------------------------------------------ preparation
@@ -391,7 +552,14 @@ DEVICE_BYTES_PER_LS_ENTRY = 4
 
 
 def memory_estimate(
-    m: int, width: int, n_ants: int = 0, ls_nodes: int = 0, n_cand: int = 0, n_nodes: int = 0
+    m: int,
+    width: int,
+    n_ants: int = 0,
+    ls_nodes: int = 0,
+    n_cand: int = 0,
+    n_nodes: int = 0,
+    points: bool = False,
+    ls_points: bool = False,
 ) -> dict[str, int]:
     """Bytes the block layout of ``m`` blocks of width ``W`` needs, with ``n_ants`` ants per
     iteration and a local search over ``ls_nodes`` LS nodes: ``{"host", "device", "priors"}``.
@@ -401,10 +569,12 @@ def memory_estimate(
     are built (the dense MST up to :data:`~sine_jax.priors.DENSE_MST_MAX` nodes). On a CPU
     backend the device arrays live in host memory too: the peak is then about
     ``max(priors, host + device)`` (:func:`peak_bytes`). ``tests/test_memory.py`` checks it
-    against the measured peak of a preparation."""
-    entries = int(m) * int(width) ** 2
+    against the measured peak of a preparation. ``points`` / ``ls_points``: the colony's / the
+    local search's distances are computed from coordinates (:func:`use_points`), so their
+    ``W × W`` / ``N × N`` entries cost nothing (the coordinates are in the per-slot terms)."""
+    entries = 0 if points else int(m) * int(width) ** 2
     ants = int(n_ants) * int(m) * int(width) * DEVICE_BYTES_PER_ANT_SLOT
-    ls = int(ls_nodes) ** 2
+    ls = 0 if ls_points else int(ls_nodes) ** 2
     if n_cand > 0:
         few = int(m) * int(width) * int(n_cand)
         host = entries * SPARSE_HOST_BYTES_PER_ENTRY + few * SPARSE_BYTES_PER_CAND + SPARSE_CHUNK_BYTES
@@ -454,11 +624,20 @@ def available_memory() -> dict[str, int | None]:
     return {"host": host, "device": device}
 
 
-def check_memory(problem: Problem, width: int, n_ants: int = 0, ls_nodes: int = 0, n_cand: int = 0) -> None:
+def check_memory(
+    problem: Problem,
+    width: int,
+    n_ants: int = 0,
+    ls_nodes: int = 0,
+    n_cand: int = 0,
+    points: bool = False,
+    ls_points: bool = False,
+) -> None:
     """Refuse up front (``ValueError`` naming the size, the estimate and the way out) a layout
-    whose estimate does not fit the memory available now (``n_cand > 0``: the sparse one)."""
+    whose estimate does not fit the memory available now (``n_cand > 0``: the sparse one;
+    ``points`` / ``ls_points``: distances from coordinates, :func:`memory_estimate`)."""
     m = problem.n_robots
-    est = memory_estimate(m, width, n_ants, ls_nodes, n_cand, n_nodes=problem.n)
+    est = memory_estimate(m, width, n_ants, ls_nodes, n_cand, problem.n, points, ls_points)
     avail = available_memory()
     need = peak_bytes(est, device_separate=avail["device"] is not None)
     host_need = need["host"]
@@ -494,6 +673,7 @@ def prepare(
     greedy: bool = False,
     bucketed: bool = True,
     sparse: bool | str = "auto",
+    points: bool | str = "auto",
 ) -> Prepared:
     """Compute the host priors and build the device arrays.
 
@@ -516,8 +696,13 @@ def prepare(
         (joint allocation reads the dense arrays); ``True`` requires that; ``False``: dense.
         The solver passes ``False`` for the algorithms whose rules need the dense τ
         (:func:`sine_jax.colony.engine.supports_sparse`).
+      points: compute the distances on device from the coordinates instead of holding the
+        ``m × W × W`` matrix (:func:`use_points`; sparse layout only): ``"auto"`` (default)
+        above :data:`POINT_MIN_ENTRIES` entries where the metric allows it; ``True`` requires
+        it; ``False``: the matrix.
     """
     n_ants = check_int("n_ants", n_ants)
+    use_points(problem, 0, points)  # validates the option before any prior
     chunk = check_int("chunk", chunk)
     joint = isinstance(partition, str) and partition == "joint"
     dep = int(problem.mode != "free")
@@ -539,8 +724,12 @@ def prepare(
             "sparse: the sparse layout needs candidate lists (candidates > 0) and a fixed "
             f"partition, got candidates={candidates!r}, partition={partition!r}"
         )
+
+    def layout_points(width: int, sparse_w: bool) -> bool:
+        return sparse_w and use_points(problem, problem.n_robots * width**2, points)
+
     k0, sparse0 = layout_cand(narrowest)
-    check_memory(problem, narrowest, n_ants, n_cand=k0 * sparse0)
+    check_memory(problem, narrowest, n_ants, n_cand=k0 * sparse0, points=layout_points(narrowest, sparse0))
     mst = priors.mst(problem)
     ch = priors.christofides(problem)
     if joint:
@@ -566,8 +755,11 @@ def prepare(
             f"sparse: the sparse layout needs candidate lists, and candidates='auto' turns them "
             f"on only for blocks wider than {AUTO_CAND_WIDTH} slots (this one: {layout.width})"
         )
-    check_memory(problem, layout.width, n_ants, n_cand=n_cand if sparse else 0)
-    arrays = build_arrays(problem, layout, mst.edges, n_cand, sparse=sparse)
+    on_points = layout_points(layout.width, sparse)
+    if points is True and not on_points:
+        raise ValueError("points: distances from coordinates need the sparse layout (sparse=True)")
+    check_memory(problem, layout.width, n_ants, n_cand=n_cand if sparse else 0, points=on_points)
+    arrays = build_arrays(problem, layout, mst.edges, n_cand, sparse=sparse, points=on_points)
     cfg = ColonyConfig(
         n_ants=n_ants,
         n_robots=problem.n_robots,
@@ -586,11 +778,15 @@ def prepare(
 def _check_arrays(arrays: ProblemArrays, m: int, W: int, K: int) -> None:
     """Shapes and dtypes the device code relies on (chex asserts; a mismatch is a bug here);
     ``K`` the entries per slot of log η and the backbone (``W`` dense)."""
-    chex.assert_shape(arrays.dist, (m, W, W))
+    if isinstance(arrays.dist, PointDistances):
+        chex.assert_shape(arrays.dist.xy, (m, W, 2))
+    else:
+        chex.assert_shape(arrays.dist, (m, W, W))
+        chex.assert_type(arrays.dist, jnp.float32)
     chex.assert_shape([arrays.log_eta, arrays.backbone], (m, W, K))
     chex.assert_shape([arrays.valid, arrays.seed_tours], (m, W))
     chex.assert_shape([arrays.size, arrays.seed_lengths, arrays.nn_lengths, arrays.lo, arrays.hi], (m,))
-    chex.assert_type([arrays.dist, arrays.log_eta, arrays.seed_lengths], jnp.float32)
+    chex.assert_type([arrays.log_eta, arrays.seed_lengths], jnp.float32)
     chex.assert_type([arrays.seed_tours, arrays.size, arrays.cand], jnp.int32)
 
 

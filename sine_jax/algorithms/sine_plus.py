@@ -35,10 +35,11 @@ import numpy as np
 from .. import _exported
 from ..colony.engine import Spec
 from ..colony.types import Params
-from ..layout import Prepared, check_memory, prepare
+from ..layout import Prepared, check_memory, nearest_slots, point_distances, prepare, use_points
 from ..local_search.core import local_search
 from ..local_search.form import flat_ends, flat_targets, slot_ls_arrays
 from ..local_search.ils import ILSOptions, ils_chunk, ils_init, to_flat, to_local
+from ..metric import PointDistances
 from ..objectives import device_objective, tour_lengths
 from ..pheromone import rules as R
 from ..pheromone.base import chain
@@ -58,6 +59,13 @@ COLONY_SHARE = 0.5
 #: 302 587 with half; at 30 s rat99 m = 4, lin318 m = 4, rat783 m = 8 and pr1002 m = 4 no
 #: worse with a tenth.
 SOFT_COLONY_SHARE = 0.1
+#: The share above LARGE_TARGETS targets: there an iteration's ants are far behind the
+#: Christofides seed for longer than any budget lasts. Measured on uniform-100000 with 8 free
+#: cycles (λ = 1, seed 0, 2026-12-17): about 10 s per iteration, the iteration's best ant 38 %
+#: above the seed at the first iteration and still 23 % above it at the fourth. The ILS gets
+#: (nearly) the whole budget.
+LARGE_COLONY_SHARE = 0.05
+LARGE_TARGETS = 20_000
 
 
 class PlusOptions(NamedTuple):
@@ -168,16 +176,33 @@ def prepare_plus(
     prep = prepare(problem, n_ants, partition, candidates, seed=seed, chunk=chunk)
     lay = prep.layout
     flat = lay.members.reshape(-1)
-    check_memory(problem, lay.width, n_ants, ls_nodes=flat.size, n_cand=prep.cfg.n_cand * prep.cfg.sparse)
+    # the ILS's distances from coordinates where an N × N matrix would be large (use_points)
+    ls_points = use_points(problem, flat.size**2)
+    on_points = isinstance(prep.arrays.dist, PointDistances)
+    check_memory(
+        problem,
+        lay.width,
+        n_ants,
+        ls_nodes=flat.size,
+        n_cand=prep.cfg.n_cand * prep.cfg.sparse,
+        points=on_points,
+        ls_points=ls_points,
+    )
     slots = lay.members.shape[0] * (lay.width - int(lay.has_depot))  # target slots (one block)
+    pts = (point_distances(problem, flat, 1.0), nearest_slots(problem, flat)) if ls_points else None
     ls = slot_ls_arrays(
-        problem, flat, flat_targets(lay), n_cand=N_CAND_LS, capacity=slots, end_of=flat_ends(lay)
+        problem, flat, flat_targets(lay), n_cand=N_CAND_LS, capacity=slots, end_of=flat_ends(lay), points=pts
     )
     return replace(prep, arrays=prep.arrays._replace(ls=ls))
 
 
 #: Nodes the ILS's local search scans per trip with soft bounds (don't-look bits).
 ACTIVE = 32
+#: Above this many LS nodes the ILS scans don't-look bits whatever the bounds, LARGE_ACTIVE
+#: nodes per trip: a full scan costs O(N·K) per move, which at 100 000 targets leaves a few
+#: moves per second (the min-max reason for full scans below does not weigh there).
+LARGE_LS_NODES = 20_000
+LARGE_ACTIVE = 256
 
 #: With soft bounds, each ILS round kicks the latest result within this share above the best
 #: (record-to-record travel), not the best itself: on four routes of 250 targets a pure descent
@@ -201,11 +226,13 @@ def soft_bounds(problem: Problem, opt: PlusOptions) -> bool:
 
 def colony_share(problem: Problem, opt: PlusOptions | None) -> float:
     """The share of ``time_limit`` the colony phase may spend (``opt.colony_share``;
-    automatic: :data:`SOFT_COLONY_SHARE` where the ILS's bounds are soft, else
-    :data:`COLONY_SHARE`)."""
+    automatic: :data:`LARGE_COLONY_SHARE` above :data:`LARGE_TARGETS` targets, else
+    :data:`SOFT_COLONY_SHARE` where the ILS's bounds are soft, else :data:`COLONY_SHARE`)."""
     opt = PlusOptions() if opt is None else opt
     if opt.colony_share is not None:
         return opt.colony_share
+    if problem.n_targets > LARGE_TARGETS:
+        return LARGE_COLONY_SHARE
     return SOFT_COLONY_SHARE if soft_bounds(problem, opt) else COLONY_SHARE
 
 
@@ -219,7 +246,9 @@ def ils_options(problem: Problem, opt: PlusOptions, n_nodes: int | None = None) 
     """The ILS's static options, the automatic ones chosen from the problem (and ``n_nodes``,
     the LS form's node count, when known).
 
-    With soft bounds (:func:`soft_bounds`) and more than ``4 · ACTIVE`` LS nodes the local
+    Above :data:`LARGE_LS_NODES` LS nodes the local search scans :data:`LARGE_ACTIVE` dirty
+    nodes per trip (don't-look bits, whatever the bounds). Below, with soft bounds
+    (:func:`soft_bounds`) and more than ``4 · ACTIVE`` LS nodes the local
     search scans :data:`ACTIVE` dirty nodes per trip and ends when none is left (no final
     sweep); otherwise it scans every node on every trip (on small problems a full scan is
     cheap, and the don't-look search's program costs about 2 s more to compile cold). With
@@ -235,7 +264,10 @@ def ils_options(problem: Problem, opt: PlusOptions, n_nodes: int | None = None) 
     which marks no node dirty."""
     soft = soft_bounds(problem, opt)
     large = n_nodes is None or n_nodes > 4 * ACTIVE
-    active = (ACTIVE if soft and large else 0) if opt.active is None else opt.active
+    auto = ACTIVE if soft and large else 0
+    if n_nodes is not None and n_nodes > LARGE_LS_NODES:
+        auto = LARGE_ACTIVE
+    active = auto if opt.active is None else opt.active
     sweep = (not soft) if opt.sweep is None else opt.sweep
     accept = (RECORD_DEVIATION if soft else 0.0) if opt.accept is None else opt.accept
     return ILSOptions(opt.ils_moves, opt.kick, opt.kick_cross, soft, active, sweep, accept)
@@ -341,6 +373,12 @@ def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | N
     ]
 
 
+#: Largest problem whose default partition may be the cut of the Christofides tour: the cut
+#: reads a dense n × n matrix and its dynamic program costs m · n · (hi − lo) steps (at 10 000
+#: targets and 8 robots, 26 s; at 20 000, 133 s: measured 2026-12-17).
+SPLIT_MAX_TARGETS = 5000
+
+
 def choose_partition(problem: Problem, lams) -> str:
     """sine+'s default partition, from the problem and the run's λ values.
 
@@ -354,11 +392,14 @@ def choose_partition(problem: Problem, lams) -> str:
     split-max +2.45 % over LKH-3; benchmarks/RESULTS.md), or a λ sweep across the threshold.
     Measured at λ = 1, 30 s (bounds 1 … ⌈n/m⌉, shared depot, m = 4): lin318 split 50 645 vs
     k-means 52 213; rat99 1 736.5 vs 1 750.5. Robot speeds or a range: k-means (its sizes
-    follow the speeds: :func:`~sine_jax.priors.partitions.balanced_sizes`).
+    follow the speeds: :func:`~sine_jax.priors.partitions.balanced_sizes`). Above
+    :data:`SPLIT_MAX_TARGETS` targets: k-means.
     """
     lo, hi = problem.bounds
     if problem.mode == "per_robot" or int((hi - lo).max()) <= 1:
         return "kmeans"
+    if problem.n_targets > SPLIT_MAX_TARGETS:
+        return "kmeans"  # the cut's dense matrix and its O(m·n·w) dynamic program do not scale
     if problem.speeds is not None or problem.max_length is not None:
         return "kmeans"  # the cut prices routes by length alone: k-means' sizes follow the speeds
     edge = 1.0 / (problem.n_robots + 1)

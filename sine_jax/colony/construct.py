@@ -7,7 +7,10 @@ steps where some row needs it.
 
 Sampling is Gumbel-max: ``argmax_j (logit_j + G_j)`` with ``G = −log(−log U)`` is an exact draw
 from ``softmax(logit)`` restricted to the unmasked entries, i.e. the paper's roulette wheel
-``p_ij ∝ τ^α η^β ψ^γ``.
+``p_ij ∝ τ^α η^β ψ^γ``. On candidate lists it is computed in its exponentiated (race) form,
+``argmax_j w_j / E_j`` with ``w = exp(logit − max)`` tabled once per construction and
+``E = −log U``: the same argmax of the same ``U`` (up to float rounding on near-ties) at one
+logarithm per entry instead of two.
 """
 
 from __future__ import annotations
@@ -17,22 +20,24 @@ import functools
 import jax
 import jax.numpy as jnp
 
+from .. import metric
 from . import sampling as rng
 from .construct_joint import construct_joint
 from .sampling import NEG, argmax_last
 from .types import ColonyConfig, Params, ProblemArrays
 
-#: Stuck rows (every candidate visited) handled per step without a dense pass over all rows.
+#: Stuck rows (every candidate visited) looked up per step in the longer sorted list: at least
+#: ``FALLBACK_ROWS``, and one in ``FALLBACK_PER`` of the construction's rows (a batch folds many
+#: colonies into its rows). On pr1002 with 20 candidates 3.7 % of the ant-steps are stuck, 1.1 %
+#: even in the 64-long sorted list (one seed, 50 ants, τ = 1: measured 2026-12-17).
 FALLBACK_ROWS = 8
-#: Rows per trip of the dense fallback pass (rows whose whole sorted list is visited). A
-#: construction of up to ``DENSE_ALL_MAX`` rows (one colony: ants × robots) makes one such trip
-#: and then, if rows are left, one pass over every row (the cheapest there); a larger one (a
-#: batch of colonies folded together) loops over trips of the rows left. Measured (speed.py,
-#: 2026-12-17, noisy to ±30 %): the loop cut a batch of 32 seeds × 50 ants from 2.32 to
-#: 1.57–2.08 s on pr1002 and from 8.30 to 2.21–2.47 s on fl1577, but slowed sine+'s colony on
-#: pr1002 with 4 robots (200 rows) from 13.9 to 8.7 iterations/s.
-DENSE_ROWS = 32
-DENSE_ALL_MAX = 512
+FALLBACK_PER = 8
+#: Rows per trip of the loop that serves the rest (rows beyond those looked up, and rows whose
+#: whole sorted list is visited) with a dense pass over their own block row: O(rows · W), never a
+#: pass over every row. With 50 rows a quarter of the steps need it, mostly for one row, so
+#: trips of one row; a batch's trips take one in ``DENSE_PER`` of its rows.
+DENSE_ROWS = 1
+DENSE_PER = 64
 #: Construction steps per loop trip (fewer loop overheads on CPU).
 SCAN_UNROLL = 4
 #: Largest Gumbel-noise buffer (steps × rows × width entries) drawn in bulk per iteration.
@@ -147,13 +152,20 @@ def _rows(seed, start, logit, q0, arrays: ProblemArrays, cfg: ColonyConfig) -> j
         cand_f = cand.reshape(m * W, K)
         if cfg.sparse:  # the logits are already the candidate entries'
             cl_f = logit.reshape(C * m * W, K)
-            near_f, sign = arrays.dist.reshape(m * W, W), -1.0  # nearest = largest −d
+
+            def nearness(r, c):  # rows r at slots c; nearest = largest −d (distance rows, or
+                return -metric.rows(arrays.dist, robot[r], c)  # computed from coordinates)
         else:
             cl_f = jnp.take_along_axis(logit, cand[None], axis=3).reshape(C * m * W, K)
-            near_f, sign = arrays.log_eta.reshape(m * W, W), 1.0
+            eta_f = arrays.log_eta.reshape(m * W, W)
+
+            def nearness(r, c):
+                return eta_f[robot[r] * W + c]
+
+        wt_f = rng.race_weights(cl_f)  # Gumbel-max in race form (module docstring)
         ext_f = arrays.cand.reshape(m * W, -1)
-        F = min(R, FALLBACK_ROWS)
-        G = min(R, DENSE_ROWS)
+        F = min(R, max(FALLBACK_ROWS, R // FALLBACK_PER))
+        G = min(R, max(DENSE_ROWS, R // DENSE_PER))
         width = K
     else:
         logit_f = logit.reshape(C * m * W, W)
@@ -162,8 +174,10 @@ def _rows(seed, start, logit, q0, arrays: ProblemArrays, cfg: ColonyConfig) -> j
     # Gumbel noise of step t: the colony's stream at step t, positions (row in colony, entry).
     # Drawn for all steps in one fused kernel (cheaper on the CPU) unless the buffer would be
     # large (dense construction on big blocks); the numbers are the same either way.
+    draw = rng.exponential if use_cand else rng.gumbel
+
     def noise(t):
-        g = jax.vmap(lambda s: rng.gumbel(s, t, (B, width)))(seed)  # (C, [S,] B, width)
+        g = jax.vmap(lambda s: draw(s, t, (B, width)))(seed)  # (C, [S,] B, width)
         return jnp.moveaxis(g, 0, -3).reshape((*jnp.shape(t), R, width))
 
     bulk = cfg.n_steps * R * width <= BULK_NOISE_MAX
@@ -182,56 +196,38 @@ def _rows(seed, start, logit, q0, arrays: ProblemArrays, cfg: ColonyConfig) -> j
             sid = robot * W + cur
             c = cand_f[sid]  # (R, K)
             vc = jnp.take_along_axis(visited, c, axis=1)
-            lc = jnp.where(vc, NEG, cl_f[block * W + cur])
-            j = argmax_last(lc + g)
+            wc = jnp.where(vc, -1.0, wt_f[block * W + cur])  # g: exponential noise E
+            j = argmax_last(wc / g)
             if cfg.greedy:
-                j = jnp.where(ug < q0, argmax_last(lc), j)
+                j = jnp.where(ug < q0, argmax_last(wc), j)
             pick = jnp.take_along_axis(c, j[:, None], 1)[:, 0]
             stuck = jnp.all(vc, axis=-1) & (t < n_todo)
 
             # Every candidate visited: take the nearest unvisited slot (the issue's rule; ACOTSP
             # also leaves its candidate list only when it is exhausted). Up to F stuck rows look
             # it up on every step, unconditionally, in the longer distance-sorted list
-            # ``arrays.cand`` (K2 ≥ K entries: F × K2 gathers). Only on steps where that leaves a
-            # row unresolved (more than F stuck, or all K2 nearest visited) a cond runs the K2
-            # lookup for every row and then a dense O(W) pass for the rows still without a slot,
-            # G of them per trip of a while loop (never a pass over every row of a batch).
-            # Every row gets the same slot whichever path serves it.
-            def lookup(sel):
-                e = ext_f[sid[sel]]  # (F or R, K2)
-                ve = visited[sel[:, None], e]
-                first = jnp.take_along_axis(e, argmax_last(~ve)[:, None], 1)[:, 0]
-                return first, jnp.all(ve, axis=-1)
-
-            def dense_rows(sel):  # sparse: log η is monotone in d (duplicates at d = 0 first)
-                return argmax_last(jnp.where(visited[sel], NEG, sign * near_f[sid[sel]]))
+            # ``arrays.cand`` (K2 ≥ K entries: F × K2 gathers). The rows that leaves unresolved
+            # (stuck beyond the first F, or all K2 nearest visited) get a dense O(W) pass over
+            # their own block row, G rows per trip of a while loop that makes no trip on most
+            # steps. Every row gets the same slot whichever path serves it (the sorted list is
+            # the dense pass's order).
+            def dense_rows(sel):  # dense: log η is monotone in d (duplicates at d = 0 first)
+                return argmax_last(jnp.where(visited[sel], NEG, nearness(sel, cur[sel])))
 
             idx = jnp.nonzero(stuck, size=F, fill_value=R)[0]
-            first, lost = lookup(jnp.minimum(idx, R - 1))
+            e = ext_f[sid[jnp.minimum(idx, R - 1)]]  # (F, K2)
+            ve = visited[jnp.minimum(idx, R - 1)[:, None], e]
+            first = jnp.take_along_axis(e, argmax_last(~ve)[:, None], 1)[:, 0]
             nxt = pick.at[idx].set(first, mode="drop")
-            todo = stuck.at[idx].set(lost, mode="drop")
+            todo = stuck.at[idx].set(jnp.all(ve, axis=-1), mode="drop")
 
-            def slow(nxt):
-                first, lost = lookup(rows)
-                nxt = jnp.where(todo & ~lost, first, nxt)
+            def dense_some(c):  # the dense pass for up to G of the rows still without a slot
+                nxt, rem = c
+                idx = jnp.nonzero(rem, size=G, fill_value=R)[0]
+                nxt = nxt.at[idx].set(dense_rows(jnp.minimum(idx, R - 1)), mode="drop")
+                return nxt, rem.at[idx].set(False, mode="drop")
 
-                def dense_some(c):  # the dense pass for up to G of the rows still without a slot
-                    nxt, rem = c
-                    idx = jnp.nonzero(rem, size=G, fill_value=R)[0]
-                    nxt = nxt.at[idx].set(dense_rows(jnp.minimum(idx, R - 1)), mode="drop")
-                    return nxt, rem.at[idx].set(False, mode="drop")
-
-                rem = todo & lost
-                if R <= DENSE_ALL_MAX:  # few rows: one pass over all of them is cheapest
-                    nxt, rem = dense_some((nxt, rem))
-                    return jax.lax.cond(
-                        jnp.any(rem), lambda n: jnp.where(rem, dense_rows(rows), n), lambda n: n, nxt
-                    )
-                # a batch's many rows: only those that need it, G at a time (O(stuck · W))
-                nxt, _ = jax.lax.while_loop(lambda c: jnp.any(c[1]), dense_some, (nxt, rem))
-                return nxt
-
-            nxt = jax.lax.cond(jnp.any(todo), slow, lambda n: n, nxt)
+            nxt, _ = jax.lax.while_loop(lambda c: jnp.any(c[1]), dense_some, (nxt, todo))
         else:
             row = jnp.where(visited, NEG, logit_f[block * W + cur])  # (R, W)
             nxt = argmax_last(row + g)

@@ -71,6 +71,22 @@ def gumbel(seed: jax.Array, t, shape: tuple[int, ...]) -> jax.Array:
     return -jnp.log(-jnp.log(uniform(seed, t, shape)))
 
 
+def exponential(seed: jax.Array, t, shape: tuple[int, ...]) -> jax.Array:
+    """Standard exponential noise ``E = −log U`` (finite and > 0), the race form of Gumbel-max:
+    ``argmax_j w_j / E_j`` with ``w = exp(logit)`` is ``argmax_j (logit_j + G_j)`` with
+    ``G = −log E`` drawn from the same ``U``, one logarithm per entry instead of two."""
+    return -jnp.log(uniform(seed, t, shape))
+
+
+def race_weights(logit: jax.Array) -> jax.Array:
+    """``exp(logit − max)`` along the last axis: the weights of :func:`exponential`'s race
+    (1 at each row's largest logit; a row of ``−inf`` gives zeros; an entry more than ~87 nats
+    below its row's largest underflows to 0 and then only wins where no other unmasked entry
+    of its row has a weight)."""
+    mx = jnp.max(logit, axis=-1, keepdims=True)
+    return jnp.exp(logit - jnp.where(jnp.isfinite(mx), mx, 0.0))
+
+
 def substream(seed: jax.Array, i: int) -> jax.Array:
     """An independent stream ``i`` derived from ``seed``."""
     # scalar literals only: a constant array would become a closed-over const of the jaxpr,

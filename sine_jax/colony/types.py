@@ -108,9 +108,11 @@ class Params(NamedTuple):
 class ProblemArrays(NamedTuple):
     """Device arrays of one prepared problem (built on the host by :func:`sine_jax.layout.prepare`)."""
 
-    dist: jax.Array  # (m, W, W) float32 local legs in time units (distance / robot k's speed),
-    #                  travelled row → column: the depot slot's column is robot k's end
-    #                  (sine_jax.problem.problem.slot_distances); 0 on padding
+    dist: Any  # (m, W, W) float32 local legs in time units (distance / robot k's speed),
+    #            travelled row → column: the depot slot's column is robot k's end
+    #            (sine_jax.problem.problem.slot_distances); 0 on padding. Or the same values
+    #            computed from the slots' coordinates (sine_jax.metric.PointDistances, large
+    #            sparse layouts: sine_jax.layout.use_points), read the same way
     log_eta: jax.Array  # (m, W, W) float32 log(1/d), duplicate points get a tiny d
     backbone: jax.Array  # (m, W, W) float32 1 on B_k = T* ∩ (V_k × V_k) (depot edges included);
     #                      log ψ = log(ω)·backbone, so ω stays a traced Param.
@@ -126,9 +128,6 @@ class ProblemArrays(NamedTuple):
     lo: jax.Array  # (m,) int32 min targets per robot (joint allocation)
     hi: jax.Array  # (m,) int32 max targets per robot (joint allocation)
     limit: jax.Array | None  # (m,) float32 most time per robot (max_length / speed); None = no range
-    # Sparse layout only (None otherwise): (m, W, W) int8, cand_pos[k, u, v] = the first j with
-    # cand[k, u, j] = v (j < n_cand), −1 off the candidates: where a deposit on (u, v) lands.
-    cand_pos: Any = None
     # local_search= only (None otherwise; sine_jax.local_search.form.build_colony_ls):
     ls: Any = None  # LSArrays over N LS nodes
     ls_ids: Any = None  # (m, W) int32 LS node of each local slot, -1 on padding

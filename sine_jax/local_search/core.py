@@ -90,6 +90,27 @@ def topology(routes: jax.Array, cnt: jax.Array, N: int):
     return succ, pred, pos, rid
 
 
+def topology_rows(topo, routes: jax.Array, cnt: jax.Array, rows: jax.Array, N: int):
+    """:func:`topology` after a move that changed only routes ``rows`` (e.g. ``(r, r2)``; a
+    move between two routes leaves every node it touched in one of them): those routes'
+    entries recomputed and written over ``topo``, ``O(|rows| · L)`` instead of ``O(m · L)``."""
+    succ, pred, pos, rid = topo
+    sub, sc = routes[rows], cnt[rows]
+    L = routes.shape[1]
+    p = jnp.arange(L)[None, :]
+    valid = p < sc[:, None]
+    nxt = jnp.where(p + 1 < sc[:, None], p + 1, 0)
+    prv = jnp.where(p > 0, p - 1, jnp.maximum(sc[:, None] - 1, 0))
+    node = jnp.where(valid, sub, N).ravel()  # N: dropped
+    put = lambda a, v: a.at[node].set(v.ravel().astype(jnp.int32), mode="drop")  # noqa: E731
+    return (
+        put(succ, jnp.take_along_axis(sub, nxt, 1)),
+        put(pred, jnp.take_along_axis(sub, prv, 1)),
+        put(pos, jnp.broadcast_to(p, sub.shape)),
+        put(rid, jnp.broadcast_to(rows[:, None], sub.shape)),
+    )
+
+
 def route_legs(D: jax.Array, routes: jax.Array, cnt: jax.Array) -> jax.Array:
     """``(m, L)`` length of the leg leaving each slot (the last real slot's leg closes the
     cycle; 0 on padding)."""
@@ -142,20 +163,24 @@ def lex_less(a: tuple, b: tuple) -> jax.Array:
 EXCESS_SCALE = 1e20
 
 
-def best_move(routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool, rows=None, topo=None):
+def best_move(
+    routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool, rows=None, topo=None, lengths=None
+):
     """Score candidate moves; return ``(gain, cur, move, row_gain)``: the best move as
     ``(kind, r, r2, i, j, v, w, seg, rev)`` and its ``gain``, the change of the LS score
     (negative = improving), the current score ``cur`` and each scanned node's best gain.
 
     ``rows``: ``(A,)`` the nodes whose moves are scanned (``-1``: none; default every node);
-    ``topo``: the routes' :func:`topology` when the caller has it.
+    ``topo``: the routes' :func:`topology` and ``lengths`` their :func:`route_lengths` when
+    the caller has them.
     """
     D = arrays.D
     N, K = arrays.cand.shape
     m = routes.shape[0]
     succ, pred, pos, rid = topology(routes, cnt, N) if topo is None else topo
-    legs = route_legs(D, routes, cnt)
-    L = legs.sum(-1)
+    need_legs = lengths is None or (inter and has_depot)  # 2-opt* reads the prefix lengths
+    legs = route_legs(D, routes, cnt) if need_legs else None
+    L = legs.sum(-1) if lengths is None else lengths
     n_t = cnt - int(has_depot)
     if rows is None:
         a = jnp.broadcast_to(jnp.arange(N)[:, None], (N, K))
@@ -410,10 +435,10 @@ def _active_search(routes, cnt, arrays, lam, has_depot, inter, max_moves, A, dir
     dirty = jnp.ones(N, bool) if dirty is None else dirty
 
     def cond(c):
-        return (c[0].moves < max_moves) & c[4]
+        return (c[0].moves < max_moves) & c[-1]
 
     def body(c):
-        s, dirty, topo, sweep, _ = c
+        s, dirty, topo, lengths, sweep, _ = c
         # No dirty node left: sweep every node once more (A at a time); a sweep that finds
         # nothing proves a local optimum and ends the search.
         done = ~dirty.any() & (sweep | (not final_sweep))
@@ -422,20 +447,25 @@ def _active_search(routes, cnt, arrays, lam, has_depot, inter, max_moves, A, dir
         sweep = sweep | fresh
         rows = jnp.nonzero(dirty, size=A, fill_value=-1)[0].astype(jnp.int32)
         gain, cur, mv, row_gain = best_move(
-            s.routes, s.cnt, arrays, lam, has_depot, inter, rows=rows, topo=topo
+            s.routes, s.cnt, arrays, lam, has_depot, inter, rows=rows, topo=topo, lengths=lengths
         )
         bar = -EPS * jnp.maximum(jnp.abs(cur), 1e-9)
         take = (gain < bar) & ~done
         nr, nc = apply_move(s.routes, s.cnt, *mv)
-        routes = jnp.where(take, nr, s.routes)
+        # Only the move's two routes change: they are written back, and their topology and
+        # lengths recomputed.
+        two = jnp.stack([mv[1], mv[2]]).astype(jnp.int32)
+        routes = s.routes.at[two].set(jnp.where(take, nr[two], s.routes[two]))
         cnt = jnp.where(take, nc, s.cnt)
         # Scanned nodes without an improving move are clean (until a route neighbour changes).
         clean = jnp.zeros(N + 1, bool).at[jnp.where(rows >= 0, rows, N)].set(row_gain >= bar)[:N]
-        new_topo = topology(routes, cnt, N)
+        new_topo = topology_rows(topo, routes, cnt, two, N)
+        lengths = lengths.at[two].set(route_lengths(arrays.D, routes[two], cnt[two]))
         dirty = (dirty & ~clean) | changed_nodes(topo, new_topo)
         st = LSState(routes, cnt, s.moves + take.astype(jnp.int32), jnp.where(take, gain, 0.0))
-        return st, dirty, new_topo, sweep & ~take, ~done
+        return st, dirty, new_topo, lengths, sweep & ~take, ~done
 
     s0 = LSState(routes, cnt, jnp.int32(0), jnp.float32(-1.0))
-    init = (s0, dirty, topology(routes, cnt, N), jnp.bool_(False), dirty.any())
+    lengths0 = route_lengths(arrays.D, routes, cnt)
+    init = (s0, dirty, topology(routes, cnt, N), lengths0, jnp.bool_(False), dirty.any())
     return jax.lax.while_loop(cond, body, init)[0]

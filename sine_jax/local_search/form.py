@@ -26,6 +26,7 @@ def slot_ls_arrays(
     max_route: int | None = None,
     capacity: int | None = None,
     end_of: np.ndarray | None = None,
+    points=None,
 ) -> LSArrays:
     """:class:`LSArrays` over LS nodes that stand for ``nodes`` (``(N,)`` original node of each,
     ``-1`` = a padding slot: distance 0 to everything).
@@ -39,13 +40,28 @@ def slot_ls_arrays(
     start (depot copy) each LS node is, ``-1`` elsewhere (arriving there = arriving at that
     robot's end: :func:`~sine_jax.problem.problem.slot_distances`); speeds and range limits
     from the problem (:func:`~sine_jax.objectives.device_limit`).
+
+    ``points``: ``(D, nearest)`` to use instead of the ``(N, N)`` matrix — ``D`` the distances
+    computed from coordinates (:func:`sine_jax.layout.point_distances`, closed routes) and
+    ``nearest(ls_nodes_of_targets, query_ls_nodes, k)`` the ``k`` nearest of the first among
+    the second's, nearest first, ties by LS node (:func:`sine_jax.layout.nearest_slots`).
     """
     nodes = np.asarray(nodes, dtype=np.int64)
     N = nodes.size
     block = np.zeros(N, np.int64) if block is None else np.asarray(block)
-    D = slot_distances(problem, nodes, np.full(N, -1) if end_of is None else end_of)
     per_block = np.bincount(block[is_target], minlength=int(block.max()) + 1)
     K = max(1, min(n_cand, (int(per_block.max()) if capacity is None else int(capacity)) - 1))
+    if points is not None:
+        D_dev, nearest = points
+        cand = np.tile(np.arange(N, dtype=np.int64)[:, None], (1, K))
+        for b in range(per_block.size):
+            t = np.flatnonzero(is_target & (block == b))
+            q = np.flatnonzero((block == b) & (nodes >= 0))
+            if t.size > 1 or (t.size == 1 and q.size > 1):
+                near = nearest(t, q, K)
+                cand[q, : near.shape[1]] = near
+        return _ls_arrays(problem, D_dev, cand, is_target, max_route)
+    D = slot_distances(problem, nodes, np.full(N, -1) if end_of is None else end_of)
     # Nearest targets of the same block, row chunk by row chunk (no (N, N) temporaries).
     cand = np.empty((N, K), dtype=np.int64)
     step = max(1, PAIR_CHUNK // max(N, 1))
@@ -55,11 +71,15 @@ def slot_ls_arrays(
         Dm[rows - s, rows] = np.inf
         c = np.argsort(Dm, axis=1, kind="stable")[:, :K]
         cand[rows] = np.where(np.isfinite(np.take_along_axis(Dm, c, 1)), c, rows[:, None])
+    return _ls_arrays(problem, jnp.asarray(D, jnp.float32), cand, is_target, max_route)
+
+
+def _ls_arrays(problem: Problem, D, cand: np.ndarray, is_target: np.ndarray, max_route) -> LSArrays:
     lo, hi = problem.bounds
     if max_route is not None:
         hi = np.minimum(hi, max_route)
     return LSArrays(
-        D=jnp.asarray(D, jnp.float32),
+        D=D,
         cand=jnp.asarray(cand.astype(np.int32)),
         is_target=jnp.asarray(is_target),
         lo=jnp.asarray(lo, jnp.int32),

@@ -76,11 +76,11 @@ def chain(*rules: Rule) -> Rule:
 
 
 def sparse_pos(tau: jax.Array, arrays) -> jax.Array | None:
-    """``(m, W, W)`` int8 the sparse layout's position map when ``tau`` is sparse (its last
-    axis shorter than the block width): ``pos[k, u, v] = j`` where ``cand[k, u, j] = v`` (the
-    first such ``j``), −1 off the candidates; ``None`` when dense."""
+    """The sparse layout's candidate lists ``(m, W, K)`` when ``tau`` is sparse (its last axis
+    ``K`` shorter than the block width), where :func:`add_edges` finds a deposit's entry;
+    ``None`` when dense."""
     K, W = tau.shape[-1], arrays.valid.shape[-1]
-    return arrays.cand_pos if K < W else None
+    return arrays.cand[..., :K] if K < W else None
 
 
 def add_edges(
@@ -102,10 +102,12 @@ def add_edges(
       weights: ``(T, m)`` deposit per tour.
       factor: optional multiplier of ``tau``'s shape read at each deposited entry (e.g.
         SINE's ``1 + κ·1[(i,j) ∈ B_k]``); must be symmetric.
-      pos: with a sparse ``tau``, its position map (:func:`sparse_pos`): a leg ``(u, v)``
-        deposits on entry ``(u, pos[u, v])`` where ``v`` is among ``u``'s candidates and on
-        ``(v, pos[v, u])`` where ``u`` is among ``v``'s — exactly the dense update read at the
-        candidate entries (no entry a construction reads is lost).
+      pos: with a sparse ``tau``, its candidate lists ``(m, W, K)`` (:func:`sparse_pos`): a
+        leg ``(u, v)`` deposits on entry ``(u, j)`` for the first ``j`` with
+        ``pos[u, j] = v`` where ``v`` is among ``u``'s candidates, and likewise on ``u``'s
+        entry in ``v``'s list — exactly the dense update read at the candidate entries (no
+        entry a construction reads is lost). The entry is found by comparing the ``K``
+        candidates (no ``W × W`` position map).
     """
     _T, m, W = tours.shape
     u, v = closed_legs(tours)  # (T, m, W)
@@ -123,7 +125,8 @@ def add_edges(
     K = tau.shape[-1]
 
     def entries(a, b):  # flat index of edge (a, b) in the sparse τ (out of range: absent)
-        j = pos[k, a, b].astype(jnp.int32)
+        hit = pos[k, a] == b[..., None]  # (T, m, W, K)
+        j = jnp.where(hit.any(-1), jnp.argmax(hit, -1).astype(jnp.int32), -1)
         wj = w if factor is None else w * factor[k, a, jnp.maximum(j, 0)]
         return jnp.where((j >= 0) & (wj != 0.0), (k * W + a) * K + j, tau.size), wj
 

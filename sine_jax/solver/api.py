@@ -243,6 +243,22 @@ def seed_keys(seeds: Sequence[int]) -> jax.Array:
     return jax.vmap(jax.random.wrap_key_data)(jnp.asarray(words))
 
 
+#: Ant-steps (ants × targets per iteration) a compiled chunk of colony iterations aims at: the
+#: algorithm's chunk where iterations are small, fewer iterations per chunk where they are
+#: not, so that the time limit (checked between chunks) is kept on large problems too. At
+#: 100 000 targets and 50 ants one iteration is a chunk; up to 4 000 targets nothing changes.
+CHUNK_ANT_STEPS = 5_000_000
+
+
+def default_chunk(spec: AlgorithmSpec, problem: Problem, n_ants: int) -> int:
+    """Iterations per compiled chunk when ``chunk`` is not given: the algorithm's
+    (``spec.chunk``), at most :data:`CHUNK_ANT_STEPS` ant-steps, at least one."""
+    if isinstance(n_ants, bool) or not isinstance(n_ants, (int, np.integer)):
+        return spec.chunk  # not a count: refused where n_ants is checked
+    per = max(1, int(n_ants) * problem.n_targets)
+    return int(max(1, min(spec.chunk, CHUNK_ANT_STEPS // per)))
+
+
 def _check_budget(n_iters, time_limit, patience=None) -> int:
     n_iters = check_int("n_iters", n_iters)
     if patience is not None:
@@ -322,11 +338,13 @@ def solve(
             **params,
         )[0]
     partition = _default_partition(spec, problem, _lams(spec, params)) if partition is None else partition
-    chunk = spec.chunk if chunk is None else chunk
+    chunk = default_chunk(spec, problem, n_ants) if chunk is None else chunk
     p = params_for(spec, params)
+    tp = time.perf_counter()
     prep = _prepared_for(
         spec, prepared, problem, n_ants, partition, candidates, partition_seed, chunk, local_search
     )
+    prepare_time = time.perf_counter() - tp
     cfg, arrays, espec = prep.cfg, prep.arrays, spec.engine
     pj = as_params(p)
     n_j = jnp.int32(n_iters)
@@ -349,11 +367,17 @@ def solve(
         desc=algorithm,
         compile_time=time.perf_counter() - tc,
     )
-    return _results(prep, spec, [seed], [p], out, time.perf_counter() - t0)[0]
+    return _results(prep, spec, [seed], [p], out, time.perf_counter() - t0, prepare_time)[0]
 
 
 def _results(
-    prep: Prepared, spec: AlgorithmSpec, seeds, plist, out: loop.Outcome, runtime: float
+    prep: Prepared,
+    spec: AlgorithmSpec,
+    seeds,
+    plist,
+    out: loop.Outcome,
+    runtime: float,
+    prepare_time: float = 0.0,
 ) -> list[Result]:
     """One :class:`Result` per run from the loop's outcome: the last phase's best solution,
     the first phase's history (later phases under their own keys)."""
@@ -373,6 +397,7 @@ def _results(
             out.reason,
             runtime,
             out.compile_time,
+            prepare_time,
         )
         for (phn, _), hn in zip(out.reached[1:], out.history[1:]):
             if hn is not None:
@@ -422,7 +447,7 @@ def solve_batch(
     check_settings(algorithm, n_ants, partition, local_search, **grid, **params)
     if partition is None:
         partition = _default_partition(spec, problem, _lams(spec, params, lams))
-    chunk = spec.chunk if chunk is None else chunk
+    chunk = default_chunk(spec, problem, n_ants) if chunk is None else chunk
     params = dict(params)
     opt = _options(spec, params, local_search)
     grid_names, grid_vals = [], []
@@ -439,9 +464,11 @@ def solve_batch(
     combos = list(itertools.product(seeds, *grid_vals))
     plist = [params_for(spec, {**scalars, **dict(zip(grid_names, c[1:]))}) for c in combos]
     ls_opt = None if opt is not None else local_search
+    tp = time.perf_counter()
     prep = _prepared_for(
         spec, prepared, problem, n_ants, partition, candidates, partition_seed, chunk, ls_opt
     )
+    prepare_time = time.perf_counter() - tp
     espec = spec.engine if opt is None or spec.engine_for is None else spec.engine_for(opt)
     cfg, arrays = replace(prep.cfg, lockstep=True), prep.arrays
     # Pad the batch to a multiple of the device count and shard it (one device: unchanged).
@@ -475,4 +502,4 @@ def solve_batch(
         desc=f"{algorithm} ×{len(combos)}",
         compile_time=time.perf_counter() - tc,
     )
-    return _results(prep, spec, [c[0] for c in combos], plist, out, time.perf_counter() - t0)
+    return _results(prep, spec, [c[0] for c in combos], plist, out, time.perf_counter() - t0, prepare_time)

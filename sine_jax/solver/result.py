@@ -51,6 +51,9 @@ class Result:
         first chunk; that chunk's own run included) or its ahead-of-time
         ``lower().compile()``. It includes tracing and compiling, or loading from the
         persistent cache (:mod:`sine_jax._cache`); part of ``runtime``.
+      prepare_time: wall seconds of the host preparation (priors, partition, device arrays;
+        0 with ``prepared=``); part of ``runtime``. The search is the rest:
+        ``runtime − prepare_time − compile_time``.
     """
 
     routes: list
@@ -67,6 +70,7 @@ class Result:
     stop_reason: str = "n_iters"
     compile_time: float = 0.0
     evaluation: Evaluation | None = None
+    prepare_time: float = 0.0
     extra: dict = field(default_factory=dict)
 
     def summary(self, unit: str = "", scale: float = 1.0) -> str:
@@ -80,7 +84,9 @@ class Result:
         )
 
 
-def result_from_routes(problem, spec, seed, p, routes, H, done, reason, runtime, compile_time=0.0) -> Result:
+def result_from_routes(
+    problem, spec, seed, p, routes, H, done, reason, runtime, compile_time=0.0, prepare_time=0.0
+) -> Result:
     """A :class:`Result` for host ``routes``, re-evaluated in float64 under the run's λ, μ.
 
     ``H`` is the ``(T, 3)`` per-iteration history (best, mean, iteration best)."""
@@ -102,4 +108,5 @@ def result_from_routes(problem, spec, seed, p, routes, H, done, reason, runtime,
         stop_reason=reason,
         compile_time=compile_time,
         evaluation=ev,
+        prepare_time=prepare_time,
     )
