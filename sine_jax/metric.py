@@ -70,22 +70,24 @@ class PointDistances:
 
     def __getitem__(self, idx):
         """``D[*lead, a, b]``: every index an integer array (broadcast together)."""
-        lead, a, b = tuple(idx[:-2]), idx[-2], idx[-1]
-        ok = self.valid[lead + (a,)] & self.valid[lead + (b,)]
-        d = self._pair(self.xy[lead + (a,)], self.xy[lead + (b,)])
+        lead = tuple(idx[:-2])
+        ia, ib = (*lead, idx[-2]), (*lead, idx[-1])
+        ok = self.valid[ia] & self.valid[ib]
+        d = self._pair(self.xy[ia], self.xy[ib])
         s = self.scale[lead] if lead else self.scale
         return jnp.where(ok, d * s, 0.0)
 
     def rows(self, *idx):
         """``D[*lead, a, :]``: the whole rows of slots ``a`` (indices broadcast), shape
         ``(*broadcast, N)``."""
-        lead, a = tuple(idx[:-1]), idx[-1]
+        lead = tuple(idx[:-1])
+        ia = (*lead, idx[-1])
         blk = self.xy[lead] if lead else self.xy  # (*b, N, 2)
         vb = self.valid[lead] if lead else self.valid
-        pa = self.xy[lead + (a,)]  # (*b, 2)
+        pa = self.xy[ia]  # (*b, 2)
         d = self._pair(pa[..., None, :], blk)
         s = self.scale[lead] if lead else self.scale
-        ok = self.valid[lead + (a,)][..., None] & vb
+        ok = self.valid[ia][..., None] & vb
         return jnp.where(ok, d * jnp.asarray(s)[..., None], 0.0)
 
 

@@ -7,7 +7,10 @@ budget is spent or a stop criterion holds; criteria are checked on the host betw
 * ``time_limit`` (wall seconds since ``t0``, the call's start: host preparation and
   compilation count): checked before every chunk but the first of the last phase, so a run
   whose preparation used the whole budget still makes one step; an earlier phase with
-  ``time_share < 1`` ends (or is skipped) once that share of the budget is spent;
+  ``time_share < 1`` ends (or is skipped) once that share of the budget is spent. A chunk
+  that would end more than :data:`LATE_SLACK` past the share if it took as long as the
+  latest one is not started either, so a run whose chunks take seconds (100 000 targets)
+  ends at most about that much late — and up to one chunk early;
 * ``patience``: the first phase ends once every run of the batch went that many iterations
   without improving its best (history column 0);
 * Ctrl-C or SIGTERM: the first one finishes the chunk in flight and stops
@@ -26,6 +29,11 @@ import numpy as np
 
 from ..algorithms.spec import UNBOUNDED, Phase
 from .interrupt import alive, deferred_interrupt
+
+#: A chunk is not started when, taking as long as the phase's latest chunk, it would end more
+#: than this many seconds after the phase's share of the time limit (measured from the second
+#: chunk on: the first one compiles).
+LATE_SLACK = 1.0
 
 
 @dataclass
@@ -104,8 +112,14 @@ def run(
                 out.done.append(0)
                 out.reason = "n_iters"  # the run's reason is its last phase's
                 best_seen = last_improve = None
+                took, chunks = 0.0, 0  # wall seconds of this phase's latest chunk; chunks run
                 while out.done[n] < ph.budget and not stop.hit:
-                    late = time_limit is not None and time.perf_counter() - t0 >= ph.time_share * time_limit
+                    late = False
+                    if time_limit is not None:
+                        now, end = time.perf_counter() - t0, ph.time_share * time_limit
+                        # spent, or the next chunk (as long as the latest) would end past it by
+                        # more than LATE_SLACK: on large problems one chunk takes seconds
+                        late = now >= end or (chunks > 1 and now + took > end + LATE_SLACK)
                     if late and not (last and out.done[n] == 0):  # the last phase makes one step
                         out.reason = "time_limit"
                         break
@@ -114,6 +128,7 @@ def run(
                     out.reached[n] = (ph, state)
                     if out.done[n] == 0 and ph.compiled is None:  # the phase's first call
                         out.compile_time += time.perf_counter() - tc
+                    took, chunks = time.perf_counter() - tc, chunks + 1
                     step = min(ph.length, ph.budget - out.done[n])
                     h = h[:, :step]
                     out.history[n].append(h)
