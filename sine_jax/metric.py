@@ -53,20 +53,21 @@ class PointDistances:
         return jnp.float32
 
     def _pair(self, pa, pb):
-        d = pa - pb
+        # x and y apart (a reduction over an axis of 2 vectorises badly on the CPU)
+        dx, dy = pa[..., 0] - pb[..., 0], pa[..., 1] - pb[..., 1]
         base = self.kind.split("-")[0]
         if base in ("euclidean", "ceil"):
-            v = jnp.sqrt((d * d).sum(-1))
+            v = jnp.sqrt(dx * dx + dy * dy)
             if base == "ceil":
                 return jnp.ceil(v)
             return _nint(v) if self.kind.endswith("nint") else v
-        d = jnp.abs(d)
+        dx, dy = jnp.abs(dx), jnp.abs(dy)
         if base == "manhattan":
-            v = d.sum(-1)
+            v = dx + dy
             return _nint(v) if self.kind.endswith("nint") else v
         if self.kind.endswith("nint"):
-            return jnp.maximum(_nint(d[..., 0]), _nint(d[..., 1]))
-        return d.max(-1)
+            return jnp.maximum(_nint(dx), _nint(dy))
+        return jnp.maximum(dx, dy)
 
     def __getitem__(self, idx):
         """``D[*lead, a, b]``: every index an integer array (broadcast together)."""
