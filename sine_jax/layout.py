@@ -528,13 +528,12 @@ class Prepared:
 #: ``prepare`` 2.47 GB against the estimate's 2.38 GB plus JAX's ~0.3 GB baseline.
 HOST_BYTES_PER_ENTRY = 48
 DEVICE_BYTES_PER_ENTRY = 20
-#: The same in the sparse layout, per ``W × W`` entry: the float32 distances and the int8
-#: position map of the candidates (where a deposit lands), on the host and on the device
-#: (measured: rl11849 with one robot, a whole speed.py run peaked at 1.75 GB); and per
+#: The same in the sparse layout, per ``W × W`` entry: the float32 distances, on the host and
+#: on the device (none with distances from coordinates, :func:`use_points`); and per
 #: candidate entry (host and device alike): log η, backbone, τ and the logits in float32 plus
 #: their float64 build.
-SPARSE_HOST_BYTES_PER_ENTRY = 5
-SPARSE_DEVICE_BYTES_PER_ENTRY = 5
+SPARSE_HOST_BYTES_PER_ENTRY = 4
+SPARSE_DEVICE_BYTES_PER_ENTRY = 4
 SPARSE_BYTES_PER_CAND = 40
 #: The sparse build's temporaries: a few float64 chunks of ``PAIR_CHUNK`` entries.
 SPARSE_CHUNK_BYTES = 4 * 8 * 4_000_000
