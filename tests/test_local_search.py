@@ -109,6 +109,36 @@ def test_predicted_gain_equals_actual_change(depots):
         assert any(k[0] == 5 for k in kinds), kinds  # 2-opt* was taken
 
 
+@pytest.mark.parametrize("depots", [None, 0])
+def test_topology_of_the_two_changed_routes_is_the_whole(depots):
+    """After every move of a descent, the topology and lengths recomputed for the move's two
+    routes only (what the don't-look search keeps) equal those of all routes."""
+    from sine_jax.local_search.core import best_move, topology, topology_rows
+    from sine_jax.local_search.moves import apply_move as _apply
+
+    rng = np.random.default_rng(11)
+    inst = sj.Instance.from_coords(rng.uniform(0, 100, (40, 2)), name="u40")
+    prob = sj.Problem(inst, 4, depots=depots, min_targets=5, max_targets=14)
+    A = build_ls_arrays(prob, 6)
+    N = A.cand.shape[0]
+    has_depot = prob.mode != "free"
+    bm = jax.jit(lambda R, c: best_move(R, c, A, 1.0, has_depot, True))
+    ap = jax.jit(lambda R, c, mv: _apply(R, c, *mv))
+    R, c = (jnp.asarray(x) for x in to_ls(prob, _random_solution(prob, rng)))
+    topo, lengths = topology(R, c, N), route_lengths(A.D, R, c)
+    for _ in range(40):
+        gain, _, mv, _ = bm(R, c)
+        if float(gain) >= 0:
+            break
+        R, c = ap(R, c, mv)
+        two = jnp.stack([mv[1], mv[2]]).astype(jnp.int32)
+        topo = topology_rows(topo, R, c, two, N)
+        lengths = lengths.at[two].set(route_lengths(A.D, R[two], c[two]))
+        for got, want in zip(topo, topology(R, c, N)):
+            np.testing.assert_array_equal(np.asarray(got), np.asarray(want))
+        np.testing.assert_allclose(np.asarray(lengths), np.asarray(route_lengths(A.D, R, c)), rtol=1e-6)
+
+
 def test_move_segment_matches_reference():
     """Or-opt's array surgery against a list reference: intra/inter, forward/reversed."""
     from sine_jax.local_search.moves import move_segment as _move_segment
