@@ -541,7 +541,8 @@ SPARSE_CHUNK_BYTES = 4 * 8 * 4_000_000
 #: measured 436 MB at 3000 nodes.
 PRIOR_BYTES_PER_PAIR = 48
 #: Device bytes per (ant, robot, slot) of one iteration: tours, visited masks, the step's
-#: logits and noise rows, the lengths' gathers.
+#: logits and noise rows, the lengths' gathers (plus, transiently, up to 64 MB of noise drawn
+#: in bulk: :data:`sine_jax.colony.construct.BULK_NOISE_MAX`).
 DEVICE_BYTES_PER_ANT_SLOT = 16
 #: Bytes per entry of the local search's ``N × N`` distances (sine+'s ILS, ``local_search=``):
 #: the host's float64 build and the float32 device copy (the candidate search goes by row

@@ -40,8 +40,11 @@ DENSE_ROWS = 1
 DENSE_PER = 64
 #: Construction steps per loop trip (fewer loop overheads on CPU).
 SCAN_UNROLL = 4
-#: Largest Gumbel-noise buffer (steps × rows × width entries) drawn in bulk per iteration.
-BULK_NOISE_MAX = 1 << 23
+#: Largest noise buffer (steps × rows × width entries, float32: 64 MB) drawn in bulk per
+#: iteration; larger constructions draw each step's noise inside the step (slower: rl11849 with
+#: one robot and 50 ants, 12.3 M entries, 0.62 s per construction in-step against 0.56 s in
+#: bulk, measured 2026-12-17).
+BULK_NOISE_MAX = 1 << 24
 
 
 def logits(tau: jax.Array, arrays: ProblemArrays, params: Params) -> jax.Array:
