@@ -2,8 +2,8 @@
 
 Every (ant, robot) pair is one row of a flat batch ``B = n_ants · m`` (row ``b`` belongs to
 robot ``b % m``). Rows are processed together rather than through ``vmap`` so that the
-candidate-list fallback (a dense O(W) pass) runs under a batch-level ``lax.cond`` only on the
-steps where some row needs it.
+candidate-list fallback (an O(W) pass over a row's distances) runs, in a batch-level loop, only
+for the rows that need it.
 
 Sampling is Gumbel-max: ``argmax_j (logit_j + G_j)`` with ``G = −log(−log U)`` is an exact draw
 from ``softmax(logit)`` restricted to the unmasked entries, i.e. the paper's roulette wheel
@@ -74,8 +74,8 @@ def construct(
 
     Under ``vmap`` (``solve_batch``'s seeds × λ × Params grid) the colonies of the batch are
     folded into the rows of one construction (a ``custom_vmap`` rule), so the candidate
-    fallback's batch-level ``cond`` stays a ``cond`` instead of becoming a ``select`` that would
-    run the dense pass on every step. Each row's choices depend only on its own colony's key,
+    fallback's batch-level loop stays one loop over the stuck rows instead of becoming a
+    ``vmap``-ed loop that would run its pass for every colony on every trip. Each row's choices depend only on its own colony's key,
     so a batched run gives exactly the tours of separate runs.
 
     Args:
