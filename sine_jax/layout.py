@@ -121,9 +121,9 @@ def nearest_neighbour_length(d, start: int = 0, size: int | None = None) -> floa
 def nearest_neighbour_points(problem: Problem, nodes: np.ndarray) -> float:
     """:func:`nearest_neighbour_length` over ``nodes`` (from the first) without distance rows:
     a k-d tree over the nodes' coordinates proposes the nearest unvisited ones (rebuilt over
-    the unvisited when half its points are visited), the metric's distance picks among them and
-    every unvisited node within one unit more (ties by position in ``nodes``, as the matrix
-    path). For the coordinate metrics of :func:`point_kind`."""
+    the unvisited when half its points are visited) and the nearest unvisited one's distance,
+    and the metric's distance picks among every unvisited node within one unit more (ties by
+    position in ``nodes``, as the matrix path). For the coordinate metrics of :func:`point_kind`."""
     from scipy.spatial import cKDTree  # large layouts only
 
     nodes = np.asarray(nodes, dtype=np.int64)
@@ -141,16 +141,17 @@ def nearest_neighbour_points(problem: Problem, nodes: np.ndarray) -> float:
         k = 8
         while True:
             kk = min(k, ids.size)
-            _, ii = tree.query(pts[cur], k=kk, p=p)
+            dd, ii = tree.query(pts[cur], k=kk, p=p)
             got = ids[np.atleast_1d(ii)]
-            got = got[alive[got]]
-            if got.size or kk == ids.size:
+            live = alive[got]
+            if live.any() or kk == ids.size:
                 break
             k *= 4
-        d = _pair_rows(problem, np.full(got.size, nodes[cur]), nodes[got])
-        # every unvisited node a rounded metric may tie with the nearest (within 1 + its value)
-        ball = ids[np.asarray(tree.query_ball_point(pts[cur], r=float(d.min()) + 1.0, p=p), dtype=np.int64)]
-        got = np.union1d(got, ball[alive[ball]])
+        # every unvisited node within one unit of the nearest unvisited one's real distance:
+        # all that a rounded metric (nint, ceil) may tie with it
+        near = float(np.atleast_1d(dd)[live][0])
+        ball = ids[np.asarray(tree.query_ball_point(pts[cur], r=near + 1.0, p=p), dtype=np.int64)]
+        got = ball[alive[ball]]
         d = _pair_rows(problem, np.full(got.size, nodes[cur]), nodes[got])
         j = int(got[np.lexsort((got, d))[0]])
         total += float(d[got == j][0])
@@ -421,26 +422,25 @@ def build_arrays(
         if points:
             cand[k], d_cand[k], leg, lo_k = _point_block(problem, layout, k, K, n_cand, succ)
             low = min(low, lo_k)
-            seed_len[k] = leg[seq].sum() if len(seq) > 1 else 0.0
-            continue
-        leg = np.zeros(W)
-        for r, D in _block_rows(problem, layout, k):
-            dist[k, r] = D
-            low = min(low, float(np.min(D, where=D > 0, initial=np.inf)))
-            i = np.arange(r.start, r.stop)
-            has = succ[i] >= 0
-            leg[i[has]] = D[has.nonzero()[0], succ[i[has]]]
-            if n_cand > 0 and s > 1:
-                dk = D[:, :s].copy()
-                mine = i < s
-                dk[mine.nonzero()[0], i[mine]] = np.inf
-                kk = min(K, s - 1)
-                nn = np.argsort(dk, axis=1, kind="stable")[:, :kk]
-                del dk
-                ok = valid[k, i]
-                cand[k, i[ok], :kk] = nn[ok]
-            if sparse:
-                d_cand[k, r] = np.take_along_axis(D, cand[k, r, :n_cand], axis=1)
+        else:
+            leg = np.zeros(W)
+            for r, D in _block_rows(problem, layout, k):
+                dist[k, r] = D
+                low = min(low, float(np.min(D, where=D > 0, initial=np.inf)))
+                i = np.arange(r.start, r.stop)
+                has = succ[i] >= 0
+                leg[i[has]] = D[has.nonzero()[0], succ[i[has]]]
+                if n_cand > 0 and s > 1:
+                    dk = D[:, :s].copy()
+                    mine = i < s
+                    dk[mine.nonzero()[0], i[mine]] = np.inf
+                    kk = min(K, s - 1)
+                    nn = np.argsort(dk, axis=1, kind="stable")[:, :kk]
+                    del dk
+                    ok = valid[k, i]
+                    cand[k, i[ok], :kk] = nn[ok]
+                if sparse:
+                    d_cand[k, r] = np.take_along_axis(D, cand[k, r, :n_cand], axis=1)
         seed_len[k] = leg[seq].sum() if len(seq) > 1 else 0.0
     tiny = (low if np.isfinite(low) else 1.0) * 1e-3
 

@@ -75,8 +75,9 @@ def construct(
     Under ``vmap`` (``solve_batch``'s seeds × λ × Params grid) the colonies of the batch are
     folded into the rows of one construction (a ``custom_vmap`` rule), so the candidate
     fallback's batch-level loop stays one loop over the stuck rows instead of becoming a
-    ``vmap``-ed loop that would run its pass for every colony on every trip. Each row's choices depend only on its own colony's key,
-    so a batched run gives exactly the tours of separate runs.
+    ``vmap``-ed loop that would run its pass for every colony on every trip. Each row's
+    choices depend only on its own colony's key, so a batched run gives exactly the tours of
+    separate runs.
 
     Args:
       key: PRNG key for this iteration's construction.

@@ -9,7 +9,7 @@ import jax.numpy as jnp
 
 from ..local_search.hook import improve_ants, polish_best
 from ..objectives import device_objective, tour_lengths
-from ..pheromone.base import Batch, Rule, add_edges, sparse_pos
+from ..pheromone.base import Batch, Rule, add_edges, sparse_cand
 from .construct import construct, logits
 from .types import ColonyConfig, Params, ProblemArrays, State
 
@@ -81,7 +81,7 @@ def init_tau(arrays: ProblemArrays, params: Params, cfg: ColonyConfig, spec: Spe
     tau = jnp.where(both, t0[:, None, None], 1.0)
     if spec.seed_deposit:
         w = params.seed_weight * params.Q / jnp.maximum(arrays.seed_lengths, 1e-12)
-        tau = add_edges(tau, arrays.seed_tours[None], w[None], pos=sparse_pos(tau, arrays))
+        tau = add_edges(tau, arrays.seed_tours[None], w[None], cand=sparse_cand(tau, arrays))
     return tau.astype(jnp.float32)
 
 

@@ -70,30 +70,16 @@ class LSState(NamedTuple):
 
 def topology(routes: jax.Array, cnt: jax.Array, N: int):
     """``(succ, pred, pos, rid)``, each ``(N,)`` int32; nodes in no route map to themselves / -1."""
-    m, L = routes.shape
-    p = jnp.arange(L)[None, :]
-    valid = p < cnt[:, None]
-    nxt = jnp.where(p + 1 < cnt[:, None], p + 1, 0)
-    prv = jnp.where(p > 0, p - 1, jnp.maximum(cnt[:, None] - 1, 0))
-    node = jnp.where(valid, routes, N)  # N = dump slot
-    s_node = jnp.take_along_axis(routes, nxt, 1)
-    p_node = jnp.take_along_axis(routes, prv, 1)
-    ar = jnp.arange(N + 1, dtype=jnp.int32)
-    succ = ar.at[node.ravel()].set(s_node.ravel().astype(jnp.int32))[:N]
-    pred = ar.at[node.ravel()].set(p_node.ravel().astype(jnp.int32))[:N]
-    pos = jnp.full(N + 1, -1, jnp.int32).at[node.ravel()].set(jnp.broadcast_to(p, (m, L)).ravel())[:N]
-    rid = (
-        jnp.full(N + 1, -1, jnp.int32)
-        .at[node.ravel()]
-        .set(jnp.broadcast_to(jnp.arange(m)[:, None], (m, L)).ravel())[:N]
-    )
-    return succ, pred, pos, rid
+    ar = jnp.arange(N, dtype=jnp.int32)
+    none = jnp.full(N, -1, jnp.int32)
+    return topology_rows((ar, ar, none, none), routes, cnt, jnp.arange(routes.shape[0], dtype=jnp.int32), N)
 
 
 def topology_rows(topo, routes: jax.Array, cnt: jax.Array, rows: jax.Array, N: int):
-    """:func:`topology` after a move that changed only routes ``rows`` (e.g. ``(r, r2)``; a
-    move between two routes leaves every node it touched in one of them): those routes'
-    entries recomputed and written over ``topo``, ``O(|rows| · L)`` instead of ``O(m · L)``."""
+    """``topo`` with the entries of the nodes of routes ``rows`` recomputed: :func:`topology`
+    (all rows over the empty topology), or its update after a move that changed only routes
+    ``rows`` (e.g. ``(r, r2)``; a move between two routes leaves every node it touched in one
+    of them), ``O(|rows| · L)`` instead of ``O(m · L)``."""
     succ, pred, pos, rid = topo
     sub, sc = routes[rows], cnt[rows]
     L = routes.shape[1]

@@ -35,7 +35,7 @@ class Rule(NamedTuple):
 
     ``sparse``: the rule also works on the sparse layout, where ``tau`` holds only the
     candidate entries ``(m, W, K)`` (:mod:`sine_jax.colony.types`): it touches τ elementwise or
-    through :func:`add_edges` with :func:`sparse_pos`, and reads no dense ``(m, W, W)`` τ."""
+    through :func:`add_edges` with :func:`sparse_cand`, and reads no dense ``(m, W, W)`` array."""
 
     init: Callable[..., Any]
     update: Callable[..., tuple[jax.Array, Any]]
@@ -75,10 +75,9 @@ def chain(*rules: Rule) -> Rule:
     return Rule(init, update, all(r.sparse for r in rules))
 
 
-def sparse_pos(tau: jax.Array, arrays) -> jax.Array | None:
-    """The sparse layout's candidate lists ``(m, W, K)`` when ``tau`` is sparse (its last axis
-    ``K`` shorter than the block width), where :func:`add_edges` finds a deposit's entry;
-    ``None`` when dense."""
+def sparse_cand(tau: jax.Array, arrays) -> jax.Array | None:
+    """``(m, W, K)`` the candidate slots of the sparse layout's entries when ``tau`` is sparse
+    (its last axis shorter than the block width), else ``None`` (dense)."""
     K, W = tau.shape[-1], arrays.valid.shape[-1]
     return arrays.cand[..., :K] if K < W else None
 
@@ -88,7 +87,7 @@ def add_edges(
     tours: jax.Array,
     weights: jax.Array,
     factor: jax.Array | None = None,
-    pos: jax.Array | None = None,
+    cand: jax.Array | None = None,
 ) -> jax.Array:
     """``τ + Σ_t w_{t,k} · f_k(e) · E(tour_{t,k})``, symmetric, scattered straight into ``τ``.
 
@@ -97,24 +96,22 @@ def add_edges(
     the same scatter into zeros, for rules that need the Δ itself.
 
     Args:
-      tau: ``(m, W, W)`` pheromone, or ``(m, W, K)`` on the candidate entries (sparse).
+      tau: ``(m, W, W)`` pheromone, or ``(m, W, K)`` on the candidate entries ``cand``.
       tours: ``(T, m, W)`` local tours (``-1`` padding), closed implicitly.
       weights: ``(T, m)`` deposit per tour.
       factor: optional multiplier of ``tau``'s shape read at each deposited entry (e.g.
         SINE's ``1 + κ·1[(i,j) ∈ B_k]``); must be symmetric.
-      pos: with a sparse ``tau``, its candidate lists ``(m, W, K)`` (:func:`sparse_pos`): a
-        leg ``(u, v)`` deposits on entry ``(u, j)`` for the first ``j`` with
-        ``pos[u, j] = v`` where ``v`` is among ``u``'s candidates, and likewise on ``u``'s
-        entry in ``v``'s list — exactly the dense update read at the candidate entries (no
-        entry a construction reads is lost). The entry is found by comparing the ``K``
-        candidates (no ``W × W`` position map).
+      cand: ``(m, W, K)`` with a sparse ``tau``: entry ``(k, u, j)`` is edge
+        ``(u, cand[k, u, j])``. A leg ``(u, v)`` deposits on ``(u, v)`` where ``v`` is among
+        ``u``'s candidates and on ``(v, u)`` where ``u`` is among ``v``'s: exactly the dense
+        update read at the candidate entries (no entry a construction reads is lost).
     """
     _T, m, W = tours.shape
     u, v = closed_legs(tours)  # (T, m, W)
     w = jnp.broadcast_to(weights[..., None], u.shape).astype(jnp.float32)
     w = jnp.where(u == v, 0.0, w)  # padding self-loops deposit nothing
     k = jnp.broadcast_to(jnp.arange(m)[None, :, None], u.shape)
-    if pos is None:
+    if cand is None:
         if factor is not None:
             w = w * factor[k, u, v]
         fwd = (k * W + u) * W + v
@@ -122,13 +119,14 @@ def add_edges(
         idx = jnp.concatenate([fwd.reshape(-1), bwd.reshape(-1)])
         ww = jnp.concatenate([w.reshape(-1), w.reshape(-1)])
         return tau.reshape(-1).at[idx].add(ww).reshape(tau.shape)
-    K = tau.shape[-1]
+    K = cand.shape[-1]
 
-    def entries(a, b):  # flat index of edge (a, b) in the sparse τ (out of range: absent)
-        hit = pos[k, a] == b[..., None]  # (T, m, W, K)
-        j = jnp.where(hit.any(-1), jnp.argmax(hit, -1).astype(jnp.int32), -1)
-        wj = w if factor is None else w * factor[k, a, jnp.maximum(j, 0)]
-        return jnp.where((j >= 0) & (wj != 0.0), (k * W + a) * K + j, tau.size), wj
+    def entries(a, b):  # flat index of edge (a, b) in the sparse τ, and its weight (0: absent)
+        hit = cand[k, a] == b[..., None]  # (T, m, W, K)
+        j = jnp.argmax(hit, axis=-1)
+        wj = w if factor is None else w * factor[k, a, j]
+        present = jnp.any(hit, axis=-1) & (wj != 0.0)
+        return jnp.where(present, (k * W + a) * K + j, tau.size), wj
 
     (fi, fw), (bi, bw) = entries(u, v), entries(v, u)
     idx = jnp.concatenate([fi.reshape(-1), bi.reshape(-1)])

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from .base import Batch, Rule, add_edges, sparse_pos, stateless
+from .base import Batch, Rule, add_edges, sparse_cand, stateless
 
 TAU_FLOOR = 1e-30  # keeps log τ finite
 
@@ -30,7 +30,7 @@ def deposit_all(backbone_boost: bool = True) -> Rule:
     def f(tau, batch: Batch, arrays, params):
         w = params.Q / jnp.maximum(batch.lengths, 1e-12)
         factor = 1.0 + params.kappa * arrays.backbone if backbone_boost else None
-        return add_edges(tau, batch.tours, w, factor, sparse_pos(tau, arrays))
+        return add_edges(tau, batch.tours, w, factor, sparse_cand(tau, arrays))
 
     return stateless(f, sparse=True)
 
@@ -41,6 +41,6 @@ def deposit_best() -> Rule:
 
     def f(tau, batch: Batch, arrays, params):
         w = params.elite * params.Q / jnp.maximum(batch.best_lengths, 1e-12)
-        return add_edges(tau, batch.best_tours[None], w[None], pos=sparse_pos(tau, arrays))
+        return add_edges(tau, batch.best_tours[None], w[None], cand=sparse_cand(tau, arrays))
 
     return stateless(f, sparse=True)
