@@ -7,7 +7,8 @@ import pytest
 import sine_jax as sj
 import sine_jax.layout as L
 from sine_jax.algorithms.sine_plus import prepare_plus
-from sine_jax.metric import PointDistances, rows
+from sine_jax.local_search.form import build_ls_arrays
+from sine_jax.metric import PointDistances, pairs, rows
 from sine_jax.problem.problem import slot_distances
 from sine_jax.solver import solve
 
@@ -40,6 +41,21 @@ def test_point_distances_match_the_matrix(metric, rounding):
     got = np.asarray(pd[jnp.asarray(a), jnp.asarray(b)])
     np.testing.assert_allclose(got, dense, rtol=1e-6, atol=1e-4)
     np.testing.assert_allclose(np.asarray(rows(pd, jnp.arange(nodes.size))), dense, rtol=1e-6, atol=1e-4)
+    # pairs: the same entries from either form (the matrix's read through its flat array)
+    d32 = jnp.asarray(dense, jnp.float32)
+    np.testing.assert_array_equal(np.asarray(pairs(d32, jnp.asarray(a), jnp.asarray(b))), np.asarray(d32))
+    np.testing.assert_array_equal(np.asarray(pairs(pd, jnp.asarray(a), jnp.asarray(b))), got)
+
+
+def test_ls_candidate_lengths_are_the_candidate_edges():
+    """``LSArrays.cand_len`` tables both directions of every candidate edge, depot copies
+    included (the LS reads them instead of the matrix)."""
+    prob = sj.Problem(_inst(n=30, seed=3), 3, depots=(0, 1, 2))
+    A = build_ls_arrays(prob, 6)
+    D, cand = np.asarray(A.D), np.asarray(A.cand)
+    v = np.arange(cand.shape[0])[:, None]
+    np.testing.assert_array_equal(np.asarray(A.cand_len[0]), D[v, cand])
+    np.testing.assert_array_equal(np.asarray(A.cand_len[1]), D[cand, v])
 
 
 def test_block_distances_carry_the_speeds():

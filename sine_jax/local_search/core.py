@@ -36,6 +36,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
+from ..metric import pairs
 from ..objectives import j_lambda
 from .moves import SEG_MAX, apply_move
 
@@ -48,6 +49,7 @@ class LSArrays(NamedTuple):
 
     D: jax.Array  # (N, N) float32 distances, depots copied per robot
     cand: jax.Array  # (N, K) int32 nearest targets of each node (never itself)
+    cand_len: jax.Array  # (2, N, K) float32 the candidate edges' lengths: D[v, cand[v]], D[cand[v], v]
     is_target: jax.Array  # (N,) bool
     lo: jax.Array  # (m,) int32 min targets per robot
     hi: jax.Array  # (m,) int32 max targets per robot
@@ -106,7 +108,7 @@ def route_legs(D: jax.Array, routes: jax.Array, cnt: jax.Array) -> jax.Array:
     nxt = jnp.where(p + 1 < cnt[:, None], p + 1, 0)
     a = jnp.where(valid, routes, 0)
     b = jnp.where(valid, jnp.take_along_axis(routes, nxt, 1), 0)
-    return jnp.where(valid, D[a, b], 0.0)
+    return jnp.where(valid, pairs(D, a, b), 0.0)
 
 
 def route_lengths(D: jax.Array, routes: jax.Array, cnt: jax.Array) -> jax.Array:
@@ -161,23 +163,29 @@ def best_move(
     the caller has them.
     """
     D = arrays.D
-    N, K = arrays.cand.shape
+    d = lambda x, y: pairs(D, x, y)  # noqa: E731
+    N = arrays.cand.shape[0]
     m = routes.shape[0]
     succ, pred, pos, rid = topology(routes, cnt, N) if topo is None else topo
     need_legs = lengths is None or (inter and has_depot)  # 2-opt* reads the prefix lengths
     legs = route_legs(D, routes, cnt) if need_legs else None
     L = legs.sum(-1) if lengths is None else lengths
     n_t = cnt - int(has_depot)
-    if rows is None:
-        a = jnp.broadcast_to(jnp.arange(N)[:, None], (N, K))
-        c = arrays.cand
-    else:
-        a = jnp.broadcast_to(jnp.maximum(rows, 0)[:, None], (rows.shape[0], K))
-        c = arrays.cand[a[:, 0]]
-    ra, rc = rid[a], rid[c]
-    if rows is not None:
-        ra = jnp.where(rows[:, None] >= 0, ra, -1)  # an unused row: no move
-    pa, pc = pos[a], pos[c]
+    # Each distance is read once where it can be: what depends on the scanned node only is
+    # computed per row (R,) and broadcast over its K candidates, the legs on the routes per
+    # node (N,), the candidate edges are tabled (``cand_len``); only the distances between a
+    # node's and a candidate's route neighbours are read per (row, candidate).
+    a0 = jnp.arange(N) if rows is None else jnp.maximum(rows, 0)  # (R,)
+    ar = jnp.arange(N)
+    out_leg = d(ar, succ)  # (N,) the leg leaving each node on its route (0 off the routes)
+    in_leg = d(pred, ar)  # (N,) the leg arriving at it
+    c = arrays.cand if rows is None else arrays.cand[a0]
+    d_ac, d_ca = arrays.cand_len if rows is None else arrays.cand_len[:, a0]  # D[a, c], D[c, a]
+    row = lambda v: v[:, None]  # noqa: E731  (R,) → broadcast over the candidates
+    a = jnp.broadcast_to(row(a0), c.shape)
+    ra0 = rid[a0] if rows is None else jnp.where(rows >= 0, rid[a0], -1)  # an unused row: no move
+    ra, rc = jnp.broadcast_to(row(ra0), c.shape), rid[c]
+    pa, pc = jnp.broadcast_to(row(pos[a0]), c.shape), pos[c]
     routed = (ra >= 0) & (rc >= 0)
     # Scores in O(1) per move: a move changes at most two routes (r1, r2), so the new max is the
     # larger of their new times and the longest of the other routes — the first of the three
@@ -228,23 +236,26 @@ def best_move(
     x = jnp.where(first, c, a)
     pu = jnp.minimum(pa, pc)
     su, sx = succ[u], succ[x]
-    d_succ = D[u, x] + D[su, sx] - D[u, su] - D[x, sx]
+    d_ux = jnp.where(first, d_ac, d_ca)
+    d_succ = d_ux + d(su, sx) - out_leg[u] - out_leg[x]
     g_succ = jnp.where(same, new_score(ra, d_succ, ra, 0.0 * d_succ), big)
     qu, qx = pred[u], pred[x]
-    d_pred = D[u, x] + D[qu, qx] - D[qu, u] - D[qx, x]
+    d_pred = d_ux + d(qu, qx) - in_leg[u] - in_leg[x]
     ok_pred = same & ((pu >= 1) | (not has_depot))
     g_pred = jnp.where(ok_pred, new_score(ra, d_pred, ra, 0.0 * d_pred), big)
 
     # --- relocate target a to right after / before c (intra or, with inter, between robots).
-    sa_, qa_ = succ[a], pred[a]
-    gain_rm = D[qa_, a] + D[a, sa_] - D[qa_, sa_]  # removal shortens ra by this
+    s_a0, q_a0 = succ[a0], pred[a0]
+    sa_, qa_ = row(s_a0), row(q_a0)
+    gain_rm = row(in_leg[a0] + out_leg[a0] - d(q_a0, s_a0))  # removal shortens ra by this
+    target_a = row(arrays.is_target[a0])
+    pc_ = pred[c]
 
-    def reloc(anchor):
-        s_anc = succ[anchor]
+    def reloc(anchor, ins):
+        """Relocate a right after ``anchor`` (c or pred c), ``ins`` its insertion cost."""
         r_anc = rid[anchor]
-        ins = D[anchor, a] + D[a, s_anc] - D[anchor, s_anc]
         intra = r_anc == ra
-        ok = routed & arrays.is_target[a] & (anchor != a) & (anchor != qa_) & (r_anc >= 0)
+        ok = routed & target_a & (anchor != a) & (anchor != qa_) & (r_anc >= 0)
         if inter:
             room = (n_t[ra] - 1 >= arrays.lo[ra]) & (n_t[r_anc] + 1 <= cap[r_anc])
             ok = ok & (intra | room)
@@ -259,8 +270,8 @@ def best_move(
         )
         return jnp.where(ok, g, big), anchor
 
-    g_after, anc_after = reloc(c)
-    g_before, anc_before = reloc(pred[c])
+    g_after, anc_after = reloc(c, d_ca + d(a, succ[c]) - out_leg[c])
+    g_before, anc_before = reloc(pc_, d(pc_, a) + d_ac - in_leg[c])
 
     # (gain, kind, anchor, seg, rev) per move family; anchor None = the candidate c itself.
     fams = [
@@ -271,10 +282,10 @@ def best_move(
     ]
     if inter:
         # --- swap target a (robot ra) with target c (robot rc ≠ ra): a takes c's place.
-        sc_, qc_ = succ[c], pred[c]
-        d_a = D[qa_, c] + D[c, sa_] - D[qa_, a] - D[a, sa_]
-        d_c = D[qc_, a] + D[a, sc_] - D[qc_, c] - D[c, sc_]
-        ok_sw = routed & (ra != rc) & arrays.is_target[a] & arrays.is_target[c]
+        sc_, qc_ = succ[c], pc_
+        d_a = d(qa_, c) + d(c, sa_) - row(in_leg[a0]) - row(out_leg[a0])
+        d_c = d(qc_, a) + d(a, sc_) - in_leg[c] - out_leg[c]
+        ok_sw = routed & (ra != rc) & target_a & arrays.is_target[c]
         fams.append((jnp.where(ok_sw, new_score(ra, d_a, jnp.maximum(rc, 0), d_c), big), 3, None, 1, 0))
 
     if inter and has_depot:
@@ -289,11 +300,12 @@ def best_move(
         end = routes[jnp.arange(m), jnp.maximum(cnt - 1, 0)]  # last node of each route
         dep = routes[:, 0]
         rA, rC = jnp.maximum(ra, 0), jnp.maximum(rc, 0)
-        qc = pred[c]
+        qc = pc_
         a_last = pa == cnt[rA] - 1
-        new_a = Pn[a] + D[a, c] + (L[rC] - Pn[c] - D[end[rC], dep[rC]]) + D[end[rC], dep[rA]]
-        tail_a = D[qc, sa_] + (L[rA] - Pn[sa_] - D[end[rA], dep[rA]]) + D[end[rA], dep[rC]]
-        new_c = Pn[qc] + jnp.where(a_last, D[qc, dep[rC]], tail_a)
+        close = d(end[:, None], dep[None, :])  # (m, m) from each route's last node to each depot
+        new_a = Pn[a] + d_ac + (L[rC] - Pn[c] - close[rC, rC]) + close[rC, rA]
+        tail_a = d(qc, sa_) + (L[rA] - Pn[sa_] - close[rA, rA]) + close[rA, rC]
+        new_c = Pn[qc] + jnp.where(a_last, d(qc, dep[rC]), tail_a)
         nt_a = pa + cnt[rC] - pc
         nt_c = pos[qc] + cnt[rA] - pa - 1
         ok_st = routed & (ra != rc) & arrays.is_target[c]
@@ -306,22 +318,22 @@ def best_move(
     # --- Or-opt: the segment a, succ(a)[, succ²(a)] (route order, no wrap past the route's
     # end, targets only) moves next to c: right after c (a beside c), or right after pred(c)
     # reversed (a beside c again); intra or, with inter, to c's robot.
-    nodes = [a]
-    inner = jnp.zeros_like(D[a, c])  # the segment's own edges (they move with it)
+    nodes = [a0]  # the segment, per row
+    inner = jnp.zeros_like(out_leg[a0])  # the segment's own edges (they move with it)
     for seg in range(2, SEG_MAX + 1):
         nodes.append(succ[nodes[-1]])
-        inner = inner + D[nodes[-2], nodes[-1]]
-        e = nodes[-1]
-        se = succ[e]
-        rm = D[qa_, a] + D[e, se] - D[qa_, se]
-        ok_seg = routed & arrays.is_target[a] & (pa + seg <= cnt[ra]) & (cnt[ra] >= seg + 1)
-        for anchor, rev in ((c, 0), (pred[c], 1)):
-            s_anc = succ[anchor]
+        inner = inner + out_leg[nodes[-2]]
+        e0 = nodes[-1]
+        e = row(e0)
+        rm = row(in_leg[a0] + out_leg[e0] - d(q_a0, succ[e0]))
+        ok_seg = routed & target_a & (pa + seg <= cnt[ra]) & (cnt[ra] >= seg + 1)
+        for anchor, rev in ((c, 0), (pc_, 1)):
             r_anc = rid[anchor]
             inside = anchor == qa_
             for x in nodes:
-                inside = inside | (anchor == x)
-            ins = (D[anchor, a] + D[e, s_anc] if rev == 0 else D[anchor, e] + D[a, s_anc]) - D[anchor, s_anc]
+                inside = inside | (anchor == row(x))
+            # the anchor's leg to its successor is c's out leg (after c) or c's in leg
+            ins = d_ca + d(e, succ[c]) - out_leg[c] if rev == 0 else d(pc_, e) + d_ac - in_leg[c]
             intra = r_anc == ra
             ok = ok_seg & ~inside & (r_anc >= 0)
             if inter:
@@ -335,13 +347,15 @@ def best_move(
             g = jnp.where(
                 intra,
                 new_score(ra, ins - rm, ra, 0.0 * rm),
-                new_score(ra, -rm - inner, jnp.maximum(r_anc, 0), ins + inner, -sg, sg),
+                new_score(ra, -rm - row(inner), jnp.maximum(r_anc, 0), ins + row(inner), -sg, sg),
             )
             fams.append((jnp.where(ok, g, big), 4, anchor, seg, rev))
 
-    G = jnp.stack([f[0] for f in fams])  # (T, N, K)
-    flat = jnp.argmin(G)
-    t, ia, kc = jnp.unravel_index(flat, G.shape)
+    G = jnp.stack([f[0] for f in fams])  # (T, R, K)
+    # jnp.argmin(G) in two steps (the first family holding the least gain, then its first
+    # entry): plain min reductions over the whole stack, an index search over one family only
+    t = jnp.argmin(G.min(axis=(1, 2)))
+    ia, kc = jnp.unravel_index(jnp.argmin(G[t]), G.shape[1:])
     gain = G[t, ia, kc]
     av, cv = a[ia, kc], c[ia, kc]
     # Decode the family into (kind, r, r2, i, j, v, w, seg, rev).
@@ -395,19 +409,26 @@ def local_search(
 
 
 def _full_search(routes, cnt, arrays, lam, has_depot, inter, max_moves):
-    def cond(s: LSState):
+    N = arrays.cand.shape[0]
+
+    def cond(c):
+        s = c[0]
         return (s.moves < max_moves) & (s.last_gain < 0)
 
-    def body(s: LSState):
-        gain, cur, mv, _ = best_move(s.routes, s.cnt, arrays, lam, has_depot, inter)
+    def body(c):
+        s, topo = c
+        gain, cur, mv, _ = best_move(s.routes, s.cnt, arrays, lam, has_depot, inter, topo=topo)
         take = gain < -EPS * jnp.maximum(jnp.abs(cur), 1e-9)
         nr, nc = apply_move(s.routes, s.cnt, *mv)
-        routes = jnp.where(take, nr, s.routes)
+        # only the move's two routes change: their topology is recomputed
+        two = jnp.stack([mv[1], mv[2]]).astype(jnp.int32)
+        routes = s.routes.at[two].set(jnp.where(take, nr[two], s.routes[two]))
         cnt = jnp.where(take, nc, s.cnt)
-        return LSState(routes, cnt, s.moves + take.astype(jnp.int32), jnp.where(take, gain, 0.0))
+        st = LSState(routes, cnt, s.moves + take.astype(jnp.int32), jnp.where(take, gain, 0.0))
+        return st, topology_rows(topo, routes, cnt, two, N)
 
     s0 = LSState(routes, cnt, jnp.int32(0), jnp.float32(-1.0))
-    return jax.lax.while_loop(cond, body, s0)
+    return jax.lax.while_loop(cond, body, (s0, topology(routes, cnt, N)))[0]
 
 
 def changed_nodes(before, after) -> jax.Array:

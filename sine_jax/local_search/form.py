@@ -78,9 +78,12 @@ def _ls_arrays(problem: Problem, D, cand: np.ndarray, is_target: np.ndarray, max
     lo, hi = problem.bounds
     if max_route is not None:
         hi = np.minimum(hi, max_route)
+    cand_j = jnp.asarray(cand.astype(np.int32))
+    v = jnp.arange(cand.shape[0])[:, None]
     return LSArrays(
         D=D,
-        cand=jnp.asarray(cand.astype(np.int32)),
+        cand=cand_j,
+        cand_len=jnp.stack([D[v, cand_j], D[cand_j, v]]).astype(jnp.float32),
         is_target=jnp.asarray(is_target),
         lo=jnp.asarray(lo, jnp.int32),
         hi=jnp.asarray(hi, jnp.int32),
