@@ -175,8 +175,8 @@ def best_move(
     # computed per row (R,) and broadcast over its K candidates, the legs on the routes per
     # node (N,), the candidate edges are tabled (``cand_len``); only the distances between a
     # node's and a candidate's route neighbours are read per (row, candidate).
-    a0 = jnp.arange(N) if rows is None else jnp.maximum(rows, 0)  # (R,)
     ar = jnp.arange(N)
+    a0 = ar if rows is None else jnp.maximum(rows, 0)  # (R,)
     out_leg = d(ar, succ)  # (N,) the leg leaving each node on its route (0 off the routes)
     in_leg = d(pred, ar)  # (N,) the leg arriving at it
     c = arrays.cand if rows is None else arrays.cand[a0]
@@ -282,9 +282,8 @@ def best_move(
     ]
     if inter:
         # --- swap target a (robot ra) with target c (robot rc ≠ ra): a takes c's place.
-        sc_, qc_ = succ[c], pc_
         d_a = d(qa_, c) + d(c, sa_) - row(in_leg[a0]) - row(out_leg[a0])
-        d_c = d(qc_, a) + d(a, sc_) - in_leg[c] - out_leg[c]
+        d_c = d(pc_, a) + d(a, succ[c]) - in_leg[c] - out_leg[c]
         ok_sw = routed & (ra != rc) & target_a & arrays.is_target[c]
         fams.append((jnp.where(ok_sw, new_score(ra, d_a, jnp.maximum(rc, 0), d_c), big), 3, None, 1, 0))
 
@@ -300,14 +299,13 @@ def best_move(
         end = routes[jnp.arange(m), jnp.maximum(cnt - 1, 0)]  # last node of each route
         dep = routes[:, 0]
         rA, rC = jnp.maximum(ra, 0), jnp.maximum(rc, 0)
-        qc = pc_
         a_last = pa == cnt[rA] - 1
         close = d(end[:, None], dep[None, :])  # (m, m) from each route's last node to each depot
         new_a = Pn[a] + d_ac + (L[rC] - Pn[c] - close[rC, rC]) + close[rC, rA]
-        tail_a = d(qc, sa_) + (L[rA] - Pn[sa_] - close[rA, rA]) + close[rA, rC]
-        new_c = Pn[qc] + jnp.where(a_last, d(qc, dep[rC]), tail_a)
+        tail_a = d(pc_, sa_) + (L[rA] - Pn[sa_] - close[rA, rA]) + close[rA, rC]
+        new_c = Pn[pc_] + jnp.where(a_last, d(pc_, dep[rC]), tail_a)
         nt_a = pa + cnt[rC] - pc
-        nt_c = pos[qc] + cnt[rA] - pa - 1
+        nt_c = pos[pc_] + cnt[rA] - pa - 1
         ok_st = routed & (ra != rc) & arrays.is_target[c]
         ok_st = (
             ok_st & (nt_a >= arrays.lo[rA]) & (nt_a <= cap[rA]) & (nt_c >= arrays.lo[rC]) & (nt_c <= cap[rC])
@@ -408,6 +406,17 @@ def local_search(
     return _active_search(routes, cnt, arrays, lam, has_depot, inter, max_moves, active, dirty, sweep)
 
 
+def _take_move(routes, cnt, mv, take, topo, N: int):
+    """Apply move ``mv`` where ``take``: only its two routes change, so only they are written
+    back and their topology recomputed. Returns ``(routes, cnt, two, topo)``, ``two`` the
+    ``(2,)`` routes it changed."""
+    nr, nc = apply_move(routes, cnt, *mv)
+    two = jnp.stack([mv[1], mv[2]]).astype(jnp.int32)
+    routes = routes.at[two].set(jnp.where(take, nr[two], routes[two]))
+    cnt = jnp.where(take, nc, cnt)
+    return routes, cnt, two, topology_rows(topo, routes, cnt, two, N)
+
+
 def _full_search(routes, cnt, arrays, lam, has_depot, inter, max_moves):
     N = arrays.cand.shape[0]
 
@@ -419,13 +428,8 @@ def _full_search(routes, cnt, arrays, lam, has_depot, inter, max_moves):
         s, topo = c
         gain, cur, mv, _ = best_move(s.routes, s.cnt, arrays, lam, has_depot, inter, topo=topo)
         take = gain < -EPS * jnp.maximum(jnp.abs(cur), 1e-9)
-        nr, nc = apply_move(s.routes, s.cnt, *mv)
-        # only the move's two routes change: their topology is recomputed
-        two = jnp.stack([mv[1], mv[2]]).astype(jnp.int32)
-        routes = s.routes.at[two].set(jnp.where(take, nr[two], s.routes[two]))
-        cnt = jnp.where(take, nc, s.cnt)
-        st = LSState(routes, cnt, s.moves + take.astype(jnp.int32), jnp.where(take, gain, 0.0))
-        return st, topology_rows(topo, routes, cnt, two, N)
+        routes, cnt, _, topo = _take_move(s.routes, s.cnt, mv, take, topo, N)
+        return LSState(routes, cnt, s.moves + take.astype(jnp.int32), jnp.where(take, gain, 0.0)), topo
 
     s0 = LSState(routes, cnt, jnp.int32(0), jnp.float32(-1.0))
     return jax.lax.while_loop(cond, body, (s0, topology(routes, cnt, N)))[0]
@@ -458,15 +462,10 @@ def _active_search(routes, cnt, arrays, lam, has_depot, inter, max_moves, A, dir
         )
         bar = -EPS * jnp.maximum(jnp.abs(cur), 1e-9)
         take = (gain < bar) & ~done
-        nr, nc = apply_move(s.routes, s.cnt, *mv)
-        # Only the move's two routes change: they are written back, and their topology and
-        # lengths recomputed.
-        two = jnp.stack([mv[1], mv[2]]).astype(jnp.int32)
-        routes = s.routes.at[two].set(jnp.where(take, nr[two], s.routes[two]))
-        cnt = jnp.where(take, nc, s.cnt)
+        # only the move's two routes change: their topology and lengths are recomputed
+        routes, cnt, two, new_topo = _take_move(s.routes, s.cnt, mv, take, topo, N)
         # Scanned nodes without an improving move are clean (until a route neighbour changes).
         clean = jnp.zeros(N + 1, bool).at[jnp.where(rows >= 0, rows, N)].set(row_gain >= bar)[:N]
-        new_topo = topology_rows(topo, routes, cnt, two, N)
         lengths = lengths.at[two].set(route_lengths(arrays.D, routes[two], cnt[two]))
         dirty = (dirty & ~clean) | changed_nodes(topo, new_topo)
         st = LSState(routes, cnt, s.moves + take.astype(jnp.int32), jnp.where(take, gain, 0.0))
