@@ -1,7 +1,9 @@
 """Which part of sine+'s answer comes from where: the same cells, the same wall time, with
 the colony phase on (the default: its share of the budget, ``sine_plus.colony_share`` — half, or
 a tenth where the ILS's size bounds are soft) and off (one colony iteration, the ILS gets
-the rest), seed 0. Every solution is checked with ``sj.evaluate``.
+the rest), seed 0; and with the population search after the colony instead of the ILS
+(``search="hgs"``, HGS-style: crossover, Split, education, survivor selection). Every solution
+is checked with ``sj.evaluate``.
 
     python benchmarks/plus_ablation.py [--time 30] [--cells lin318-3x,rat783-8s,...]
 
@@ -44,20 +46,25 @@ def main() -> None:
 
     print(f"# sine+ ablation — T = {args.time:g} s, seed 0; {machine()}; commit {commit()}")
     print()
-    print("| cell | n | m | λ | J default | colony iterations | J colony off | ILS rounds | off / default |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print(
+        "| cell | n | m | λ | J default | colony iterations | J colony off | ILS rounds | off / default "
+        "| J hgs | generations | hgs / default |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for cell in args.cells.split(","):
         prob, lam = problem(cell)
         out = []
-        for n_iters in (sj.solver.DEFAULT_N_ITERS, 1):
+        full = sj.solver.DEFAULT_N_ITERS
+        for n_iters, search in ((full, "ils"), (1, "ils"), (full, "hgs")):
             t = time.perf_counter()
-            r = sj.solve(prob, "sine+", lam=lam, time_limit=args.time, n_iters=n_iters, seed=0)
+            r = sj.solve(prob, "sine+", lam=lam, time_limit=args.time, n_iters=n_iters, seed=0, search=search)
             ev = sj.evaluate(prob, r.routes, lam=lam)
-            out.append((ev.objective, r.n_iters, len(r.history.get("ils_best", [])), time.perf_counter() - t))
-        (j_on, it_on, _, _), (j_off, _, ils_off, _) = out
+            rounds = len(r.history.get("ils_best" if search == "ils" else "pop_best", []))
+            out.append((ev.objective, r.n_iters, rounds, time.perf_counter() - t))
+        (j_on, it_on, _, _), (j_off, _, ils_off, _), (j_pop, _, gens, _) = out
         print(
             f"| {cell} | {prob.n} | {prob.n_robots} | {lam:g} | {j_on:.2f} | {it_on} | {j_off:.2f} | "
-            f"{ils_off} | {j_off / j_on:.4f} |",
+            f"{ils_off} | {j_off / j_on:.4f} | {j_pop:.2f} | {gens} | {j_pop / j_on:.4f} |",
             flush=True,
         )
 

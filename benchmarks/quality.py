@@ -1,7 +1,7 @@
 """Quality of ``sine+``: the paper's setting, standard min-max mTSP, λ-fronts.
 
 Usage:
-  python benchmarks/quality.py paper  [--instances eil51,st70 --teams 2,4 --iters 100 --ils 100 --time 60]
+  python benchmarks/quality.py paper  [--instances eil51,st70 --teams 2,4 --seeds 0,1 --iters 100 --ils 100]
   python benchmarks/quality.py minmax [--time 20]     # vs best known and OR-Tools, same wall time
   python benchmarks/quality.py minsum [--time 30]     # bounded min-sum vs mTSPLib values
   python benchmarks/quality.py front  [--instance pr1002 --robots 4 --out benchmarks/front.png]
@@ -28,7 +28,7 @@ import jax
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine, paper_instances, paper_table
+from _common import commit, machine, paper_instances, paper_table
 
 import sine_jax as sj
 
@@ -77,54 +77,54 @@ def _plus(prob, lams, args, seed=0):
 def paper(args) -> None:
     table = paper_table()
     names = args.instances.split(",") if args.instances else paper_instances()
+    seeds = [int(x) for x in args.seeds.split(",")]
     print(
-        f"# sine+ in the paper's setting — {machine()}; {args.iters} colony iterations × {args.ants} ants + "
-        f"{args.ils} ILS rounds, λ ∈ {{0, 0.5, 1}} in one batch, time limit {args.time} s per cell, "
-        f"distances {args.rounding}, partition {args.partition}, "
+        f"# sine+ in the paper's setting — {machine()}; commit {commit()}; {args.iters} colony iterations × "
+        f"{args.ants} ants + {args.ils} ILS rounds, λ ∈ {{0, 0.5, 1}} in one batch, time limit {args.time} s "
+        f"per cell, distances {args.rounding}, partition {args.partition}, seeds {args.seeds}, "
         f"{time.strftime('%Y-%m-%d')}"
     )
     print()
     print(
-        "| instance | m | best total | paper total | ratio | best max | paper max | ratio "
+        "| instance | m | seed | best total | paper total | ratio | best max | paper max | ratio "
         "| one solution beats paper on both | s |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|")
-    rt, rm = [], []
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    rows = []  # (seed, n_targets, total ratio, max ratio)
     for name in names:
         inst = sj.load_tsplib(name, rounding=args.rounding)
         for m in [int(x) for x in args.teams.split(",")]:
             prob = sj.Problem.balanced(inst, m)
-            t0 = time.perf_counter()
-            res = _plus(prob, [0.0, 0.5, 1.0], args)
-            dt = time.perf_counter() - t0
-            bt = min(r.total for r in res)
-            bm = min(r.max for r in res)
-            pt = table.get((name, m, "total", "SINE"), (np.nan,))[0]
-            pm = table.get((name, m, "max", "SINE"), (np.nan,))[0]
-            consistent = pm >= pt / m and pm <= pt
-            both = any(r.total <= pt and r.max <= pm for r in res) if consistent else None
-            jax.clear_caches()  # keeps a long run under the kernel's memory-map limit (XLA CPU JIT)
-            rt.append((prob.n_targets, bt / pt))
-            rm.append((prob.n_targets, bm / pm))
-            flag = "n/a (paper point inconsistent)" if both is None else ("yes" if both else "no")
-            print(
-                f"| {name} | {m} | {bt:.5g} | {pt:.4g} | {bt / pt:.3f} "
-                f"| {bm:.5g} | {pm:.4g} | {bm / pm:.3f} | {flag} | {dt:.0f} |",
-                flush=True,
-            )
-    t = np.array([r for _, r in rt])
-    mx = np.array([r for _, r in rm])
-    big = np.array([n >= 198 for n, _ in rt])
+            for seed in seeds:
+                t0 = time.perf_counter()
+                res = _plus(prob, [0.0, 0.5, 1.0], args, seed)
+                dt = time.perf_counter() - t0
+                bt = min(r.total for r in res)
+                bm = min(r.max for r in res)
+                pt = table.get((name, m, "total", "SINE"), (np.nan,))[0]
+                pm = table.get((name, m, "max", "SINE"), (np.nan,))[0]
+                consistent = pm >= pt / m and pm <= pt
+                both = any(r.total <= pt and r.max <= pm for r in res) if consistent else None
+                jax.clear_caches()  # keeps a long run under the kernel's memory-map limit (XLA CPU JIT)
+                rows.append((seed, prob.n_targets, bt / pt, bm / pm))
+                flag = "n/a (paper point inconsistent)" if both is None else ("yes" if both else "no")
+                print(
+                    f"| {name} | {m} | {seed} | {bt:.5g} | {pt:.4g} | {bt / pt:.3f} "
+                    f"| {bm:.5g} | {pm:.4g} | {bm / pm:.3f} | {flag} | {dt:.0f} |",
+                    flush=True,
+                )
     print()
-    print(
-        f"cells at or below the paper: total {int((t <= 1).sum())}/{t.size}, "
-        f"max {int((mx <= 1).sum())}/{mx.size}"
-    )
-    print(
-        "cells with ≥198 targets at ≤ 0.9 × paper on both: "
-        f"{int(((t <= 0.9) & (mx <= 0.9) & big).sum())}/{int(big.sum())}"
-    )
-    print(f"median ratio: total {np.median(t):.3f}, max {np.median(mx):.3f}")
+    for seed in seeds:
+        mine = [r for r in rows if r[0] == seed]
+        t = np.array([r[2] for r in mine])
+        mx = np.array([r[3] for r in mine])
+        big = np.array([r[1] >= 198 for r in mine])
+        print(
+            f"seed {seed}: cells at or below the paper: total {int((t <= 1).sum())}/{t.size}, "
+            f"max {int((mx <= 1).sum())}/{mx.size}; cells with ≥198 targets at ≤ 0.9 × paper on both: "
+            f"{int(((t <= 0.9) & (mx <= 0.9) & big).sum())}/{int(big.sum())}; "
+            f"median ratio: total {np.median(t):.3f}, max {np.median(mx):.3f}"
+        )
 
 
 def _ortools_minmax(inst, m, seconds):
@@ -326,6 +326,7 @@ def main() -> None:
     ap.add_argument("--instance", default="pr1002")
     ap.add_argument("--robots", type=int, default=4)
     ap.add_argument("--teams", default="2,4,8", help="paper: team sizes to run (default 2,4,8)")
+    ap.add_argument("--seeds", default="0", help="paper: seeds to run every cell with (default 0)")
     ap.add_argument("--iters", type=int, default=100)
     ap.add_argument("--ils", type=int, default=100)
     ap.add_argument("--ants", type=int, default=50)

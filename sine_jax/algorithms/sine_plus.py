@@ -38,7 +38,8 @@ from ..colony.types import Params
 from ..layout import Prepared, check_memory, nearest_slots, point_distances, prepare, use_points
 from ..local_search.core import local_search
 from ..local_search.form import flat_ends, flat_targets, slot_ls_arrays
-from ..local_search.ils import ILSOptions, ils_chunk, ils_init, to_flat, to_local
+from ..local_search.ils import ILSOptions, flat_start, ils_chunk, ils_init, to_flat, to_local
+from ..local_search.population import PopOptions, pop_chunk, pop_init
 from ..metric import PointDistances
 from ..objectives import device_objective, tour_lengths
 from ..pheromone import rules as R
@@ -73,7 +74,7 @@ class PlusOptions(NamedTuple):
 
     n_ls: int = 0  # iteration-best ants improved by intra-route LS (0 = off: the ILS does it)
     ls_moves: int = 64  # move cap of that LS per ant and iteration
-    ils_steps: int | None = None  # ILS rounds (None: until time_limit, else default_ils_steps)
+    ils_steps: int | None = None  # ILS rounds, or hgs generations (None: time_limit, or default_ils_steps)
     ils_moves: int = 400  # move cap of each full LS
     kick: int = 4  # random relocations per perturbation
     kick_cross: int = 8  # longest segment of the cross-exchange kick between robots (0 = off)
@@ -83,8 +84,13 @@ class PlusOptions(NamedTuple):
     sweep: bool | None = None  # with ``active``: each LS ends with a sweep through every node
     accept: float | None = None  # ILS rounds kick results up to this share above the best (0: the best)
     colony_share: float | None = None  # share of time_limit the colony may spend (:func:`colony_share`)
+    search: str = "ils"  # the phase after the colony: "ils" (iterated LS) or "hgs" (a population)
+    pop_size: int = 12  # search="hgs": members kept after each generation
+    children: int = 4  # search="hgs": offspring per generation (made at once)
 
 
+#: The searches after the colony (``PlusOptions.search``).
+SEARCHES = ("ils", "hgs")
 _SWITCHES = ("soft", "sweep")  # the options that are True, False or None (automatic)
 #: The options that are fractions: (lower test, upper test, the interval in words).
 _SHARES = {
@@ -99,6 +105,10 @@ def parse_options(opts: dict) -> PlusOptions:
         if k not in PlusOptions._fields:
             raise ValueError(f"{k}: unknown sine+ option; known: {', '.join(PlusOptions._fields)}")
         if k in ("ils_steps", "active", "accept", "colony_share") and v is None:
+            continue
+        if k == "search":
+            if v not in SEARCHES:
+                raise ValueError(f"search: must be one of {', '.join(SEARCHES)}, got {v!r}")
             continue
         if k in _SHARES:
             lo_ok, hi_ok, text = _SHARES[k]
@@ -115,8 +125,8 @@ def parse_options(opts: dict) -> PlusOptions:
             raise ValueError(f"{k}: must be an integer >= {lo}, got {v!r}")
 
     def cast(k, v):
-        if v is None:
-            return None
+        if v is None or k == "search":
+            return v
         return bool(v) if k in _SWITCHES else float(v) if k in _SHARES else int(v)
 
     return PlusOptions()._replace(**{k: cast(k, v) for k, v in opts.items()})
@@ -310,6 +320,37 @@ def _ils_b(st, ls, params, n_steps, has_depot, opt, length, batched=True):
     return _per_run(one, batched, st, params)
 
 
+@partial(jax.jit, static_argnames=("width", "route_width", "has_depot", "opt", "batched"))
+def _pop_init_b(keys, tours, ls, params, width, route_width, has_depot, opt, batched=True):
+    def one(k, t, p):
+        r, c = flat_start(t, width, route_width)
+        return pop_init(k, r, c, ls, p.lam, has_depot, opt)
+
+    return _per_run(one, batched, keys, tours, params)
+
+
+@partial(jax.jit, static_argnames=("has_depot", "opt", "n_targets", "length", "batched"), donate_argnums=(0,))
+def _pop_b(st, ls, params, n_steps, has_depot, opt, n_targets, length, batched=True):
+    def one(s, p):
+        return pop_chunk(s, ls, p.lam, n_steps, has_depot, opt, n_targets, length)
+
+    return _per_run(one, batched, st, params)
+
+
+def pop_options(iopt: ILSOptions, opt: PlusOptions) -> PopOptions:
+    """The population search's static options: its size from ``opt``, its education's scan
+    (full or don't-look bits) and its first population's kicks as the ILS's."""
+    return PopOptions(
+        size=opt.pop_size,
+        children=opt.children,
+        moves=opt.ils_moves,
+        active=iopt.active,
+        sweep=iopt.sweep,
+        kick=opt.kick,
+        kick_cross=opt.kick_cross,
+    )
+
+
 def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | None = None) -> list[Phase]:
     """The ILS phase after the colony (batched over ``params`` / ``keys``).
 
@@ -330,6 +371,17 @@ def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | N
     rw = max(cfg.width, prep.layout.rounded(route_width(prep.problem, iopt.soft)))
     ils_keys = jax.vmap(lambda k: jax.random.fold_in(k, 7919))(keys)
     batched = keys.shape[0] > 1  # a batch of one runs unbatched (_per_run)
+
+    def routes(st, b):
+        r, c = to_host(st.best_routes)[b], to_host(st.best_cnt)[b]
+        out = []
+        for k in range(prep.problem.n_robots):
+            g = members[r[k, : c[k]]]
+            out.append(g[~np.isin(g, depots)].astype(np.int64))
+        return out
+
+    if opt.search == "hgs":
+        return [_pop_phase(prep, params, ils_keys, iopt, opt, steps, length, batched, routes)]
     init: Any = partial(_ils_init_b, width=cfg.width, route_width=rw, batched=batched)
     chunk: Any = partial(_ils_b, has_depot=cfg.has_depot, opt=iopt, length=length, batched=batched)
     compiled = None
@@ -351,14 +403,6 @@ def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | N
         st, hs = chunk(st, ls, params, n_steps)
         return st, to_host(hs)
 
-    def routes(st, b):
-        r, c = to_host(st.best_routes)[b], to_host(st.best_cnt)[b]
-        out = []
-        for k in range(prep.problem.n_robots):
-            g = members[r[k, : c[k]]]
-            out.append(g[~np.isin(g, depots)].astype(np.int64))
-        return out
-
     return [
         Phase(
             run=run,
@@ -371,6 +415,63 @@ def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | N
             compiled=compiled,
         )
     ]
+
+
+#: Split's ``(m, T + 1, band)`` float32 tables alive at once per child (costs and one pass's
+#: values, roughly), and the most bytes they may take over the batch.
+SPLIT_TABLES = 3
+SPLIT_BYTES_MAX = 4 * 2**30
+
+
+def _pop_phase(prep: Prepared, params, keys, iopt, opt: PlusOptions, steps, length, batched, routes) -> Phase:
+    """The population search (``search="hgs"``) as the phase after the colony: ``steps``
+    generations (or until the time limit), ``length`` per chunk."""
+    ls, cfg = prep.arrays.ls, prep.cfg
+    popt = pop_options(iopt, opt)
+    rw = max(cfg.width, prep.layout.rounded(route_width(prep.problem, False)))
+    T, m = prep.problem.n_targets, prep.problem.n_robots
+    table = SPLIT_TABLES * 4 * popt.children * keys.shape[0] * m * (T + 1) * min(T, rw - int(cfg.has_depot))
+    if table > SPLIT_BYTES_MAX:
+        raise ValueError(
+            f"search: 'hgs' needs about {table / 2**30:.1f} GiB for Split's tables here (children × runs "
+            f"× robots × (targets + 1) × route width floats, {SPLIT_TABLES} of them); the most is "
+            f"{SPLIT_BYTES_MAX / 2**30:.0f} GiB: use search='ils', fewer children or size bounds"
+        )
+    n_steps = jnp.int32(steps)
+    init: Any = partial(
+        _pop_init_b, width=cfg.width, route_width=rw, has_depot=cfg.has_depot, opt=popt, batched=batched
+    )
+    static = {
+        "has_depot": cfg.has_depot,
+        "opt": popt,
+        "n_targets": prep.problem.n_targets,
+        "length": length,
+        "batched": batched,
+    }
+    chunk: Any = partial(_pop_b, **static)
+    compiled = None
+    if len(jax.devices()) == 1:  # compile now (one device: no shardings to match)
+        tc = time.perf_counter()
+        tours = jax.ShapeDtypeStruct((keys.shape[0], cfg.n_robots, cfg.width), jnp.int32)
+        st = jax.eval_shape(init, keys, tours, ls, params)
+        init = init.func.lower(keys, tours, ls, params, **init.keywords).compile()
+        chunk = _pop_b.lower(st, ls, params, n_steps, **static).compile()
+        compiled = time.perf_counter() - tc
+
+    def run(st):
+        st, hs = chunk(st, ls, params, n_steps)
+        return st, to_host(hs)
+
+    return Phase(
+        run=run,
+        budget=steps,
+        length=length,
+        routes=routes,
+        best=lambda s: s.best_routes,
+        start=lambda colony: init(keys, colony.best_tours, ls, params),
+        history="pop_best",
+        compiled=compiled,
+    )
 
 
 #: Largest problem whose default partition may be the cut of the Christofides tour: the cut

@@ -65,6 +65,15 @@ def to_local(routes: jax.Array, W: int):
     return jnp.where(routes >= 0, routes - (jnp.arange(m) * W)[:, None], -1).astype(jnp.int32)
 
 
+def flat_start(tours: jax.Array, width: int, route_width: int | None = None):
+    """Local tours ``(m, W)`` → LS form with ``route_width`` ``L ≥ W`` entries per route (so
+    routes can grow past the colony's block width up to the problem's bounds)."""
+    r, c = to_flat(tours, width)
+    if route_width is not None and route_width > r.shape[1]:
+        r = jnp.pad(r, ((0, 0), (0, route_width - r.shape[1])), constant_values=-1)
+    return r, c
+
+
 class ILSState(NamedTuple):
     routes: jax.Array  # (m, L) int32 current solution (the one each round kicks), LS form over flat slots
     cnt: jax.Array  # (m,)
@@ -81,9 +90,7 @@ def ils_init(key, tours, ls: LSArrays, lam, width: int, route_width: int | None 
     """ILS state at a colony solution ``(m, W)`` of local tours (its first round kicks and
     improves it). ``route_width`` ``L ≥ W``: entries per route in the LS form, so routes can
     grow past the colony's block width up to the problem's bounds (``ls.hi``)."""
-    r, c = to_flat(tours, width)
-    if route_width is not None and route_width > r.shape[1]:
-        r = jnp.pad(r, ((0, 0), (0, route_width - r.shape[1])), constant_values=-1)
+    r, c = flat_start(tours, width, route_width)
     ex, sc = rank(route_lengths(ls.D, r, c), ls, lam)
     # first soft-bound weight: the mean distance from a target to its nearest candidate (a
     # typical insertion detour), in time where robots have speeds
