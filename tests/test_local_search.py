@@ -62,6 +62,24 @@ def test_ls_two_opt_local_optimum_on_square():
     assert sj.evaluate(prob, from_ls(prob, s.routes, s.cnt)).total == pytest.approx(4.0)
 
 
+@pytest.mark.parametrize("active", [0, 2])
+def test_min_max_ls_also_shortens_a_route_that_is_not_the_longest(active):
+    """At λ = 0 the tie-break on the total counts for small gains too: a bow-tie of side 1 on a
+    short route (gain 0.83 against a max of about 6 200, far below 1 % of J) is uncrossed, and
+    the longest route is left at its optimum."""
+    ring = [(1000 * np.cos(t), 1000 * np.sin(t)) for t in np.linspace(0, 2 * np.pi, 13)[:-1]]
+    bow = [(5000, 5000), (5001, 5001), (5001, 5000), (5000, 5001)]
+    inst = sj.Instance.from_coords(np.array(ring + bow), name="ring-bow")
+    prob = sj.Problem(inst, 2, min_targets=4, max_targets=12)
+    A = build_ls_arrays(prob, 6)
+    R, c = (jnp.asarray(x) for x in to_ls(prob, [np.arange(12), np.arange(12, 16)]))
+    before = np.asarray(route_lengths(A.D, R, c))
+    out = local_search(R, c, A, 0.0, False, inter=False, max_moves=20, active=active)
+    after = np.asarray(route_lengths(A.D, out.routes, out.cnt))
+    assert before[1] == pytest.approx(2 + 2 * np.sqrt(2), rel=1e-5)
+    assert after[1] == pytest.approx(4.0, rel=1e-5) and after[0] == pytest.approx(before[0], rel=1e-6)
+
+
 def test_ls_respects_tight_bounds():
     """Per-robot bounds (here [5, 7]) hold after inter-robot moves."""
     rng = np.random.default_rng(2)
@@ -95,7 +113,7 @@ def test_predicted_gain_equals_actual_change(depots):
     for lam in (0.0, 1.0):
         R, c = (jnp.asarray(x) for x in to_ls(prob, _random_solution(prob, rng)))
         for _ in range(60):
-            gain, cur, mv, _ = bm(R, c, jnp.float32(lam))
+            gain, cur, mv, _, _ = bm(R, c, jnp.float32(lam))
             if float(gain) >= 0:
                 break
             R2, c2 = ap(R, c, mv)
@@ -127,7 +145,7 @@ def test_topology_of_the_two_changed_routes_is_the_whole(depots):
     R, c = (jnp.asarray(x) for x in to_ls(prob, _random_solution(prob, rng)))
     topo, lengths = topology(R, c, N), route_lengths(A.D, R, c)
     for _ in range(40):
-        gain, _, mv, _ = bm(R, c)
+        gain, _, mv, _, _ = bm(R, c)
         if float(gain) >= 0:
             break
         R, c = ap(R, c, mv)
@@ -204,7 +222,7 @@ def test_soft_bounds_predicted_gain_counts_the_penalty(depots):
         for lam in (0.0, 1.0):
             R, c = (jnp.asarray(x) for x in to_ls(prob, _random_solution(prob, rng), width=width))
             for _ in range(60):
-                gain, _cur, mv, _ = bm(R, c, jnp.float32(lam))
+                gain, _cur, mv, _, _ = bm(R, c, jnp.float32(lam))
                 if float(gain) >= 0:
                     break
                 before = potential(R, c, lam)
@@ -230,8 +248,8 @@ def test_dont_look_bits_with_a_sweep_end_in_a_full_local_optimum(lam):
     R, c = (jnp.asarray(x) for x in to_ls(prob, _random_solution(prob, rng)))
     full = local_search(R, c, A, lam, True, inter=True, max_moves=2000)
     act = local_search(R, c, A, lam, True, inter=True, max_moves=2000, active=8)
-    gain, cur, _mv, _ = best_move(act.routes, act.cnt, A, jnp.float32(lam), True, True)
-    assert float(gain) >= -EPS * max(abs(float(cur)), 1e-9)
+    gain, cur, _mv, _, bar = best_move(act.routes, act.cnt, A, jnp.float32(lam), True, True)
+    assert float(gain) >= float(bar) and -EPS * abs(float(cur)) <= float(bar) < 0
     j0 = sj.evaluate(prob, from_ls(prob, R, c), lam=lam).objective
     j_full = sj.evaluate(prob, from_ls(prob, full.routes, full.cnt), lam=lam).objective
     j_act = sj.evaluate(prob, from_ls(prob, act.routes, act.cnt), lam=lam).objective

@@ -154,9 +154,10 @@ EXCESS_SCALE = 1e20
 def best_move(
     routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool, rows=None, topo=None, lengths=None
 ):
-    """Score candidate moves; return ``(gain, cur, move, row_gain)``: the best move as
+    """Score candidate moves; return ``(gain, cur, move, row_gain, bar)``: the best move as
     ``(kind, r, r2, i, j, v, w, seg, rev)`` and its ``gain``, the change of the LS score
-    (negative = improving), the current score ``cur`` and each scanned node's best gain.
+    (negative = improving), the current score ``cur``, each scanned node's best gain and the
+    gain below which the move is taken (``bar < 0``: float32 noise above it).
 
     ``rows``: ``(A,)`` the nodes whose moves are scanned (``-1``: none; default every node);
     ``topo``: the routes' :func:`topology` and ``lengths`` their :func:`route_lengths` when
@@ -366,7 +367,13 @@ def best_move(
     r2 = jnp.where(kind == 3, rid[cv], rid[anc])
     i = jnp.where(kind <= 1, jnp.minimum(pos[av], pos[cv]), pos[av])
     j = jnp.select([kind <= 1, kind == 3], [jnp.maximum(pos[av], pos[cv]), pos[cv]], pos[anc])
-    return gain, cur, (kind, r, r2, i, j, av, cv, seg, rev), G.min(axis=(0, 2))
+    # The gain a move needs to be taken: EPS of the score, which is float32 noise for a move
+    # that changes the longest route; a move that leaves it alone changes the score by
+    # (λ + TIE)·d exactly (its max term is 0), so EPS of that share: else, at λ = 0, the
+    # tie-break on the total would count only for gains above EPS / TIE = 1 % of J.
+    touches = (r == top_i[0]) | (r2 == top_i[0])
+    bar = -EPS * jnp.maximum(jnp.abs(cur), 1e-9) * jnp.where(touches, 1.0, jnp.minimum(lam + TIE, 1.0))
+    return gain, cur, (kind, r, r2, i, j, av, cv, seg, rev), G.min(axis=(0, 2)), bar
 
 
 def local_search(
@@ -426,8 +433,8 @@ def _full_search(routes, cnt, arrays, lam, has_depot, inter, max_moves):
 
     def body(c):
         s, topo = c
-        gain, cur, mv, _ = best_move(s.routes, s.cnt, arrays, lam, has_depot, inter, topo=topo)
-        take = gain < -EPS * jnp.maximum(jnp.abs(cur), 1e-9)
+        gain, _, mv, _, bar = best_move(s.routes, s.cnt, arrays, lam, has_depot, inter, topo=topo)
+        take = gain < bar
         routes, cnt, _, topo = _take_move(s.routes, s.cnt, mv, take, topo, N)
         return LSState(routes, cnt, s.moves + take.astype(jnp.int32), jnp.where(take, gain, 0.0)), topo
 
@@ -457,10 +464,9 @@ def _active_search(routes, cnt, arrays, lam, has_depot, inter, max_moves, A, dir
         dirty = dirty | fresh
         sweep = sweep | fresh
         rows = jnp.nonzero(dirty, size=A, fill_value=-1)[0].astype(jnp.int32)
-        gain, cur, mv, row_gain = best_move(
+        gain, _, mv, row_gain, bar = best_move(
             s.routes, s.cnt, arrays, lam, has_depot, inter, rows=rows, topo=topo, lengths=lengths
         )
-        bar = -EPS * jnp.maximum(jnp.abs(cur), 1e-9)
         take = (gain < bar) & ~done
         # only the move's two routes change: their topology and lengths are recomputed
         routes, cnt, two, new_topo = _take_move(s.routes, s.cnt, mv, take, topo, N)
