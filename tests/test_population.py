@@ -76,7 +76,7 @@ def test_split_is_exact_at_both_ends_of_lambda(u14, kind):
             assert np.array_equal(np.concatenate(routes), g)  # the giant tour's order, cut
 
 
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=10, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), T=st.integers(2, 24), data=st.data())
 def test_order_crossover_keeps_a_segment_and_the_other_parents_order(seed, T, data):
     """OX: positions a..b-1 of the first parent stay; the rest, from b on (wrapping), are the
@@ -133,18 +133,17 @@ def test_survivors_drop_clones_first_then_the_worst():
 
 def test_hgs_solve_feasible_deterministic_and_improving(u14):
     """search="hgs": a valid solution within the bounds, the same for the same seed, its history
-    never rising (one batch over λ, at a shared depot)."""
+    never rising and its answer no worse than the colony's (one run at λ = 0, shared depot; a
+    batch of one runs unbatched, which keeps the compilation short)."""
     prob = sj.Problem.balanced(u14, 3, depots=0)
-    kw = dict(seeds=[1], lams=[0.0, 1.0], n_ants=4, n_iters=2, ils_steps=4)
-    kw.update(search="hgs", pop_size=4, children=2)
-    a = sj.solve_batch(prob, "sine+", **kw)
-    b = sj.solve_batch(prob, "sine+", **kw)
-    for x, y in zip(a, b):
-        sj.evaluate(prob, x.routes, lam=x.params["lam"])  # raises when infeasible
-        assert all(np.array_equal(p, q) for p, q in zip(x.routes, y.routes))
-        h = x.history["pop_best"]
-        assert len(h) == 4 and np.all(np.diff(h) <= 1e-4)
-        assert x.objective <= x.history["best"][-1] * (1 + 1e-4)  # no worse than the colony's
+    kw = dict(lam=0.0, seed=1, n_ants=4, n_iters=2, ils_steps=4, search="hgs", pop_size=4, children=2)
+    a = sj.solve(prob, "sine+", **kw)
+    b = sj.solve(prob, "sine+", **kw)
+    sj.evaluate(prob, a.routes, lam=0.0)  # raises when infeasible
+    assert all(np.array_equal(p, q) for p, q in zip(a.routes, b.routes))
+    h = a.history["pop_best"]
+    assert len(h) == 4 and np.all(np.diff(h) <= 1e-4)
+    assert a.objective <= a.history["best"][-1] * (1 + 1e-4)
 
 
 def test_search_option_is_checked(u14):

@@ -19,6 +19,10 @@ The colony works in SINE's block layout; the LS in the "flat slot" form (node id
 run in the solver's one loop (:func:`sine_jax.solver.loop.run`), which shares ``time_limit``
 between them: the colony stops once its share of it is spent (:func:`colony_share`: half, or a
 tenth where the ILS's size bounds are soft), the ILS runs until it is spent.
+
+``search="hgs"`` replaces the ILS phase by an HGS-style population search
+(:mod:`sine_jax.local_search.population`); it loses to the ILS at equal time on a CPU
+(benchmarks/RESULTS.md), so the ILS is the default.
 """
 
 from __future__ import annotations
@@ -352,7 +356,8 @@ def pop_options(iopt: ILSOptions, opt: PlusOptions) -> PopOptions:
 
 
 def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | None = None) -> list[Phase]:
-    """The ILS phase after the colony (batched over ``params`` / ``keys``).
+    """The ILS phase after the colony (batched over ``params`` / ``keys``); with
+    ``search="hgs"`` the population search instead (:func:`_pop_phase`).
 
     With ``time_limit`` and no ``ils_steps`` it is anytime: one round per chunk (so the run
     ends within about one round of the budget) until the budget is spent; its programs are
