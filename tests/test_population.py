@@ -150,3 +150,14 @@ def test_search_option_is_checked(u14):
     prob = sj.Problem(u14, 2)
     with pytest.raises(ValueError, match="search"):
         sj.solve(prob, "sine+", n_iters=1, search="lkh")
+
+
+def test_split_tables_past_the_memory_limit_are_refused(u14, monkeypatch):
+    """A population whose Split tables would pass SPLIT_BYTES_MAX is refused up front with a
+    ValueError naming the option (here the limit is lowered to a few bytes)."""
+    from sine_jax.algorithms import sine_plus
+
+    monkeypatch.setattr(sine_plus, "SPLIT_BYTES_MAX", 64)
+    prob = sj.Problem(u14, 2)
+    with pytest.raises(ValueError, match="search: 'hgs' needs about"):
+        sj.solve(prob, "sine+", n_iters=1, search="hgs")
