@@ -161,3 +161,17 @@ def test_split_tables_past_the_memory_limit_are_refused(u14, monkeypatch):
     prob = sj.Problem(u14, 2)
     with pytest.raises(ValueError, match="search: 'hgs' needs about"):
         sj.solve(prob, "sine+", n_iters=1, search="hgs")
+
+
+@pytest.mark.slow
+def test_hgs_same_result_alone_and_in_a_batch_over_seeds_and_lambda(u14):
+    """The population search gives a (seed, λ) the same routes alone and inside a batch over
+    seeds × λ (the batch is a vmap of the same program)."""
+    prob = sj.Problem.balanced(u14, 3, depots=0)
+    kw = dict(n_ants=4, n_iters=2, ils_steps=3, search="hgs", pop_size=4, children=2)
+    alone = sj.solve(prob, "sine+", seed=3, lam=1.0, **kw)
+    batch = sj.solve_batch(prob, "sine+", seeds=[5, 3], lams=[0.0, 1.0], **kw)
+    mine = [r for r in batch if r.seed == 3 and r.params["lam"] == 1.0]
+    assert len(batch) == 4 and len(mine) == 1
+    assert [r.tolist() for r in mine[0].routes] == [r.tolist() for r in alone.routes]
+    assert mine[0].objective == pytest.approx(alone.objective, rel=1e-12)
