@@ -449,7 +449,7 @@ def _pop_phase(prep: Prepared, params, keys, iopt, opt: PlusOptions, steps, leng
     static = {
         "has_depot": cfg.has_depot,
         "opt": popt,
-        "n_targets": prep.problem.n_targets,
+        "n_targets": T,
         "length": length,
         "batched": batched,
     }

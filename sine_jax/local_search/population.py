@@ -203,10 +203,16 @@ def broken_pairs(ea, eb, is_target) -> jax.Array:
     return diff.sum() / jnp.maximum(is_target.sum(), 1)
 
 
-def distances(E, is_target) -> jax.Array:
-    """``(P, P)`` broken-pairs distances of members with edges ``E`` (``(P, N)`` each)."""
-    one = lambda a: jax.vmap(lambda b: broken_pairs(a, b, is_target))(E)  # noqa: E731
-    return jax.vmap(one)(E)
+def distances(Ea, is_target, Eb=None) -> jax.Array:
+    """``(P, Q)`` broken-pairs distances from members with edges ``Ea`` (``(P, N)`` each) to
+    those with edges ``Eb`` (default ``Ea``: ``(P, P)``)."""
+    Eb = Ea if Eb is None else Eb
+    one = lambda a: jax.vmap(lambda b: broken_pairs(a, b, is_target))(Eb)  # noqa: E731
+    return jax.vmap(one)(Ea)
+
+
+_all_edges = jax.vmap(edges, (0, 0, None, None))  # (P, m, L) routes → (P, N) succ, pred
+_all_lengths = jax.vmap(route_lengths, (None, 0, 0))  # (P, m, L) routes → (P, m) lengths
 
 
 def _ranks(x, alive):
@@ -289,7 +295,7 @@ def pop_init(key, routes, cnt, ls: LSArrays, lam, has_depot: bool, opt: PopOptio
 
     R, C = jax.vmap(member)(jnp.arange(1, opt.size))
     R, C = jnp.concatenate([routes[None], R]), jnp.concatenate([cnt[None], C])
-    ex, sc = rank(jax.vmap(route_lengths, (None, 0, 0))(ls.D, R, C), ls, lam)
+    ex, sc = rank(_all_lengths(ls.D, R, C), ls, lam)
     br, bc, bs, be = _best(R, C, ex, sc)
     return PopState(R, C, sc, ex, br, bc, bs, be, jnp.int32(0), key)
 
@@ -302,11 +308,10 @@ def pop_chunk(
     ls = _hard(ls)
     N = ls.cand.shape[0]
     P, _m, L = st.routes.shape
-    lens = jax.vmap(route_lengths, (None, 0, 0))
 
     def generation(st: PopState):
         k = jax.random.fold_in(st.key, st.step)
-        E = jax.vmap(edges, (0, 0, None, None))(st.routes, st.cnt, ls.is_target, N)
+        E = _all_edges(st.routes, st.cnt, ls.is_target, N)
         dist = distances(E, ls.is_target)
         bf, _ = biased_fitness(dist, _cost_rank(st.excess, st.score), jnp.ones(P, bool), opt.close, opt.elite)
 
@@ -327,14 +332,19 @@ def pop_chunk(
             return _educate(r, c, ls, lam, has_depot, opt, dirty)
 
         cr, cc = jax.vmap(child)(jax.random.split(k, opt.children))
-        cex, csc = rank(lens(ls.D, cr, cc), ls, lam)
+        cex, csc = rank(_all_lengths(ls.D, cr, cc), ls, lam)
         R = jnp.concatenate([st.routes, cr])
         C = jnp.concatenate([st.cnt, cc])
         ex = jnp.concatenate([st.excess, cex])
         sc = jnp.concatenate([st.score, csc])
-        Ec = jax.vmap(edges, (0, 0, None, None))(cr, cc, ls.is_target, N)
-        Eall = tuple(jnp.concatenate([x, y]) for x, y in zip(E, Ec))
-        pool = distances(Eall, ls.is_target)
+        # the pool's distances: the members' block is ``dist``; only the children's are new
+        Ec = _all_edges(cr, cc, ls.is_target, N)
+        pool = jnp.block(
+            [
+                [dist, distances(E, ls.is_target, Ec)],
+                [distances(Ec, ls.is_target, E), distances(Ec, ls.is_target)],
+            ]
+        )
         alive = survivors(pool, _cost_rank(ex, sc), opt.children, opt.close, opt.elite)
         keep = jnp.nonzero(alive, size=P, fill_value=0)[0]
         br, bc, bs, be = _best(cr, cc, cex, csc)
