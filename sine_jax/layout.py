@@ -183,6 +183,34 @@ def _in_order(problem: Problem, nodes: np.ndarray, order: np.ndarray | None) -> 
     return nodes[np.argsort(rank[nodes], kind="stable")]
 
 
+#: The seed-tour orders :func:`prepare` offers (``seed_tours``).
+SEED_TOURS = ("restricted", "blocks")
+
+
+def block_order(problem: Problem, labels: np.ndarray) -> np.ndarray:
+    """A permutation of all nodes in which every block's targets follow a Christofides tour of
+    that block alone (:func:`sine_jax.priors.christofides` over its targets and, with depots,
+    its robot's depot, read from the depot on), so its seed tour has none of the jumps that a
+    tour of all nodes restricted to the block makes where it crosses other blocks. The
+    matching is the automatic one (exact up to ``AUTO_EXACT_MAX_ODD`` odd vertices); each
+    block's tour is cached on disk like the global one."""
+    dep = problem.robot_depots
+    parts = []
+    for k in range(problem.n_robots):
+        own = np.flatnonzero(labels == k)
+        nodes = own if dep is None else np.union1d(own, [int(dep[k])])
+        if nodes.size <= 3:  # every order of three nodes is the same cycle
+            parts.append(own)
+            continue
+        tour = priors.christofides(problem, nodes=nodes).tour
+        if dep is not None:
+            tour = np.roll(tour, -int(np.flatnonzero(tour == int(dep[k]))[0]))
+        parts.append(tour[np.isin(tour, own)])
+    seen = np.concatenate(parts) if parts else np.zeros(0, np.int64)
+    rest = np.setdiff1d(np.arange(problem.n), seen)  # depots (and anything unlabelled)
+    return np.concatenate([seen, rest]).astype(np.int64)
+
+
 def block_width(targets: int, has_depot: bool, bucketed: bool = True) -> int:
     """``W`` of a block holding up to ``targets`` targets (+ the depot slot), rounded up by
     :func:`bucket` when ``bucketed``."""
@@ -674,6 +702,7 @@ def prepare(
     bucketed: bool = True,
     sparse: bool | str = "auto",
     points: bool | str = "auto",
+    seed_tours: str = "restricted",
 ) -> Prepared:
     """Compute the host priors and build the device arrays.
 
@@ -700,7 +729,14 @@ def prepare(
         ``m × W × W`` matrix (:func:`use_points`; sparse layout only): ``"auto"`` (default)
         above :data:`POINT_MIN_ENTRIES` entries where the metric allows it; ``True`` requires
         it; ``False``: the matrix.
+      seed_tours: the order of each block's members, which is its seed tour:
+        ``"restricted"`` (default, SINE's ``T*|V_k``): the Christofides tour of all nodes
+        restricted to the block; ``"blocks"``: a Christofides tour of the block's own targets
+        (and its depot), :func:`block_order` (fixed partitions only; on the paper's rl1304
+        with 2 robots it starts the search 6 % shorter).
     """
+    if seed_tours not in SEED_TOURS:
+        raise ValueError(f"seed_tours: must be one of {', '.join(SEED_TOURS)}, got {seed_tours!r}")
     n_ants = check_int("n_ants", n_ants)
     use_points(problem, 0, points)  # validates the option before any prior
     chunk = check_int("chunk", chunk)
@@ -748,7 +784,8 @@ def prepare(
             if labels.shape != (problem.n,):
                 raise ValueError(f"partition: expected {problem.n} labels, got shape {labels.shape}")
         _check_labels(problem, labels)
-        layout = build_layout(problem, labels, order=ch.tour, bucketed=bucketed)
+        order = block_order(problem, labels) if seed_tours == "blocks" else ch.tour
+        layout = build_layout(problem, labels, order=order, bucketed=bucketed)
     n_cand, sparse = layout_cand(layout.width)
     if sparse and n_cand == 0:  # sparse=True with automatic candidates on a narrow layout
         raise ValueError(

@@ -291,3 +291,68 @@ def test_ils_record_to_record_travel(lam):
             apart += int(not np.array_equal(np.asarray(st.routes), np.asarray(st.best_routes)))
         sj.evaluate(prob, from_ls(prob, st.best_routes, st.best_cnt), lam=lam)  # within the bounds
         assert (apart > 0) == (acc > 0)
+
+
+def test_exchange_segments_by_hand():
+    """The four pure 3-opt reconnections of ``A B C D`` with ``B = 1..2``, ``C = 3..5``."""
+    from sine_jax.local_search.moves import exchange_segments
+
+    row = jnp.arange(8)
+    got = [np.asarray(exchange_segments(row, 0, 2, 5, v)).tolist() for v in range(4)]
+    assert got == [
+        [0, 3, 4, 5, 1, 2, 6, 7],  # A C B D
+        [0, 3, 4, 5, 2, 1, 6, 7],  # A C B' D
+        [0, 5, 4, 3, 1, 2, 6, 7],  # A C' B D
+        [0, 2, 1, 5, 4, 3, 6, 7],  # A B' C' D
+    ]
+
+
+@pytest.mark.parametrize("depots", [None, 0])
+def test_or3_predicted_gain_equals_actual_change(depots):
+    """The best 3-opt move's predicted score change equals the change after applying it, for
+    all four reconnections (symmetric distances), at λ = 0 and 1; it keeps every route's
+    targets and the depot copies at slot 0; and the LS with ``or3`` ends where no such move
+    improves and no worse than without it on most starts."""
+    from sine_jax.local_search.core import or3_move, score, topology
+    from sine_jax.local_search.moves import apply_move as _apply
+
+    rng = np.random.default_rng(7)
+    inst = sj.Instance.from_coords(rng.uniform(0, 100, (50, 2)), name="u50")
+    prob = sj.Problem.balanced(inst, 2, depots=depots)
+    A = build_ls_arrays(prob, 8)
+    has_depot = prob.mode != "free"
+    N = A.cand.shape[0]
+
+    def best(R, c, lam):
+        return or3_move(A, lam, topology(R, c, N), route_lengths(A.D, R, c))
+
+    bm = jax.jit(best)
+    ap = jax.jit(lambda R, c, mv: _apply(R, c, *mv))
+    run = jax.jit(
+        lambda R, c, lam, o3: local_search(R, c, A, lam, has_depot, True, 2000, or3=o3), static_argnums=3
+    )
+    variants, not_worse, trials = set(), 0, 0
+    for lam in (0.0, 1.0):
+        for _ in range(8):
+            R, c = (jnp.asarray(x) for x in to_ls(prob, _random_solution(prob, rng)))
+            lam32 = jnp.float32(lam)
+            gain, mv, bar = bm(R, c, lam32)
+            assert float(gain) < float(bar) < 0  # a random start always has one
+            R2, c2 = ap(R, c, mv)
+            change = float(score(route_lengths(A.D, R2, c2), lam) - score(route_lengths(A.D, R, c), lam))
+            assert change == pytest.approx(float(gain), rel=1e-3, abs=1e-3), [int(x) for x in mv]
+            assert [sorted(np.asarray(r).tolist()) for r in R2] == [sorted(np.asarray(r).tolist()) for r in R]
+            if has_depot:
+                np.testing.assert_array_equal(np.asarray(R2[:, 0]), np.asarray(R[:, 0]))
+            variants.add(int(mv[6]))
+            plain, vnd = run(R, c, lam32, False), run(R, c, lam32, True)
+            g3, _, b3 = bm(vnd.routes, vnd.cnt, lam32)
+            assert float(g3) >= float(b3)  # a local optimum of the 3-opt moves too
+            ev = sj.evaluate(prob, from_ls(prob, vnd.routes, vnd.cnt), lam=lam)  # feasible
+            trials += 1
+            not_worse += (
+                ev.objective
+                <= sj.evaluate(prob, from_ls(prob, plain.routes, plain.cnt), lam=lam).objective + 1e-6
+            )
+    assert variants == {0, 1, 2, 3}
+    assert not_worse >= 0.75 * trials

@@ -729,3 +729,29 @@ def test_split_refuses_per_robot_depots():
     prob = sj.Problem(sj.Instance.from_coords(xy), 2, depots=(0, 1))
     with pytest.raises(ValueError, match="method"):
         priors.partition(prob, method="split")
+
+
+@pytest.mark.parametrize("depots", [None, 0, (0, 1, 2)])
+def test_block_seed_tours_are_each_blocks_own_christofides_tour(depots):
+    """``seed_tours="blocks"``: each block's members (its seed tour) follow a Christofides tour
+    of the block's targets and its depot, read from the depot on; the partition is the same as
+    with SINE's restricted tour, and on this instance the seeds are shorter in total."""
+    from sine_jax.layout import prepare
+
+    inst = sj.generators.uniform(120, seed=3)
+    prob = sj.Problem.balanced(inst, 3, depots=depots)
+    blocks = prepare(prob, 4, "kmeans", seed_tours="blocks")
+    restricted = prepare(prob, 4, "kmeans")
+    np.testing.assert_array_equal(blocks.priors["labels"], restricted.priors["labels"])
+    dep = prob.robot_depots
+    for k in range(3):
+        members = blocks.layout.members[k]
+        own = members[(members >= 0) & ~np.isin(members, [] if dep is None else dep)]
+        nodes = own if dep is None else np.union1d(own, [dep[k]])
+        tour = priors.christofides(prob, nodes=np.sort(nodes)).tour
+        if dep is not None:
+            tour = np.roll(tour, -int(np.flatnonzero(tour == dep[k])[0]))[1:]
+        np.testing.assert_array_equal(own, tour)
+    assert float(blocks.arrays.seed_lengths.sum()) < float(restricted.arrays.seed_lengths.sum())
+    with pytest.raises(ValueError, match="seed_tours"):
+        prepare(prob, 4, "kmeans", seed_tours="nearest")

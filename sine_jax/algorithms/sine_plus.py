@@ -3,8 +3,9 @@
 Pipeline (everything after the host priors runs on device, ``vmap``-ed over seeds × λ):
 
 1. **Partition + priors (host).** Capacity-balanced k-means partition (within the problem's
-   size bounds), the MST backbone ``T*`` for ψ and κ, and the Christofides tour shortcut onto
-   every subset as the seed solution — as in SINE.
+   size bounds) and the MST backbone ``T*`` for ψ and κ, as in SINE; the seed solution is a
+   Christofides tour of each subset (SINE shortcuts the tour of all nodes onto every subset:
+   ``layout.prepare(seed_tours=...)``).
 2. **Colony phase.** The colony engine with SINE's construction ``p ∝ τ^α η^β ψ^γ`` and its
    backbone deposit, plus an elitist deposit on the best-so-far (weight ``elite``), and each
    iteration's best ``n_ls`` ants improved by intra-route 2-opt / relocate before they deposit
@@ -86,6 +87,7 @@ class PlusOptions(NamedTuple):
     soft: bool | None = None  # soft upper size bounds in the ILS (HGS's penalised capacity)
     active: int | None = None  # nodes the ILS's LS scans per trip (don't-look bits; 0 = every node)
     sweep: bool | None = None  # with ``active``: each LS ends with a sweep through every node
+    or3: bool | None = None  # the ILS's LS also makes 3-opt moves inside a route (:func:`ils_options`)
     accept: float | None = None  # ILS rounds kick results up to this share above the best (0: the best)
     colony_share: float | None = None  # share of time_limit the colony may spend (:func:`colony_share`)
     search: str = "ils"  # the phase after the colony: "ils" (iterated LS) or "hgs" (a population)
@@ -95,7 +97,7 @@ class PlusOptions(NamedTuple):
 
 #: The searches after the colony (``PlusOptions.search``).
 SEARCHES = ("ils", "hgs")
-_SWITCHES = ("soft", "sweep")  # the options that are True, False or None (automatic)
+_SWITCHES = ("soft", "sweep", "or3")  # the options that are True, False or None (automatic)
 #: The options that are fractions: (lower test, upper test, the interval in words).
 _SHARES = {
     "accept": (lambda v: v >= 0, lambda v: v < 1, "[0, 1)"),
@@ -187,7 +189,7 @@ def prepare_plus(
 
     The ILS moves targets between robots within the problem's size bounds only: a route may
     grow past the colony's block width (:func:`route_width`)."""
-    prep = prepare(problem, n_ants, partition, candidates, seed=seed, chunk=chunk)
+    prep = prepare(problem, n_ants, partition, candidates, seed=seed, chunk=chunk, seed_tours="blocks")
     lay = prep.layout
     flat = lay.members.reshape(-1)
     # the ILS's distances from coordinates where an N × N matrix would be large (use_points)
@@ -267,6 +269,10 @@ def ils_options(problem: Problem, opt: PlusOptions, n_nodes: int | None = None) 
     sweep); otherwise it scans every node on every trip (on small problems a full scan is
     cheap, and the don't-look search's program costs about 2 s more to compile cold). With
     soft bounds the ILS also accepts results up to :data:`RECORD_DEVIATION` above the best.
+    Where it scans every node (hard bounds, up to :data:`LARGE_LS_NODES`), its local search
+    also makes 3-opt moves inside a route at its local optima (``or3``; in the paper's setting
+    at seed 0 that turned d1291 with 2 robots from 54 125 to 53 450 and was never worse on the
+    eight other cells with 2–4 robots tried).
 
     Measured once (an ad-hoc script, not a benchmark of ``benchmarks/``) on rat783 with 8
     robots at a shared depot (≤ 98 targets each, λ = 1,
@@ -284,7 +290,8 @@ def ils_options(problem: Problem, opt: PlusOptions, n_nodes: int | None = None) 
     active = auto if opt.active is None else opt.active
     sweep = (not soft) if opt.sweep is None else opt.sweep
     accept = (RECORD_DEVIATION if soft else 0.0) if opt.accept is None else opt.accept
-    return ILSOptions(opt.ils_moves, opt.kick, opt.kick_cross, soft, active, sweep, accept)
+    or3 = (not soft and active == 0) if opt.or3 is None else opt.or3
+    return ILSOptions(opt.ils_moves, opt.kick, opt.kick_cross, soft, active, sweep, accept, or3)
 
 
 def route_width(problem: Problem, soft: bool = False) -> int:

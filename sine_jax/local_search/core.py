@@ -151,6 +151,59 @@ def lex_less(a: tuple, b: tuple) -> jax.Array:
 EXCESS_SCALE = 1e20
 
 
+def score_changes(lengths, arrays: LSArrays, lam, n_t=None):
+    """``(cur, top_i, new_score)`` of routes of these ``lengths``: the current score, the
+    routes by decreasing time (the three longest) and ``new_score(r1, d1, r2, d2,
+    s1=None, s2=None)``, the score change when routes ``r1`` / ``r2`` change length by ``d1``
+    / ``d2`` (``r1 == r2``: one route by ``d1 + d2``; with soft bounds and ``n_t`` the routes'
+    target counts, also size by ``s1`` / ``s2`` targets), range excess first
+    (:data:`EXCESS_SCALE`). O(1) per move: a move changes at most two routes, so the new max
+    is the larger of their new times and the longest of the other routes — the first of the
+    three longest that is neither."""
+    spd = arrays.inv_speed
+    T = lengths if spd is None else lengths * spd
+    cur = score(T, lam)
+    tol = 1e-6 * jnp.abs(cur)
+    t_max = T.max()
+    top_v, top_i = jax.lax.top_k(T, min(3, T.shape[0]))
+
+    def size_pen(r, ds):
+        """Change of the soft-bound penalty when route ``r`` changes by ``ds`` targets."""
+        over = lambda s: jnp.maximum(s - arrays.hi[r], 0)  # noqa: E731
+        return arrays.size_weight * (over(n_t[r] + ds) - over(n_t[r])).astype(T.dtype)
+
+    def new_score(r1, d1, r2, d2, s1=None, s2=None):
+        same = r1 == r2
+        t1 = T[r1] + (d1 + jnp.where(same, d2, 0.0)) * (1.0 if spd is None else spd[r1])
+        t2 = jnp.where(same, -jnp.inf, T[r2] + d2 * (1.0 if spd is None else spd[r2]))
+        rest = jnp.full_like(t1, -jnp.inf)
+        for q in reversed(range(top_v.shape[0])):
+            rest = jnp.where((top_i[q] != r1) & (top_i[q] != r2), top_v[q], rest)
+        d_t = t1 - T[r1] + jnp.where(same, 0.0, t2 - T[r2])
+        gain = (lam + TIE) * d_t + (1.0 - lam) * (jnp.maximum(rest, jnp.maximum(t1, t2)) - t_max)
+        if arrays.limit is not None:
+            lim = arrays.limit
+            dex = jnp.maximum(t1 - lim[r1], 0.0) - jnp.maximum(T[r1] - lim[r1], 0.0)
+            dex = dex + jnp.where(
+                same, 0.0, jnp.maximum(t2 - lim[r2], 0.0) - jnp.maximum(T[r2] - lim[r2], 0.0)
+            )
+            gain = jnp.where(dex > tol, jnp.inf, jnp.where(dex < -tol, dex * EXCESS_SCALE, gain))
+        if arrays.size_weight is not None and s1 is not None:
+            gain = gain + jnp.where(same, 0.0, size_pen(r1, s1) + size_pen(r2, s2))
+        return gain
+
+    return cur, top_i, new_score
+
+
+def take_bar(cur, r, r2, top_i, lam):
+    """The gain a move of routes ``r`` / ``r2`` needs to be taken: EPS of the score, which is
+    float32 noise for a move that changes the longest route; a move that leaves it alone
+    changes the score by (λ + TIE)·d exactly (its max term is 0), so EPS of that share: else,
+    at λ = 0, the tie-break on the total would count only for gains above EPS / TIE = 1 % of J."""
+    touches = (r == top_i[0]) | (r2 == top_i[0])
+    return -EPS * jnp.maximum(jnp.abs(cur), 1e-9) * jnp.where(touches, 1.0, jnp.minimum(lam + TIE, 1.0))
+
+
 def best_move(
     routes, cnt, arrays: LSArrays, lam, has_depot: bool, inter: bool, rows=None, topo=None, lengths=None
 ):
@@ -188,46 +241,10 @@ def best_move(
     ra, rc = jnp.broadcast_to(row(ra0), c.shape), rid[c]
     pa, pc = jnp.broadcast_to(row(pos[a0]), c.shape), pos[c]
     routed = (ra >= 0) & (rc >= 0)
-    # Scores in O(1) per move: a move changes at most two routes (r1, r2), so the new max is the
-    # larger of their new times and the longest of the other routes — the first of the three
-    # longest that is neither r1 nor r2.
-    spd = arrays.inv_speed
-    T = L if spd is None else L * spd
-    cur = score(T, lam)
-    tol = 1e-6 * jnp.abs(cur)
-    t_max = T.max()
-    top_v, top_i = jax.lax.top_k(T, min(3, m))
-
-    soft = arrays.size_weight is not None
+    cur, top_i, new_score = score_changes(L, arrays, lam, n_t)
     # a route's most targets: its bound, or (soft bounds) what its row can hold
+    soft = arrays.size_weight is not None
     cap = jnp.full_like(arrays.hi, routes.shape[1] - int(has_depot)) if soft else arrays.hi
-
-    def size_pen(r, ds):
-        """Change of the soft-bound penalty when route ``r`` changes by ``ds`` targets."""
-        over = lambda s: jnp.maximum(s - arrays.hi[r], 0)  # noqa: E731
-        return arrays.size_weight * (over(n_t[r] + ds) - over(n_t[r])).astype(T.dtype)
-
-    def new_score(r1, d1, r2, d2, s1=None, s2=None):
-        """Score change when routes ``r1`` / ``r2`` change length by ``d1`` / ``d2`` (and, with
-        soft bounds, size by ``s1`` / ``s2`` targets)."""
-        same = r1 == r2
-        t1 = T[r1] + (d1 + jnp.where(same, d2, 0.0)) * (1.0 if spd is None else spd[r1])
-        t2 = jnp.where(same, -jnp.inf, T[r2] + d2 * (1.0 if spd is None else spd[r2]))
-        rest = jnp.full_like(d1, -jnp.inf)
-        for q in reversed(range(top_v.shape[0])):
-            rest = jnp.where((top_i[q] != r1) & (top_i[q] != r2), top_v[q], rest)
-        d_t = t1 - T[r1] + jnp.where(same, 0.0, t2 - T[r2])
-        gain = (lam + TIE) * d_t + (1.0 - lam) * (jnp.maximum(rest, jnp.maximum(t1, t2)) - t_max)
-        if arrays.limit is not None:
-            lim = arrays.limit
-            dex = jnp.maximum(t1 - lim[r1], 0.0) - jnp.maximum(T[r1] - lim[r1], 0.0)
-            dex = dex + jnp.where(
-                same, 0.0, jnp.maximum(t2 - lim[r2], 0.0) - jnp.maximum(T[r2] - lim[r2], 0.0)
-            )
-            gain = jnp.where(dex > tol, jnp.inf, jnp.where(dex < -tol, dex * EXCESS_SCALE, gain))
-        if soft and s1 is not None:
-            gain = gain + jnp.where(same, 0.0, size_pen(r1, s1) + size_pen(r2, s2))
-        return gain
 
     big = jnp.float32(jnp.inf)
     # --- 2-opt inside a route: make (a, c) an edge.
@@ -367,13 +384,87 @@ def best_move(
     r2 = jnp.where(kind == 3, rid[cv], rid[anc])
     i = jnp.where(kind <= 1, jnp.minimum(pos[av], pos[cv]), pos[av])
     j = jnp.select([kind <= 1, kind == 3], [jnp.maximum(pos[av], pos[cv]), pos[cv]], pos[anc])
-    # The gain a move needs to be taken: EPS of the score, which is float32 noise for a move
-    # that changes the longest route; a move that leaves it alone changes the score by
-    # (λ + TIE)·d exactly (its max term is 0), so EPS of that share: else, at λ = 0, the
-    # tie-break on the total would count only for gains above EPS / TIE = 1 % of J.
-    touches = (r == top_i[0]) | (r2 == top_i[0])
-    bar = -EPS * jnp.maximum(jnp.abs(cur), 1e-9) * jnp.where(touches, 1.0, jnp.minimum(lam + TIE, 1.0))
+    bar = take_bar(cur, r, r2, top_i, lam)
     return gain, cur, (kind, r, r2, i, j, av, cv, seg, rev), G.min(axis=(0, 2)), bar
+
+
+def or3_move(arrays: LSArrays, lam, topo, lengths):
+    """The best pure 3-opt move inside a route: cut after positions ``p < q < r``, so the route
+    reads ``A B C D`` with ``B = p+1..q`` and ``C = q+1..r``, and reconnect as one of
+    ``A C B D`` (variant 0: the two segments trade places, orientation kept; or-opt is its case
+    ``|B| ≤ 3``), ``A C B' D`` (1), ``A C' B D`` (2) or ``A B' C' D`` (3), ``'`` reversed.
+
+    Scanned over the candidate lists, ``O(4·N·K²)``: for the cut after ``a`` (position ``p``)
+    and ``b = succ a``, the new edges at ``a`` and at ``b`` are candidate edges (one end a
+    candidate of ``a``, the other of ``b``); the third closes the gap. Returns ``(gain, move,
+    bar)`` as :func:`best_move` does (kind 6: positions ``i = p``, ``j = q``, ``v = r``,
+    ``w`` the variant).
+    """
+    D = arrays.D
+    d = lambda x, y: pairs(D, x, y)  # noqa: E731
+    N = arrays.cand.shape[0]
+    succ, pred, pos, rid = topo
+    cur, top_i, new_score = score_changes(lengths, arrays, lam)
+    ar = jnp.arange(N)
+    b = succ
+    out_leg = d(ar, succ)
+    in_leg = d(pred, ar)
+    x = arrays.cand[:, :, None]  # (N, K, 1) a candidate of a
+    y = arrays.cand[b][:, None, :]  # (N, 1, K) a candidate of b
+    ra = rid[:, None, None]
+    p = pos[:, None, None]
+    base = (ra >= 0) & (rid[x] == ra) & (rid[y] == ra) & (pos[b] == pos + 1)[:, None, None]
+    d_ax = arrays.cand_len[0][:, :, None]  # D[a, x]
+    d_yb = arrays.cand_len[1][b][:, None, :]  # D[y, b]
+    d_by = arrays.cand_len[0][b][:, None, :]  # D[b, y]
+    o_a = out_leg[:, None, None]
+    px, py = pos[x], pos[y]
+    # (delta, ok, q, r) per variant
+    variants = [
+        # 0 A C B D: x = C's first, y = C's last
+        (
+            d_ax + d_yb + d(pred[x], succ[y]) - o_a - in_leg[x] - out_leg[y],
+            (px >= p + 2) & (py >= px),
+            px - 1,
+            py,
+        ),
+        # 1 A C B' D: x = C's first, y = D's first (b now joins it)
+        (
+            d_ax + d_by + d(pred[y], pred[x]) - o_a - in_leg[x] - in_leg[y],
+            (px >= p + 2) & (py >= px + 1),
+            px - 1,
+            py - 1,
+        ),
+        # 2 A C' B D: x = C's last, y = C's first
+        (
+            d_ax + d_yb + d(pred[y], succ[x]) - o_a - in_leg[y] - out_leg[x],
+            (py >= p + 2) & (px >= py),
+            py - 1,
+            px,
+        ),
+        # 3 A B' C' D: x = B's last, y = C's last
+        (
+            d_ax + d_by + d(succ[x], succ[y]) - o_a - out_leg[x] - out_leg[y],
+            (px >= p + 2) & (py >= px + 1),
+            px,
+            py,
+        ),
+    ]
+    r0 = jnp.maximum(ra, 0)
+
+    def gain_of(delta, ok):
+        return jnp.where(base & ok, new_score(r0, delta, r0, 0.0 * delta), jnp.inf)
+
+    G = jnp.stack([gain_of(dl, ok) for dl, ok, _, _ in variants])  # (4, N, K, K)
+    t = jnp.argmin(G.min(axis=(1, 2, 3)))
+    ia, k1, k2 = jnp.unravel_index(jnp.argmin(G[t]), G.shape[1:])
+    g = G[t, ia, k1, k2]
+    qs = jnp.stack([jnp.broadcast_to(v[2], G.shape[1:])[ia, k1, k2] for v in variants])
+    rs = jnp.stack([jnp.broadcast_to(v[3], G.shape[1:])[ia, k1, k2] for v in variants])
+    r = rid[ia]
+    i32 = lambda z: jnp.asarray(z, jnp.int32)  # noqa: E731
+    mv = (i32(6), r, r, pos[ia], i32(qs[t]), i32(rs[t]), i32(t), i32(1), i32(0))
+    return g, mv, take_bar(cur, r, r, top_i, lam)
 
 
 def local_search(
@@ -387,6 +478,7 @@ def local_search(
     active: int = 0,
     dirty=None,
     sweep: bool = True,
+    or3: bool = False,
 ):
     """Best-improvement local search to a local optimum (or ``max_moves``).
 
@@ -405,12 +497,40 @@ def local_search(
         marked once more, and only a sweep through all of them that finds nothing ends the
         search. The result is a local optimum of the same neighbourhood, at a fraction of the
         cost per move when ``A ≪ N`` (and one scan program, so one compilation).
+      or3: at each local optimum of these moves, also look for the best or-3opt move
+        (:func:`or3_move`, ``O(N·K²)``, so scanned only there) and, if one improves, make it and
+        search on (a variable-neighbourhood descent: the result is a local optimum of both).
     Returns:
       :class:`LSState` with the improved routes.
     """
-    if active <= 0 or active >= arrays.cand.shape[0]:
-        return _full_search(routes, cnt, arrays, lam, has_depot, inter, max_moves)
-    return _active_search(routes, cnt, arrays, lam, has_depot, inter, max_moves, active, dirty, sweep)
+    N = arrays.cand.shape[0]
+
+    def basic(routes, cnt, moves0, dirty):
+        if active <= 0 or active >= N:
+            return _full_search(routes, cnt, arrays, lam, has_depot, inter, max_moves, moves0)
+        return _active_search(
+            routes, cnt, arrays, lam, has_depot, inter, max_moves, active, dirty, sweep, moves0
+        )
+
+    if not or3:
+        return basic(routes, cnt, 0, dirty)
+    dirty = jnp.ones(N, bool) if dirty is None else dirty
+
+    def cond(c):
+        return c[2] & (c[0].moves < max_moves)
+
+    def body(c):
+        s, dirty, _ = c
+        s = basic(s.routes, s.cnt, s.moves, dirty)
+        topo = topology(s.routes, s.cnt, N)
+        gain, mv, bar = or3_move(arrays, lam, topo, route_lengths(arrays.D, s.routes, s.cnt))
+        take = (gain < bar) & (s.moves < max_moves)
+        routes, cnt, _, new_topo = _take_move(s.routes, s.cnt, mv, take, topo, N)
+        s = LSState(routes, cnt, s.moves + take.astype(jnp.int32), jnp.where(take, gain, s.last_gain))
+        return s, changed_nodes(topo, new_topo), take
+
+    s0 = LSState(routes, cnt, jnp.int32(0), jnp.float32(-1.0))
+    return jax.lax.while_loop(cond, body, (s0, dirty, jnp.bool_(True)))[0]
 
 
 def _take_move(routes, cnt, mv, take, topo, N: int):
@@ -424,7 +544,7 @@ def _take_move(routes, cnt, mv, take, topo, N: int):
     return routes, cnt, two, topology_rows(topo, routes, cnt, two, N)
 
 
-def _full_search(routes, cnt, arrays, lam, has_depot, inter, max_moves):
+def _full_search(routes, cnt, arrays, lam, has_depot, inter, max_moves, moves0=0):
     N = arrays.cand.shape[0]
 
     def cond(c):
@@ -438,7 +558,7 @@ def _full_search(routes, cnt, arrays, lam, has_depot, inter, max_moves):
         routes, cnt, _, topo = _take_move(s.routes, s.cnt, mv, take, topo, N)
         return LSState(routes, cnt, s.moves + take.astype(jnp.int32), jnp.where(take, gain, 0.0)), topo
 
-    s0 = LSState(routes, cnt, jnp.int32(0), jnp.float32(-1.0))
+    s0 = LSState(routes, cnt, jnp.asarray(moves0, jnp.int32), jnp.float32(-1.0))
     return jax.lax.while_loop(cond, body, (s0, topology(routes, cnt, N)))[0]
 
 
@@ -448,7 +568,9 @@ def changed_nodes(before, after) -> jax.Array:
     return (before[0] != after[0]) | (before[1] != after[1]) | (before[3] != after[3])
 
 
-def _active_search(routes, cnt, arrays, lam, has_depot, inter, max_moves, A, dirty, final_sweep=True):
+def _active_search(
+    routes, cnt, arrays, lam, has_depot, inter, max_moves, A, dirty, final_sweep=True, moves0=0
+):
     N = arrays.cand.shape[0]
     dirty = jnp.ones(N, bool) if dirty is None else dirty
 
@@ -477,7 +599,7 @@ def _active_search(routes, cnt, arrays, lam, has_depot, inter, max_moves, A, dir
         st = LSState(routes, cnt, s.moves + take.astype(jnp.int32), jnp.where(take, gain, 0.0))
         return st, dirty, new_topo, lengths, sweep & ~take, ~done
 
-    s0 = LSState(routes, cnt, jnp.int32(0), jnp.float32(-1.0))
+    s0 = LSState(routes, cnt, jnp.asarray(moves0, jnp.int32), jnp.float32(-1.0))
     lengths0 = route_lengths(arrays.D, routes, cnt)
     init = (s0, dirty, topology(routes, cnt, N), lengths0, jnp.bool_(False), dirty.any())
     return jax.lax.while_loop(cond, body, init)[0]

@@ -42,6 +42,7 @@ class ILSOptions(NamedTuple):
     active: int = 0  # nodes scanned per LS trip (don't-look bits; 0: every node every trip)
     sweep: bool = True  # with ``active``: end each LS with a sweep through every node
     accept: float = 0.0  # record-to-record travel: rounds kick results up to this share above the best
+    or3: bool = False  # the LS also makes 3-opt moves inside a route at its local optima (core.or3_move)
 
 
 #: Soft bounds: the share of rounds whose LS should end within the bounds (the penalty weight
@@ -122,7 +123,7 @@ def ils_chunk(st: ILSState, ls: LSArrays, lam, n_steps, has_depot: bool, opt: IL
 
             def search(r, c, arrays, dirty=None):
                 return local_search(
-                    r, c, arrays, lam, has_depot, True, opt.moves, opt.active, dirty, opt.sweep
+                    r, c, arrays, lam, has_depot, True, opt.moves, opt.active, dirty, opt.sweep, opt.or3
                 )
 
             def overfull(r, c):  # the targets of the routes over their bounds

@@ -71,10 +71,31 @@ def exchange_tails(routes, cnt, r, r2, i, j):
     return routes.at[r].set(new1).at[r2].set(new2), cnt.at[r].set(n1).at[r2].set(n2)
 
 
+def exchange_segments(row: jax.Array, p, q, r, variant) -> jax.Array:
+    """A pure 3-opt reconnection of ``A B C D`` (``B = p+1..q``, ``C = q+1..r``, ``p < q < r``):
+    variant 0 ``A C B D``, 1 ``A C B' D``, 2 ``A C' B D``, 3 ``A B' C' D`` (``'`` reversed;
+    an index remap)."""
+    idx = jnp.arange(row.shape[0])
+    swap = variant <= 2
+    n1 = jnp.where(swap, r - q, q - p)  # length of the first of the two middle blocks
+    k = idx - p - 1  # offset into the middle
+    first, second = k < n1, k - n1
+    # the first block: C (swap) or B; the second: B (swap) or C
+    s1, e1 = jnp.where(swap, q + 1, p + 1), jnp.where(swap, r, q)
+    s2, e2 = jnp.where(swap, p + 1, q + 1), jnp.where(swap, q, r)
+    rev1 = (variant == 2) | (variant == 3)
+    rev2 = (variant == 1) | (variant == 3)
+    src1 = jnp.where(rev1, e1 - k, s1 + k)
+    src2 = jnp.where(rev2, e2 - second, s2 + second)
+    src = jnp.where((idx <= p) | (idx > r), idx, jnp.where(first, src1, src2))
+    return row[src]
+
+
 def apply_move(routes, cnt, kind, r, r2, i, j, v, w, seg=1, rev=0):
     """Apply one move (kind: 0 2-opt-succ, 1 2-opt-pred, 2 relocate, 3 swap, 4 Or-opt:
     ``seg`` consecutive entries from position ``i`` of ``r`` to after ``j`` of ``r2``, 5 2-opt*:
-    ``r`` continues after position ``i`` with ``r2``'s tail from position ``j``)."""
+    ``r`` continues after position ``i`` with ``r2``'s tail from position ``j``, 6 or-3opt: route
+    ``r``'s positions ``i+1..j`` and ``j+1..v`` trade places, :func:`exchange_segments`)."""
 
     def two_opt_succ(_):
         return routes.at[r].set(reverse(routes[r], i + 1, j)), cnt
@@ -98,7 +119,11 @@ def apply_move(routes, cnt, kind, r, r2, i, j, v, w, seg=1, rev=0):
     def two_opt_star(_):
         return exchange_tails(routes, cnt, r, r2, i, j)
 
-    return jax.lax.switch(kind, [two_opt_succ, two_opt_pred, relocate, swap, or_opt, two_opt_star], None)
+    def or3(_):
+        return routes.at[r].set(exchange_segments(routes[r], i, j, v, w)), cnt
+
+    fs = [two_opt_succ, two_opt_pred, relocate, swap, or_opt, two_opt_star, or3]
+    return jax.lax.switch(kind, fs, None)
 
 
 # --------------------------------------------------------------------------- tour moves
