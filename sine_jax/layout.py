@@ -184,7 +184,7 @@ def _in_order(problem: Problem, nodes: np.ndarray, order: np.ndarray | None) -> 
 
 
 #: The seed-tour orders :func:`prepare` offers (``seed_tours``).
-SEED_TOURS = ("restricted", "blocks")
+SEED_TOURS = ("restricted", "blocks", "auto")
 
 
 def block_order(problem: Problem, labels: np.ndarray) -> np.ndarray:
@@ -733,7 +733,10 @@ def prepare(
         ``"restricted"`` (default, SINE's ``T*|V_k``): the Christofides tour of all nodes
         restricted to the block; ``"blocks"``: a Christofides tour of the block's own targets
         (and its depot), :func:`block_order` (fixed partitions only; on the paper's rl1304
-        with 2 robots it starts the search 6 % shorter).
+        with 2 robots it starts the search 6 % shorter); ``"auto"``: ``"blocks"`` where some
+        block holds more than :data:`AUTO_CAND_WIDTH` targets, else ``"restricted"`` (small
+        blocks: the restricted tour has few jumps, and on mTSPLib's rat99 with 5 robots at
+        40 s it measured better).
     """
     if seed_tours not in SEED_TOURS:
         raise ValueError(f"seed_tours: must be one of {', '.join(SEED_TOURS)}, got {seed_tours!r}")
@@ -784,7 +787,9 @@ def prepare(
             if labels.shape != (problem.n,):
                 raise ValueError(f"partition: expected {problem.n} labels, got shape {labels.shape}")
         _check_labels(problem, labels)
-        order = block_order(problem, labels) if seed_tours == "blocks" else ch.tour
+        big = np.bincount(labels[labels >= 0], minlength=problem.n_robots).max() > AUTO_CAND_WIDTH
+        own = seed_tours == "blocks" or (seed_tours == "auto" and big)
+        order = block_order(problem, labels) if own else ch.tour
         layout = build_layout(problem, labels, order=order, bucketed=bucketed)
     n_cand, sparse = layout_cand(layout.width)
     if sparse and n_cand == 0:  # sparse=True with automatic candidates on a narrow layout

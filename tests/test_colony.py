@@ -377,7 +377,7 @@ def test_sparse_layout_gives_the_dense_runs(depots):
             if alg == "sine+":
                 prep = prepare_plus(prob, 8, "kmeans", candidates=5)
                 if not sparse:
-                    dense = prepare(prob, 8, "kmeans", candidates=5, sparse=False, seed_tours="blocks")
+                    dense = prepare(prob, 8, "kmeans", candidates=5, sparse=False, seed_tours="auto")
                     prep = dataclasses.replace(dense, arrays=dense.arrays._replace(ls=prep.arrays.ls))
             else:
                 prep = prepare(prob, 8, "kmeans", candidates=5, sparse=sparse)

@@ -753,5 +753,8 @@ def test_block_seed_tours_are_each_blocks_own_christofides_tour(depots):
             tour = np.roll(tour, -int(np.flatnonzero(tour == dep[k])[0]))[1:]
         np.testing.assert_array_equal(own, tour)
     assert float(blocks.arrays.seed_lengths.sum()) < float(restricted.arrays.seed_lengths.sum())
+    # "auto": blocks of at most AUTO_CAND_WIDTH targets keep the restricted tour
+    auto = prepare(prob, 4, "kmeans", seed_tours="auto")
+    np.testing.assert_array_equal(auto.layout.members, restricted.layout.members)
     with pytest.raises(ValueError, match="seed_tours"):
         prepare(prob, 4, "kmeans", seed_tours="nearest")

@@ -189,7 +189,7 @@ def prepare_plus(
 
     The ILS moves targets between robots within the problem's size bounds only: a route may
     grow past the colony's block width (:func:`route_width`)."""
-    prep = prepare(problem, n_ants, partition, candidates, seed=seed, chunk=chunk, seed_tours="blocks")
+    prep = prepare(problem, n_ants, partition, candidates, seed=seed, chunk=chunk, seed_tours="auto")
     lay = prep.layout
     flat = lay.members.reshape(-1)
     # the ILS's distances from coordinates where an N × N matrix would be large (use_points)
@@ -258,7 +258,9 @@ def _room(problem: Problem) -> np.ndarray:
     return problem.n_targets - (lo.sum() - lo)
 
 
-def ils_options(problem: Problem, opt: PlusOptions, n_nodes: int | None = None) -> ILSOptions:
+def ils_options(
+    problem: Problem, opt: PlusOptions, n_nodes: int | None = None, timed: bool = False
+) -> ILSOptions:
     """The ILS's static options, the automatic ones chosen from the problem (and ``n_nodes``,
     the LS form's node count, when known).
 
@@ -269,10 +271,13 @@ def ils_options(problem: Problem, opt: PlusOptions, n_nodes: int | None = None) 
     sweep); otherwise it scans every node on every trip (on small problems a full scan is
     cheap, and the don't-look search's program costs about 2 s more to compile cold). With
     soft bounds the ILS also accepts results up to :data:`RECORD_DEVIATION` above the best.
-    Where it scans every node (hard bounds, up to :data:`LARGE_LS_NODES`), its local search
-    also makes 3-opt moves inside a route at its local optima (``or3``; in the paper's setting
+    Where it scans every node (hard bounds, up to :data:`LARGE_LS_NODES`) and runs a fixed
+    number of rounds (not ``timed``: no time limit, or ``ils_steps`` given), its local search
+    also makes 3-opt moves inside a route at its local optima (``or3``): in the paper's setting
     at seed 0 that turned d1291 with 2 robots from 54 125 to 53 450 and was never worse on the
-    eight other cells with 2–4 robots tried).
+    eight other cells with 2–4 robots tried; under a time limit its scans cost rounds (LKH-3's
+    rat783 with 10 robots at 120 s: 1 336.77 with it, 1 317.42 without; pcb1173 with 5:
+    12 596.22 and 12 563.50).
 
     Measured once (an ad-hoc script, not a benchmark of ``benchmarks/``) on rat783 with 8
     robots at a shared depot (≤ 98 targets each, λ = 1,
@@ -290,7 +295,7 @@ def ils_options(problem: Problem, opt: PlusOptions, n_nodes: int | None = None) 
     active = auto if opt.active is None else opt.active
     sweep = (not soft) if opt.sweep is None else opt.sweep
     accept = (RECORD_DEVIATION if soft else 0.0) if opt.accept is None else opt.accept
-    or3 = (not soft and active == 0) if opt.or3 is None else opt.or3
+    or3 = (not soft and active == 0 and not timed) if opt.or3 is None else opt.or3
     return ILSOptions(opt.ils_moves, opt.kick, opt.kick_cross, soft, active, sweep, accept, or3)
 
 
@@ -373,7 +378,9 @@ def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | N
     ls, cfg = prep.arrays.ls, prep.cfg
     members = prep.layout.members.reshape(-1)
     depots = Problem.depot_list(prep.problem.depots)
-    iopt = ils_options(prep.problem, opt, int(ls.cand.shape[0]))
+    iopt = ils_options(
+        prep.problem, opt, int(ls.cand.shape[0]), time_limit is not None and opt.ils_steps is None
+    )
     if opt.ils_steps is not None:
         steps = opt.ils_steps
     else:
