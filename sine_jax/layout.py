@@ -788,7 +788,8 @@ def prepare(
                 raise ValueError(f"partition: expected {problem.n} labels, got shape {labels.shape}")
         _check_labels(problem, labels)
         big = np.bincount(labels[labels >= 0], minlength=problem.n_robots).max() > AUTO_CAND_WIDTH
-        own = seed_tours == "blocks" or (seed_tours == "auto" and big)
+        # one robot: its block is every target, whose tour is the global one already
+        own = problem.n_robots > 1 and (seed_tours == "blocks" or (seed_tours == "auto" and big))
         order = block_order(problem, labels) if own else ch.tour
         layout = build_layout(problem, labels, order=order, bucketed=bucketed)
     n_cand, sparse = layout_cand(layout.width)

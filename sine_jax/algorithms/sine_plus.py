@@ -189,7 +189,11 @@ def prepare_plus(
 
     The ILS moves targets between robots within the problem's size bounds only: a route may
     grow past the colony's block width (:func:`route_width`)."""
-    prep = prepare(problem, n_ants, partition, candidates, seed=seed, chunk=chunk, seed_tours="auto")
+    # own-block seed tours where the ILS keeps hard bounds (min-max, the paper's setting); where an
+    # upper bound binds (soft bounds) the restricted tour stays: on PyVRP's pr1002 with 4 robots
+    # at 120 s it gave 290 184 against 299 020
+    seeds = "restricted" if soft_bounds(problem, PlusOptions()) else "auto"
+    prep = prepare(problem, n_ants, partition, candidates, seed=seed, chunk=chunk, seed_tours=seeds)
     lay = prep.layout
     flat = lay.members.reshape(-1)
     # the ILS's distances from coordinates where an N × N matrix would be large (use_points)
