@@ -382,13 +382,11 @@ def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | N
     ls, cfg = prep.arrays.ls, prep.cfg
     members = prep.layout.members.reshape(-1)
     depots = Problem.depot_list(prep.problem.depots)
-    iopt = ils_options(
-        prep.problem, opt, int(ls.cand.shape[0]), time_limit is not None and opt.ils_steps is None
-    )
     if opt.ils_steps is not None:
         steps = opt.ils_steps
     else:
         steps = UNBOUNDED if time_limit is not None else default_ils_steps(prep.problem)
+    iopt = ils_options(prep.problem, opt, int(ls.cand.shape[0]), timed=steps == UNBOUNDED)
     length = 1 if time_limit is not None else max(1, min(10, steps))
     n_steps = jnp.int32(steps)
     rw = max(cfg.width, prep.layout.rounded(route_width(prep.problem, iopt.soft)))

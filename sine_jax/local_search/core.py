@@ -419,52 +419,39 @@ def or3_move(arrays: LSArrays, lam, topo, lengths):
     d_by = arrays.cand_len[0][b][:, None, :]  # D[b, y]
     o_a = out_leg[:, None, None]
     px, py = pos[x], pos[y]
-    # (delta, ok, q, r) per variant
+    # (delta, ok) per variant; where x and y sit in A B C D is in :func:`_or3_cuts`
     variants = [
         # 0 A C B D: x = C's first, y = C's last
-        (
-            d_ax + d_yb + d(pred[x], succ[y]) - o_a - in_leg[x] - out_leg[y],
-            (px >= p + 2) & (py >= px),
-            px - 1,
-            py,
-        ),
+        (d_ax + d_yb + d(pred[x], succ[y]) - o_a - in_leg[x] - out_leg[y], (px >= p + 2) & (py >= px)),
         # 1 A C B' D: x = C's first, y = D's first (b now joins it)
-        (
-            d_ax + d_by + d(pred[y], pred[x]) - o_a - in_leg[x] - in_leg[y],
-            (px >= p + 2) & (py >= px + 1),
-            px - 1,
-            py - 1,
-        ),
+        (d_ax + d_by + d(pred[y], pred[x]) - o_a - in_leg[x] - in_leg[y], (px >= p + 2) & (py >= px + 1)),
         # 2 A C' B D: x = C's last, y = C's first
-        (
-            d_ax + d_yb + d(pred[y], succ[x]) - o_a - in_leg[y] - out_leg[x],
-            (py >= p + 2) & (px >= py),
-            py - 1,
-            px,
-        ),
+        (d_ax + d_yb + d(pred[y], succ[x]) - o_a - in_leg[y] - out_leg[x], (py >= p + 2) & (px >= py)),
         # 3 A B' C' D: x = B's last, y = C's last
-        (
-            d_ax + d_by + d(succ[x], succ[y]) - o_a - out_leg[x] - out_leg[y],
-            (px >= p + 2) & (py >= px + 1),
-            px,
-            py,
-        ),
+        (d_ax + d_by + d(succ[x], succ[y]) - o_a - out_leg[x] - out_leg[y], (px >= p + 2) & (py >= px + 1)),
     ]
     r0 = jnp.maximum(ra, 0)
 
     def gain_of(delta, ok):
         return jnp.where(base & ok, new_score(r0, delta, r0, 0.0 * delta), jnp.inf)
 
-    G = jnp.stack([gain_of(dl, ok) for dl, ok, _, _ in variants])  # (4, N, K, K)
+    G = jnp.stack([gain_of(dl, ok) for dl, ok in variants])  # (4, N, K, K)
     t = jnp.argmin(G.min(axis=(1, 2, 3)))
     ia, k1, k2 = jnp.unravel_index(jnp.argmin(G[t]), G.shape[1:])
-    g = G[t, ia, k1, k2]
-    qs = jnp.stack([jnp.broadcast_to(v[2], G.shape[1:])[ia, k1, k2] for v in variants])
-    rs = jnp.stack([jnp.broadcast_to(v[3], G.shape[1:])[ia, k1, k2] for v in variants])
+    q, r_end = _or3_cuts(t, pos[arrays.cand[ia, k1]], pos[arrays.cand[b[ia], k2]])
     r = rid[ia]
     i32 = lambda z: jnp.asarray(z, jnp.int32)  # noqa: E731
-    mv = (i32(6), r, r, pos[ia], i32(qs[t]), i32(rs[t]), i32(t), i32(1), i32(0))
-    return g, mv, take_bar(cur, r, r, top_i, lam)
+    mv = (i32(6), r, r, pos[ia], i32(q), i32(r_end), i32(t), i32(1), i32(0))
+    return G[t, ia, k1, k2], mv, take_bar(cur, r, r, top_i, lam)
+
+
+def _or3_cuts(variant, px, py):
+    """The cuts ``(q, r)`` of :func:`or3_move`'s ``variant`` whose candidates ``x`` and ``y``
+    sit at positions ``px`` and ``py`` (``B = p+1..q``, ``C = q+1..r``; the roles of x and y
+    as in the variants' comments there)."""
+    q = jnp.stack([px - 1, px - 1, py - 1, px])[variant]
+    r = jnp.stack([py, py - 1, px, py])[variant]
+    return q, r
 
 
 def local_search(
