@@ -8,6 +8,7 @@ from .algorithms import ALGORITHMS
 from .bounds import Bound, lower_bound
 from .export import routes_geojson, write_geojson, write_html, write_stops_csv
 from .objectives import Evaluation, evaluate, validate
+from .front import Front, FrontPoint, front
 from .pareto import pareto
 from .problem import (
     Instance,
@@ -39,4 +40,4 @@ __all__ += ["read_fleet_csv"]
 __all__ += ["Bound", "lower_bound", "read_json"]
 __all__ += ["routes_geojson", "write_geojson", "write_html", "write_stops_csv"]
 __all__ += ["ALGORITHMS", "InfeasibleError", "Result", "pareto", "priors", "solve", "solve_batch"]
-__all__ += ["Terrain"]
+__all__ += ["Front", "FrontPoint", "Terrain", "front"]

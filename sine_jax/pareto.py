@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from .front.model import non_dominated
 from .objectives import check_lam_mu
 from .solver import solve_batch
 
@@ -41,24 +42,6 @@ class Point:
     objective: float = float("nan")
     partition: str | None = None
     result: Any = field(default=None, repr=False, compare=False)
-
-
-def non_dominated(points: Sequence, tol: float = 1e-9) -> list:
-    """The points no other point dominates in (total, max), sorted by total (then max).
-
-    ``a`` dominates ``b`` when ``a.total <= b.total`` and ``a.max <= b.max`` with one strictly
-    smaller (relative tolerance ``tol``). Of several points with equal scores the first is kept.
-    """
-    pts = list(points)
-    order = sorted(range(len(pts)), key=lambda i: (pts[i].total, pts[i].max, i))
-    out: list = []
-    best_max = np.inf
-    for i in order:
-        p = pts[i]
-        if not out or p.max < best_max - tol * max(1.0, abs(best_max)):
-            out.append(p)
-            best_max = p.max
-    return out
 
 
 def _check_lams(lams) -> list[float]:
