@@ -88,6 +88,27 @@ class Layout:
             out.append(self.members[k, t].astype(np.int64))
         return out
 
+    def to_flat(self, routes, route_width: int) -> tuple[np.ndarray, np.ndarray]:
+        """``m`` global target routes (any allocation) → the ILS's LS form: ``(m, L)`` int32
+        flat slot ids (``k·W + s`` = slot ``s`` of block ``k``, every target at the one slot
+        the partition gave it; with depots robot ``k``'s own depot slot first), ``-1``
+        padding, and ``(m,)`` int32 entries per route (depot included)."""
+        m, W = self.members.shape
+        flat = self.members.reshape(-1)
+        is_depot = np.zeros(flat.size, bool)
+        if self.has_depot:
+            is_depot[W - 1 :: W] = True
+        where = {int(g): i for i, g in enumerate(flat) if g >= 0 and not is_depot[i]}
+        out = np.full((m, route_width), -1, dtype=np.int32)
+        cnt = np.zeros(m, dtype=np.int32)
+        for k, r in enumerate(routes):
+            seq = ([k * W + W - 1] if self.has_depot else []) + [where[int(g)] for g in r]
+            if len(seq) > route_width:
+                raise ValueError(f"routes[{k}]: {len(seq)} entries, more than the route width {route_width}")
+            out[k, : len(seq)] = seq
+            cnt[k] = len(seq)
+        return out, cnt
+
     def to_local(self, routes) -> np.ndarray:
         """``m`` global target routes (consistent with the partition) → ``(m, W)`` local tours."""
         m, W = self.members.shape

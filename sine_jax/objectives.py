@@ -224,10 +224,20 @@ def range_penalty(times: jax.Array, limit: jax.Array) -> jax.Array:
     return RANGE_PENALTY * rel * times.sum(-1)
 
 
+def eps_limit(limit: jax.Array | None, eps) -> jax.Array:
+    """The range limit ``(m,)`` (or ``None``) tightened to the ε-constraint ``eps`` (most time
+    per route, ``Params.eps``; ``inf``: none), less :data:`RANGE_MARGIN` as the range is."""
+    e = jnp.asarray(eps, jnp.float32) * (1.0 - RANGE_MARGIN)
+    return e if limit is None else jnp.minimum(limit, e)
+
+
 def device_objective(lengths: jax.Array, params, limit: jax.Array | None = None) -> jax.Array:
     """J(λ) of ``lengths`` (robots on the last axis; times, in the block form) with
     ``λ = params.lam``, plus :func:`range_penalty` past ``limit`` (``(m,)``, e.g.
-    ``arrays.limit``). Overlap is 0 by construction on device: partitioned tours share no
-    target, so they share no edge."""
+    ``arrays.limit``) and past the ε-constraint ``params.eps`` where the family has one (a
+    route within both adds exactly 0). Overlap is 0 by construction on device: partitioned
+    tours share no target, so they share no edge."""
     j = j_lambda(lengths, params.lam)
+    if getattr(params, "eps", None) is not None:
+        limit = eps_limit(limit, params.eps)
     return j if limit is None else j + range_penalty(lengths, limit)

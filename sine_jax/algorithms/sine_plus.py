@@ -43,10 +43,10 @@ from ..colony.types import Params
 from ..layout import Prepared, check_memory, nearest_slots, point_distances, prepare, use_points
 from ..local_search.core import local_search
 from ..local_search.form import flat_ends, flat_targets, slot_ls_arrays
-from ..local_search.ils import ILSOptions, flat_start, ils_chunk, ils_init, to_flat, to_local
+from ..local_search.ils import ILSOptions, flat_start, ils_chunk, ils_init, ils_start, to_flat, to_local
 from ..local_search.population import PopOptions, pop_chunk, pop_init
 from ..metric import PointDistances
-from ..objectives import device_objective, tour_lengths
+from ..objectives import device_objective, eps_limit, tour_lengths
 from ..pheromone import rules as R
 from ..pheromone.base import chain
 from ..problem.problem import Problem
@@ -93,11 +93,14 @@ class PlusOptions(NamedTuple):
     search: str = "ils"  # the phase after the colony: "ils" (iterated LS) or "hgs" (a population)
     pop_size: int = 12  # search="hgs": members kept after each generation
     children: int = 4  # search="hgs": offspring per generation (made at once)
+    # the ILS keeps each run's routes within its Params.eps (the front's ε-constraint; None:
+    # where some run of the batch has a finite eps)
+    eps_bound: bool | None = None
 
 
 #: The searches after the colony (``PlusOptions.search``).
 SEARCHES = ("ils", "hgs")
-_SWITCHES = ("soft", "sweep", "or3")  # the options that are True, False or None (automatic)
+_SWITCHES = ("soft", "sweep", "or3", "eps_bound")  # the options that are True, False or None (automatic)
 #: The options that are fractions: (lower test, upper test, the interval in words).
 _SHARES = {
     "accept": (lambda v: v >= 0, lambda v: v < 1, "[0, 1)"),
@@ -324,20 +327,62 @@ def _per_run(f, batched: bool, *xs):
     return jax.tree.map(lambda x: x[None], f(*jax.tree.map(lambda x: x[0], xs)))
 
 
-@partial(jax.jit, static_argnames=("width", "route_width", "batched"))
-def _ils_init_b(keys, tours, ls, params, width, route_width, batched=True):
+def _run_ls(ls, p, bound: bool):
+    """The LS arrays of one run: with ``bound``, its range tightened to its ε (``p.eps``)."""
+    if not bound:
+        return ls
+    return ls._replace(limit=jnp.broadcast_to(eps_limit(ls.limit, p.eps), ls.lo.shape))
+
+
+@partial(jax.jit, static_argnames=("width", "route_width", "batched", "bound"))
+def _ils_init_b(keys, tours, ls, params, width, route_width, batched=True, bound=False):
     def one(k, t, p):
-        return ils_init(k, t, ls, p.lam, width, route_width)
+        return ils_init(k, t, _run_ls(ls, p, bound), p.lam, width, route_width)
 
     return _per_run(one, batched, keys, tours, params)
 
 
-@partial(jax.jit, static_argnames=("has_depot", "opt", "length", "batched"), donate_argnums=(0,))
-def _ils_b(st, ls, params, n_steps, has_depot, opt, length, batched=True):
+@partial(jax.jit, static_argnames=("batched", "bound"))
+def _ils_start_b(keys, routes, cnt, ls, params, batched=True, bound=False):
+    def one(k, r, c, p):
+        return ils_start(k, r, c, _run_ls(ls, p, bound), p.lam)
+
+    return _per_run(one, batched, keys, routes, cnt, params)
+
+
+@partial(jax.jit, static_argnames=("has_depot", "opt", "length", "batched", "bound"), donate_argnums=(0,))
+def _ils_b(st, ls, params, n_steps, has_depot, opt, length, batched=True, bound=False):
     def one(s, p):
-        return ils_chunk(s, ls, p.lam, n_steps, has_depot, opt, length)
+        return ils_chunk(s, _run_ls(ls, p, bound), p.lam, n_steps, has_depot, opt, length)
 
     return _per_run(one, batched, st, params)
+
+
+def eps_bound(opt: PlusOptions, params) -> bool:
+    """Whether the ILS keeps routes within each run's ``Params.eps`` (``opt.eps_bound``;
+    automatic: where some run of the batch ``params`` has a finite one)."""
+    if opt.eps_bound is not None:
+        return bool(opt.eps_bound)
+    return bool(np.isfinite(np.asarray(params.eps)).any())
+
+
+def ils_route_width(prep: Prepared, opt: PlusOptions) -> int:
+    """Entries per route of the ILS's LS form for ``prep`` under ``opt``."""
+    soft = ils_options(prep.problem, opt, int(prep.arrays.ls.cand.shape[0])).soft
+    return max(prep.cfg.width, prep.layout.rounded(route_width(prep.problem, soft)))
+
+
+def warm_start(prep: Prepared, params, keys, routes: list, opt: PlusOptions):
+    """The ILS's first state at given solutions (a warm start, e.g. the front's neighbours):
+    ``routes`` one list of ``m`` host target routes per run of the batch ``params`` / ``keys``
+    (any allocation within the problem's bounds). Its rounds then run as :func:`phases`' ILS
+    phase under the same ``opt``."""
+    L = ils_route_width(prep, opt)
+    flat = [prep.layout.to_flat(r, L) for r in routes]
+    r = jnp.asarray(np.stack([f[0] for f in flat]))
+    c = jnp.asarray(np.stack([f[1] for f in flat]))
+    bound = eps_bound(opt, params)
+    return _ils_start_b(keys, r, c, prep.arrays.ls, params, batched=keys.shape[0] > 1, bound=bound)
 
 
 @partial(jax.jit, static_argnames=("width", "route_width", "has_depot", "opt", "batched"))
@@ -379,6 +424,59 @@ def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | N
     ends within about one round of the budget) until the budget is spent; its programs are
     compiled here, up front, so that compilation is not paid after the colony's share of the
     budget. Without a time limit it runs :func:`default_ils_steps` rounds, 10 per chunk."""
+    prog = ils_program(prep, params, keys, opt, time_limit)
+    if isinstance(prog, Phase):
+        return [prog]
+    return [ils_phase(prog, params)]
+
+
+class ILSProgram(NamedTuple):
+    """sine+'s ILS compiled for one batch shape: what :func:`ils_phase` runs, for any values
+    of the batch's Params (the same shapes: no recompilation).
+
+    Attributes:
+      init: ``(keys, colony best tours, ls, params) -> state`` (compiled).
+      chunk: ``(state, ls, params, n_steps) -> (state, history)`` (compiled).
+      keys: the batch's ILS keys. ls: the LS arrays. steps: rounds (budget); length: rounds per
+      chunk; routes: ``(state, b) -> host routes``; compiled: seconds spent compiling, or None.
+    """
+
+    init: Any
+    chunk: Any
+    keys: Any
+    ls: Any
+    steps: int
+    length: int
+    routes: Any
+    compiled: float | None
+
+
+def ils_phase(prog: ILSProgram, params) -> Phase:
+    """The ILS as a :class:`Phase` of the solver's loop, for the batch's ``params``."""
+    n_steps = jnp.int32(prog.steps)
+
+    def start(colony):
+        return prog.init(prog.keys, colony.best_tours, prog.ls, params)
+
+    def run(st):
+        st, hs = prog.chunk(st, prog.ls, params, n_steps)
+        return st, to_host(hs)
+
+    return Phase(
+        run=run,
+        budget=prog.steps,
+        length=prog.length,
+        routes=prog.routes,
+        best=lambda s: s.best_routes,
+        start=start,
+        history="ils_best",
+        compiled=prog.compiled,
+    )
+
+
+def ils_program(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | None = None):
+    """The compiled ILS of :func:`phases` (an :class:`ILSProgram`; with ``search="hgs"`` the
+    population search's :class:`Phase`)."""
     ls, cfg = prep.arrays.ls, prep.cfg
     members = prep.layout.members.reshape(-1)
     depots = Problem.depot_list(prep.problem.depots)
@@ -389,7 +487,8 @@ def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | N
     iopt = ils_options(prep.problem, opt, int(ls.cand.shape[0]), timed=steps == UNBOUNDED)
     length = 1 if time_limit is not None else max(1, min(10, steps))
     n_steps = jnp.int32(steps)
-    rw = max(cfg.width, prep.layout.rounded(route_width(prep.problem, iopt.soft)))
+    rw = ils_route_width(prep, opt)
+    bound = eps_bound(opt, params)
     ils_keys = jax.vmap(lambda k: jax.random.fold_in(k, 7919))(keys)
     batched = keys.shape[0] > 1  # a batch of one runs unbatched (_per_run)
 
@@ -402,40 +501,30 @@ def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | N
         return out
 
     if opt.search == "hgs":
-        return [_pop_phase(prep, params, ils_keys, iopt, opt, steps, length, batched, routes)]
-    init: Any = partial(_ils_init_b, width=cfg.width, route_width=rw, batched=batched)
-    chunk: Any = partial(_ils_b, has_depot=cfg.has_depot, opt=iopt, length=length, batched=batched)
+        return _pop_phase(prep, params, ils_keys, iopt, opt, steps, length, batched, routes)
+    init: Any = partial(_ils_init_b, width=cfg.width, route_width=rw, batched=batched, bound=bound)
+    chunk: Any = partial(
+        _ils_b, has_depot=cfg.has_depot, opt=iopt, length=length, batched=batched, bound=bound
+    )
     compiled = None
     if len(jax.devices()) == 1:  # compile now (one device: no shardings to match)
         tc = time.perf_counter()
         tours = jax.ShapeDtypeStruct((keys.shape[0], cfg.n_robots, cfg.width), jnp.int32)
         st = jax.eval_shape(init, ils_keys, tours, ls, params)
         init = _ils_init_b.lower(
-            ils_keys, tours, ls, params, width=cfg.width, route_width=rw, batched=batched
+            ils_keys, tours, ls, params, width=cfg.width, route_width=rw, batched=batched, bound=bound
         ).compile()
-        static = {"has_depot": cfg.has_depot, "opt": iopt, "length": length, "batched": batched}
+        static = {
+            "has_depot": cfg.has_depot,
+            "opt": iopt,
+            "length": length,
+            "batched": batched,
+            "bound": bound,
+        }
         chunk = _exported.compiled(_ils_b, "ils_chunk", (st, ls, params, n_steps), static)
         compiled = time.perf_counter() - tc  # the run's compile_time counts it
 
-    def start(colony):
-        return init(ils_keys, colony.best_tours, ls, params)
-
-    def run(st):
-        st, hs = chunk(st, ls, params, n_steps)
-        return st, to_host(hs)
-
-    return [
-        Phase(
-            run=run,
-            budget=steps,
-            length=length,
-            routes=routes,
-            best=lambda s: s.best_routes,
-            start=start,
-            history="ils_best",
-            compiled=compiled,
-        )
-    ]
+    return ILSProgram(init, chunk, ils_keys, ls, steps, length, routes, compiled)
 
 
 #: Split's ``(m, T + 1, band)`` float32 tables alive at once per child (costs and one pass's

@@ -103,6 +103,10 @@ class Params(NamedTuple):
     rho_max: jax.Array | float = 0.2
     knn_boost: jax.Array | float = 1.0  # IE-ACO initial τ factor (1 + c) on k-nearest-neighbour edges
     migrate: jax.Array | float = 20.0  # DL-ACO: iterations between migrations of the best tour
+    # The ε-constraint of the trade-off front (sine_jax.front): most time per route, searched
+    # for as a range (objectives.device_objective's penalty; sine+'s ILS keeps routes within
+    # it lexicographically). inf: none. Not the ε-greedy shares eps_start / eps_end above.
+    eps: jax.Array | float = float("inf")
 
 
 class ProblemArrays(NamedTuple):

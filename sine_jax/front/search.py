@@ -1,31 +1,145 @@
-"""``front``: the whole total-vs-max trade-off in one batched, time-limited search."""
+"""``front``: the whole total-vs-max trade-off in one batched, time-limited search.
+
+A weighted sum ``J(λ) = λ·Σ L_k + (1−λ)·max L_k`` reaches only the supported points of the
+front (its convex hull); the others need the ε-constraint: the least total with every route
+at most ``ε``. :func:`front` uses both, as one batch of searches per stage:
+
+1. **λ stage** (:data:`LAMBDA_SHARE` of the time): sine+ with every seed × ``points`` values of
+   ``λ`` in one ``vmap``-ed call (:func:`lambda_grid`: 0, 1 and the stretch in between where
+   the weighted sum changes its answer). This places both ends of the front.
+2. **ε rounds** (the rest, :data:`ROUNDS` rounds): the ILS alone, batched over every seed ×
+   ``points`` members: the two ends continue (``λ = 0`` and ``λ = 1`` from the archive's best
+   solution for each) and ``points − 2`` ε-constraint searches (``λ = 1``, each route at most
+   ``ε``) are placed in the largest gaps of the current front (:func:`place_eps`, gaps
+   measured in the normalised objective plane), each warm-started from its neighbour — the
+   archive's least-total solution within its ``ε``. The ILS program is compiled once; each
+   round only hands it new ``λ``, ``ε`` and starting solutions.
+
+Every solution any member ends with joins the archive; the :class:`~.model.Front` is the
+archive's non-dominated points, each re-scored on the host in float64.
+"""
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from typing import Any
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 
+from .. import algorithms as _alg
+from ..algorithms import sine_plus
+from ..colony.types import Params, as_params
+from ..objectives import evaluate
 from ..problem.problem import Problem
-from ..solver import solve_batch
-from .model import Front, FrontPoint
+from ..solver import loop, solve_batch
+from ..solver.api import check_seed, seed_keys
+from .model import Front, FrontPoint, non_dominated
 
 #: The search methods of :func:`front`.
 METHODS = ("auto", "lambda", "epsilon")
+#: Share of the time limit the λ stage may spend (the ε rounds get the rest).
+LAMBDA_SHARE = 0.35
+#: ε rounds after the λ stage (each re-places the ε values in the front's largest gaps).
+ROUNDS = 2
 
 
-def _check(time_limit, points, method, seeds) -> list[int]:
-    if time_limit is None or not np.isfinite(time_limit) or not time_limit > 0:
+def _check(time_limit, points, method, seeds, algorithm) -> list[int]:
+    if (
+        isinstance(time_limit, bool)
+        or not isinstance(time_limit, (int, float, np.number))
+        or not np.isfinite(time_limit)
+        or not time_limit > 0
+    ):
         raise ValueError(f"time_limit: must be a finite number of seconds > 0, got {time_limit!r}")
     if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or points < 2:
         raise ValueError(f"points: must be an integer >= 2, got {points!r}")
     if method not in METHODS:
         raise ValueError(f"method: must be one of {', '.join(METHODS)}, got {method!r}")
-    seed_list = list(seeds)
+    if isinstance(seeds, (int, np.integer)):
+        raise ValueError(f"seeds: expected a sequence of seeds, got {seeds!r}")
+    seed_list = [check_seed("seeds", s) for s in seeds]
     if not seed_list:
         raise ValueError("seeds: need at least one seed")
+    _alg.get(algorithm)  # a ValueError naming it when unknown
+    if method != "lambda" and algorithm != "sine+":
+        raise ValueError(
+            f"method: {method!r} needs algorithm 'sine+' (ε-constraint and warm starts); "
+            f"use method='lambda' with {algorithm!r}"
+        )
     return seed_list
+
+
+def lambda_grid(problem: Problem, k: int) -> list[float]:
+    """``k`` values of ``λ``: 0, 1 and ``k − 2`` between, spaced geometrically below
+    ``2 / (m + 1)`` — where ``J(λ)``'s answer moves: ``λ·Σ ≈ λ·m·max`` outweighs
+    ``(1 − λ)·max`` from about ``1 / (m + 1)`` on."""
+    if k == 2:
+        return [0.0, 1.0]
+    top = min(1.0, 2.0 / (problem.n_robots + 1))
+    inner = top * np.geomspace(1.0, 1.0 / 16.0, k - 2)[::-1] if k > 2 else np.zeros(0)
+    return [0.0, *(float(x) for x in inner), 1.0]
+
+
+def place_eps(points: Sequence, k: int) -> list[float]:
+    """``k`` ε values in the largest gaps of a front (points sorted by total, so by
+    decreasing max): a gap's length is the distance between its two points with both
+    objectives scaled to [0, 1] over the front; each value goes to the gap with the largest
+    length per value placed in it, and a gap's values split its range of ``max`` evenly."""
+    pts = non_dominated(points)
+    if len(pts) < 2 or k <= 0:
+        return []
+    tot = np.array([p.total for p in pts])
+    mx = np.array([p.max for p in pts])
+    span_t, span_m = max(np.ptp(tot), 1e-12), max(np.ptp(mx), 1e-12)
+    gaps = np.hypot(np.diff(tot) / span_t, np.diff(mx) / span_m)
+    count = np.zeros(gaps.size, dtype=np.int64)
+    for _ in range(k):
+        count[np.argmax(gaps / (count + 1))] += 1
+    out = []
+    for i, c in enumerate(count):
+        hi, lo = mx[i], mx[i + 1]  # max decreases along the front
+        out += [float(lo + (hi - lo) * j / (c + 1)) for j in range(1, c + 1)]
+    return sorted(out)
+
+
+def _start_for(archive: list, eps: float) -> FrontPoint:
+    """The warm start of an ε search: the archive's least-total solution within ``eps``
+    (else the one of least max)."""
+    ok = [p for p in archive if p.max <= eps]
+    return min(ok, key=lambda p: (p.total, p.max)) if ok else min(archive, key=lambda p: (p.max, p.total))
+
+
+def _point(problem: Problem, routes, lam, eps, seed: int, source: str) -> FrontPoint:
+    ev = evaluate(problem, routes, lam=1.0)
+    return FrontPoint(
+        total=float(ev.total),
+        max=float(ev.max),
+        routes=tuple(np.asarray(r, dtype=np.int64) for r in routes),
+        lam=None if lam is None else float(lam),
+        eps=None if eps is None or not np.isfinite(eps) else float(eps),
+        seed=int(seed),
+        source=source,
+    )
+
+
+def _batch_params(base: Params, lams: Sequence[float], epss: Sequence[float]):
+    """A batch of Params (float32 leaves with a leading axis) with these λ and ε."""
+    rows = [as_params(base._replace(lam=lam, eps=eps)) for lam, eps in zip(lams, epss)]
+    return jax.tree.map(lambda *xs: jnp.stack(xs), *rows)
+
+
+def _lambda_front(problem, seed_list, time_limit, points, algorithm, progress, kw) -> Front:
+    """``method="lambda"``: one batched λ sweep (:func:`lambda_grid`) for the whole time."""
+    lams = lambda_grid(problem, points)
+    runs = solve_batch(
+        problem, algorithm, seeds=seed_list, lams=lams, time_limit=time_limit, progress=progress, **kw
+    )
+    pts = [_point(problem, r.routes, lams[i % len(lams)], None, r.seed, "lambda") for i, r in enumerate(runs)]
+    meta = {"algorithm": algorithm, "method": "lambda", "time_limit": float(time_limit), "runs": len(pts)}
+    return Front.from_points(pts, problem, meta)
 
 
 def front(
@@ -42,33 +156,104 @@ def front(
 
     Args:
       problem: the :class:`~sine_jax.Problem`.
-      time_limit: wall seconds for the whole front (every point, every seed, preparation and
-        compilation included).
-      points: how many searches run side by side (the batch), per seed.
-      method: ``"lambda"`` (weighted sums ``J(λ)``), ``"epsilon"`` (least total with every
-        route at most ``ε``) or ``"auto"``.
+      time_limit: wall seconds for the whole front (every point, every seed, host preparation
+        and compilation included).
+      points: searches side by side per seed (the batch): ``λ`` values in the λ stage, the two
+        ends and ``points − 2`` ε values in each ε round.
+      method: ``"auto"`` (a λ stage, then ε rounds in the largest gaps: the module's
+        docstring), ``"lambda"`` (weighted sums only, for the whole time; any algorithm) or
+        ``"epsilon"`` (as ``"auto"`` with a λ stage of the two ends only).
       seeds: run seeds; every seed's searches join one batch.
-      algorithm: a registered algorithm (``"sine+"``).
+      algorithm: ``"sine+"`` (any registered algorithm with ``method="lambda"``).
       progress: show a progress bar.
-      **kw: passed on to :func:`~sine_jax.solver.solve_batch`.
+      **kw: passed on to :func:`~sine_jax.solver.solve_batch` (``n_ants``, ``partition``,
+        sine+'s options, Params fields).
     Returns:
-      a :class:`~sine_jax.front.Front` of the non-dominated solutions found.
+      a :class:`~sine_jax.front.Front` of the non-dominated solutions found; its ``meta``
+      says how (``method``, ``time_limit``, ``runtime`` seconds, ``runs``, ``rounds``).
     """
-    seed_list = _check(time_limit, points, method, seeds)
-    lams = [float(x) for x in np.linspace(0.0, 1.0, points) ** 2]
+    t0 = time.perf_counter()
+    seed_list = _check(time_limit, points, method, seeds, algorithm)
+    if method == "lambda":
+        return _lambda_front(problem, seed_list, time_limit, points, algorithm, progress, kw)
+    lams = lambda_grid(problem, points if method == "auto" else 2)
+    n_ants = kw.pop("n_ants", 50)
+    partition = kw.pop("partition", None)
+    if partition is None:
+        partition = sine_plus.choose_partition(problem, lams)
+    prep = sine_plus.prepare_plus(problem, n_ants, partition, kw.pop("candidates", "auto"), seed=0, chunk=25)
+    stage1 = LAMBDA_SHARE * time_limit - (time.perf_counter() - t0)
     runs = solve_batch(
-        problem, algorithm, seeds=seed_list, lams=lams, time_limit=time_limit, progress=progress, **kw
+        problem,
+        "sine+",
+        seeds=seed_list,
+        lams=lams,
+        n_ants=n_ants,
+        time_limit=max(stage1, 1e-3),
+        progress=progress,
+        prepared=prep,
+        eps_bound=True,  # the ε rounds' ILS program: compiled once, here
+        **kw,
     )
-    pts = [
-        FrontPoint(
-            total=float(r.total),
-            max=float(r.max),
-            routes=tuple(r.routes),
-            lam=min(lams, key=lambda x: abs(x - float(r.params.get("lam", np.nan)))),
-            seed=int(r.seed),
-            source="lambda",
-        )
-        for r in runs
+    archive = [
+        _point(problem, r.routes, lams[i % len(lams)], None, r.seed, "lambda") for i, r in enumerate(runs)
     ]
-    meta = {"algorithm": algorithm, "method": method, "time_limit": float(time_limit), "runs": len(pts)}
-    return Front.from_points(pts, problem, meta)
+    rounds = _eps_rounds(prep, archive, seed_list, points, t0, time_limit, kw)
+    meta = {
+        "algorithm": "sine+",
+        "method": method,
+        "time_limit": float(time_limit),
+        "runtime": time.perf_counter() - t0,
+        "runs": len(archive),
+        "rounds": rounds,
+        "lams": lams,
+    }
+    return Front.from_points(archive, problem, meta)
+
+
+def _eps_rounds(prep, archive: list, seed_list, points: int, t0: float, time_limit: float, kw) -> int:
+    """The ε rounds (module docstring), until ``time_limit`` seconds after ``t0``; each member's
+    final solution joins ``archive`` (in place). Returns the rounds run."""
+    problem = prep.problem
+    spec = _alg.get("sine+")
+    params = dict(kw)
+    names = [k for k in params if k in sine_plus.PlusOptions._fields]
+    opt = sine_plus.parse_options({k: params.pop(k) for k in names})._replace(eps_bound=True)
+    base = Params(**{**spec.defaults, **params})
+    B = len(seed_list) * points
+    keys = seed_keys([s for s in seed_list for _ in range(points)])
+    prog = None
+    done = 0
+    for r in range(ROUNDS):
+        left = time_limit - (time.perf_counter() - t0)
+        if left <= 0:
+            break
+        end = (time.perf_counter() - t0) + left / (ROUNDS - r)
+        eps = place_eps(archive, points - 2)
+        eps = eps + [eps[-1] if eps else np.inf] * (points - 2 - len(eps))
+        lam_row = [0.0, 1.0] + [1.0] * (points - 2)
+        eps_row = [np.inf, np.inf, *eps]
+        pj = _batch_params(base, lam_row * len(seed_list), eps_row * len(seed_list))
+        if prog is None:
+            prog = sine_plus.ils_program(prep, pj, keys, opt, time_limit)
+        best_max = min(archive, key=lambda p: (p.max, p.total))
+        best_tot = min(archive, key=lambda p: (p.total, p.max))
+        starts = [best_max, best_tot, *(_start_for(archive, e) for e in eps)]
+        round_keys = jax.vmap(lambda k, r=r: jax.random.fold_in(k, 1000 + r))(prog.keys)
+        state = sine_plus.warm_start(
+            prep, pj, round_keys, [list(p.routes) for p in starts] * len(seed_list), opt
+        )
+        out = loop.run([sine_plus.ils_phase(prog, pj)], state, t0=t0, time_limit=end)
+        ph, st = out.last()
+        for b in range(B):
+            s = seed_list[b // points]
+            i = b % points
+            archive.append(
+                _point(
+                    problem, ph.routes(st, b), lam_row[i], eps_row[i], s, "epsilon" if i >= 2 else "lambda"
+                )
+            )
+        done += 1
+        if out.reason == "interrupted":
+            break
+    return done

@@ -92,6 +92,13 @@ def ils_init(key, tours, ls: LSArrays, lam, width: int, route_width: int | None 
     improves it). ``route_width`` ``L ≥ W``: entries per route in the LS form, so routes can
     grow past the colony's block width up to the problem's bounds (``ls.hi``)."""
     r, c = flat_start(tours, width, route_width)
+    return ils_start(key, r, c, ls, lam)
+
+
+def ils_start(key, routes, cnt, ls: LSArrays, lam) -> ILSState:
+    """ILS state at a solution already in LS form (``routes (m, L)``, ``cnt (m,)``): a colony's
+    (:func:`ils_init`) or any earlier solution (a warm start)."""
+    r, c = routes, cnt
     ex, sc = rank(route_lengths(ls.D, r, c), ls, lam)
     # first soft-bound weight: the mean distance from a target to its nearest candidate (a
     # typical insertion detour), in time where robots have speeds

@@ -32,7 +32,7 @@ from .result import Result, check_range, result_from_routes
 
 # ------------------------------------------------------------------------------ parameters
 #: Range of every Params field but λ and μ (objectives.check_lam_mu): (low, high, low open,
-#: high open); every value must be finite.
+#: high open); every value must be finite, but where the upper bound is a closed inf.
 #: Q and τ0 stay inside float32's normal range (a τ0 or Q of 0, or one that underflows,
 #: makes every logit −∞ and the colony emits infeasible tours).
 PARAM_RANGES: dict[str, tuple[float, float, bool, bool]] = {
@@ -48,6 +48,7 @@ PARAM_RANGES: dict[str, tuple[float, float, bool, bool]] = {
         ("q0", "xi", "p_best", "eps_start", "eps_end", "p_cross", "p_mut"), (0.0, 1.0, False, False)
     ),
     **dict.fromkeys(("accept0", "temp_end"), (0.0, 1.0, True, True)),
+    "eps": (0.0, np.inf, True, False),  # the ε-constraint: inf (none) allowed
 }
 
 
@@ -57,10 +58,13 @@ def _check_param(name: str, value) -> None:
     except (TypeError, ValueError):
         raise ValueError(f"{name}: must be a number, got {value!r}") from None
     lo, hi, lo_open, hi_open = PARAM_RANGES.get(name, (-np.inf, np.inf, True, True))
-    bad = ~np.isfinite(v) | ((v <= lo) if lo_open else (v < lo)) | ((v >= hi) if hi_open else (v > hi))
+    inf_ok = hi == np.inf and not hi_open
+    bad = np.isnan(v) | (np.isinf(v) & ~(inf_ok & (v > 0)))
+    bad |= ((v <= lo) if lo_open else (v < lo)) | ((v >= hi) if hi_open else (v > hi))
     if np.any(bad):
         lb, rb = "(" if lo_open else "[", ")" if hi_open else "]"
-        raise ValueError(f"{name}: must be finite and lie in {lb}{lo:g}, {hi:g}{rb}, got {value!r}")
+        what = "lie" if inf_ok else "be finite and lie"
+        raise ValueError(f"{name}: must {what} in {lb}{lo:g}, {hi:g}{rb}, got {value!r}")
 
 
 def params_for(spec: AlgorithmSpec, overrides: dict):
