@@ -35,7 +35,7 @@ from ..colony.types import Params, as_params
 from ..objectives import evaluate
 from ..problem.problem import Problem
 from ..solver import loop, solve_batch
-from ..solver.api import check_seed, seed_keys
+from ..solver.api import check_seed, params_for, seed_keys
 from .model import Front, FrontPoint, non_dominated
 
 #: The search methods of :func:`front`.
@@ -216,17 +216,16 @@ def _eps_rounds(prep, archive: list, seed_list, points: int, t0: float, time_lim
     final solution joins ``archive`` (in place). Returns the rounds run."""
     problem = prep.problem
     spec = _alg.get("sine+")
-    params = dict(kw)
-    names = [k for k in params if k in sine_plus.PlusOptions._fields]
-    opt = sine_plus.parse_options({k: params.pop(k) for k in names})._replace(eps_bound=True)
-    base = Params(**{**spec.defaults, **params})
+    opt = sine_plus.parse_options({k: v for k, v in kw.items() if k in sine_plus.PlusOptions._fields})
+    opt = opt._replace(eps_bound=True)
+    base = params_for(spec, {k: v for k, v in kw.items() if k in Params._fields})
     B = len(seed_list) * points
     keys = seed_keys([s for s in seed_list for _ in range(points)])
     prog = None
     done = 0
     for r in range(ROUNDS):
         left = time_limit - (time.perf_counter() - t0)
-        if left <= 0:
+        if left <= 0 and r > 0:  # the first round runs (at least one ILS round) however late
             break
         end = (time.perf_counter() - t0) + left / (ROUNDS - r)
         eps = place_eps(archive, points - 2)

@@ -1,0 +1,105 @@
+"""sj.front's search: ε placement, the λ grid, the ε-constraint on device, the batched front."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+import sine_jax as sj
+from sine_jax.front import FrontPoint
+from sine_jax.front.search import lambda_grid, place_eps
+
+
+def _pts(pairs):
+    return [FrontPoint(total=t, max=m, routes=()) for t, m in pairs]
+
+
+def test_place_eps_splits_the_largest_gap():
+    # gaps in the normalised plane: (0,1)->(0.1,0.9) short, (0.1,0.9)->(1,0) long
+    pts = _pts([(10.0, 20.0), (11.0, 19.0), (20.0, 10.0)])
+    assert place_eps(pts, 1) == [14.5]
+    eps = place_eps(pts, 3)
+    assert len(eps) == 3 and all(10.0 < e < 19.0 for e in eps)
+    assert eps == sorted(eps)
+
+
+def test_place_eps_ignores_dominated_points_and_needs_two():
+    assert place_eps(_pts([(10.0, 20.0)]), 3) == []
+    assert place_eps(_pts([(10.0, 20.0), (12.0, 21.0), (20.0, 10.0)]), 1) == [15.0]
+
+
+def test_lambda_grid_has_both_ends_and_is_increasing():
+    p = sj.Problem(sj.resolve_instance("uniform-20"), n_robots=4, depots=0)
+    for k in (2, 3, 8):
+        g = lambda_grid(p, k)
+        assert len(g) == k and g[0] == 0.0 and g[-1] == 1.0
+        assert all(a < b for a, b in itertools.pairwise(g))
+
+
+@pytest.mark.parametrize(
+    "kw, field",
+    [
+        ({"time_limit": 0}, "time_limit"),
+        ({"time_limit": float("inf")}, "time_limit"),
+        ({"points": 1}, "points"),
+        ({"method": "grid"}, "method"),
+        ({"seeds": []}, "seeds"),
+        ({"seeds": 3}, "seeds"),
+        ({"algorithm": "sine", "method": "epsilon"}, "method"),
+        ({"algorithm": "nope"}, "algorithm"),
+    ],
+)
+def test_front_refuses_bad_settings(kw, field):
+    p = sj.Problem(sj.resolve_instance("uniform-12"), n_robots=2, depots=0)
+    with pytest.raises(ValueError, match=field):
+        sj.front(p, **kw)
+
+
+def test_eps_param_range():
+    p = sj.Problem(sj.resolve_instance("uniform-12"), n_robots=2, depots=0)
+    with pytest.raises(ValueError, match="eps"):
+        sj.solve(p, "sine", n_iters=1, eps=-1.0)
+    with pytest.raises(ValueError, match="eps"):
+        sj.solve(p, "sine", n_iters=1, eps=float("nan"))
+
+
+def test_ils_keeps_each_run_within_its_eps():
+    """An ε batch: every run ends with each route within its own ε when it starts within it."""
+    p = sj.Problem(sj.resolve_instance("uniform-40"), n_robots=3, depots=0)
+    free = sj.solve(p, "sine+", n_iters=3, ils_steps=20, lam=0.0)
+    eps = [free.max * 1.02, free.max * 1.3, np.inf]
+    runs = sj.solve_batch(p, "sine+", seeds=[0, 1], n_iters=3, ils_steps=20, lam=1.0, eps=eps)
+    for r in runs:
+        e = r.params["eps"]
+        if np.isfinite(e):
+            assert r.max <= e * (1 + 1e-6)
+    # the bound is what changes the answer: without it the total is at most as large
+    by_eps = {float(r.params["eps"]): r for r in runs if r.seed == 0}
+    assert by_eps[np.inf].total <= by_eps[min(by_eps)].total + 1e-6
+
+
+@pytest.fixture(scope="module")
+def small_front():
+    p = sj.Problem(sj.resolve_instance("uniform-40"), n_robots=3, depots=0)
+    kw = {"time_limit": 1e4, "points": 4, "seeds": (0, 1), "n_iters": 3, "ils_steps": 6}
+    return p, kw, sj.front(p, **kw)
+
+
+def test_front_points_are_valid_and_non_dominated(small_front):
+    p, _kw, f = small_front
+    assert len(f) >= 2 and f.meta["rounds"] == 2
+    for q in f:
+        ev = sj.evaluate(p, list(q.routes))
+        assert ev.total == pytest.approx(q.total) and ev.max == pytest.approx(q.max)
+        if q.eps is not None:
+            assert q.max <= q.eps * (1 + 1e-6)
+    t, m = f.totals, f.maxes
+    assert np.all(np.diff(t) > 0) and np.all(np.diff(m) < 0)
+
+
+def test_front_is_deterministic_with_fixed_budgets(small_front):
+    p, kw, f = small_front
+    g = sj.front(p, **kw)
+    assert [(q.total, q.max) for q in f] == [(q.total, q.max) for q in g]
