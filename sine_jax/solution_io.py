@@ -246,10 +246,11 @@ def read_solution_json(path: str | os.PathLike, problem: Problem | None = None) 
 
 
 FRONT_FORMAT = "sine_jax.front/1"
+FRONT2_FORMAT = "sine_jax.front/2"
 COMPARE_FORMAT = "sine_jax.compare/1"
 INFO_FORMAT = "sine_jax.info/1"
 EVALUATION_FORMAT = "sine_jax.evaluation/1"
-FORMATS = (SOLUTION_FORMAT, FRONT_FORMAT, COMPARE_FORMAT, EVALUATION_FORMAT, INFO_FORMAT)
+FORMATS = (SOLUTION_FORMAT, FRONT_FORMAT, FRONT2_FORMAT, COMPARE_FORMAT, EVALUATION_FORMAT, INFO_FORMAT)
 
 
 def front_dict(problem: Problem, algorithm: str, front: Sequence, runs: Sequence) -> dict:
@@ -272,12 +273,80 @@ def front_dict(problem: Problem, algorithm: str, front: Sequence, runs: Sequence
     return _jsonable(out)
 
 
+#: The relative difference allowed between a front file's recorded total / max and the
+#: float64 re-scoring of its routes.
+FRONT_SCORE_RTOL = 1e-6
+
+
+def front2_dict(problem: Problem, points: Sequence[dict], meta: dict | None = None) -> dict:
+    """The JSON record of a trade-off front (``sine_jax.front/2``, :meth:`sine_jax.Front.to_json`):
+    :func:`problem_fields`, ``meta`` (how the front was made) and ``points``, one object per
+    point with its ``total`` and ``max`` (the problem's own length units), ``lam``, ``eps``
+    (``null`` when not used), ``seed``, ``source``, any other JSON scalar fields it has, and
+    ``routes`` (0-based target ids, depots excluded; validated against ``problem``)."""
+    out = []
+    for i, pt in enumerate(points):
+        try:
+            rs = validate(problem, pt["routes"])
+        except ValueError as e:
+            raise ValueError(f"points[{i}].{e}") from None
+        out.append({**{k: v for k, v in pt.items() if k != "routes"}, "routes": [r.tolist() for r in rs]})
+    rec = {"format": FRONT2_FORMAT, **problem_fields(problem), "meta": dict(meta or {}), "points": out}
+    return _jsonable(rec)
+
+
+def _number(pt: dict, key: str, where: str, lo: float = 0.0, optional: bool = False) -> float | None:
+    """``pt[key]`` as a finite float ``>= lo`` (``None`` allowed when ``optional``)."""
+    v = pt.get(key)
+    if v is None and optional:
+        return None
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < lo:
+        raise ValueError(f"{where}.{key}: expected a finite number >= {lo:g}, got {v!r}")
+    return float(v)
+
+
+def front_point(pt: Any, where: str, problem: Problem | None = None) -> dict:
+    """A checked point of a front file (:func:`front2_dict`): ``total``, ``max`` finite numbers
+    ``>= 0``; ``lam`` in ``[0, 1]`` or ``None``; ``eps`` ``> 0`` or ``None``; ``seed`` an
+    integer; ``source`` a string; ``routes`` as int64 arrays. With ``problem`` the routes are
+    validated and re-scored, and the recorded total and max must match the re-scoring (relative
+    :data:`FRONT_SCORE_RTOL`). Raises ``ValueError`` naming ``where`` and the field."""
+    if not isinstance(pt, dict) or not isinstance(pt.get("routes"), list):
+        raise ValueError(f"{where}: expected a point with routes, got {pt!r}")
+    out = dict(pt)
+    out["total"], out["max"] = _number(pt, "total", where), _number(pt, "max", where)
+    lam = _number(pt, "lam", where, optional=True)
+    if lam is not None and lam > 1.0:
+        raise ValueError(f"{where}.lam: expected a number in [0, 1] or null, got {lam!r}")
+    out["lam"] = lam
+    eps = _number(pt, "eps", where, optional=True)
+    if eps == 0.0:
+        raise ValueError(f"{where}.eps: expected a number > 0 or null, got {eps!r}")
+    out["eps"] = eps
+    seed = pt.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int):
+        raise ValueError(f"{where}.seed: expected an integer, got {seed!r}")
+    if not isinstance(pt.get("source", ""), str):
+        raise ValueError(f"{where}.source: expected a string, got {pt['source']!r}")
+    try:
+        out["routes"] = as_routes(pt["routes"]) if problem is None else validate(problem, pt["routes"])
+    except ValueError as e:
+        raise ValueError(f"{where}.{e}") from None
+    if problem is not None:
+        ev = evaluate(problem, out["routes"], check=False)
+        for key, got in (("total", ev.total), ("max", ev.max)):
+            if not math.isclose(out[key], got, rel_tol=FRONT_SCORE_RTOL, abs_tol=1e-9):
+                raise ValueError(f"{where}.{key}: the file has {out[key]!r}, its routes give {got!r}")
+    return out
+
+
 def read_json(path: str | os.PathLike, problem: Problem | None = None) -> dict:
     """Read any JSON file the package or its command line writes, by its ``format``:
 
     * ``sine_jax.solution/1`` — as :func:`read_solution_json`;
     * ``sine_jax.compare/1`` — ``runs``: solution records;
     * ``sine_jax.front/1`` — ``front`` and ``runs``: points with ``routes`` as int64 arrays;
+    * ``sine_jax.front/2`` — ``meta`` and ``points``, each checked by :func:`front_point`;
     * ``sine_jax.evaluation/1`` — ``runs`` of ``sine-jax evaluate --json``, likewise;
     * ``sine_jax.info/1`` — the instance summary of ``sine-jax info --json``, as written.
 
@@ -294,6 +363,8 @@ def read_json(path: str | os.PathLike, problem: Problem | None = None) -> dict:
         return rec
     if problem is not None and fmt != COMPARE_FORMAT:  # a compare file's runs carry their own
         check_problem(rec, problem, str(p))
+    if fmt == FRONT2_FORMAT:
+        return _front2(rec, p, problem)
     keys = ("front", "runs") if fmt == FRONT_FORMAT else ("runs",)
     for key in keys:
         items = rec.get(key)
@@ -308,6 +379,17 @@ def read_json(path: str | os.PathLike, problem: Problem | None = None) -> dict:
             pt["routes"] = as_routes(pt["routes"])
             if problem is not None:
                 validate(problem, pt["routes"])
+    return rec
+
+
+def _front2(rec: dict, p: Path, problem: Problem | None) -> dict:
+    """A ``sine_jax.front/2`` record with every point checked (:func:`front_point`)."""
+    if not isinstance(rec.get("meta", {}), dict):
+        raise ValueError(f"{p}: meta: expected an object, got {rec['meta']!r}")
+    items = rec.get("points")
+    if not isinstance(items, list):
+        raise ValueError(f"{p}: points: expected a list, got {items!r}")
+    rec["points"] = [front_point(pt, f"{p}: points[{i}]", problem) for i, pt in enumerate(items)]
     return rec
 
 
