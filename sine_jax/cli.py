@@ -1,4 +1,4 @@
-"""The ``sine-jax`` command line: solve, pareto, compare, evaluate, plot, info.
+"""The ``sine-jax`` command line: solve, front, pareto, compare, evaluate, plot, info.
 
 Run ``sine-jax --help`` or ``sine-jax COMMAND --help``. Every command takes an INSTANCE: a
 TSPLIB name found in ``$SINE_JAX_DATA`` (``eil51``), a path (``.tsp``, ``.tsp.gz``, ``.csv``)
@@ -323,7 +323,7 @@ def _add_route_outputs(o) -> None:
 
 def _add_saved_args(p) -> None:
     """The arguments of commands that read a saved solution."""
-    p.add_argument("solution", metavar="FILE", help="a JSON file of solve / compare / pareto --json")
+    p.add_argument("solution", metavar="FILE", help="a JSON file of solve / compare / front / pareto --json")
     p.add_argument(
         "--instance",
         metavar="INSTANCE",
@@ -348,12 +348,18 @@ EXAMPLES = {
         "sine-jax solve points.csv --robots 3 --depots 0,1,2 --routes --plot out/routes.png",
         "sine-jax solve eil51 --robots 4 --balanced -a sine --iters 200   # the paper's method",
     ],
+    "front": [
+        "sine-jax front berlin52 --robots 4 --depot 0 --time-limit 60 --points 8 --json out/front.json "
+        "--html out/front.html --plot out/front.png",
+        "sine-jax front geographic-50 --robots 3 --depot 0 --method epsilon --seeds 0,1 --html out/map.html",
+    ],
     "pareto": ["sine-jax pareto berlin52 --robots 4 --lams 0:1:5 --time-limit 60 --json out/front.json"],
     "compare": ["sine-jax compare eil51 --robots 4 --balanced -a sine,aco,mmas --seeds 0,1,2 --iters 200"],
     "evaluate": [
         "sine-jax evaluate out/eil51.json",
         "sine-jax evaluate out/eil51.json --lam 1 --routes",
         "sine-jax evaluate out/compare.json --json -",
+        "sine-jax evaluate out/front.json",
     ],
     "plot": [
         "sine-jax plot out/eil51.json --plot out/eil51.png",
@@ -384,6 +390,62 @@ def _add_quiet(g) -> None:
     g.add_argument(
         "--quiet", "-q", action="store_true", help="print nothing on stdout (files are still written)"
     )
+
+
+def _add_front_parser(sub) -> None:
+    """The ``front`` command's parser."""
+    from .front import METHODS
+
+    p = _command(
+        sub,
+        "front",
+        help="the total-vs-max trade-off front in one time-limited search",
+        description="Search the trade-off between total travel and the longest route (weighted sums "
+        "J(λ) and ε-constraints, batched) within a time limit; print the non-dominated points and write "
+        "them as JSON (sine_jax.front/2), an HTML explorer page and a plot.",
+    )
+    _add_problem_args(p)
+    p.add_argument("-a", "--algorithm", default="sine+", help="registered algorithm (default sine+)")
+    g = p.add_argument_group("search")
+    g.add_argument(
+        "--time-limit",
+        type=float,
+        default=60.0,
+        metavar="SEC",
+        help="wall seconds for the whole front, compilation included (default 60)",
+    )
+    g.add_argument(
+        "--points", type=int, default=8, metavar="K", help="searches side by side per seed (default 8)"
+    )
+    g.add_argument(
+        "--method",
+        choices=METHODS,
+        default="auto",
+        help="lambda: weighted sums J(λ); epsilon: least total with every route at most ε; auto (default)",
+    )
+    g.add_argument("--seeds", default="0", metavar="S,S,..", help="seeds (default 0); all runs compete")
+    prog = g.add_mutually_exclusive_group()
+    prog.add_argument(
+        "--progress",
+        dest="progress",
+        action="store_true",
+        default=None,
+        help="show a progress bar (default: when stderr is a terminal)",
+    )
+    prog.add_argument("--no-progress", dest="progress", action="store_false")
+    o = p.add_argument_group("output")
+    o.add_argument(
+        "--json", metavar="OUT", help="write the front as JSON (sine_jax.front/2; '-': standard output)"
+    )
+    o.add_argument(
+        "--html",
+        metavar="OUT",
+        help="an explorer page: the front as clickable points, the chosen point's routes (a Leaflet map "
+        "for lat/lon problems, an SVG drawing otherwise) and a table of all points",
+    )
+    o.add_argument("--plot", metavar="PNG", help="plot the front in the (total, max) plane")
+    _add_quiet(o)
+    p.set_defaults(func=cmd_front)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -432,9 +494,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = _command(
         sub,
         "evaluate",
-        help="re-score a saved solution (any JSON of solve / compare / pareto --json)",
-        description="Read a JSON file written by solve, compare or pareto, rebuild its problem from the "
-        "recorded instance source, team, depots and bounds, check every route set against it and print "
+        help="re-score a saved solution (any JSON of solve / compare / front / pareto --json)",
+        description="Read a JSON file written by solve, compare, front or pareto, rebuild its problem from "
+        "the recorded instance source, team, depots and bounds, check every route set against it and print "
         "the lengths, total, max and J(λ).",
     )
     _add_saved_args(p)
@@ -453,8 +515,8 @@ def build_parser() -> argparse.ArgumentParser:
         sub,
         "plot",
         help="draw or export a saved solution (PNG, HTML map, GeoJSON, CSV of stops)",
-        description="Read a JSON file written by solve, compare or pareto and write its routes as an image, "
-        "an HTML page (an interactive map for lat/lon problems), GeoJSON or a CSV of stops.",
+        description="Read a JSON file written by solve, compare, front or pareto and write its routes as an "
+        "image, an HTML page (an interactive map for lat/lon problems), GeoJSON or a CSV of stops.",
     )
     _add_saved_args(p)
     p.add_argument(
@@ -462,13 +524,15 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         default=None,
         metavar="K",
-        help="which run of a compare / pareto file (default: "
-        "the lowest J of a compare file, the first front point of a pareto file)",
+        help="which run of a compare file or point of a front / pareto file (default: the lowest J of a "
+        "compare file, the first front point (least total) of a front / pareto file)",
     )
     o = p.add_argument_group("output")
     _add_route_outputs(o)
     _add_quiet(o)
     p.set_defaults(func=cmd_plot)
+
+    _add_front_parser(sub)
 
     p = _command(
         sub,
@@ -921,6 +985,93 @@ def _routes_ax(problem, routes, ax=None, backbone=None, title=None):
     return plotting.plot_routes(problem, routes, ax=ax, backbone=backbone, title=title)
 
 
+def _front_settings(args) -> list[int]:
+    """Check ``front``'s search settings before any work; the seeds."""
+    from .algorithms import get
+
+    get(args.algorithm)  # unknown names fail here
+    if not (math.isfinite(args.time_limit) and args.time_limit > 0):
+        raise UsageError(f"time-limit: must be a finite number of seconds > 0, got {args.time_limit}")
+    if args.points < 2:
+        raise UsageError(f"points: must be at least 2, got {args.points}")
+    return _int_list(args.seeds, "seeds")
+
+
+def _front_rows(front, scale: float) -> list[list[str]]:
+    def opt(x, div: float = 1.0) -> str:
+        return "-" if x is None else _fmt(float(x) / div)
+
+    return [
+        [
+            str(i),
+            _fmt(p.total / scale),
+            _fmt(p.max / scale),
+            opt(getattr(p, "lam", None)),
+            opt(getattr(p, "eps", None), scale),
+            str(getattr(p, "seed", "-")),
+            str(getattr(p, "source", "") or "-"),
+        ]
+        for i, p in enumerate(front)
+    ]
+
+
+def cmd_front(args) -> int:
+    """``sine-jax front``: the trade-off front in one time-limited search; a table, JSON, HTML, plot."""
+    from .front import front
+    from .front.html import check_front_html
+
+    problem = make_problem(args)
+    seeds = _front_settings(args)
+    _check_outputs(args.json, args.html, args.plot)
+    if args.html:
+        try:
+            check_front_html(problem)
+        except ImportError as e:
+            raise UsageError(f"html: {e}") from None
+    progress = args.progress if args.progress is not None else sys.stderr.isatty()
+    print(
+        f"{problem!r}  algorithm={args.algorithm} method={args.method} points={args.points} "
+        f"seeds={seeds} time-limit={args.time_limit:g} s",
+        flush=True,
+    )
+    f = front(
+        problem,
+        time_limit=args.time_limit,
+        points=args.points,
+        method=args.method,
+        seeds=seeds,
+        algorithm=args.algorithm,
+        progress=progress,
+    )
+    unit, scale = _unit(problem)
+    u = f" ({unit})" if unit else ""
+    print(
+        text_table(
+            _front_rows(f, scale), ["point", f"total{u}", f"max{u}", "lam", f"eps{u}", "seed", "source"]
+        )
+    )
+    runs, runtime = f.meta.get("runs"), f.meta.get("runtime")
+    done = f"{len(f)} non-dominated" + (f" of {runs} runs" if runs is not None else "")
+    print(done + (f" in {runtime:.1f} s" if isinstance(runtime, (int, float)) else ""))
+    with _shielded():
+        if args.json:
+            _write_json(args.json, f.to_dict())
+            print(f"wrote {args.json}")
+        if args.html:
+            f.write_html(args.html)
+            print(f"wrote {args.html}")
+        if args.plot:
+            _agg()
+            from . import plotting
+
+            ax = f.plot(
+                label=f"{args.algorithm} front", title=f"{problem.instance.name}, {problem.n_robots} robots"
+            )
+            plotting.savefig(ax, args.plot)
+            print(f"wrote {args.plot}")
+    return 0
+
+
 def cmd_pareto(args) -> int:
     """``sine-jax pareto``: a batched λ-sweep, its non-dominated points as a table / JSON / plot."""
     from .algorithms import get
@@ -1077,7 +1228,7 @@ def _saved(args) -> tuple[Any, dict]:
 
     path, raw = _load(args.solution)
     if not isinstance(raw, dict) or not isinstance(raw.get("instance"), dict):
-        raise UsageError(f"{path}: instance: not a solution, compare or pareto file of sine-jax")
+        raise UsageError(f"{path}: instance: not a solution, compare, front or pareto file of sine-jax")
     if raw.get("format") == INFO_FORMAT:
         raise UsageError(f"{path}: format: an info summary holds no routes")
     inst_rec = raw["instance"]
@@ -1109,8 +1260,23 @@ def _saved(args) -> tuple[Any, dict]:
 
 
 def _solutions(rec: dict) -> list[dict]:
-    """The route sets of a read file: one for a solution, every run of a compare / pareto file."""
+    """The route sets of a read file: one for a solution, every run of a compare / pareto file,
+    every point of a front file (``sine_jax.front/2``)."""
+    from .solution_io import FRONT2_FORMAT
+
+    if rec.get("format") == FRONT2_FORMAT:
+        return list(rec["points"])
     return [rec] if "routes" in rec else list(rec["runs"])
+
+
+def _recorded(sol: dict, rec: dict, key: str, default: Any = None) -> Any:
+    """A route set's ``key``, else the file's (or its ``meta``'s), else ``default``; ``None``
+    counts as absent (a front point's ``lam`` is ``null`` when an ε-bound found it)."""
+    meta = rec.get("meta") if isinstance(rec.get("meta"), dict) else {}
+    for v in (sol.get(key), rec.get(key), meta.get(key)):
+        if v is not None:
+            return v
+    return default
 
 
 def cmd_evaluate(args) -> int:
@@ -1122,14 +1288,14 @@ def cmd_evaluate(args) -> int:
     unit, scale = _unit(problem)
     out = []
     for i, sol in enumerate(_solutions(rec)):
-        lam = args.lam if args.lam is not None else sol.get("lam", rec.get("lam", 1.0))
-        mu = args.mu if args.mu is not None else sol.get("mu", rec.get("mu", 0.0))
+        lam = args.lam if args.lam is not None else _recorded(sol, rec, "lam", 1.0)
+        mu = args.mu if args.mu is not None else _recorded(sol, rec, "mu", 0.0)
         check_lam_mu(lam, mu)
         ev = evaluate(problem, sol["routes"], lam=lam, mu=mu)
         out.append(
             {
                 "run": i,
-                "algorithm": sol.get("algorithm", rec.get("algorithm")),
+                "algorithm": _recorded(sol, rec, "algorithm"),
                 "seed": sol.get("seed"),
                 "lam": ev.lam,
                 "mu": ev.mu,
@@ -1191,6 +1357,8 @@ def cmd_plot(args) -> int:
         sol = sols[args.run]
     elif rec.get("front"):
         sol = rec["front"][0]
+    elif "points" in rec:  # a front file: its first point (least total)
+        sol = sols[0]
     else:
         sol = min(sols, key=lambda r: r.get("objective", 0.0))
     _write_route_outputs(problem, sol["routes"], args)
