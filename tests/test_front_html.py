@@ -76,7 +76,7 @@ def test_planar_page_embeds_every_point_and_escapes(tmp_path):
 def test_latlon_page_loads_leaflet_and_embeds_layers(tmp_path):
     import folium
 
-    f = _latlon()[1]
+    prob, f = _latlon()
     page = write_front_html(tmp_path / "map.html", f, title="é").read_text()
     links = dict(folium.Map.default_js + folium.Map.default_css)
     assert sorted(re.findall(r'(?:src|href)="([^"]+)"', page)) == sorted(
@@ -89,9 +89,13 @@ def test_latlon_page_loads_leaflet_and_embeds_layers(tmp_path):
         assert [len(ln["path"]) for ln in d["lines"]] == [
             len(r) + 2 for r in p.routes
         ]  # closed, from the depot
-        assert d["total"].endswith(" km") and d["routes"][0][2].endswith(" km")
+        assert (
+            d["total"] == f"{p.total / 1000:.6g}"
+            and d["routes"][0][2] == f"{sj.evaluate(prob, p.routes).lengths[0] / 1000:.6g}"
+        )
         assert len(d["stops"]) == 5 and d["depots"][0][2] == "depot Paris · robots 0, 1"
     assert "&lt;i&gt;M&lt;/i&gt; · robot 1 · stop 2" in [s[3] for s in data["points"][0]["stops"]]
+    assert "<th>total (km)</th>" in page and "<th>length (km)</th>" in page  # the unit, once per column
     local = write_front_html(tmp_path / "local.html", f, assets={"leaflet": "file:///l.js"}).read_text()
     assert 'src="file:///l.js"' in local and links["leaflet_css"] in local
 
@@ -193,6 +197,6 @@ def test_leaflet_page_in_headless_chromium(tmp_path, leaflet_assets):  # noqa: F
     page = write_front_html(tmp_path / "map.html", f, assets=local)
     states = _states(tmp_path, page, "path.sine-jax-route")
     assert [s["point"] for s in states] == ["0", "2", "1", "0"]
-    assert [s["total"] for s in states] == [f"{f[i].total / 1000:.6g} km" for i in (0, 2, 1, 0)]
+    assert [s["total"] for s in states] == [f"{f[i].total / 1000:.6g}" for i in (0, 2, 1, 0)]
     paths = [s["paths"] for s in states]
     assert [len(p) for p in paths] == [2] * 4 and paths[1] == paths[0] != paths[2]

@@ -46,10 +46,9 @@ def display_unit(problem: Any) -> tuple[str, float]:
     return ("", 1.0) if problem is None else length_unit(problem.instance)
 
 
-def _num(x: float | None, unit: str = "") -> str:
-    if x is None:
-        return "–"
-    return f"{x:.6g} {unit}".rstrip()
+def _num(x: float | None) -> str:
+    """A number as the page shows it (its unit is in the column's heading); ``–`` for none."""
+    return "–" if x is None else f"{x:.6g}"
 
 
 def _leaflet_links(assets: dict[str, str] | None) -> tuple[str, str]:
@@ -168,19 +167,20 @@ def _bounds(layers: list[dict]) -> list[list[float]]:
     return [every.min(0).tolist(), every.max(0).tolist()]
 
 
-def _point_data(points: Sequence, exports: list[_Export], unit: str, scale: float) -> list[dict]:
-    """Each point's numbers as the page shows them (formatted, units attached)."""
+def _point_data(points: Sequence, exports: list[_Export], scale: float) -> list[dict]:
+    """Each point's numbers as the page shows them: formatted, lengths in the display unit
+    (divided by ``scale``; the unit is in the headings)."""
     out = []
     for p, ex in zip(points, exports):
         lam, eps = getattr(p, "lam", None), getattr(p, "eps", None)
-        routes = [[str(t.robot), str(t.targets.size), _num(t.length, unit)] for t in ex.tours]
+        routes = [[str(t.robot), str(t.targets.size), _num(t.length)] for t in ex.tours]
         out.append(
             {
                 "setting": point_label(p, scale) or "–",
-                "total": _num(p.total / scale, unit),
-                "max": _num(p.max / scale, unit),
+                "total": _num(p.total / scale),
+                "max": _num(p.max / scale),
                 "lam": _num(None if lam is None else float(lam)),
-                "eps": _num(None if eps is None else float(eps) / scale, unit),
+                "eps": _num(None if eps is None else float(eps) / scale),
                 "seed": str(getattr(p, "seed", "–")),
                 "source": str(getattr(p, "source", "") or "–"),
                 "routes": routes,
@@ -224,11 +224,13 @@ def _scalar(v: Any) -> bool:
 
 
 # ----------------------------------------------------------------------------- the page
-_CSS = (
-    "h1{font-size:16px;margin:0 0 4px}p.meta{color:#555;margin:0 0 10px}"
+_CSS = (  # after export's _SVG_CSS on planar pages (which styles its drawing), alone on map pages
+    "body{font:13px sans-serif;margin:12px}h1{font-size:16px;margin:0 0 4px}"
+    "p.meta{color:#555;margin:0 0 10px}"
     ".grid{display:flex;flex-wrap:wrap;gap:16px;align-items:flex-start}.side{flex:0 0 auto;width:440px}"
     "#map{flex:1 1 480px;min-width:320px}#map.leaflet{height:78vh;border:1px solid #ddd}"
-    "svg.front{background:#fafafa}svg.front text{font:11px sans-serif;fill:#333}"
+    "svg.front{max-width:100%;height:auto;background:#fafafa;border:1px solid #ddd}"
+    "svg.front text{font:11px sans-serif;fill:#333}"
     "circle.pt{fill:#1f77b4;stroke:#fff;stroke-width:1.5;cursor:pointer}"
     "circle.pt.sel{fill:#d62728;r:8px}input#slider{width:100%}"
     "table{border-collapse:collapse;margin-top:8px}"
@@ -331,7 +333,7 @@ def _page(front: Any, problem: Problem, points: list, exports: list[_Export], ti
     unit, scale = display_unit(problem)
     colours = _colours(problem.n_robots)
     data: dict[str, Any] = {"keys": list(_TABLE_KEYS), "colours": colours}
-    data["points"] = _point_data(points, exports, unit, scale)
+    data["points"] = _point_data(points, exports, scale)
     head = ""
     if is_latlon(problem.instance):
         js, css = _leaflet_links(assets)
@@ -353,7 +355,7 @@ def _page(front: Any, problem: Problem, points: list, exports: list[_Export], ti
     t = html.escape(str(name))
     return (
         f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{t}</title>{head}'
-        f"<style>{_SVG_CSS}{_CSS}</style></head>\n<body><h1>{t}</h1>"
+        f"<style>{_CSS if head else _SVG_CSS + _CSS}</style></head>\n<body><h1>{t}</h1>"
         f'<p class="meta">{html.escape(_summary(front, problem))}</p><div class="grid">'
         f"{_side(_scatter(x, y, tips, unit), len(points), unit)}"
         f'<div id="map" class="{"leaflet" if head else "svg"}" data-point="0"></div></div>'
