@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 
 export SINE_JAX_DATA ?= $(abspath ../shared/tsplib)
 
-.PHONY: install demo test test-all bench bench-gpu lint clean
+.PHONY: install demo test test-all bench bench-gpu lint docs results results-data clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -26,7 +26,7 @@ test-all: $(STAMP)
 	$(BIN)/python -m pytest -q -m ''
 
 bench: $(STAMP)
-	$(BIN)/python -m pip install -q -e '.[bench]'
+	$(BIN)/python -m pip install -q -c benchmarks/constraints.txt -e '.[bench]'
 	$(BIN)/python benchmarks/priors_bench.py
 	$(BIN)/python benchmarks/speed.py
 	$(BIN)/python benchmarks/sine_paper.py speed
@@ -39,6 +39,24 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check sine_jax tests benchmarks experiments notebooks
 	$(BIN)/mypy
 	$(BIN)/lint-imports
+
+# The documentation site: mkdocs-material + mkdocstrings into site/, every warning an error.
+DOCS_STAMP := $(VENV)/.docs-installed
+$(DOCS_STAMP): $(STAMP) pyproject.toml
+	$(BIN)/python -m pip install -q -e '.[docs]'
+	touch $(DOCS_STAMP)
+
+docs: $(DOCS_STAMP)
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --site-dir site
+
+# benchmarks/RESULTS.md and the site's benchmark tables, regenerated from the stored records.
+results: $(STAMP)
+	$(BIN)/python benchmarks/report.py
+
+# The run outputs of the paper's studies, from the data branch (git-ignored here).
+results-data:
+	git rev-parse -q --verify data^{commit} >/dev/null || git fetch origin data:data
+	git archive data experiments/results | tar -x
 
 clean:
 	rm -rf $(VENV) out .pytest_cache
