@@ -4,6 +4,7 @@ in float64.
 
     python benchmarks/front.py run   [--time 60] [--points 8] [--seeds 0,1,2] [--cells dev|held-out|NAME,..]
                                      [--lkh PATH] [--store benchmarks/front.jsonl.gz]
+    python benchmarks/front.py ends  [--cells NAME,..] [--store ..]   # the ends vs single solves
     python benchmarks/front.py table [--time 60] [--points 8] [--store ..]
                                      [--figure front_CELL.png --figure-cell CELL [--figure-seed 0]]
 
@@ -37,6 +38,10 @@ Protocol, per (cell, seed), for ``T`` seconds and ``K`` points:
    keep their slot and their time. The peer front is the non-dominated set of the feasible runs.
 2. **Ours:** ``sj.front(prob, time_limit=W, points=K, method="auto", seeds=(seed,))`` with
    ``W`` the peer front's measured wall time (``W ≈ T``); its own wall time is measured too.
+   With ``--warmup`` (the default) an untimed 1-second ``sj.front`` of the same cell runs
+   first, so that the timed run loads its programs from the compile caches instead of
+   compiling them (as a planner that has run once before does; the peers are compiled
+   binaries); ``--no-warmup`` times a cold start, compilation included.
 3. **Scores:** both fronts re-scored by ``sj.evaluate``; a common reference point
    ``reference_point(ours, peer, factor=1.1)``; ``hypervolume`` of each and the ratio
    ours / peer (> 1: ours dominates more); Zitzler's ε-indicators both ways,
@@ -307,6 +312,10 @@ def run_cell(cell: tuple, seed: int, args, binary: str | None, store: Path, stam
     ]
 
     row = {"kind": "ours", **base, "time_limit": peer_wall, "status": "ok", "error": ""}
+    if args.warmup:  # fill the compile caches for this cell's shapes (not timed, not scored)
+        tw = time.perf_counter()
+        sj.front(prob, time_limit=1.0, points=K, method="auto", seeds=(seed,), progress=False)
+        row["warmup_wall"] = time.perf_counter() - tw
     t0 = time.perf_counter()
     try:
         fr = sj.front(prob, time_limit=peer_wall, points=K, method="auto", seeds=(seed,), progress=False)
@@ -406,6 +415,52 @@ def panel(args) -> int:
                 continue
             run_cell(cell, seed, args, binary, store, stamp)
     return table(args, store)
+
+
+# ------------------------------------------------------------------------------ ends
+def ends(args) -> int:
+    """Both ends of each stored front against single sine+ solves given the same per-point
+    time: ``sj.solve(λ = 0)`` and ``sj.solve(λ = 1)`` with ``time_limit = W / K`` (``W`` the
+    front's time limit), the same seed, re-scored by ``sj.evaluate``. Rows of kind ``ends``
+    in the same store (a rerun skips what is stored); the table gives our front's least max /
+    the λ = 0 solve's max and our least total / the λ = 1 solve's total (target ≤ 1.005)."""
+    import sine_jax as sj
+
+    store = Path(args.store or DEFAULT_STORE)
+    rows = load(store)
+    have = {(r["cell"], r["seed"], r["time"], r["points"]) for r in rows if r.get("kind") == "ends"}
+    by_name = {c[0]: c for c in CELLS}
+    for r in [r for r in rows if r.get("kind") == "summary" and r["status"] == "ok"]:
+        key = (r["cell"], r["seed"], r["time"], r["points"])
+        if key in have or r["cell"] not in by_name or (args.cells and r["cell"] not in args.cells.split(",")):
+            continue
+        prob = cell_problem(*by_name[r["cell"]][1:5])
+        per_point = float(r["time_limit_ours"]) / int(r["points"])
+        out = {"kind": "ends", **{k: r[k] for k in ("cell", "seed", "time", "points", "split")}}
+        out.update(per_point=per_point, commit=commit(), machine=machine())
+        for lam, what in ((0.0, "max"), (1.0, "total")):
+            res = sj.solve(prob, "sine+", seed=int(r["seed"]), lam=lam, time_limit=per_point)
+            ev = sj.evaluate(prob, res.routes)
+            front = np.asarray(r["front_ours"], dtype=np.float64).reshape(-1, 2)
+            ours = float(front[:, 1 if what == "max" else 0].min())
+            single = float(ev.max if what == "max" else ev.total)
+            out[f"single_{what}"], out[f"front_{what}"], out[f"ratio_{what}"] = single, ours, ours / single
+            out[f"single_{what}_routes"] = [[int(x) for x in q] for q in res.routes]
+        append(store, out)
+        rows.append(out)
+        print(
+            f"  {r['cell']} seed {r['seed']}: per point {per_point:.2f} s; least max front/single "
+            f"{out['ratio_max']:.4f}; least total front/single {out['ratio_total']:.4f}",
+            flush=True,
+        )
+    done = [r for r in rows if r.get("kind") == "ends"]
+    print("\n| cell | split | seeds | least max: front / λ=0 solve | least total: front / λ=1 solve |")
+    print("|---|---|---|---|---|")
+    for cell in sorted({r["cell"] for r in done}):
+        rs = [r for r in done if r["cell"] == cell]
+        worst = (max(r["ratio_max"] for r in rs), max(r["ratio_total"] for r in rs))
+        print(f"| {cell} | {rs[0]['split']} | {len(rs)} | {worst[0]:.4f} (worst) | {worst[1]:.4f} (worst) |")
+    return 0
 
 
 # ------------------------------------------------------------------------------ table
@@ -521,7 +576,7 @@ def figure(args, rows: list[dict]) -> None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("command", choices=["run", "table"])
+    ap.add_argument("command", choices=["run", "table", "ends"])
     ap.add_argument("--time", type=float, default=None, help="T: wall seconds per front (run: 60)")
     ap.add_argument("--points", type=int, default=None, help="K: runs / points per front (run: 8)")
     ap.add_argument("--seeds", default="0,1,2")
@@ -530,12 +585,20 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--store", default=None, help=f"gzip JSONL store (default {DEFAULT_STORE.relative_to(ROOT)})"
     )
+    ap.add_argument(
+        "--warmup",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="run: an untimed 1-s sj.front first, so the timed one finds its programs compiled",
+    )
     ap.add_argument("--figure", default=None, help="table: draw one cell's two fronts (PNG)")
     ap.add_argument("--figure-cell", default=None)
     ap.add_argument("--figure-seed", type=int, default=None)
     args = ap.parse_args(argv)
     if args.command == "table":
         return table(args)
+    if args.command == "ends":
+        return ends(args)
     args.time = 60.0 if args.time is None else args.time
     args.points = 8 if args.points is None else args.points
     if args.points < 2 or not args.time > 0:

@@ -364,8 +364,85 @@ NB["05_terrain.ipynb"] = [
         "```"
     ),
 ]
+NB["06_front.ipynb"] = [
+    new_markdown_cell(
+        "# The trade-off front of a field mission\n\n"
+        "The 43 Terra Nova Bay points of `04_field_latlon.ipynb` (40 land targets, 3 robots, each "
+        "from its own coastal start). A mission planner rarely wants only the shortest total or only "
+        "the shortest longest route: `sj.front` computes the whole trade-off between the two in one "
+        "batched, time-limited call — weighted sums `J(λ)` for the ends and ε-constraint searches "
+        "(the least total with every route at most ε) in the front's largest gaps. Lengths in km. "
+        "This notebook is stored with its outputs."
+    ),
+    new_code_cell(
+        "%matplotlib inline\n"
+        "import pathlib, tempfile\n"
+        "import numpy as np\n"
+        "import sine_jax as sj\n\n"
+        "DATA = pathlib.Path(sj.__file__).resolve().parents[1] / 'notebooks' / 'data'\n"
+        "inst = sj.resolve_instance(DATA / 'terra_nova_43.csv')\n"
+        "problem = sj.Problem(inst, 3, depots=['coast_1', 'coast_2', 'coast_3'])\n"
+        "fr = sj.front(problem, time_limit=30, points=8, seeds=(0,))\n"
+        "meta = fr.meta\n"
+        "print(f\"{len(fr)} non-dominated points of {meta['runs']} solutions in {meta['runtime']:.1f} s\")\n"
+        "for p in fr:\n"
+        "    how = f'ε = {p.eps / 1000:6.2f} km' if p.eps is not None else f'λ = {p.lam:.3f}'\n"
+        "    print(f'total {p.total / 1000:7.2f} km   longest {p.max / 1000:6.2f} km   ({p.source}, {how})')"
+    ),
+    new_code_cell("fr.plot(title='Terra Nova Bay, 3 robots: total against the longest route');"),
+    new_code_cell(
+        "import matplotlib.pyplot as plt\n"
+        "from sine_jax import plotting\n\n"
+        "fig, axes = plt.subplots(1, 2, figsize=(10, 4.8))\n"
+        "ends = ((axes[0], fr[0], 'least total'), (axes[1], fr[len(fr) - 1], 'least longest route'))\n"
+        "for ax, p, name in ends:\n"
+        "    plotting.plot_map_background(ax, plotting.latlon_bbox(problem))\n"
+        "    plotting.plot_routes(problem, list(p.routes), ax=ax,\n"
+        "                         title=f'{name}: {p.total / 1000:.1f} / {p.max / 1000:.1f} km')"
+    ),
+    new_markdown_cell(
+        "## What one more kilometre of the longest route buys\n\n"
+        "Between two neighbouring points of the front, the total saved per kilometre the longest "
+        "route grows: the exchange rate a planner pays for fairness (or for finishing sooner)."
+    ),
+    new_code_cell(
+        "t, m = fr.totals / 1000, fr.maxes / 1000  # sorted by total: the longest route shrinks\n"
+        "for i in range(len(fr) - 1):\n"
+        "    rate = (t[i + 1] - t[i]) / (m[i] - m[i + 1])\n"
+        "    print(f'longest {m[i + 1]:6.2f} -> {m[i]:6.2f} km: total {t[i + 1]:7.2f} -> {t[i]:7.2f} km, '\n"
+        "          f'{rate:5.2f} km of total per km of the longest route')\n"
+        "fair = int(np.argmin(m))\n"
+        "for more in (1.0, 2.0, 5.0):  # km more than the fairest plan's longest route\n"
+        "    ok = np.flatnonzero(m <= m[fair] + more)\n"
+        "    best = ok[np.argmin(t[ok])]\n"
+        "    print(f'longest route up to {m[fair] + more:6.2f} km (+{more:.0f}): the least total found is '\n"
+        "          f'{t[best]:7.2f} km, {t[fair] - t[best]:6.2f} km less than the fairest plan')"
+    ),
+    new_markdown_cell(
+        "## The explorer page and the file\n\n"
+        "`write_html` draws the front as points to click (or a slider), the chosen point's routes "
+        "on a Leaflet map and a table of every point; `to_json` keeps every point's routes, and "
+        "`sine-jax evaluate` / `sine-jax plot` read it back."
+    ),
+    new_code_cell(
+        "out = pathlib.Path(tempfile.mkdtemp())\n"
+        "fr.write_html(out / 'front.html')\n"
+        "fr.to_json(out / 'front.json')\n"
+        "back = sj.read_front_json(out / 'front.json', problem)\n"
+        "print(*(f'{p.name}: {p.stat().st_size} bytes' for p in sorted(out.iterdir())), sep='\\n')\n"
+        "print('read back:', len(back), 'points, the same scores:', np.allclose(back.totals, fr.totals))"
+    ),
+    new_markdown_cell(
+        "The same from the shell:\n\n"
+        "```\n"
+        "sine-jax front notebooks/data/terra_nova_43.csv --robots 3 --depots coast_1,coast_2,coast_3 \\\n"
+        "    --time-limit 60 --points 8 --json out/front.json --html out/front.html --plot out/front.png\n"
+        "sine-jax evaluate out/front.json\n"
+        "```"
+    ),
+]
 #: Notebooks stored with their outputs (executed by ``main``); the others are stored stripped.
-STORED_OUTPUTS = ("04_field_latlon.ipynb", "05_terrain.ipynb")
+STORED_OUTPUTS = ("04_field_latlon.ipynb", "05_terrain.ipynb", "06_front.ipynb")
 
 
 def write_field_csv() -> None:

@@ -7,7 +7,7 @@ from . import priors as priors
 from .algorithms import ALGORITHMS
 from .bounds import Bound, lower_bound
 from .export import routes_geojson, write_geojson, write_html, write_stops_csv
-from .front import Front, FrontPoint, front
+from .front import Front, FrontPoint, front, read_front_json, write_front_html
 from .objectives import Evaluation, evaluate, validate
 from .pareto import pareto
 from .problem import (
@@ -40,4 +40,4 @@ __all__ += ["read_fleet_csv"]
 __all__ += ["Bound", "lower_bound", "read_json"]
 __all__ += ["routes_geojson", "write_geojson", "write_html", "write_stops_csv"]
 __all__ += ["ALGORITHMS", "InfeasibleError", "Result", "pareto", "priors", "solve", "solve_batch"]
-__all__ += ["Front", "FrontPoint", "Terrain", "front"]
+__all__ += ["Front", "FrontPoint", "Terrain", "front", "read_front_json", "write_front_html"]

@@ -89,12 +89,13 @@ def small_front():
 
 def test_front_points_are_valid_and_non_dominated(small_front):
     p, _kw, f = small_front
-    assert len(f) >= 2 and f.meta["rounds"] == 2
+    assert len(f) >= 2 and f.meta["rounds"] == 3
     for q in f:
         ev = sj.evaluate(p, list(q.routes))
         assert ev.total == pytest.approx(q.total) and ev.max == pytest.approx(q.max)
-        if q.eps is not None:
+        if q.eps is not None:  # a probe that did not hold is kept without its ε
             assert q.max <= q.eps * (1 + 1e-6)
+        assert q.source in ("lambda", "epsilon", "probe", "split", "split-max")
     t, m = f.totals, f.maxes
     assert np.all(np.diff(t) > 0) and np.all(np.diff(m) < 0)
 

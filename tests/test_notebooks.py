@@ -24,11 +24,11 @@ def venv_kernel(monkeypatch):
 
 
 #: Stored with their outputs (``notebooks/build_notebooks.py`` executes them); the rest stripped.
-STORED = {"04_field_latlon.ipynb", "05_terrain.ipynb"}
+STORED = {"04_field_latlon.ipynb", "05_terrain.ipynb", "06_front.ipynb"}
 
 
 def test_notebooks_found():
-    """The five example notebooks exist."""
+    """The six example notebooks exist."""
     names = [p.name for p in NOTEBOOKS]
     assert names == [
         "01_quickstart.ipynb",
@@ -36,12 +36,13 @@ def test_notebooks_found():
         "03_pareto.ipynb",
         "04_field_latlon.ipynb",
         "05_terrain.ipynb",
+        "06_front.ipynb",
     ]
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
 def test_notebook_outputs_stripped_or_stored(path):
-    """Notebooks 01–03 carry no outputs or execution counts; 04 and 05 carry the outputs of one
+    """Notebooks 01–03 carry no outputs or execution counts; 04–06 carry the outputs of one
     run, in order, no errors, and stay small."""
     nb = nbformat.read(path, as_version=4)
     code = [c for c in nb.cells if c.cell_type == "code"]

@@ -2,27 +2,35 @@
 
 A weighted sum ``J(λ) = λ·Σ L_k + (1−λ)·max L_k`` reaches only the supported points of the
 front (its convex hull); the others need the ε-constraint: the least total with every route
-at most ``ε``. :func:`front` uses both, as one batch of searches per stage:
+at most ``ε``. :func:`front` (``method="auto"`` / ``"epsilon"``) finds the two ends and then
+fills the front with ε-constraint searches, all seeds × ``points`` searches in one batch:
 
-1. **λ stage** (:data:`LAMBDA_SHARE` of the time): sine+ with every seed × ``points`` values of
-   ``λ`` in one ``vmap``-ed call (:func:`lambda_grid`: 0, 1 and the stretch in between where
-   the weighted sum changes its answer). This places both ends of the front.
+1. **The ends** (:data:`ENDS_SHARE` of the time): sine+ at ``λ = 0`` for every seed in one
+   batch, and at ``λ = 1`` from the Christofides tour cut into the routes of least total where
+   sine+ alone would cut it (:func:`~sine_jax.algorithms.sine_plus.choose_partition`; else in
+   the same batch).
 2. **ε rounds** (the rest, :data:`ROUNDS` rounds): the ILS alone, batched over every seed ×
    ``points`` members: the two ends continue (``λ = 0`` and ``λ = 1`` from the archive's best
-   solution for each) and ``points − 2`` ε-constraint searches (``λ = 1``, each route at most
-   ``ε``) are placed in the largest gaps of the current front (:func:`place_eps`, gaps
+   solution for each; the archive also holds the Christofides tour cut for least total and
+   for least max, :func:`seed_points`), one ε search probes below the least max found
+   (:data:`PROBE_STEP`), and ``points − 3`` ε-constraint searches (``λ = 1``, each route at
+   most ``ε``) are placed in the largest gaps of the current front (:func:`place_eps`, gaps
    measured in the normalised objective plane), each warm-started from its neighbour — the
    archive's least-total solution within its ``ε``. The ILS program is compiled once; each
    round only hands it new ``λ``, ``ε`` and starting solutions.
 
 Every solution any member ends with joins the archive; the :class:`~.model.Front` is the
-archive's non-dominated points, each re-scored on the host in float64.
+archive's non-dominated points, each re-scored on the host in float64. ``method="lambda"`` is
+the plain weighted-sum sweep (:func:`lambda_grid`, any algorithm) for the whole time. The
+shares and counts here were chosen on the development cells of ``benchmarks/front.py``
+(docs/benchmarks/front.md gives the measurements).
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any
 
 import jax
@@ -33,17 +41,27 @@ from .. import algorithms as _alg
 from ..algorithms import sine_plus
 from ..colony.types import Params, as_params
 from ..objectives import evaluate
+from ..priors import partition
+from ..priors.initial_tour import christofides
 from ..problem.problem import Problem
-from ..solver import loop, solve_batch
+from ..solver import loop, solve, solve_batch
 from ..solver.api import check_seed, params_for, seed_keys
 from .model import Front, FrontPoint, non_dominated
 
 #: The search methods of :func:`front`.
 METHODS = ("auto", "lambda", "epsilon")
-#: Share of the time limit the λ stage may spend (the ε rounds get the rest).
-LAMBDA_SHARE = 0.35
+#: Share of the time limit the ends' searches may spend (the ε rounds get the rest).
+ENDS_SHARE = 0.35
 #: ε rounds after the λ stage (each re-places the ε values in the front's largest gaps).
-ROUNDS = 2
+ROUNDS = 3
+#: The probe below the min-max end: one ε search per round at ``(1 − step)·`` the least max
+#: found, from that solution; ``step`` starts here and grows by PROBE_GROW after a round whose
+#: probe held (ended within its ε), shrinks by PROBE_SHRINK after one that did not.
+PROBE_STEP = 0.03
+PROBE_GROW = 1.5
+PROBE_SHRINK = 0.5
+#: ``FrontPoint.source`` of an ε round's members: the two ends, the probe, the gap searches.
+_SOURCES = ("lambda", "lambda", "probe", "epsilon")
 
 
 def _check(time_limit, points, method, seeds, algorithm) -> list[int]:
@@ -64,7 +82,7 @@ def _check(time_limit, points, method, seeds, algorithm) -> list[int]:
     if not seed_list:
         raise ValueError("seeds: need at least one seed")
     _alg.get(algorithm)  # a ValueError naming it when unknown
-    if method != "lambda" and algorithm != "sine+":
+    if method == "epsilon" and algorithm != "sine+":
         raise ValueError(
             f"method: {method!r} needs algorithm 'sine+' (ε-constraint and warm starts); "
             f"use method='lambda' with {algorithm!r}"
@@ -103,6 +121,26 @@ def place_eps(points: Sequence, k: int) -> list[float]:
         hi, lo = mx[i], mx[i + 1]  # max decreases along the front
         out += [float(lo + (hi - lo) * j / (c + 1)) for j in range(1, c + 1)]
     return sorted(out)
+
+
+def seed_points(problem: Problem) -> list[FrontPoint]:
+    """Two whole-team solutions cut from the Christofides tour, for the ends' searches to start
+    from: the cut into routes of least total (``"split"``) and of least max (``"split-max"``)
+    (:func:`sine_jax.priors.partition`); each route visits its stretch in tour order. Free
+    cycles or one shared depot, up to :data:`~sine_jax.algorithms.sine_plus.SPLIT_MAX_TARGETS`
+    targets (none otherwise)."""
+    if problem.mode == "per_robot" or problem.n_targets > sine_plus.SPLIT_MAX_TARGETS:
+        return []
+    tour = christofides(problem).tour
+    if problem.mode == "shared":
+        at = int(np.flatnonzero(tour == int(problem.depots))[0])
+        tour = np.roll(tour, -at)[1:]
+    out = []
+    for method in ("split", "split-max"):
+        labels = partition(problem, method)  # (n,): each target's robot, -1 on the depot
+        routes = [tour[labels[tour] == k].astype(np.int64) for k in range(problem.n_robots)]
+        out.append(_point(problem, routes, None, None, 0, method))
+    return out
 
 
 def _start_for(archive: list, eps: float) -> FrontPoint:
@@ -158,11 +196,11 @@ def front(
       problem: the :class:`~sine_jax.Problem`.
       time_limit: wall seconds for the whole front (every point, every seed, host preparation
         and compilation included).
-      points: searches side by side per seed (the batch): ``λ`` values in the λ stage, the two
-        ends and ``points − 2`` ε values in each ε round.
-      method: ``"auto"`` (a λ stage, then ε rounds in the largest gaps: the module's
-        docstring), ``"lambda"`` (weighted sums only, for the whole time; any algorithm) or
-        ``"epsilon"`` (as ``"auto"`` with a λ stage of the two ends only).
+      points: searches side by side per seed (the batch): the two ends, a probe below the
+        least max and ``points − 3`` ε values in each ε round (``λ`` values with ``"lambda"``).
+      method: ``"auto"`` (sine+: ``"epsilon"``; other algorithms: ``"lambda"``),
+        ``"epsilon"`` (the ends, then ε-constraint searches in the largest gaps: the module's
+        docstring) or ``"lambda"`` (weighted sums ``J(λ)`` only, for the whole time).
       seeds: run seeds; every seed's searches join one batch.
       algorithm: ``"sine+"`` (any registered algorithm with ``method="lambda"``).
       progress: show a progress bar.
@@ -174,30 +212,38 @@ def front(
     """
     t0 = time.perf_counter()
     seed_list = _check(time_limit, points, method, seeds, algorithm)
-    if method == "lambda":
+    if method == "lambda" or (method == "auto" and algorithm != "sine+"):
         return _lambda_front(problem, seed_list, time_limit, points, algorithm, progress, kw)
-    lams = lambda_grid(problem, points if method == "auto" else 2)
+    split_end = sine_plus.choose_partition(problem, [1.0]) == "split"
+    lams = [0.0] if split_end else [0.0, 1.0]  # λ = 1 alone from the tour's cut where it can
     n_ants = kw.pop("n_ants", 50)
     partition = kw.pop("partition", None)
     if partition is None:
         partition = sine_plus.choose_partition(problem, lams)
     prep = sine_plus.prepare_plus(problem, n_ants, partition, kw.pop("candidates", "auto"), seed=0, chunk=25)
-    stage1 = LAMBDA_SHARE * time_limit - (time.perf_counter() - t0)
+    stage1 = ENDS_SHARE * time_limit - (time.perf_counter() - t0)
+    batch_share = len(lams) / (len(lams) + 1) if split_end else 1.0
     runs = solve_batch(
         problem,
         "sine+",
         seeds=seed_list,
         lams=lams,
         n_ants=n_ants,
-        time_limit=max(stage1, 1e-3),
+        time_limit=max(stage1 * batch_share, 1e-3),
         progress=progress,
         prepared=prep,
         eps_bound=True,  # the ε rounds' ILS program: compiled once, here
         **kw,
     )
-    archive = [
+    archive = seed_points(problem) + [
         _point(problem, r.routes, lams[i % len(lams)], None, r.seed, "lambda") for i, r in enumerate(runs)
     ]
+    if split_end:  # the min-sum end from the tour's cut, as sine+ solves λ = 1 alone
+        for s in seed_list:
+            left = ENDS_SHARE * time_limit - (time.perf_counter() - t0)
+            share = left / (len(seed_list) - seed_list.index(s))
+            r = solve(problem, "sine+", seed=s, lam=1.0, n_ants=n_ants, time_limit=max(share, 1e-3), **kw)
+            archive.append(_point(problem, r.routes, 1.0, None, s, "lambda"))
     rounds = _eps_rounds(prep, archive, seed_list, points, t0, time_limit, kw)
     meta = {
         "algorithm": "sine+",
@@ -222,36 +268,42 @@ def _eps_rounds(prep, archive: list, seed_list, points: int, t0: float, time_lim
     B = len(seed_list) * points
     keys = seed_keys([s for s in seed_list for _ in range(points)])
     prog = None
-    done = 0
+    done, step = 0, PROBE_STEP
     for r in range(ROUNDS):
         left = time_limit - (time.perf_counter() - t0)
         if left <= 0 and r > 0:  # the first round runs (at least one ILS round) however late
             break
         end = (time.perf_counter() - t0) + left / (ROUNDS - r)
-        eps = place_eps(archive, points - 2)
-        eps = eps + [eps[-1] if eps else np.inf] * (points - 2 - len(eps))
+        best_max = min(archive, key=lambda p: (p.max, p.total))
+        best_tot = min(archive, key=lambda p: (p.total, p.max))
+        probe = [best_max.max * (1.0 - step)] if points > 2 else []
+        eps = place_eps(archive, points - 2 - len(probe))
+        eps = eps + [eps[-1] if eps else np.inf] * (points - 2 - len(probe) - len(eps))
         lam_row = [0.0, 1.0] + [1.0] * (points - 2)
-        eps_row = [np.inf, np.inf, *eps]
+        eps_row = [np.inf, np.inf, *probe, *eps]
         pj = _batch_params(base, lam_row * len(seed_list), eps_row * len(seed_list))
         if prog is None:
             prog = sine_plus.ils_program(prep, pj, keys, opt, time_limit)
-        best_max = min(archive, key=lambda p: (p.max, p.total))
-        best_tot = min(archive, key=lambda p: (p.total, p.max))
-        starts = [best_max, best_tot, *(_start_for(archive, e) for e in eps)]
+        starts = [best_max, best_tot, *([best_max] * len(probe)), *(_start_for(archive, e) for e in eps)]
         round_keys = jax.vmap(lambda k, r=r: jax.random.fold_in(k, 1000 + r))(prog.keys)
         state = sine_plus.warm_start(
             prep, pj, round_keys, [list(p.routes) for p in starts] * len(seed_list), opt
         )
         out = loop.run([sine_plus.ils_phase(prog, pj)], state, t0=t0, time_limit=end)
         ph, st = out.last()
+        held = False
         for b in range(B):
-            s = seed_list[b // points]
             i = b % points
-            archive.append(
-                _point(
-                    problem, ph.routes(st, b), lam_row[i], eps_row[i], s, "epsilon" if i >= 2 else "lambda"
-                )
+            pt = _point(
+                problem, ph.routes(st, b), lam_row[i], eps_row[i], seed_list[b // points], _SOURCES[min(i, 3)]
             )
+            if probe and i == 2:  # a probe that did not end within its ε is kept without it
+                ok = pt.max <= probe[0] * (1 + 1e-6)
+                held |= ok
+                pt = pt if ok else replace(pt, eps=None)
+            archive.append(pt)
+        if probe:  # deeper after a probe that held, shallower after one that did not
+            step *= PROBE_GROW if held else PROBE_SHRINK
         done += 1
         if out.reason == "interrupted":
             break
