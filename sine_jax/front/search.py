@@ -133,7 +133,7 @@ def seed_points(problem: Problem) -> list[FrontPoint]:
         return []
     tour = christofides(problem).tour
     if problem.mode == "shared":
-        at = int(np.flatnonzero(tour == problem.fixed_nodes[0])[0])
+        at = int(np.flatnonzero(tour == Problem.depot_list(problem.depots)[0])[0])
         tour = np.roll(tour, -at)[1:]
     out = []
     for method in ("split", "split-max"):
