@@ -39,7 +39,7 @@ Protocol, per (cell, seed), for ``T`` seconds and ``K`` points:
 2. **Ours:** ``sj.front(prob, time_limit=W, points=K, method="auto", seeds=(seed,))`` with
    ``W`` the peer front's measured wall time (``W ≈ T``); its own wall time is measured too.
    With ``--warmup`` (the default) an untimed 1-second ``sj.front`` of the same cell runs
-   first, so that the timed run loads its programs from the compile caches instead of
+   before its first timed seed, so that the timed run loads its programs from the compile caches instead of
    compiling them (as a planner that has run once before does; the peers are compiled
    binaries); ``--no-warmup`` times a cold start, compilation included.
 3. **Scores:** both fronts re-scored by ``sj.evaluate``; a common reference point
@@ -312,7 +312,7 @@ def run_cell(cell: tuple, seed: int, args, binary: str | None, store: Path, stam
     ]
 
     row = {"kind": "ours", **base, "time_limit": peer_wall, "status": "ok", "error": ""}
-    if args.warmup:  # fill the compile caches for this cell's shapes (not timed, not scored)
+    if args.warmup and seed == args.warm_seed:  # fill this cell's compile caches (untimed, unscored)
         tw = time.perf_counter()
         sj.front(prob, time_limit=1.0, points=K, method="auto", seeds=(seed,), progress=False)
         row["warmup_wall"] = time.perf_counter() - tw
@@ -410,9 +410,9 @@ def panel(args) -> int:
     for cell in cells:
         prob = cell_problem(*cell[1:5])
         kind = PEER_LKH if binary and not lkh3_applicable(prob) else PYVRP
-        for seed in seeds:
-            if (cell[0], seed, float(args.time), int(args.points), kind) in done:
-                continue
+        todo = [s for s in seeds if (cell[0], s, float(args.time), int(args.points), kind) not in done]
+        args.warm_seed = todo[0] if todo else None  # one warm-up per cell: its seeds share the shapes
+        for seed in todo:
             run_cell(cell, seed, args, binary, store, stamp)
     return table(args, store)
 
