@@ -53,10 +53,11 @@ docs: $(DOCS_STAMP)
 results: $(STAMP)
 	$(BIN)/python benchmarks/report.py
 
-# The run outputs of the paper's studies, from the data branch (git-ignored here).
+# The run outputs of the paper's studies (git-ignored here): from the data branch where the
+# clone has it, else from main's last commit that still held them (6e8d55c^, in every clone).
 results-data:
-	git rev-parse -q --verify data^{commit} >/dev/null || git fetch origin data:data
-	git archive data experiments/results | tar -x
+	if git rev-parse -q --verify data^{commit} >/dev/null; then git archive data experiments/results | tar -x; \
+	else git archive 6e8d55c^ experiments/results | tar -x; fi
 
 clean:
 	rm -rf $(VENV) out .pytest_cache
