@@ -7,8 +7,8 @@ from . import priors as priors
 from .algorithms import ALGORITHMS
 from .bounds import Bound, lower_bound
 from .export import routes_geojson, write_geojson, write_html, write_stops_csv
-from .objectives import Evaluation, evaluate, validate
 from .front import Front, FrontPoint, front
+from .objectives import Evaluation, evaluate, validate
 from .pareto import pareto
 from .problem import (
     Instance,

@@ -29,6 +29,7 @@ import time
 import numpy as np
 import scipy.sparse as sp  # networkx, scipy.optimize: imported where used (a solve needs neither)
 
+from . import _stop
 from .problem import Problem
 
 __all__ = ["Bound", "lower_bound", "union_sizes"]
@@ -198,6 +199,7 @@ def _sparse_lp_bound(d, feasible, time_limit, t0, max_rounds, out, k=10):
     seen: set = set()
     best, rounds = -np.inf, 0
     for rounds in range(1, max_rounds + 1):
+        _stop.check()
         iu, ju = key // n, key % n
         c = d[iu, ju]
         ne = len(c)
@@ -311,6 +313,7 @@ def lower_bound(
     # LP with cutting planes: a bound in its own right, and the warm set of cuts for the MIP.
     value, rounds = -np.inf, 0
     for rounds in range(1, max_rounds + 1):
+        _stop.check()
         A_ub = sp.vstack([sp.csr_matrix(-np.array(cuts))]) if cuts else None
         res = linprog(
             c,
@@ -372,6 +375,7 @@ def lower_bound(
     lazy_lo: list[float] = [2.0] * len(cuts)
     best = value
     for r2 in range(1, max_rounds + 1):
+        _stop.check()
         rounds += 1
         mats = [base, deg_full] + ([sp.csr_matrix(np.array(lazy))] if lazy else [])
         A = sp.vstack(mats).tocsr()

@@ -17,14 +17,13 @@ import contextlib
 import json
 import math
 import os
-import signal
 import sys
-import threading
 import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from . import _stop
 from .stats import text_table
 
 PROG = "sine-jax"
@@ -32,32 +31,6 @@ EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130  # SIGINT (Ctrl-C): 128 + 2
 EXIT_TERMINATED = 143  # SIGTERM (schedulers, timeout): 128 + 15
 EXIT_FOR = {"SIGINT": EXIT_INTERRUPTED, "SIGTERM": EXIT_TERMINATED}
-
-_interrupted: str | None = None  # the signal that stopped the command, if any
-
-
-def _note_interrupt(sig: str | None = "SIGINT") -> None:
-    global _interrupted
-    _interrupted = _interrupted or sig or "SIGINT"
-
-
-@contextlib.contextmanager
-def _shielded():
-    """Write outputs without being cut short: SIGINT / SIGTERM arriving meanwhile are noted
-    (the exit status says so) and the writes finish; the files are written atomically anyway."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def note(signum, frame):
-        _note_interrupt(signal.Signals(signum).name)
-
-    old = {sg: signal.signal(sg, note) for sg in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for sg, h in old.items():
-            signal.signal(sg, h)
 
 
 class UsageError(ValueError):
@@ -569,29 +542,46 @@ def _bounds(text: str | None, what: str):
     return vals[0] if len(vals) == 1 else vals
 
 
-def make_problem(args) -> Any:
-    """The :class:`~sine_jax.Problem` described by the problem arguments."""
-    import sine_jax as sj
+def read_instance(args) -> Any:
+    """The instance INSTANCE names, as read (before any ``--terrain``)."""
+    from .problem import resolve_instance
 
-    from .problem.instance import length_unit
-
-    inst = sj.resolve_instance(
+    return resolve_instance(
         args.instance,
         rounding=getattr(args, "rounding", "exact"),
         format=getattr(args, "format", "auto"),
         ignore_columns=getattr(args, "ignore_columns", False),
     )
-    if getattr(args, "terrain", None):
-        spec = {"kind": args.terrain, "resolution_km": args.terrain_km, "snap": args.terrain_snap}
-        inst = terrain_instance(inst, spec)
-        unit, scale = length_unit(inst)
-        for s in inst.meta.get("snapped", []) if not getattr(args, "quiet", False) else []:
-            who = f"{s['point']}" + (f" ({s['label']})" if s.get("label") else "")
-            print(
-                f"terrain: point {who} lies in an impassable cell; joined to the nearest open cell, "
-                f"{s['offset'] / scale:.3g} {unit} away".rstrip(),
-                file=sys.stderr,
-            )
+
+
+def make_problem(args, inst=None) -> Any:
+    """The :class:`~sine_jax.Problem` described by the problem arguments, on ``inst`` (default:
+    :func:`read_instance`). Team, depots, bounds and fleet are checked on the instance as read,
+    then a ``--terrain`` replaces its distances: the long step, run through
+    :func:`sine_jax._stop.call` (a signal abandons it)."""
+    inst = read_instance(args) if inst is None else inst
+    problem = _problem(args, inst)
+    if not getattr(args, "terrain", None):
+        return problem
+    from .problem.instance import length_unit
+
+    spec = {"kind": args.terrain, "resolution_km": args.terrain_km, "snap": args.terrain_snap}
+    inst = _stop.call(terrain_instance, inst, spec)
+    unit, scale = length_unit(inst)
+    for s in inst.meta.get("snapped", []) if not getattr(args, "quiet", False) else []:
+        who = f"{s['point']}" + (f" ({s['label']})" if s.get("label") else "")
+        print(
+            f"terrain: point {who} lies in an impassable cell; joined to the nearest open cell, "
+            f"{s['offset'] / scale:.3g} {unit} away".rstrip(),
+            file=sys.stderr,
+        )
+    return _problem(args, inst)
+
+
+def _problem(args, inst) -> Any:
+    """The problem arguments' team, depots, bounds and fleet on ``inst``."""
+    from .problem import Problem
+
     depots = (
         _node(args.depot, "depot")
         if args.depot is not None
@@ -611,9 +601,9 @@ def make_problem(args) -> Any:
     if args.balanced:
         if lo is not None or hi is not None:
             raise UsageError("balanced: --balanced sets the bounds; drop --min-targets/--max-targets")
-        base = sj.Problem.balanced(inst, robots, depots)
+        base = Problem.balanced(inst, robots, depots)
         lo, hi = base.min_targets, base.max_targets
-    return sj.Problem(inst, robots, depots, min_targets=lo, max_targets=hi, **fleet)
+    return Problem(inst, robots, depots, min_targets=lo, max_targets=hi, **fleet)
 
 
 def terrain_instance(inst, spec: dict) -> Any:
@@ -660,8 +650,7 @@ def _float_list(text: str, what: str) -> float | list[float]:
 def _fleet(args, inst) -> dict[str, Any]:
     """The fleet keywords of :class:`~sine_jax.Problem` from ``--fleet`` (a table) or
     ``--ends`` / ``--speeds`` / ``--max-length`` (lengths in the unit they are shown in)."""
-    import sine_jax as sj
-
+    from .problem import read_fleet_csv
     from .problem.instance import length_unit
 
     flags = {k: getattr(args, k, None) for k in ("ends", "speeds", "max_length")}
@@ -669,7 +658,7 @@ def _fleet(args, inst) -> dict[str, Any]:
         given = [f"--{k.replace('_', '-')}" for k, v in flags.items() if v is not None]
         if given:
             raise UsageError(f"fleet: --fleet gives every robot's {given[0][2:]}; drop {given[0]}")
-        return sj.read_fleet_csv(args.fleet, inst)
+        return read_fleet_csv(args.fleet, inst)
     out: dict[str, Any] = {}
     if flags["ends"] is not None:
         vals = [v.strip() for v in flags["ends"].split(",")]
@@ -725,33 +714,50 @@ def _run_kwargs(args) -> dict[str, Any]:
 
 def _check_outputs(*paths: str | None, dirs: tuple[str | None, ...] = ()) -> None:
     """Fail before a long run when an output file's folder, or an output folder, cannot be
-    created (or names a folder where a file is expected, or a file where a folder is)."""
+    created or written (or names a folder where a file is expected, or a file where a folder is)."""
     for p in paths:
         if p is None or p == "-":
             continue
-        parent = Path(p).expanduser().resolve().parent
-        try:
-            parent.mkdir(parents=True, exist_ok=True)
-        except OSError as e:
-            raise UsageError(f"output: cannot create folder {parent} for {p} ({e.strerror or e})") from None
         if Path(p).is_dir():
             raise UsageError(f"output: {p} is a folder, expected a file name")
+        _writable_folder(Path(p).expanduser().resolve().parent, f" for {p}")
     for d in dirs:
-        if d is None:
-            continue
-        try:
-            Path(d).expanduser().mkdir(parents=True, exist_ok=True)
-        except OSError as e:
-            raise UsageError(f"output: cannot create folder {d} ({e.strerror or e})") from None
+        if d is not None:
+            _writable_folder(Path(d).expanduser(), "")
 
 
-def _check_plot(problem, *plots: str | None) -> None:
-    """A route plot needs coordinates: refuse it before the run for explicit-weight instances."""
-    if any(plots) and problem.instance.coords is None:
+def _writable_folder(folder: Path, what: str) -> None:
+    """Create ``folder`` (and its parents) and write and remove a file in it."""
+    import tempfile
+
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as e:
+        raise UsageError(f"output: cannot write to folder {folder}{what} ({e.strerror or e})") from None
+
+
+def _check_needs(inst, args, plots: Sequence[str | None] = (), terrain: str | None = None) -> None:
+    """Before any work, what the requested outputs and terrain need: coordinates to draw
+    ``plots``, folium for a lat/lon ``--html`` map, global-land-mask or rasterio for the
+    terrain (``terrain``, default ``--terrain``)."""
+    from . import _deps
+    from .problem.instance import is_latlon
+
+    if any(plots) and inst.coords is None:
         raise UsageError(
-            f"plot: {problem.instance.name} has explicit weights and no coordinates to draw; "
-            "drop the plot option"
+            f"plot: {inst.name} has explicit weights and no coordinates to draw; drop the plot option"
         )
+    terrain = terrain or getattr(args, "terrain", None)
+    needs = ["folium"] if getattr(args, "html", None) and is_latlon(inst) else []
+    if terrain:
+        needs.append("global_land_mask" if terrain in ("land", "sea") else "rasterio")
+    for module in needs:
+        try:
+            _deps.require(module)
+        except ImportError as e:
+            raise UsageError(str(e)) from None
 
 
 def _agg():
@@ -790,6 +796,19 @@ def _unit(problem) -> tuple[str, float]:
     return length_unit(problem.instance)
 
 
+def _check_settings(algorithm: str, kw: dict) -> None:
+    """Every setting of a run of ``algorithm`` with the run keywords ``kw``, before any work
+    (:func:`sine_jax.solver.check_settings`)."""
+    from .algorithms import get
+    from .solver import check_settings
+
+    get(algorithm)  # an unknown name: its own message
+    kwa = _for_algorithm(algorithm, kw)
+    check_settings(
+        algorithm, kwa.get("n_ants", 50), kwa.get("partition"), kwa.get("local_search"), **_params_of(kwa)
+    )
+
+
 def _params_of(kw: dict) -> dict:
     """The Params / option keywords of a run's keywords (what :func:`check_settings` checks)."""
     return {k: v for k, v in kw.items() if k not in RUN_KEYS}
@@ -824,14 +843,14 @@ def _write_json(path: str, data) -> None:
 # ------------------------------------------------------------------------------ commands
 def cmd_solve(args) -> int:
     """``sine-jax solve``: one run; summary, per-robot lengths, optional JSON / tours / plot."""
-    from .algorithms import get
+    _check_outputs(args.json, *_route_outputs(args), dirs=(args.tour_dir,))
+    inst = read_instance(args)
+    _check_needs(inst, args, _route_outputs(args))
     from .solver import solve
 
-    problem = make_problem(args)
-    get(args.algorithm)  # unknown names fail before any work
     kw = _run_kwargs(args)
-    _check_outputs(args.json, *_route_outputs(args), dirs=(args.tour_dir,))
-    _check_plot(problem, *_route_outputs(args))
+    _check_settings(args.algorithm, kw)
+    problem = make_problem(args, inst)
     if not args.quiet:
         print(
             f"{problem!r}  algorithm={args.algorithm} seed={args.seed} ants={args.ants} "
@@ -848,19 +867,17 @@ def cmd_solve(args) -> int:
             print(f"robot {k}: {_route_text(problem, k, r)}")
     print(res.summary(unit, scale))
     if res.stop_reason == "interrupted":
-        _note_interrupt(res.extra.get("signal"))
         print("interrupted: keeping the best solution found so far", file=sys.stderr)
-    with _shielded():
-        if args.json:
-            rec = _result_record(problem, res)
-            _write_json(args.json, rec)
-            print(f"wrote {args.json}")
-        if args.tour_dir:
-            from .solution_io import write_tours
+    if args.json:
+        rec = _result_record(problem, res)
+        _write_json(args.json, rec)
+        print(f"wrote {args.json}")
+    if args.tour_dir:
+        from .solution_io import write_tours
 
-            paths = write_tours(args.tour_dir, problem, res.routes)
-            print(f"wrote {len(paths)} tour files to {args.tour_dir}")
-        _write_route_outputs(problem, res, args)
+        paths = write_tours(args.tour_dir, problem, res.routes)
+        print(f"wrote {len(paths)} tour files to {args.tour_dir}")
+    _write_route_outputs(problem, res, args)
     return 0
 
 
@@ -923,15 +940,16 @@ def _routes_ax(problem, routes, ax=None, backbone=None, title=None):
 
 def cmd_pareto(args) -> int:
     """``sine-jax pareto``: a batched λ-sweep, its non-dominated points as a table / JSON / plot."""
-    from .algorithms import get
+    _check_outputs(args.json, args.plot)
+    inst = read_instance(args)
+    _check_needs(inst, args)
     from .pareto import non_dominated, pareto
 
-    problem = make_problem(args)
-    get(args.algorithm)
     lams = parse_lams(args.lams)
     seeds = _int_list(args.seeds, "seeds") if args.seeds else None
     kw = _run_kwargs(args)
-    _check_outputs(args.json, args.plot)
+    _check_settings(args.algorithm, {**kw, "lam": lams})
+    problem = make_problem(args, inst)
     pts = pareto(problem, args.algorithm, lams=lams, seed=args.seed, seeds=seeds, all_points=True, **kw)
     front = non_dominated(pts)
     on = {id(p) for p in front}
@@ -945,27 +963,24 @@ def cmd_pareto(args) -> int:
     print(text_table(rows, ["lam", "seed", "total", "max", "J(lam)"] + (["front"] if args.all else [])))
     stop = {p.result.stop_reason for p in pts if p.result is not None}
     if "interrupted" in stop:
-        sigs = {p.result.extra.get("signal") for p in pts if p.result is not None} - {None}
-        _note_interrupt(min(sigs, default="SIGINT"))
         print("interrupted: the front holds the best solutions found so far", file=sys.stderr)
-    with _shielded():
-        if args.json:
-            from .solution_io import front_dict
+    if args.json:
+        from .solution_io import front_dict
 
-            _write_json(args.json, front_dict(problem, args.algorithm, front, pts))
-            print(f"wrote {args.json}")
-        if args.plot:
-            _agg()
-            from . import plotting
+        _write_json(args.json, front_dict(problem, args.algorithm, front, pts))
+        print(f"wrote {args.json}")
+    if args.plot:
+        _agg()
+        from . import plotting
 
-            ax = plotting.plot_pareto(
-                front,
-                label=f"{args.algorithm} front",
-                title=f"{problem.instance.name}, {problem.n_robots} robots",
-                dominated=[p for p in pts if id(p) not in on] if args.all else None,
-            )
-            plotting.savefig(ax, args.plot)
-            print(f"wrote {args.plot}")
+        ax = plotting.plot_pareto(
+            front,
+            label=f"{args.algorithm} front",
+            title=f"{problem.instance.name}, {problem.n_robots} robots",
+            dominated=[p for p in pts if id(p) not in on] if args.all else None,
+        )
+        plotting.savefig(ax, args.plot)
+        print(f"wrote {args.plot}")
     return 0
 
 
@@ -974,9 +989,11 @@ def cmd_compare(args) -> int:
     import numpy as np
 
     from .algorithms import ALGORITHMS
-    from .solver import check_settings, solve, solve_batch
+    from .solver import solve, solve_batch
 
-    problem = make_problem(args)
+    _check_outputs(args.json, args.plot, args.routes_plot)
+    inst = read_instance(args)
+    _check_needs(inst, args, (args.routes_plot,))
     algs = [a.strip() for a in args.algorithms.split(",") if a.strip()] if args.algorithms else None
     if algs is None:
         algs = list(ALGORITHMS)
@@ -985,12 +1002,8 @@ def cmd_compare(args) -> int:
     seeds = _int_list(args.seeds, "seeds")
     kw = _run_kwargs(args)
     for a in algs:  # every algorithm's settings, before the first solve
-        kwa = _for_algorithm(a, kw)
-        check_settings(
-            a, kwa.get("n_ants", 50), kwa.get("partition"), kwa.get("local_search"), **_params_of(kwa)
-        )
-    _check_outputs(args.json, args.plot, args.routes_plot)
-    _check_plot(problem, args.routes_plot)
+        _check_settings(a, kw)
+    problem = make_problem(args, inst)
     print(f"{problem!r}  seeds={seeds} ants={args.ants} iters={kw['n_iters']}", flush=True)
     done: dict[str, list] = {}
     interrupted = False
@@ -1002,9 +1015,8 @@ def cmd_compare(args) -> int:
                 runs = [solve(problem, a, seed=seeds[0], **kwa)]
             else:
                 runs = solve_batch(problem, a, seeds=seeds, **kwa)
-        except KeyboardInterrupt:
+        except KeyboardInterrupt:  # stopped before this algorithm had a solution
             interrupted = True
-            _note_interrupt()
             break
         except ValueError as e:  # keep what finished; report the failure after the outputs
             failed = f"{a}: {e}"
@@ -1012,7 +1024,6 @@ def cmd_compare(args) -> int:
         done[a] = runs
         if any(r.stop_reason == "interrupted" for r in runs):
             interrupted = True
-            _note_interrupt(next((r.extra["signal"] for r in runs if "signal" in r.extra), "SIGINT"))
             break
     rows = []
     for a, runs in done.items():
@@ -1032,47 +1043,44 @@ def cmd_compare(args) -> int:
         if failed:
             raise UsageError(failed)
         return EXIT_INTERRUPTED
-    with _shielded():
-        if args.json:
-            from .solution_io import COMPARE_FORMAT, problem_fields
+    if args.json:
+        from .solution_io import COMPARE_FORMAT, problem_fields
 
-            records = [_result_record(problem, r) for rs in done.values() for r in rs]
-            _write_json(args.json, {"format": COMPARE_FORMAT, **problem_fields(problem), "runs": records})
-            print(f"wrote {args.json}")
-        if args.plot:
-            _agg()
-            from . import plotting
+        records = [_result_record(problem, r) for rs in done.values() for r in rs]
+        _write_json(args.json, {"format": COMPARE_FORMAT, **problem_fields(problem), "runs": records})
+        print(f"wrote {args.json}")
+    if args.plot:
+        _agg()
+        from . import plotting
 
-            ax = plotting.plot_convergence(
-                {a: runs for a, runs in done.items()},
-                title=f"{problem.instance.name}, {problem.n_robots} robots",
-            )
-            plotting.savefig(ax, args.plot)
-            print(f"wrote {args.plot}")
-        if args.routes_plot:
-            _agg()
-            import matplotlib.pyplot as plt
+        ax = plotting.plot_convergence(
+            {a: runs for a, runs in done.items()},
+            title=f"{problem.instance.name}, {problem.n_robots} robots",
+        )
+        plotting.savefig(ax, args.plot)
+        print(f"wrote {args.plot}")
+    if args.routes_plot:
+        _agg()
+        import matplotlib.pyplot as plt
 
-            from . import plotting
+        from . import plotting
 
-            _fig, axes = plt.subplots(1, len(done), figsize=(5 * len(done), 5), squeeze=False)
-            for ax, (a, runs) in zip(axes[0], done.items()):
-                best = min(runs, key=lambda r: r.objective)
-                _routes_ax(
-                    problem, best.routes, ax=ax, title=f"{a}: total {best.total:.5g}, max {best.max:.5g}"
-                )
-            plotting.savefig(axes[0, 0], args.routes_plot)
-            print(f"wrote {args.routes_plot}")
+        _fig, axes = plt.subplots(1, len(done), figsize=(5 * len(done), 5), squeeze=False)
+        for ax, (a, runs) in zip(axes[0], done.items()):
+            best = min(runs, key=lambda r: r.objective)
+            _routes_ax(problem, best.routes, ax=ax, title=f"{a}: total {best.total:.5g}, max {best.max:.5g}")
+        plotting.savefig(axes[0, 0], args.routes_plot)
+        print(f"wrote {args.routes_plot}")
     if failed:
         raise UsageError(f"{failed} (the table and outputs hold the {len(done)} algorithm(s) that finished)")
     return 0
 
 
-def _saved(args) -> tuple[Any, dict]:
+def _saved(args, plots: Sequence[str | None] = ()) -> tuple[Any, dict]:
     """The problem a saved JSON file was solved on (rebuilt from its recorded instance source,
-    or ``--instance``; the geometry hash must match) and the file's record, checked against it."""
-    import sine_jax as sj
-
+    or ``--instance``; the geometry hash must match) and the file's record, checked against it;
+    what ``plots`` need is checked (:func:`_check_needs`) before a recorded terrain is rebuilt."""
+    from .problem import Problem, resolve_instance
     from .solution_io import INFO_FORMAT, _load, read_json
 
     path, raw = _load(args.solution)
@@ -1083,7 +1091,7 @@ def _saved(args) -> tuple[Any, dict]:
     inst_rec = raw["instance"]
     source = args.instance or inst_rec.get("source") or inst_rec.get("name")
     try:
-        inst = sj.resolve_instance(
+        inst = resolve_instance(
             source,
             rounding=inst_rec.get("rounding", "exact"),
             format=args.format,
@@ -1091,11 +1099,13 @@ def _saved(args) -> tuple[Any, dict]:
         )
     except (ValueError, OSError) as e:
         raise UsageError(f"instance: cannot read {source!r} ({e}); give it with --instance") from None
-    if isinstance(inst_rec.get("terrain"), dict):
-        inst = terrain_instance(inst, inst_rec["terrain"])
+    recorded = inst_rec.get("terrain")
+    _check_needs(inst, args, plots, str(recorded.get("kind")) if isinstance(recorded, dict) else None)
+    if isinstance(recorded, dict):
+        inst = _stop.call(terrain_instance, inst, recorded)
     dep = raw.get("depots")
     ends, limit = raw.get("ends", "start"), raw.get("max_length")
-    problem = sj.Problem(
+    problem = Problem(
         inst,
         raw.get("n_robots", 1),
         tuple(dep) if isinstance(dep, list) else dep,
@@ -1182,8 +1192,7 @@ def cmd_plot(args) -> int:
     if not any(outs):
         raise UsageError("output: give at least one of --plot, --html, --geojson, --csv")
     _check_outputs(*outs)
-    problem, rec = _saved(args)
-    _check_plot(problem, *outs)
+    problem, rec = _saved(args, outs)
     sols = _solutions(rec)
     if args.run is not None:
         if not 0 <= args.run < len(sols):
@@ -1231,12 +1240,12 @@ def cmd_info(args) -> int:
         info["bbox"] = {a: [float(lo[i]), float(hi[i])] for i, a in enumerate(ax_names)}
     problem = make_problem(args) if args.robots is not None else sj.Problem(inst, 1)
     t = time.perf_counter()
-    tree = priors.mst(problem)
+    tree = _stop.call(priors.mst, problem)
     info["mst_weight"] = float(tree.weight)
     info["mst_seconds"] = round(time.perf_counter() - t, 3)
     if not args.no_christofides and problem.n <= INFO_CHRISTOFIDES_MAX:
         t = time.perf_counter()
-        ch = priors.christofides(problem)
+        ch = _stop.call(priors.christofides, problem)
         info["christofides_length"] = float(ch.length)
         info["christofides_seconds"] = round(time.perf_counter() - t, 3)
     if args.robots is not None:
@@ -1246,12 +1255,12 @@ def cmd_info(args) -> int:
         info["targets"] = problem.n_targets
         lo_b, hi_b = problem.bounds
         info["targets_per_robot"] = [int(lo_b.min()), int(hi_b.max())]
-        labels = priors.partition(problem, method=args.partition)
+        labels = _stop.call(priors.partition, problem, method=args.partition)
         info[f"partition_{args.partition}_sizes"] = np.bincount(
             labels[labels >= 0], minlength=problem.n_robots
         ).tolist()
     if args.bound is not None:
-        b = sj.lower_bound(problem, exact=args.bound == "exact")
+        b = _stop.call(sj.lower_bound, problem, exact=args.bound == "exact")
         info["total_lower_bound" if not b.optimal else "total_optimum"] = float(b.value)
         info["max_lower_bound"] = float(b.max_bound(problem.n_robots))
         info["bound_seconds"] = round(b.seconds, 3)
@@ -1282,27 +1291,23 @@ def main(argv: Sequence[str] | None = None) -> int:
       done is printed and written, atomically); bad input raises ``SystemExit(2)`` after one
       ``sine-jax: error: …`` line on stderr.
     """
-    global _interrupted
-    _interrupted = None
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()
         return EXIT_USAGE
     try:
-        if getattr(args, "json", None) == "-":  # JSON on stdout: everything else on stderr (or nowhere)
-            quiet = getattr(args, "quiet", False) and args.command != "solve"
-            with open(os.devnull, "w") as null, contextlib.redirect_stdout(null if quiet else sys.stderr):
-                rc = int(args.func(args) or 0)
-        elif getattr(args, "quiet", False) and args.command != "solve":  # solve -q: the summary line
-            with open(os.devnull, "w") as null, contextlib.redirect_stdout(null):
-                rc = int(args.func(args) or 0)
-        else:
-            rc = int(args.func(args) or 0)
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        _note_interrupt("SIGINT")
-        rc = EXIT_INTERRUPTED
+        with _stop.handling():  # signals are recorded, and acted on where the work waits
+            try:
+                rc = _run(args)
+            except KeyboardInterrupt as e:  # stopped before there was anything to keep
+                sig = getattr(e, "signal", None) or _stop.requested() or "SIGINT"
+                print(
+                    f"{PROG}: interrupted ({sig}) before a solution was found; nothing written",
+                    file=sys.stderr,
+                )
+                rc = EXIT_FOR[sig]
+            sig = _stop.requested()
     except BrokenPipeError:  # output piped into e.g. head
         return 0
     except (ValueError, OSError) as e:
@@ -1312,15 +1317,28 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         first = (str(e).strip().splitlines() or [type(e).__name__])[0]
         _fail(f"device: {first}; try fewer ants or more robots")
-    if _interrupted:
-        rc = EXIT_FOR.get(_interrupted, EXIT_INTERRUPTED)
+    if sig:
+        rc = EXIT_FOR[sig]
         if argv is None:
-            # A Ctrl-C during XLA compilation leaves a compiler thread running, and interpreter
-            # teardown then crashes (SIGSEGV). Everything is written and flushed: leave now.
+            # A step abandoned on the signal (an XLA compilation, a chunk) may still run in its
+            # thread, and interpreter teardown would wait for it or crash. Everything is written
+            # and flushed: leave now.
             sys.stdout.flush()
             sys.stderr.flush()
             os._exit(rc)
     return rc
+
+
+def _run(args) -> int:
+    """The command, with stdout sent where ``--json -`` / ``--quiet`` want it."""
+    if getattr(args, "json", None) == "-":  # JSON on stdout: everything else on stderr (or nowhere)
+        quiet = getattr(args, "quiet", False) and args.command != "solve"
+        with open(os.devnull, "w") as null, contextlib.redirect_stdout(null if quiet else sys.stderr):
+            return int(args.func(args) or 0)
+    if getattr(args, "quiet", False) and args.command != "solve":  # solve -q: the summary line
+        with open(os.devnull, "w") as null, contextlib.redirect_stdout(null):
+            return int(args.func(args) or 0)
+    return int(args.func(args) or 0)
 
 
 if __name__ == "__main__":

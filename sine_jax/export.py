@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import _deps
 from .objectives import validate
 from .plotting.routes import display_transform, route_colors, route_path
 from .problem.instance import is_latlon, latlon_degrees, length_unit
@@ -275,7 +276,7 @@ def _leaflet_page(ex: _Export, title: str, assets: dict[str, str | None] | None)
     try:
         import folium
     except ImportError:
-        raise ImportError("write_html: lat/lon maps need folium: pip install 'sine_jax[geo]'") from None
+        raise _deps.missing("folium") from None
     figure = folium.Figure(title=html.escape(title))
     fmap = folium.Map(tiles="OpenStreetMap", control_scale=True)
     fmap.add_to(figure)

@@ -14,7 +14,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import priors
+from . import _device, _stop, priors
 from .colony.types import ColonyConfig, ProblemArrays
 from .local_search.form import build_colony_ls
 from .metric import PointDistances
@@ -110,6 +110,7 @@ def nearest_neighbour_length(d, start: int = 0, size: int | None = None) -> floa
     cur, total = start, 0.0
     seen[cur] = True
     for _ in range(s - 1):
+        _stop.check()
         r = row_of(cur)
         nxt = int(np.argmin(np.where(seen, np.inf, r)))
         total += float(r[nxt])
@@ -138,6 +139,8 @@ def nearest_neighbour_points(problem: Problem, nodes: np.ndarray) -> float:
     tree = cKDTree(pts[ids])
     cur, total = 0, 0.0
     for left in range(s - 1, 0, -1):
+        if left % 256 == 0:
+            _stop.check()
         k = 8
         while True:
             kk = min(k, ids.size)
@@ -326,9 +329,9 @@ def point_distances(problem: Problem, members: np.ndarray, scale) -> PointDistan
     members = np.asarray(members)
     xy = np.where(members[..., None] >= 0, c[np.maximum(members, 0)], 0.0)
     return PointDistances(
-        xy=jnp.asarray(xy, jnp.float32),
-        valid=jnp.asarray(members >= 0),
-        scale=jnp.asarray(scale, jnp.float32),
+        xy=_device.put(xy, np.float32),
+        valid=_device.put(members >= 0),
+        scale=_device.put(scale, np.float32),
         kind=point_kind(problem) or "euclidean",
     )
 
@@ -453,6 +456,7 @@ def build_arrays(
         else:
             leg = np.zeros(W)
             for r, D in _block_rows(problem, layout, k):
+                _stop.check()
                 dist[k, r] = D
                 low = min(low, float(np.min(D, where=D > 0, initial=np.inf)))
                 i = np.arange(r.start, r.stop)
@@ -523,18 +527,18 @@ def build_arrays(
     return ProblemArrays(
         dist=point_distances(problem, layout.members, 1.0 / problem.speed)
         if points
-        else jnp.asarray(dist, jnp.float32),
-        log_eta=jnp.asarray(log_eta),
-        backbone=jnp.asarray(backbone),
-        valid=jnp.asarray(valid),
-        size=jnp.asarray(layout.size, jnp.int32),
-        cand=jnp.asarray(cand),
-        seed_tours=jnp.asarray(seed),
-        seed_lengths=jnp.asarray(seed_len, jnp.float32),
-        nn_lengths=jnp.asarray(np.maximum(nn_len, tiny), jnp.float32),
-        lo=jnp.asarray(problem.bounds[0], jnp.int32),
-        hi=jnp.asarray(problem.bounds[1], jnp.int32),
-        limit=None if problem.max_length is None else jnp.asarray(device_limit(problem), jnp.float32),
+        else _device.put(dist, np.float32),
+        log_eta=_device.put(log_eta),
+        backbone=_device.put(backbone),
+        valid=_device.put(valid),
+        size=_device.put(layout.size, np.int32),
+        cand=_device.put(cand),
+        seed_tours=_device.put(seed),
+        seed_lengths=_device.put(seed_len, np.float32),
+        nn_lengths=_device.put(np.maximum(nn_len, tiny), np.float32),
+        lo=_device.put(problem.bounds[0], np.int32),
+        hi=_device.put(problem.bounds[1], np.int32),
+        limit=None if problem.max_length is None else _device.put(device_limit(problem), np.float32),
     )
 
 
@@ -882,7 +886,7 @@ def with_local_search(prep: Prepared, opts: dict | None) -> Prepared:
     arrays = prep.arrays
     if arrays.ls is None:
         ls, ids, slot = build_colony_ls(prep.problem, prep.layout)
-        arrays = arrays._replace(ls=ls, ls_ids=jnp.asarray(ids), ls_slot=jnp.asarray(slot))
+        arrays = arrays._replace(ls=ls, ls_ids=_device.put(ids), ls_slot=_device.put(slot))
     cfg = replace(prep.cfg, ls_ants=opts["ants"], ls_moves=opts["moves"], ls_inter=inter)
     return replace(prep, arrays=arrays, cfg=cfg)
 

@@ -173,8 +173,15 @@ def result_fields(result) -> dict:
         compile_time=result.compile_time,
         n_iters=result.n_iters,
         stop_reason=result.stop_reason,
-        history={k: [float(x) for x in v] for k, v in result.history.items()},
+        history={k: _history_list(v) for k, v in result.history.items()},
     )
+
+
+def _history_list(values) -> list:
+    """A history column as JSON: numbers as floats (``inf`` is written as ``null``), phase
+    names as strings."""
+    v = np.asarray(values)
+    return [str(x) for x in v] if v.dtype.kind in "US" else [float(x) for x in v]
 
 
 def write_solution_json(path: str | os.PathLike, problem: Problem, routes, **kw) -> dict:

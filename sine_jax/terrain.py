@@ -44,6 +44,7 @@ from typing import Any
 
 import numpy as np
 
+from . import _deps, _stop
 from .priors import cache as _cache
 from .problem.instance import EARTH_RADIUS_M, Instance, pair_distances
 
@@ -160,9 +161,7 @@ class Terrain:
         try:
             from global_land_mask import globe
         except ImportError:
-            raise ImportError(
-                "Terrain.land / Terrain.sea need global-land-mask: pip install 'sine_jax[geo]'"
-            ) from None
+            raise _deps.missing("global_land_mask") from None
         lat = la0 + (np.arange(rows) + 0.5) * (la1 - la0) / rows
         lon = lo0 + (np.arange(cols) + 0.5) * (lo1 - lo0) / cols
         lon = (lon + 180.0) % 360.0 - 180.0
@@ -184,9 +183,7 @@ class Terrain:
         try:
             import rasterio
         except ImportError:
-            raise ImportError(
-                "Terrain.from_geotiff needs rasterio: pip install 'sine_jax[geotiff]'"
-            ) from None
+            raise _deps.missing("rasterio") from None
         try:
             with rasterio.open(path) as src:
                 if not 1 <= int(band) <= src.count:
@@ -541,6 +538,7 @@ def _shortest_paths(terrain: Terrain, p, r, c, who) -> tuple[np.ndarray, Terrain
     cell_d = np.empty((len(src), len(src)))
     batch = max(1, BATCH_BYTES // max(12 * n_g, 1))
     for s in range(0, len(src), batch):
+        _stop.check()
         d, pr = dijkstra(g, directed=True, indices=src[s : s + batch], return_predecessors=True)
         cell_d[s : s + batch] = d[:, src]
         if pred is not None:

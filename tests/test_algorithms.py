@@ -53,9 +53,11 @@ def _check(problem, res):
     ev = sj.evaluate(problem, res.routes, lam=res.params["lam"])  # raises unless an exact partition
     assert ev.max <= ev.total + 1e-9 <= problem.n_robots * ev.max + 1e-6
     assert np.isclose(ev.total, res.total) and np.isclose(ev.objective, res.objective)
-    assert res.history["best"].shape == (res.n_iters,)
-    assert np.all(np.isfinite(res.history["best"])) and np.all(np.diff(res.history["best"]) <= 1e-6)
-    assert res.objective <= res.history["best"][-1] * (1 + 1e-5)
+    h = res.history  # the whole run's record: the first phase's iterations, then any later phase's
+    assert h["best"].shape == h["time"].shape == h["phase"].shape
+    assert np.sum(h["phase"] == ALGORITHMS[res.algorithm].kind) == res.n_iters
+    assert np.all(np.isfinite(h["best"])) and np.all(np.diff(h["best"]) <= 1e-6 * np.abs(h["best"][:-1]))
+    assert res.objective <= h["best"][-1] * (1 + 1e-5)
 
 
 def test_registry_lists_every_baseline():
@@ -103,7 +105,7 @@ def test_same_seed_same_result(name):
     b = solve(CIRCLES, name, seed=3, n_iters=20, **KW)
     c = solve(CIRCLES, name, seed=4, n_iters=20, **KW)
     assert all(np.array_equal(x, y) for x, y in zip(a.routes, b.routes))
-    for k in a.history:
+    for k in a.history.keys() - {"time"}:  # wall-clock stamps differ from run to run
         np.testing.assert_array_equal(a.history[k], b.history[k])
     assert not np.array_equal(a.history["mean"], c.history["mean"])
 

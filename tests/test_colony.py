@@ -50,7 +50,7 @@ def test_same_seed_same_result(small_problem):
     b = solve(small_problem, "sine", seed=3, n_ants=10, n_iters=30, chunk=10)
     c = solve(small_problem, "sine", seed=4, n_ants=10, n_iters=30, chunk=10)
     assert all(np.array_equal(x, y) for x, y in zip(a.routes, b.routes))
-    for k in a.history:
+    for k in a.history.keys() - {"time"}:  # wall-clock stamps differ from run to run
         np.testing.assert_array_equal(a.history[k], b.history[k])
     assert not np.array_equal(a.history["mean"], c.history["mean"])
 

@@ -101,6 +101,27 @@ def test_plot_convergence_inputs(tmp_path):
     _check_image(_render(ax, tmp_path / "c.png"))
 
 
+def test_plot_convergence_marks_the_phases(tmp_path):
+    """A record over two phases: one line per run, a dotted line where the second phase
+    begins (labelled with its name), against the step or the wall time; an unknown axis or a
+    history without stamps is a ValueError."""
+    h = {
+        "best": [9.0, 8.0, 8.0, 6.0, 5.0],
+        "time": [0.5, 0.5, 1.0, 1.2, 1.4],
+        "phase": ["colony", "colony", "colony", "ils", "ils"],
+    }
+    for x, at in (("step", 3.5), ("time", 1.1)):
+        ax = plotting.plot_convergence(h, x=x)
+        lines = ax.get_lines()
+        assert len(lines) == 2 and lines[1].get_xdata()[0] == pytest.approx(at)
+        assert [t.get_text() for t in ax.texts] == ["ils"]
+        _check_image(_render(ax, tmp_path / f"{x}.png"))
+    with pytest.raises(ValueError, match="x: must be one of"):
+        plotting.plot_convergence(h, x="wall")
+    with pytest.raises(ValueError, match="history\\['time'\\]"):
+        plotting.plot_convergence({"best": [3.0, 2.0]}, x="time")
+
+
 def test_plot_pareto_with_reference(tmp_path):
     """plot_pareto draws the front, reference dicts / lists and dominated points."""
     pts = [

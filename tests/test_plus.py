@@ -213,8 +213,23 @@ def test_colony_share_splits_the_time_limit():
     prob = sj.Problem(inst, 3, depots=0, min_targets=1, max_targets=10)
     kw = dict(lam=1.0, time_limit=120, n_ants=4, n_iters=3, ils_steps=2)
     none = sj.solve(prob, "sine+", colony_share=1e-6, **kw)
-    assert len(none.history["best"]) == 0 and len(none.history["ils_best"]) == 2
+    assert none.n_iters == 0 and none.history["phase"].tolist() == ["ils"] * 2
     sj.evaluate(prob, none.routes, lam=1.0)
     whole = sj.solve(prob, "sine+", colony_share=1.0, **kw)
-    assert len(whole.history["best"]) == 3 and len(whole.history["ils_best"]) == 2
+    assert whole.history["phase"].tolist() == ["colony"] * 3 + ["ils"] * 2
     sj.evaluate(prob, whole.routes, lam=1.0)
+
+
+def test_history_is_one_record_of_the_whole_run(u30):
+    """``history["best"]`` runs over the colony's iterations and then the ILS's rounds, with a
+    phase name and a wall-clock stamp per entry: it never rises, its stamps never go back,
+    and it ends at the result (the ILS's own column and the colony's stay beside it)."""
+    prob = sj.Problem.balanced(u30, 3, depots=0)
+    r = sj.solve(prob, "sine+", n_ants=8, n_iters=5, ils_steps=10, lam=0.5)
+    h = r.history
+    assert h["phase"].tolist() == ["colony"] * 5 + ["ils"] * 10
+    assert len(h["best"]) == len(h["time"]) == 15 and len(h["mean"]) == 5
+    np.testing.assert_array_equal(h["best"][5:], h["ils_best"])
+    assert np.all(np.diff(h["best"]) <= 1e-4 * h["best"][0])
+    assert np.all(np.diff(h["time"]) >= 0) and h["time"][0] > 0 and h["time"][-1] <= r.runtime
+    assert h["best"][-1] == pytest.approx(r.objective, rel=1e-5)

@@ -371,6 +371,11 @@ def pop_options(iopt: ILSOptions, opt: PlusOptions) -> PopOptions:
     )
 
 
+def _best_routes(st) -> tuple[np.ndarray, np.ndarray]:
+    """An ILS / HGS state's best solutions on the host: ``(routes (B, m, L), counts (B, m))``."""
+    return to_host(st.best_routes), to_host(st.best_cnt)
+
+
 def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | None = None) -> list[Phase]:
     """The ILS phase after the colony (batched over ``params`` / ``keys``); with
     ``search="hgs"`` the population search instead (:func:`_pop_phase`).
@@ -388,13 +393,13 @@ def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | N
         steps = UNBOUNDED if time_limit is not None else default_ils_steps(prep.problem)
     iopt = ils_options(prep.problem, opt, int(ls.cand.shape[0]), timed=steps == UNBOUNDED)
     length = 1 if time_limit is not None else max(1, min(10, steps))
-    n_steps = jnp.int32(steps)
+    n_steps = np.int32(steps)
     rw = max(cfg.width, prep.layout.rounded(route_width(prep.problem, iopt.soft)))
     ils_keys = jax.vmap(lambda k: jax.random.fold_in(k, 7919))(keys)
     batched = keys.shape[0] > 1  # a batch of one runs unbatched (_per_run)
 
-    def routes(st, b):
-        r, c = to_host(st.best_routes)[b], to_host(st.best_cnt)[b]
+    def routes(snap, b):
+        r, c = snap[0][b], snap[1][b]
         out = []
         for k in range(prep.problem.n_robots):
             g = members[r[k, : c[k]]]
@@ -429,8 +434,9 @@ def phases(prep: Prepared, params, keys, opt: PlusOptions, time_limit: float | N
             run=run,
             budget=steps,
             length=length,
+            snapshot=_best_routes,
             routes=routes,
-            best=lambda s: s.best_routes,
+            name="ils",
             start=start,
             history="ils_best",
             compiled=compiled,
@@ -458,7 +464,7 @@ def _pop_phase(prep: Prepared, params, keys, iopt, opt: PlusOptions, steps, leng
             f"× robots × (targets + 1) × route width floats, {SPLIT_TABLES} of them); the most is "
             f"{SPLIT_BYTES_MAX / 2**30:.0f} GiB: use search='ils', fewer children or size bounds"
         )
-    n_steps = jnp.int32(steps)
+    n_steps = np.int32(steps)
     init: Any = partial(
         _pop_init_b, width=cfg.width, route_width=rw, has_depot=cfg.has_depot, opt=popt, batched=batched
     )
@@ -487,8 +493,9 @@ def _pop_phase(prep: Prepared, params, keys, iopt, opt: PlusOptions, steps, leng
         run=run,
         budget=steps,
         length=length,
+        snapshot=_best_routes,
         routes=routes,
-        best=lambda s: s.best_routes,
+        name="hgs",
         start=lambda colony: init(keys, colony.best_tours, ls, params),
         history="pop_best",
         compiled=compiled,

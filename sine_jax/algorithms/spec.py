@@ -87,18 +87,21 @@ class Phase:
 
     Attributes:
       run: ``state -> (state, history)``: one compiled chunk of ``length`` iterations over the
-        batch; ``history`` a numpy array ``(B, length, ...)`` (iterations past the budget are
+        batch; ``history`` a numpy array ``(B, length, ...)`` whose column 0 (or whole, when
+        it is ``(B, length)``) is the best-so-far objective (iterations past the budget are
         no-ops inside the chunk and are cut by the loop).
       budget: iterations (rounds) of this phase.
       length: iterations per chunk.
-      routes: ``(state, b) -> [routes]``: batch member ``b``'s best solution as host routes.
-      best: ``state -> array`` holding the best solution (checked alive after a Ctrl-C that hit
-        a chunk with donated buffers).
+      snapshot: ``state -> host pytree``: the batch's best solutions as numpy arrays, taken
+        after every chunk, so that a run stopped mid-chunk (whose donated state is gone)
+        still has its latest answer.
+      routes: ``(snapshot, b) -> [routes]``: batch member ``b``'s best solution as host routes.
+      name: what ``Result.history["phase"]`` calls its entries (``"colony"``, ``"ils"`` …).
       start: ``previous phase's state -> this phase's first state`` (``None``: the first phase,
         whose state the solver initialises).
       time_share: the phase ends once this share of ``time_limit`` is spent.
-      history: the key of its history in ``Result.history`` (``"best"``: the main
-        ``best / mean / iter_best`` columns).
+      history: the key of its own history in ``Result.history`` (``"best"``: the first
+        phase's ``mean / iter_best`` columns beside the run's record).
       compiled: wall seconds its programs took to compile ahead of time
         (``jit(...).lower(...).compile()``, when the phase was built), counted in the run's
         ``compile_time``; ``None``: they compile on their first call, and the loop counts the
@@ -108,8 +111,9 @@ class Phase:
     run: Callable[[Any], tuple[Any, Any]]
     budget: int
     length: int
+    snapshot: Callable[[Any], Any]
     routes: Callable[[Any, int], list]
-    best: Callable[[Any], Any]
+    name: str
     start: Callable[[Any], Any] | None = None
     time_share: float = 1.0
     history: str = "best"

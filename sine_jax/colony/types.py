@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import jax
-import jax.numpy as jnp
+import numpy as np
 
 
 @dataclass(frozen=True)
@@ -147,5 +147,7 @@ class State(NamedTuple):
 
 
 def as_params(params):
-    """Cast every field of a Params NamedTuple (any family's) to a float32 array."""
-    return type(params)(*[jnp.asarray(v, jnp.float32) for v in params])
+    """Cast every field of a Params NamedTuple (any family's) to a float32 array (a host
+    ``numpy`` one: a jitted call takes it as it takes a device array, and nothing compiles
+    for the cast)."""
+    return type(params)(*[np.asarray(v, np.float32) for v in params])

@@ -122,6 +122,13 @@ def score(times: jax.Array, lam) -> jax.Array:
     return j_lambda(times, lam) + TIE * times.sum(-1)
 
 
+def best_objective(routes: jax.Array, cnt: jax.Array, arrays: LSArrays, lam) -> jax.Array:
+    """``J(λ)`` of LS-form routes (their :func:`score` without the tie-break): what a search
+    reports per round, comparable with the colony's objective."""
+    t = route_lengths(arrays.D, routes, cnt)
+    return j_lambda(t if arrays.inv_speed is None else t * arrays.inv_speed, lam)
+
+
 def excess(times: jax.Array, arrays: LSArrays) -> jax.Array:
     """How far the routes' times go past their limits, summed over the last axis (0 within)."""
     if arrays.limit is None:

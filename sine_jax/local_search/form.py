@@ -5,6 +5,7 @@ from __future__ import annotations
 import jax.numpy as jnp
 import numpy as np
 
+from .. import _device, _stop
 from ..objectives import device_limit
 from ..problem.problem import PAIR_CHUNK, Problem, slot_distances
 from .core import LSArrays
@@ -55,40 +56,51 @@ def slot_ls_arrays(
         D_dev, nearest = points
         cand = np.tile(np.arange(N, dtype=np.int64)[:, None], (1, K))
         for b in range(per_block.size):
+            _stop.check()
             t = np.flatnonzero(is_target & (block == b))
             q = np.flatnonzero((block == b) & (nodes >= 0))
             if t.size > 1 or (t.size == 1 and q.size > 1):
                 near = nearest(t, q, K)
                 cand[q, : near.shape[1]] = near
-        return _ls_arrays(problem, D_dev, cand, is_target, max_route)
+        return _ls_arrays(problem, D_dev, cand, None, is_target, max_route)
     D = slot_distances(problem, nodes, np.full(N, -1) if end_of is None else end_of)
     # Nearest targets of the same block, row chunk by row chunk (no (N, N) temporaries).
     cand = np.empty((N, K), dtype=np.int64)
     step = max(1, PAIR_CHUNK // max(N, 1))
     for s in range(0, N, step):
+        _stop.check()
         rows = np.arange(s, min(s + step, N))
         Dm = np.where(is_target[None, :] & (block[rows, None] == block[None, :]), D[rows], np.inf)
         Dm[rows - s, rows] = np.inf
         c = np.argsort(Dm, axis=1, kind="stable")[:, :K]
         cand[rows] = np.where(np.isfinite(np.take_along_axis(Dm, c, 1)), c, rows[:, None])
-    return _ls_arrays(problem, jnp.asarray(D, jnp.float32), cand, is_target, max_route)
+    D32 = np.asarray(D, np.float32)
+    legs = np.stack([np.take_along_axis(D32, cand, 1), D32[cand, np.arange(N)[:, None]]])
+    return _ls_arrays(problem, _device.put(D32), cand, legs, is_target, max_route)
 
 
-def _ls_arrays(problem: Problem, D, cand: np.ndarray, is_target: np.ndarray, max_route) -> LSArrays:
+def _ls_arrays(problem: Problem, D, cand: np.ndarray, legs, is_target: np.ndarray, max_route) -> LSArrays:
+    """The :class:`LSArrays` of distances ``D`` (on device: a matrix or
+    :class:`~sine_jax.metric.PointDistances`), candidates ``cand`` and their ``(2, N, K)``
+    legs out and back (``None``: read from ``D`` on device)."""
     lo, hi = problem.bounds
     if max_route is not None:
         hi = np.minimum(hi, max_route)
-    cand_j = jnp.asarray(cand.astype(np.int32))
-    v = jnp.arange(cand.shape[0])[:, None]
+    cand_j = _device.put(cand, np.int32)
+    if legs is None:  # distances from coordinates: the legs computed on device
+        v = jnp.arange(cand.shape[0])[:, None]
+        cand_len = jnp.stack([D[v, cand_j], D[cand_j, v]]).astype(jnp.float32)
+    else:
+        cand_len = _device.put(legs, np.float32)
     return LSArrays(
         D=D,
         cand=cand_j,
-        cand_len=jnp.stack([D[v, cand_j], D[cand_j, v]]).astype(jnp.float32),
-        is_target=jnp.asarray(is_target),
-        lo=jnp.asarray(lo, jnp.int32),
-        hi=jnp.asarray(hi, jnp.int32),
-        inv_speed=None if problem.speeds is None else jnp.asarray(1.0 / problem.speed, jnp.float32),
-        limit=None if problem.max_length is None else jnp.asarray(device_limit(problem), jnp.float32),
+        cand_len=cand_len,
+        is_target=_device.put(is_target),
+        lo=_device.put(lo, np.int32),
+        hi=_device.put(hi, np.int32),
+        inv_speed=None if problem.speeds is None else _device.put(1.0 / problem.speed, np.float32),
+        limit=None if problem.max_length is None else _device.put(device_limit(problem), np.float32),
     )
 
 

@@ -21,6 +21,7 @@ import jax.numpy as jnp
 
 from .core import (
     LSArrays,
+    best_objective,
     changed_nodes,
     lex_less,
     local_search,
@@ -105,7 +106,7 @@ def ils_init(key, tours, ls: LSArrays, lam, width: int, route_width: int | None 
 def ils_chunk(st: ILSState, ls: LSArrays, lam, n_steps, has_depot: bool, opt: ILSOptions, length: int):
     """``length`` ILS rounds (kick → full LS → keep if better); rounds ≥ ``n_steps`` are no-ops.
 
-    Returns ``(state, (length,) best score before each round)``."""
+    Returns ``(state, (length,) J(λ) of the best solution after each round)``."""
 
     def body(st: ILSState, _):
         def do(st):
@@ -171,11 +172,12 @@ def ils_chunk(st: ILSState, ls: LSArrays, lam, n_steps, has_depot: bool, opt: IL
                 st.step + 1,
                 st.key,
                 weight,
-            ), st.best_score
+            )
 
         def skip(st):
-            return st, st.best_score
+            return st
 
-        return jax.lax.cond(st.step < n_steps, do, skip, st)
+        out = jax.lax.cond(st.step < n_steps, do, skip, st)
+        return out, best_objective(out.best_routes, out.best_cnt, ls, lam)
 
     return jax.lax.scan(body, st, None, length=length)

@@ -40,7 +40,16 @@ import jax
 import jax.numpy as jnp
 
 from ..metric import pairs
-from .core import LSArrays, changed_nodes, lex_less, local_search, rank, route_lengths, topology
+from .core import (
+    LSArrays,
+    best_objective,
+    changed_nodes,
+    lex_less,
+    local_search,
+    rank,
+    route_lengths,
+    topology,
+)
 from .perturb import cross_kick, double_bridge, kick
 
 
@@ -304,7 +313,7 @@ def pop_chunk(
     st: PopState, ls: LSArrays, lam, n_steps, has_depot: bool, opt: PopOptions, n_targets: int, length: int
 ):
     """``length`` generations; those ≥ ``n_steps`` are no-ops. Returns ``(state, (length,)
-    best score before each generation)``."""
+    J(λ) of the best solution after each generation)``."""
     ls = _hard(ls)
     N = ls.cand.shape[0]
     P, _m, L = st.routes.shape
@@ -364,6 +373,6 @@ def pop_chunk(
 
     def body(st, _):
         out = jax.lax.cond(st.step < n_steps, generation, lambda s: s, st)
-        return out, st.best_score
+        return out, best_objective(out.best_routes, out.best_cnt, ls, lam)
 
     return jax.lax.scan(body, st, None, length=length)

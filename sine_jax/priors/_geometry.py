@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import _stop
 from ..problem.instance import Instance, _tsplib_geo_radians
 from ..problem.problem import Problem
 
@@ -90,6 +91,7 @@ def knn(inst: Instance, nodes: np.ndarray, k: int, query: np.ndarray | None = No
         out = np.empty((query.size, k), dtype=np.int64)
         block = max(1, 2_000_000 // max(N, 1))
         for s in range(0, query.size, block):
+            _stop.check()
             q = query[s : s + block]
             d = np.array(inst.pair(q[:, None], nodes[None, :]), dtype=np.float64)
             d[q[:, None] == nodes[None, :]] = np.inf

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import _stop
 from . import cache as _cache
 from ._geometry import as_instance, knn
 from .backbone import SpanningTree, mst
@@ -93,7 +94,9 @@ def christofides(
 
     params = {"matching": used, "tree": _edges_digest(tree.edges), "n_nodes": tree.n_nodes}
     key = _cache.make_key("christofides", inst.content_hash(), **params)
-    out = _cache.cached(key, compute, cache and tree.n_nodes >= 100)
+    # small greedy tours are cheaper to recompute than to read; the exact matching is not (its
+    # networkx import alone takes 0.2 s)
+    out = _cache.cached(key, compute, cache and (used == "exact" or tree.n_nodes >= 100))
     tour = np.asarray(out["tour"], dtype=np.int64)
     pairs = np.asarray(out["pairs"], dtype=np.int64).reshape(-1, 2)
     tour.setflags(write=False)
@@ -149,6 +152,7 @@ def greedy_matching(problem, odd) -> np.ndarray:
         raise ValueError(f"odd: a perfect matching needs an even number of nodes, got {free.size}")
     out = []
     while free.size:
+        _stop.check()
         if free.size <= GREEDY_ALL_PAIRS:
             iu, ju = np.triu_indices(free.size, 1)
             a, b = free[iu], free[ju]
@@ -195,6 +199,8 @@ def _shortcut_euler(tree: SpanningTree, pairs: np.ndarray) -> np.ndarray:
     stack = [start]
     circuit = []
     while stack:
+        if len(circuit) % 65536 == 0:
+            _stop.check()
         v = stack[-1]
         p = pos[v]
         end = ptr[v + 1]

@@ -51,6 +51,7 @@ import itertools
 
 import numpy as np
 
+from .. import _stop
 from ..problem.problem import Problem
 from ._geometry import planar_coords
 from .backbone import mst
@@ -306,6 +307,7 @@ def balanced_assignment(cost: np.ndarray, sizes, max_iter: int = 1_000_000) -> n
     for k in range(m):
         refresh(k)
     for _ in range(max_iter):
+        _stop.check()
         cyc = _negative_cycle(w, tol)
         if cyc is None:
             break
@@ -390,6 +392,7 @@ def _kmeans(problem: Problem, targets: np.ndarray, s: np.ndarray, seed: int) -> 
     centres = _kmeanspp(x, m, rng)
     lab = None
     for _ in range(KMEANS_ROUNDS):
+        _stop.check()
         cost = ((x[:, None, :] - centres[None, :, :]) ** 2).sum(-1)
         new = balanced_assignment(cost, s)
         if lab is not None and np.array_equal(new, lab):
@@ -487,6 +490,7 @@ def _rebalance(inst, targets, edges, lab, s):
     m = len(s)
     lab = lab.copy()
     while True:
+        _stop.check()
         cnt = np.bincount(lab, minlength=m)
         over = np.flatnonzero(cnt > s)
         under = np.flatnonzero(cnt < s)
@@ -709,6 +713,7 @@ def _split(problem: Problem, targets: np.ndarray, sizes, minmax: bool = False) -
         f[0] = 0.0
         args = []
         for k in range(m):
+            _stop.check()
             g = np.full(n + 1, np.inf)
             a = np.zeros(n + 1, dtype=np.int64)
             for size in range(int(lo[k]), int(hi[k]) + 1):

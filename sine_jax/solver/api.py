@@ -16,11 +16,10 @@ from functools import partial
 from typing import Any
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 
+from .. import _device, _stop, sharding
 from .. import algorithms as _alg
-from .. import sharding
 from ..algorithms.spec import AlgorithmSpec, Phase
 from ..colony import engine
 from ..colony.types import as_params
@@ -208,17 +207,18 @@ def _chunk_batch(states, arrays, params, n_iters, cfg, spec):
     return jax.vmap(lambda s, p: driver(spec).run_chunk(s, arrays, p, n_iters, cfg, spec))(states, params)
 
 
-def _colony_phase(prep: Prepared, run, n_iters: int, time_share: float, batched: bool = True) -> Phase:
+def _colony_phase(
+    prep: Prepared, name: str, run, n_iters: int, time_share: float, batched: bool = True
+) -> Phase:
     """The first phase of every algorithm: the engine's (or GA / SA's) chunks, over a batch of
     runs (``solve_batch``) or one unbatched run (``solve``)."""
     return Phase(
         run=run,
         budget=n_iters,
         length=prep.cfg.chunk,
-        routes=lambda st, b: prep.layout.to_routes(
-            sharding.to_host(st.best_tours)[b] if batched else sharding.to_host(st.best_tours)
-        ),
-        best=lambda st: st.best_tours,
+        snapshot=lambda st: sharding.to_host(st.best_tours),
+        routes=lambda tours, b: prep.layout.to_routes(tours[b] if batched else tours),
+        name=name,
         time_share=time_share,
     )
 
@@ -240,7 +240,7 @@ def seed_keys(seeds: Sequence[int]) -> jax.Array:
     """``(B,)`` PRNG keys, one per seed: key data ``[seed >> 32, seed & 0xFFFFFFFF]``, which is
     ``jax.random.key(seed)`` for seeds below 2³² and distinct for every seed below 2⁶³."""
     words = np.array([[s >> 32, s & 0xFFFFFFFF] for s in seeds], dtype=np.uint32)
-    return jax.vmap(jax.random.wrap_key_data)(jnp.asarray(words))
+    return jax.random.wrap_key_data(_device.put(words))
 
 
 #: Ant-steps (ants × targets per iteration) a compiled chunk of colony iterations aims at: the
@@ -340,33 +340,35 @@ def solve(
     partition = _default_partition(spec, problem, _lams(spec, params)) if partition is None else partition
     chunk = default_chunk(spec, problem, n_ants) if chunk is None else chunk
     p = params_for(spec, params)
-    tp = time.perf_counter()
-    prep = _prepared_for(
-        spec, prepared, problem, n_ants, partition, candidates, partition_seed, chunk, local_search
-    )
-    prepare_time = time.perf_counter() - tp
-    cfg, arrays, espec = prep.cfg, prep.arrays, spec.engine
-    pj = as_params(p)
-    n_j = jnp.int32(n_iters)
+    with _stop.handling():
+        tp = time.perf_counter()
+        prep = _stop.call(
+            _prepared_for, spec, prepared, problem, n_ants, partition, candidates, partition_seed, chunk,
+            local_search,
+        )  # fmt: skip
+        prepare_time = time.perf_counter() - tp
+        cfg, arrays, espec = prep.cfg, prep.arrays, spec.engine
+        pj = jax.tree.map(_device.put, as_params(p))
+        n_j = np.int32(n_iters)
 
-    def run(state):
-        state, h = _chunk(state, arrays, pj, n_j, cfg, espec)
-        return state, np.stack([np.asarray(x) for x in h], axis=-1)[None]  # (1, chunk, 3)
+        def run(state):
+            state, h = _chunk(state, arrays, pj, n_j, cfg, espec)
+            return state, np.stack([np.asarray(x) for x in h], axis=-1)[None]  # (1, chunk, 3)
 
-    phase = _colony_phase(prep, run, n_iters, 1.0, batched=False)
-    key = seed_keys([seed])[0]
-    tc = time.perf_counter()
-    state = _init(key, arrays, pj, cfg, espec)  # its first call compiles (counted)
-    out = loop.run(
-        [phase],
-        state,
-        t0=t0,
-        time_limit=time_limit,
-        patience=patience,
-        progress=progress,
-        desc=algorithm,
-        compile_time=time.perf_counter() - tc,
-    )
+        phase = _colony_phase(prep, spec.kind, run, n_iters, 1.0, batched=False)
+        key = seed_keys([seed])[0]
+        tc = time.perf_counter()
+        state = _stop.call(_init, key, arrays, pj, cfg, espec)  # its first call compiles (counted)
+        out = loop.run(
+            [phase],
+            state,
+            t0=t0,
+            time_limit=time_limit,
+            patience=patience,
+            progress=progress,
+            desc=algorithm,
+            compile_time=time.perf_counter() - tc,
+        )
     return _results(prep, spec, [seed], [p], out, time.perf_counter() - t0, prepare_time)[0]
 
 
@@ -379,10 +381,12 @@ def _results(
     runtime: float,
     prepare_time: float = 0.0,
 ) -> list[Result]:
-    """One :class:`Result` per run from the loop's outcome: the last phase's best solution,
-    the first phase's history (later phases under their own keys)."""
-    ph, state = out.last()
-    H = out.history[0]
+    """One :class:`Result` per run from the loop's outcome: the latest answer, the run's
+    best-so-far record (:meth:`loop.Outcome.record`), the first phase's other columns
+    (``mean``, ``iter_best``) and each later phase's own history under its key."""
+    assert out.answer is not None, "the loop returns only with an answer"
+    ph, snap = out.answer
+    H = out.history[0] if out.phases else None
     results = []
     for b, (seed, p) in enumerate(zip(seeds, plist)):
         h = H[b] if H is not None else np.zeros((0, 3))
@@ -391,15 +395,16 @@ def _results(
             spec,
             seed,
             p,
-            ph.routes(state, b),
+            ph.routes(snap, b),
+            out.record(b),
             h,
-            out.done[0],
+            out.done[0] if out.done else 0,
             out.reason,
             runtime,
             out.compile_time,
             prepare_time,
         )
-        for (phn, _), hn in zip(out.reached[1:], out.history[1:]):
+        for phn, hn in zip(out.phases[1:], out.history[1:]):
             if hn is not None:
                 res.history[phn.history] = hn[b]
         if out.signal is not None:
@@ -464,11 +469,20 @@ def solve_batch(
     combos = list(itertools.product(seeds, *grid_vals))
     plist = [params_for(spec, {**scalars, **dict(zip(grid_names, c[1:]))}) for c in combos]
     ls_opt = None if opt is not None else local_search
-    tp = time.perf_counter()
-    prep = _prepared_for(
-        spec, prepared, problem, n_ants, partition, candidates, partition_seed, chunk, ls_opt
-    )
-    prepare_time = time.perf_counter() - tp
+    with _stop.handling():
+        tp = time.perf_counter()
+        prep = _stop.call(
+            _prepared_for, spec, prepared, problem, n_ants, partition, candidates, partition_seed, chunk,
+            ls_opt,
+        )  # fmt: skip
+        prepare_time = time.perf_counter() - tp
+        out = _run_batch(spec, prep, combos, plist, opt, n_iters, t0, time_limit, patience, progress, shard)
+    return _results(prep, spec, [c[0] for c in combos], plist, out, time.perf_counter() - t0, prepare_time)
+
+
+def _run_batch(spec, prep, combos, plist, opt, n_iters, t0, time_limit, patience, progress, shard):
+    """The batch's device arrays, its phases (compiled through :func:`sine_jax._stop.call`)
+    and the loop over them."""
     espec = spec.engine if opt is None or spec.engine_for is None else spec.engine_for(opt)
     cfg, arrays = replace(prep.cfg, lockstep=True), prep.arrays
     # Pad the batch to a multiple of the device count and shard it (one device: unchanged).
@@ -476,30 +490,33 @@ def solve_batch(
     plist_p = plist + [plist[-1]] * n_pad
     seeds_p = [int(c[0]) for c in combos] + [int(combos[-1][0])] * n_pad
     pj = jax.tree.map(
-        lambda *xs: jnp.asarray(np.array(xs, dtype=np.float32)), *[as_params(p) for p in plist_p]
+        lambda *xs: _device.put(np.array(xs, dtype=np.float32)), *[as_params(p) for p in plist_p]
     )
     keys = seed_keys(seeds_p)
     pj, keys = sharding.put_batched((pj, keys), enabled=shard)
     arrays = sharding.put_replicated(arrays, enabled=shard)
-    n_j = jnp.int32(n_iters)
+    n_j = np.int32(n_iters)
 
     def run(states):
         states, h = _chunk_batch(states, arrays, pj, n_j, cfg, espec)
         return states, np.stack([sharding.to_host(x) for x in h], axis=-1)  # (B, chunk, 3)
 
-    more = [] if spec.phases is None else spec.phases(replace(prep, arrays=arrays), pj, keys, opt, time_limit)
+    more = (
+        []
+        if spec.phases is None
+        else _stop.call(spec.phases, replace(prep, arrays=arrays), pj, keys, opt, time_limit)
+    )
     share = spec.colony_share(prep.problem, opt) if callable(spec.colony_share) else spec.colony_share
-    phases = [_colony_phase(prep, run, n_iters, share if more else 1.0), *more]
+    phases = [_colony_phase(prep, spec.kind, run, n_iters, share if more else 1.0), *more]
     tc = time.perf_counter()
-    states = _init_batch(keys, arrays, pj, cfg, espec)  # its first call compiles (counted)
-    out = loop.run(
+    states = _stop.call(_init_batch, keys, arrays, pj, cfg, espec)  # its first call compiles (counted)
+    return loop.run(
         phases,
         states,
         t0=t0,
         time_limit=time_limit,
         patience=patience,
         progress=progress,
-        desc=f"{algorithm} ×{len(combos)}",
+        desc=f"{spec.name} ×{len(combos)}",
         compile_time=time.perf_counter() - tc,
     )
-    return _results(prep, spec, [c[0] for c in combos], plist, out, time.perf_counter() - t0, prepare_time)

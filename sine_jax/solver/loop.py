@@ -13,22 +13,23 @@ budget is spent or a stop criterion holds; criteria are checked on the host betw
   ends at most about that much late — and up to one chunk early;
 * ``patience``: the first phase ends once every run of the batch went that many iterations
   without improving its best (history column 0);
-* Ctrl-C or SIGTERM: the first one finishes the chunk in flight and stops
-  (:class:`~sine_jax.solver.interrupt.deferred_interrupt`); a second one raises inside the
-  chunk, and the run keeps the latest state whose buffers are still alive.
+* Ctrl-C or SIGTERM (:mod:`sine_jax._stop`): every chunk runs through
+  :func:`sine_jax._stop.call`, so the first signal lets the chunk in flight finish if it does
+  within :data:`sine_jax._stop.GRACE` seconds and stops; a second one stops at once. Either
+  way the run keeps the latest answer: the batch's best solutions are copied to the host after
+  every chunk (:attr:`Phase.snapshot`), so nothing depends on a donated state still being alive.
 """
 
 from __future__ import annotations
 
-import signal
 import time
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from .. import _stop
 from ..algorithms.spec import UNBOUNDED, Phase
-from .interrupt import alive, deferred_interrupt
 
 #: A chunk is not started when, taking as long as the phase's latest chunk, it would end more
 #: than this many seconds after the phase's share of the time limit (measured from the second
@@ -41,10 +42,14 @@ class Outcome:
     """What :func:`run` hands back.
 
     Attributes:
-      reached: ``(phase, final state)`` of every phase that started, in order (a state lost
-        to a second Ctrl-C is dropped).
-      history: per phase, its histories concatenated over chunks: ``(B, T, ...)``.
+      phases: every phase that started, in order.
+      history: per phase, its histories concatenated over chunks: ``(B, T, ...)`` (``None``
+        for a phase that ran no chunk).
+      stamps: per phase, ``(T,)`` wall seconds since ``t0`` at which each entry's chunk ended
+        (the host sees a chunk only as a whole).
       done: iterations run per phase.
+      answer: ``(phase, snapshot)`` of the latest chunk (or phase start) that completed: the
+        run's answer (``None``: none completed).
       reason: why the last phase reached ended: ``"n_iters"`` (its budget: iterations, or ILS
         rounds) ``| "time_limit" | "patience" | "interrupted"``.
       signal: the signal that interrupted the run (``"SIGINT"`` / ``"SIGTERM"``), or ``None``.
@@ -54,16 +59,29 @@ class Outcome:
         call, that call's own run.
     """
 
-    reached: list = field(default_factory=list)
+    phases: list = field(default_factory=list)
     history: list = field(default_factory=list)
+    stamps: list = field(default_factory=list)
     done: list = field(default_factory=list)
+    answer: tuple[Phase, Any] | None = None
     reason: str = "n_iters"
     signal: str | None = None
     compile_time: float = 0.0
 
-    def last(self) -> tuple[Phase, Any]:
-        """The last phase reached and its state (the run's answer)."""
-        return self.reached[-1]
+    def record(self, b: int) -> dict[str, np.ndarray]:
+        """Batch member ``b``'s best-so-far record over the whole run: ``best`` (each
+        phase's best-so-far objective, phase after phase), ``time`` (:attr:`stamps`) and
+        ``phase`` (the phase's name), one entry per iteration or round."""
+        parts = [
+            (h[b, :, 0] if h.ndim == 3 else h[b], t, ph.name)
+            for ph, h, t in zip(self.phases, self.history, self.stamps)
+            if h is not None
+        ]
+        return {
+            "best": np.concatenate([np.zeros(0)] + [p[0].astype(np.float64) for p in parts]),
+            "time": np.concatenate([np.zeros(0)] + [p[1] for p in parts]),
+            "phase": np.concatenate([np.zeros(0, dtype=str)] + [np.full(p[0].size, p[2]) for p in parts]),
+        }
 
 
 def _progress(total: int | None, enabled: bool | None, desc: str):
@@ -72,6 +90,19 @@ def _progress(total: int | None, enabled: bool | None, desc: str):
     from tqdm.auto import tqdm
 
     return tqdm(total=total, desc=desc, unit="it", leave=False)
+
+
+def _chunk(ph: Phase, state):
+    """One chunk and the snapshot of its result (in :func:`sine_jax._stop.call`'s worker)."""
+    state, h = ph.run(state)
+    return state, h, ph.snapshot(state)
+
+
+def _begin(ph: Phase, state):
+    """A later phase's first state and its snapshot."""
+    assert ph.start is not None, "a later phase needs a start"
+    state = ph.start(state)
+    return state, ph.snapshot(state)
 
 
 def run(
@@ -90,81 +121,85 @@ def run(
     ``Outcome.compile_time`` is ``compile_time`` (what the caller spent compiling before the
     loop: the first phase's initial state) plus, per phase, ``Phase.compiled`` (compiled
     ahead of time) or the wall time of its first ``start`` and first ``run`` call (compiled
-    on first call)."""
+    on first call). Raises :class:`sine_jax._stop.Interrupted` when a signal stopped the run
+    before any chunk completed."""
     out = Outcome(compile_time=compile_time + sum(p.compiled or 0.0 for p in phases))
     total = sum(p.budget for p in phases)
     bar = _progress(None if any(p.budget >= UNBOUNDED for p in phases) else total, progress, desc)
-    stop = deferred_interrupt()
     try:
-        with stop:
+        with _stop.handling():
             for n, ph in enumerate(phases):
-                last = n == len(phases) - 1
                 if n > 0:
-                    if stop.hit:
+                    if _stop.requested():
                         break
-                    assert ph.start is not None, "a later phase needs a start"
                     tc = time.perf_counter()
-                    state = ph.start(state)
+                    state, snap = _stop.call(_begin, ph, state)
+                    out.answer = (ph, snap)
                     if ph.compiled is None:
                         out.compile_time += time.perf_counter() - tc
-                out.reached.append((ph, state))
-                out.history.append([])
-                out.done.append(0)
-                out.reason = "n_iters"  # the run's reason is its last phase's
-                best_seen = last_improve = None
-                took, chunks = 0.0, 0  # wall seconds of this phase's latest chunk; chunks run
-                while out.done[n] < ph.budget and not stop.hit:
-                    late = False
-                    if time_limit is not None:
-                        now, end = time.perf_counter() - t0, ph.time_share * time_limit
-                        # spent, or the next chunk (as long as the latest) would end past it by
-                        # more than LATE_SLACK: on large problems one chunk takes seconds
-                        late = now >= end or (chunks > 1 and now + took > end + LATE_SLACK)
-                    if late and not (last and out.done[n] == 0):  # the last phase makes one step
-                        out.reason = "time_limit"
-                        break
-                    tc = time.perf_counter()
-                    state, h = ph.run(state)
-                    out.reached[n] = (ph, state)
-                    if out.done[n] == 0 and ph.compiled is None:  # the phase's first call
-                        out.compile_time += time.perf_counter() - tc
-                    took, chunks = time.perf_counter() - tc, chunks + 1
-                    step = min(ph.length, ph.budget - out.done[n])
-                    h = h[:, :step]
-                    out.history[n].append(h)
-                    if n == 0 and h.ndim == 3:  # best-so-far per run: patience and the bar
-                        best_seen, last_improve = _improvements(
-                            h[..., 0], out.done[n], best_seen, last_improve
-                        )
-                    out.done[n] += step
-                    if bar is not None:
-                        bar.update(step)
-                        if best_seen is not None:
-                            bar.set_postfix(best=f"{np.min(best_seen):.4g}")
-                    if (
-                        n == 0
-                        and patience is not None
-                        and last_improve is not None
-                        and out.done[n] < ph.budget
-                        and np.all(out.done[n] - last_improve >= patience)
-                    ):
-                        out.reason = "patience"
-                        break
-        if stop.hit:
-            out.reason = "interrupted"
-            out.signal = signal.Signals(stop.signum).name if stop.signum else None
-    except KeyboardInterrupt:  # a second signal (or a Ctrl-C outside our handler) while a chunk ran
+                state = _phase(out, n, ph, state, n == len(phases) - 1, t0, time_limit, patience, bar)
+            if _stop.requested():
+                out.reason = "interrupted"
+                out.signal = _stop.requested()
+    except KeyboardInterrupt as e:  # a chunk abandoned (a second signal, or past the grace time)
         out.reason = "interrupted"
-        out.signal = signal.Signals(stop.signum).name if stop.signum else "SIGINT"
-        while out.reached and not alive(out.reached[-1][0].best(out.reached[-1][1])):
-            out.reached.pop()
-        if not out.reached:
+        out.signal = getattr(e, "signal", None) or _stop.requested() or "SIGINT"
+        if out.answer is None:
             raise
     finally:
         if bar is not None:
             bar.close()
     out.history = [np.concatenate(h, axis=1) if h else None for h in out.history]
+    out.stamps = [np.concatenate(t) if t else np.zeros(0) for t in out.stamps]
     return out
+
+
+def _phase(out: Outcome, n: int, ph: Phase, state, last: bool, t0, time_limit, patience, bar):
+    """Phase ``n``'s chunks until its budget, its share of the time limit, patience (the first
+    phase) or a stop request; returns its final state."""
+    out.phases.append(ph)
+    out.history.append([])
+    out.stamps.append([])
+    out.done.append(0)
+    out.reason = "n_iters"  # the run's reason is its last phase's
+    best_seen = last_improve = None
+    took, chunks = 0.0, 0  # wall seconds of this phase's latest chunk; chunks run
+    while out.done[n] < ph.budget and not _stop.requested():
+        if time_limit is not None:
+            now, end = time.perf_counter() - t0, ph.time_share * time_limit
+            # spent, or the next chunk (as long as the latest) would end past it by more than
+            # LATE_SLACK: on large problems one chunk takes seconds
+            late = now >= end or (chunks > 1 and now + took > end + LATE_SLACK)
+            if late and not (last and out.done[n] == 0):  # the last phase makes one step
+                out.reason = "time_limit"
+                return state
+        tc = time.perf_counter()
+        state, h, snap = _stop.call(_chunk, ph, state)
+        out.answer = (ph, snap)
+        if out.done[n] == 0 and ph.compiled is None:  # the phase's first call
+            out.compile_time += time.perf_counter() - tc
+        took, chunks = time.perf_counter() - tc, chunks + 1
+        step = min(ph.length, ph.budget - out.done[n])
+        h = h[:, :step]
+        out.history[n].append(h)
+        out.stamps[n].append(np.full(step, time.perf_counter() - t0))
+        if n == 0 and h.ndim == 3:  # best-so-far per run: patience and the bar
+            best_seen, last_improve = _improvements(h[..., 0], out.done[n], best_seen, last_improve)
+        out.done[n] += step
+        if bar is not None:
+            bar.update(step)
+            if best_seen is not None:
+                bar.set_postfix(best=f"{np.min(best_seen):.4g}")
+        if (
+            n == 0
+            and patience is not None
+            and last_improve is not None
+            and out.done[n] < ph.budget
+            and np.all(out.done[n] - last_improve >= patience)
+        ):
+            out.reason = "patience"
+            return state
+    return state
 
 
 def _improvements(best: np.ndarray, done: int, best_seen, last_improve):

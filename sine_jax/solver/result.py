@@ -42,7 +42,14 @@ class Result:
       routes: ``m`` int arrays of targets (depots excluded).
       lengths: ``(m,)`` float64 route lengths (re-evaluated on the host in float64).
       total, max, objective: scores of ``routes`` under the run's ``λ, μ``.
-      history: ``{"best": (T,), "mean": (T,), "iter_best": (T,)}`` objective per iteration.
+      history: the run's record, one entry per iteration or round of every phase in turn
+        (sine+: the colony's iterations, then the ILS's rounds): ``"best"`` the best-so-far
+        objective (each phase's own, in its float32 arithmetic), ``"time"`` the wall seconds
+        since the call started at which the entry's chunk ended (a chunk's entries share its
+        stamp), ``"phase"`` the phase's name (``"colony"``, ``"ga"``, ``"sa"``, ``"ils"``,
+        ``"hgs"``). Beside it, per phase: ``"mean"`` and ``"iter_best"`` (the first phase's
+        iteration mean and best) and a later phase's own best-so-far (``"ils_best"``,
+        ``"pop_best"``).
       runtime: wall seconds of the whole call (host priors and compilation included).
       n_iters: iterations run; stop_reason: ``"n_iters" | "time_limit" | "patience" |
         "interrupted"``.
@@ -85,11 +92,12 @@ class Result:
 
 
 def result_from_routes(
-    problem, spec, seed, p, routes, H, done, reason, runtime, compile_time=0.0, prepare_time=0.0
+    problem, spec, seed, p, routes, record, H, done, reason, runtime, compile_time=0.0, prepare_time=0.0
 ) -> Result:
     """A :class:`Result` for host ``routes``, re-evaluated in float64 under the run's λ, μ.
 
-    ``H`` is the ``(T, 3)`` per-iteration history (best, mean, iteration best)."""
+    ``record`` is the run's ``{"best", "time", "phase"}`` (:meth:`~sine_jax.solver.loop.Outcome.record`),
+    ``H`` the first phase's ``(T, 3)`` per-iteration history (best, mean, iteration best)."""
     lam, mu = float(np.asarray(p.lam)), float(np.asarray(p.mu))
     ev = evaluate(problem, routes, lam=lam, mu=mu, check_range=False)
     params = {k: float(np.asarray(v)) for k, v in p._asdict().items()}
@@ -99,7 +107,7 @@ def result_from_routes(
         total=ev.total,
         max=ev.max,
         objective=ev.objective,
-        history={"best": H[:, 0], "mean": H[:, 1], "iter_best": H[:, 2]},
+        history={**record, "mean": H[:, 1], "iter_best": H[:, 2]},
         runtime=runtime,
         algorithm=spec.name,
         seed=seed,
