@@ -10,6 +10,12 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository root: experiments
 
+import sine_jax
+
+#: Every benchmark runs as the command line does: disk caches and XLA's CPU kernels, set up when
+#: the script imports this module (before it starts JAX).
+CONFIG = sine_jax.configure()
+
 
 def paper_table(scenario: str = "tsplib") -> dict:
     """``{(instance, robots, metric, algorithm): (mean, std)}`` of the paper's tables (read by

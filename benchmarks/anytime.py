@@ -22,6 +22,7 @@ CELL = """
 import json, sys, time
 t0 = time.perf_counter()
 import sine_jax as sj
+sj.configure()
 inst = sj.load_tsplib({instance!r})
 prob = sj.Problem(inst, {robots}, depots=0)
 t = time.perf_counter()

@@ -22,6 +22,7 @@ from sine_jax.local_search.form import build_ls_arrays, to_ls
 
 
 def main() -> None:
+    sj.configure()  # XLA's CPU kernels, as the command line runs (before JAX starts)
     name, m = sys.argv[1], int(sys.argv[2])
     inst = sj.load_tsplib(name)
     p = sj.Problem(inst, m, depots=0, max_targets=-(-(inst.n - 1) // m))

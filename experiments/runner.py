@@ -526,6 +526,9 @@ def main(argv=None) -> int:
 def _main(args) -> int:
     try:
         if args.cmd == "run":
+            import sine_jax
+
+            sine_jax.configure()  # disk caches and XLA's CPU kernels, as the command line has them
             s = run(args.config, args.budget, args.out, args.max_minutes, progress=not args.no_progress)
             code = exit_code(s)
             if args.report and s["done"] and code != EXIT["write"]:

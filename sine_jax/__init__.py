@@ -1,43 +1,146 @@
-"""sine_jax — a JAX-vectorised solver for multi-robot path planning (SINE and beyond)."""
+"""sine_jax — a JAX-vectorised solver for multi-robot path planning (SINE and beyond).
 
-from importlib.metadata import PackageNotFoundError, version
+The names below are imported when first used (PEP 562), so ``import sine_jax`` costs a few
+milliseconds and changes nothing outside the package; a program that solves calls
+:func:`configure` first (disk caches, XLA's CPU kernels).
+"""
 
-from . import _cache, _xla_flags  # noqa: F401 (_xla_flags: XLA_FLAGS, set before JAX's backend starts)
-from . import priors as priors
-from .algorithms import ALGORITHMS
-from .bounds import Bound, lower_bound
-from .export import routes_geojson, write_geojson, write_html, write_stops_csv
-from .front import Front, FrontPoint, front
-from .objectives import Evaluation, evaluate, validate
-from .pareto import pareto
-from .problem import (
-    Instance,
-    Problem,
-    generators,
-    load_tour,
-    load_tsplib,
-    read_csv_coords,
-    read_csv_latlon,
-    read_csv_matrix,
-    read_fleet_csv,
-    resolve_instance,
-)
-from .solution_io import read_json, read_solution_json, write_solution_json, write_tours
-from .solver import InfeasibleError, Result, solve, solve_batch
-from .terrain import Terrain
+from __future__ import annotations
 
-CACHE_DIR = _cache.enable()  # JAX's persistent compilation cache (SINE_JAX_NO_CACHE=1 disables)
+import importlib
+import importlib.util
+from typing import TYPE_CHECKING, Any
 
-try:
-    __version__ = version("sine_jax")
-except PackageNotFoundError:  # a source tree that was never installed
-    __version__ = "0+unknown"
+#: Public name → the module that defines it.
+_EXPORTS = {
+    "configure": "._configure",
+    "Configuration": "._configure",
+    "priors": ".priors",
+    "ALGORITHMS": ".algorithms",
+    "Bound": ".bounds",
+    "lower_bound": ".bounds",
+    "routes_geojson": ".export",
+    "write_geojson": ".export",
+    "write_html": ".export",
+    "write_stops_csv": ".export",
+    "Evaluation": ".objectives",
+    "evaluate": ".objectives",
+    "validate": ".objectives",
+    "Front": ".front",
+    "FrontPoint": ".front",
+    "front": ".front",
+    "pareto": ".pareto",
+    **dict.fromkeys(
+        (
+            "Instance",
+            "Problem",
+            "generators",
+            "load_tour",
+            "load_tsplib",
+            "read_csv_coords",
+            "read_csv_latlon",
+            "read_csv_matrix",
+            "read_fleet_csv",
+            "resolve_instance",
+        ),
+        ".problem",
+    ),
+    **dict.fromkeys(
+        ("read_json", "read_solution_json", "write_solution_json", "write_tours"), ".solution_io"
+    ),
+    **dict.fromkeys(("InfeasibleError", "Result", "solve", "solve_batch"), ".solver"),
+    "Terrain": ".terrain",
+}
 
-__all__ = ["Evaluation", "Instance", "Problem", "__version__", "evaluate", "validate"]
-__all__ += ["generators", "load_tour", "load_tsplib", "resolve_instance", "write_solution_json"]
-__all__ += ["read_csv_coords", "read_csv_latlon", "read_csv_matrix", "read_solution_json", "write_tours"]
-__all__ += ["read_fleet_csv"]
-__all__ += ["Bound", "lower_bound", "read_json"]
-__all__ += ["routes_geojson", "write_geojson", "write_html", "write_stops_csv"]
-__all__ += ["ALGORITHMS", "InfeasibleError", "Result", "pareto", "priors", "solve", "solve_batch"]
-__all__ += ["Front", "FrontPoint", "Terrain", "front"]
+__all__ = [
+    "ALGORITHMS",
+    "Bound",
+    "Configuration",
+    "Evaluation",
+    "Front",
+    "FrontPoint",
+    "InfeasibleError",
+    "Instance",
+    "Problem",
+    "Result",
+    "Terrain",
+    "__version__",
+    "configure",
+    "evaluate",
+    "front",
+    "generators",
+    "load_tour",
+    "load_tsplib",
+    "lower_bound",
+    "pareto",
+    "priors",
+    "read_csv_coords",
+    "read_csv_latlon",
+    "read_csv_matrix",
+    "read_fleet_csv",
+    "read_json",
+    "read_solution_json",
+    "resolve_instance",
+    "routes_geojson",
+    "solve",
+    "solve_batch",
+    "validate",
+    "write_geojson",
+    "write_html",
+    "write_solution_json",
+    "write_stops_csv",
+    "write_tours",
+]
+
+
+def __getattr__(name: str) -> Any:
+    """A public name, or a submodule (``sine_jax.layout``), imported on first use."""
+    value: Any
+    if name == "__version__":
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            value = version("sine_jax")
+        except PackageNotFoundError:  # a source tree that was never installed
+            value = "0+unknown"
+    elif name in _EXPORTS:
+        module = importlib.import_module(_EXPORTS[name], __name__)
+        value = module if module.__name__ == f"{__name__}.{name}" else getattr(module, name)
+    elif not name.startswith("__") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
+        value = importlib.import_module(f".{name}", __name__)
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})
+
+
+if TYPE_CHECKING:  # what the names are, for type checkers and editors
+    from . import priors as priors
+    from ._configure import Configuration, configure
+    from .algorithms import ALGORITHMS
+    from .bounds import Bound, lower_bound
+    from .export import routes_geojson, write_geojson, write_html, write_stops_csv
+    from .front import Front, FrontPoint, front
+    from .objectives import Evaluation, evaluate, validate
+    from .pareto import pareto
+    from .problem import (
+        Instance,
+        Problem,
+        generators,
+        load_tour,
+        load_tsplib,
+        read_csv_coords,
+        read_csv_latlon,
+        read_csv_matrix,
+        read_fleet_csv,
+        resolve_instance,
+    )
+    from .solution_io import read_json, read_solution_json, write_solution_json, write_tours
+    from .solver import InfeasibleError, Result, solve, solve_batch
+    from .terrain import Terrain
+
+    __version__: str

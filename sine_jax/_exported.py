@@ -9,11 +9,12 @@ its compilation then hits the persistent cache as before.
 
 The key holds everything the program depends on: the function's name, its static arguments,
 the shapes, dtypes and tree structure of its arguments, the JAX version, the platform and a hash
-of this package's source files (any edit of the code invalidates every entry). Off when the
-compilation cache is off (``SINE_JAX_NO_CACHE=1``, or ``jax_enable_compilation_cache``
-false) or for more than one device (sharded
-programs are traced as usual). A file that cannot be read or written is ignored: the program is
-traced instead.
+of this package's source files (any edit of the code invalidates every entry; the entries of
+other sources are removed the first time a process uses the folder). Entries are stored by
+:mod:`sine_jax._cache` (atomic, checksummed, size-capped). Off when the caches are off (no
+:func:`sine_jax.configure`, ``SINE_JAX_NO_CACHE=1``, or ``jax_enable_compilation_cache``
+false) or for more than one device (sharded programs are traced as usual). An entry that does
+not deserialize is removed with a warning and the program traced again.
 """
 
 from __future__ import annotations
@@ -30,7 +31,6 @@ import jax
 from jax import export
 
 from . import _cache
-from ._files import atomic_write
 
 _ROOT = Path(__file__).resolve().parent
 
@@ -82,30 +82,39 @@ def _signature(args: tuple) -> str:
     return f"{tree}|{avals}"
 
 
+@functools.lru_cache(maxsize=1)
+def _swept(folder) -> int:
+    """Remove the entries of other package sources from ``folder`` (once per process and folder)."""
+    return _cache.EXPORTED.sweep(lambda key: f"-{_source_hash()}-" in key)
+
+
 def compiled(fun, name: str, args: tuple, static: dict[str, Any]):
     """``fun`` (a ``jax.jit`` function) lowered and compiled for ``args`` with keywords
     ``static``, from a stored export when there is one (no tracing), else traced, stored and
     compiled. Returns the compiled callable, called with the positional arguments only.
     The NamedTuples of ``args`` are registered for serialization here; results may use those
     classes too (a state in, the same state out)."""
-    root = _cache.cache_dir()
-    folder = root.parent / "exported" if root is not None else None
+    store = _cache.EXPORTED
     enabled = bool(getattr(jax.config, "jax_enable_compilation_cache", True))
-    if folder is None or not enabled or len(jax.devices()) > 1:
+    if store.folder is None or not enabled or len(jax.devices()) > 1:
         return fun.lower(*args, **static).compile()
-    key = hashlib.sha256(
+    _swept(store.folder)
+    digest = hashlib.sha256(
         "|".join(
-            [name, repr(sorted(static.items())), _signature(args), jax.__version__,
-             jax.default_backend(), _source_hash()]
+            [name, repr(sorted(static.items())), _signature(args), jax.__version__, jax.default_backend()]
         ).encode()
-    ).hexdigest()[:32]  # fmt: skip
-    path = folder / f"{name}-{key}.bin"
+    ).hexdigest()[:32]
+    key = f"{name}-{_source_hash()}-{digest}"
     _register(args)
-    try:
-        exp = export.deserialize(bytearray(path.read_bytes()))
-    except (OSError, ValueError, RuntimeError, TypeError, ImportError):  # none yet, or unreadable
+    data = store.get(key)
+    exp = None
+    if data is not None:
+        try:
+            exp = export.deserialize(bytearray(data))
+        except (ValueError, RuntimeError, TypeError, ImportError):
+            store.discard(key, "not a serialized program")
+    if exp is None:
         exp = export.export(fun)(*args, **static)
-        with contextlib.suppress(OSError, ImportError):
-            data = exp.serialize()
-            atomic_write(path, lambda f: f.write(data), binary=True)
+        with contextlib.suppress(ImportError):  # flatbuffers missing: nothing to store
+            store.put(key, exp.serialize())
     return jax.jit(exp.call).lower(*args).compile()

@@ -143,6 +143,12 @@ def requested() -> str | None:
     return _REC.first
 
 
+def hurried() -> bool:
+    """Whether a second signal came: the user wants out now (what is left to write that can
+    be skipped, is)."""
+    return _REC.count > 1
+
+
 def check() -> None:
     """Raise :class:`Interrupted` when a stop was requested, or when the step this thread runs
     was abandoned. Cheap: host loops call it every few milliseconds of work."""

@@ -8,14 +8,15 @@ writes fewer than ``xla_cpu_small_while_loop_byte_threshold`` bytes (default 1 0
 single kernel instead, where an operation on 50 × 20 entries costs what its arithmetic costs.
 The option is read from ``XLA_FLAGS`` when JAX starts its CPU backend and from nowhere else
 (``jax.jit``'s ``compiler_options`` cannot set it: it is an entry of a map, not a field), so
-this module, imported first by ``sine_jax``, adds it to ``XLA_FLAGS`` while the backend has
-not started yet.
+:func:`configure` (``sine_jax.configure(cpu_kernels=True)``, which the command line calls)
+adds it to ``XLA_FLAGS`` while the backend has not started yet. Importing ``sine_jax`` changes
+nothing.
 
 What it changes: loops with no scatter, sort or custom call become kernels, in this process,
 for every program (a kernel runs on one core). The construction has a form written for it
 (:mod:`sine_jax.colony.construct`, "kernel" steps) that it uses only where the option is in
-effect, with the same tours either way. Where it is not — JAX's backend started before
-``sine_jax`` was imported, ``SINE_JAX_XLA_FLAGS=0``, or a smaller threshold the user set in
+effect, with the same tours either way. Where it is not — no :func:`configure`, JAX's backend
+started before it, ``SINE_JAX_XLA_FLAGS=0``, or a smaller threshold the user set in
 ``XLA_FLAGS`` — the construction keeps its vector form and nothing else differs.
 """
 
@@ -62,17 +63,34 @@ def with_option(flags: str) -> str:
     return f"{flags} {_OPTION}={entry}".strip()
 
 
-def enable() -> bool:
-    """Add the option to ``XLA_FLAGS`` if JAX's backend has not started; returns whether the
-    option is in effect for this process (set here or by the user, at ``THRESHOLD`` or more)."""
+def _opted_out() -> bool:
+    return os.environ.get("SINE_JAX_XLA_FLAGS", "").strip().lower() in ("0", "false", "no", "off")
+
+
+_before: list[str | None] = []  # XLA_FLAGS (None: unset) before configure() added the option
+
+
+def configure(on: bool = True) -> bool:
+    """Add the option to ``XLA_FLAGS`` (``on``), or take back what an earlier call added,
+    while JAX's backend has not started; returns :func:`in_effect`. The user's own threshold
+    and ``SINE_JAX_XLA_FLAGS=0`` stand."""
+    if _initialized():
+        return in_effect()
     flags = os.environ.get("XLA_FLAGS", "")
-    opt_out = os.environ.get("SINE_JAX_XLA_FLAGS", "").strip().lower() in ("0", "false", "no", "off")
-    if threshold(flags) is None and not opt_out and not _initialized():
-        flags = with_option(flags)
-        os.environ["XLA_FLAGS"] = flags
-    t = threshold(flags)
+    if on and threshold(flags) is None and not _opted_out():
+        _before.append(os.environ.get("XLA_FLAGS"))
+        os.environ["XLA_FLAGS"] = with_option(flags)
+    elif not on and _before:
+        old = _before.pop()
+        if old is None:
+            del os.environ["XLA_FLAGS"]
+        else:
+            os.environ["XLA_FLAGS"] = old
+    return in_effect()
+
+
+def in_effect() -> bool:
+    """Whether loops compile to one kernel in this process: the option at :data:`THRESHOLD` or
+    more in ``XLA_FLAGS`` (read by the construction at trace time, once the backend started)."""
+    t = threshold(os.environ.get("XLA_FLAGS", ""))
     return t is not None and t >= THRESHOLD
-
-
-#: Whether loops compile to one kernel in this process (read by the construction at trace time).
-SMALL_LOOPS = enable()

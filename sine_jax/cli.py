@@ -219,14 +219,12 @@ def _add_run_args(p: argparse.ArgumentParser, lam: bool = True) -> None:
             help="J = λ·total + (1−λ)·max, λ in [0,1] (default 0.5)",
         )
     g.add_argument("--mu", type=float, default=None, metavar="μ", help="overlap penalty μ >= 0 (default 0)")
-    from .solver import DEFAULT_N_ITERS  # one default for the API and the command line
-
     g.add_argument(
         "--iters",
         type=int,
-        default=DEFAULT_N_ITERS,
+        default=None,
         metavar="N",
-        help=f"iteration budget (default {DEFAULT_N_ITERS}, as in the Python API)",
+        help="iteration budget (default: the Python API's, sine_jax.solver.DEFAULT_N_ITERS)",
     )
     g.add_argument("--ants", type=int, default=50, metavar="K", help="ants per iteration (default 50)")
     g.add_argument(
@@ -612,26 +610,26 @@ def terrain_instance(inst, spec: dict) -> Any:
     land mask's cells of about ``r`` km over ``box`` (default: the points' bounding box, 10 %
     wider) or the GeoTIFF's raster. The spec (box filled in) is kept in
     ``meta["terrain_spec"]``, so a saved solution rebuilds the same instance."""
-    import sine_jax as sj
-
     from .plotting.geo import latlon_bbox
+    from .problem import Problem
     from .problem.instance import is_latlon
+    from .terrain import SNAP_CELLS, Terrain
 
     kind = str(spec["kind"])
     spec = dict(spec)
     if kind in ("land", "sea"):
         if not is_latlon(inst) or inst.coords is None:
             raise UsageError(f"terrain: --terrain {kind} needs lat/lon points; {inst.name} is planar")
-        box = tuple(spec.get("box") or latlon_bbox(sj.Problem(inst, 1)))
+        box = tuple(spec.get("box") or latlon_bbox(Problem(inst, 1)))
         spec["box"] = list(box)
         km = float(spec.get("resolution_km") or 1.0)
-        terrain = (sj.Terrain.land if kind == "land" else sj.Terrain.sea)(box, resolution_km=km)
+        terrain = (Terrain.land if kind == "land" else Terrain.sea)(box, resolution_km=km)
     else:
-        terrain = sj.Terrain.from_geotiff(kind)
+        terrain = Terrain.from_geotiff(kind)
         spec["kind"] = os.path.abspath(kind)
     meta = inst.meta
     snap = spec.get("snap")
-    snap = sj.terrain.SNAP_CELLS if snap is None else int(snap)
+    snap = SNAP_CELLS if snap is None else int(snap)
     out = terrain.instance(inst.coords, labels=meta.get("labels"), name=inst.name, snap=snap)
     extra = {k: meta[k] for k in ("source",) if k in meta}
     return out.replace(meta={**out.meta, **extra, "terrain_spec": spec})
@@ -700,9 +698,11 @@ def _run_kwargs(args) -> dict[str, Any]:
         raise UsageError(f"local-search: must be >= 0 solutions per iteration, got {args.local_search}")
     if args.local_search:
         params["local_search"] = args.local_search
+    from .solver import DEFAULT_N_ITERS  # one default for the API and the command line
+
     return dict(
         n_ants=args.ants,
-        n_iters=args.iters,
+        n_iters=DEFAULT_N_ITERS if args.iters is None else args.iters,
         time_limit=args.time_limit,
         partition=args.partition,
         candidates=cand,
@@ -758,6 +758,14 @@ def _check_needs(inst, args, plots: Sequence[str | None] = (), terrain: str | No
             _deps.require(module)
         except ImportError as e:
             raise UsageError(str(e)) from None
+
+
+def _setup() -> None:
+    """The disk caches and XLA's CPU kernels (:func:`sine_jax.configure`), for a command about
+    to compute: after its checks (they need no JAX), before anything starts JAX's backend."""
+    from ._configure import configure
+
+    configure()
 
 
 def _agg():
@@ -846,6 +854,7 @@ def cmd_solve(args) -> int:
     _check_outputs(args.json, *_route_outputs(args), dirs=(args.tour_dir,))
     inst = read_instance(args)
     _check_needs(inst, args, _route_outputs(args))
+    _setup()
     from .solver import solve
 
     kw = _run_kwargs(args)
@@ -872,7 +881,7 @@ def cmd_solve(args) -> int:
         rec = _result_record(problem, res)
         _write_json(args.json, rec)
         print(f"wrote {args.json}")
-    if args.tour_dir:
+    if args.tour_dir and not _stop.hurried():
         from .solution_io import write_tours
 
         paths = write_tours(args.tour_dir, problem, res.routes)
@@ -902,26 +911,34 @@ def _route_outputs(args) -> tuple[str | None, ...]:
 
 
 def _write_route_outputs(problem, solution, args) -> None:
-    """``--plot`` / ``--html`` / ``--geojson`` / ``--csv`` of a Result or a route list."""
+    """``--html`` / ``--geojson`` / ``--csv`` / ``--plot`` of a Result or a route list, the
+    slowest (the plot) last; after a second signal the ones not started are skipped (each file
+    is written whole or not at all)."""
     from . import export
 
     routes = getattr(solution, "routes", solution)
-    if args.plot:
+
+    def plot(path, problem, solution):
         _agg()
         from . import plotting
 
         ax = _routes_ax(problem, routes, backbone=True if args.backbone else None, title=None)
-        plotting.savefig(ax, args.plot)
-        print(f"wrote {args.plot}")
+        plotting.savefig(ax, path)
+
     writers = (
         (args.html, export.write_html),
         (args.geojson, export.write_geojson),
         (args.csv, export.write_stops_csv),
+        (args.plot, plot),
     )
     for path, write in writers:
-        if path:
-            write(path, problem, solution)
-            print(f"wrote {path}")
+        if not path:
+            continue
+        if _stop.hurried():
+            print(f"interrupted: {path} not written", file=sys.stderr)
+            continue
+        write(path, problem, solution)
+        print(f"wrote {path}")
 
 
 def _routes_ax(problem, routes, ax=None, backbone=None, title=None):
@@ -943,6 +960,7 @@ def cmd_pareto(args) -> int:
     _check_outputs(args.json, args.plot)
     inst = read_instance(args)
     _check_needs(inst, args)
+    _setup()
     from .pareto import non_dominated, pareto
 
     lams = parse_lams(args.lams)
@@ -986,14 +1004,15 @@ def cmd_pareto(args) -> int:
 
 def cmd_compare(args) -> int:
     """``sine-jax compare``: several algorithms, same problem, budget and seeds; one table."""
+    _check_outputs(args.json, args.plot, args.routes_plot)
+    inst = read_instance(args)
+    _check_needs(inst, args, (args.routes_plot,))
+    _setup()
     import numpy as np
 
     from .algorithms import ALGORITHMS
     from .solver import solve, solve_batch
 
-    _check_outputs(args.json, args.plot, args.routes_plot)
-    inst = read_instance(args)
-    _check_needs(inst, args, (args.routes_plot,))
     algs = [a.strip() for a in args.algorithms.split(",") if a.strip()] if args.algorithms else None
     if algs is None:
         algs = list(ALGORITHMS)
@@ -1102,6 +1121,7 @@ def _saved(args, plots: Sequence[str | None] = ()) -> tuple[Any, dict]:
     recorded = inst_rec.get("terrain")
     _check_needs(inst, args, plots, str(recorded.get("kind")) if isinstance(recorded, dict) else None)
     if isinstance(recorded, dict):
+        _setup()
         inst = _stop.call(terrain_instance, inst, recorded)
     dep = raw.get("depots")
     ends, limit = raw.get("ends", "start"), raw.get("max_length")
@@ -1214,10 +1234,11 @@ def cmd_info(args) -> int:
     """``sine-jax info``: instance summary (and the m-robot problem with ``--robots``)."""
     import numpy as np
 
-    from .algorithms import ALGORITHMS
     from .problem.instance import is_latlon
 
     if args.algorithms:
+        from .algorithms import ALGORITHMS
+
         rows = [[name, spec.faithful, _short(spec.doc)] for name, spec in ALGORITHMS.items()]
         print(text_table(rows, ["algorithm", "faithful", "description"], left=(0, 1, 2)))
         return 0
@@ -1226,11 +1247,13 @@ def cmd_info(args) -> int:
     if args.bound is not None and args.robots is None:  # before any work
         raise UsageError("bound: --bound needs --robots")
     _check_outputs(args.json)
-    import sine_jax as sj
+    from .problem import Problem, resolve_instance
 
+    inst = resolve_instance(args.instance, rounding=args.rounding)
+    _setup()
     from . import priors
+    from .bounds import lower_bound
 
-    inst = sj.resolve_instance(args.instance, rounding=args.rounding)
     info: dict[str, Any] = {"name": inst.name, "n": inst.n, "metric": inst.metric, "rounding": inst.rounding}
     if inst.meta.get("comment") or inst.meta.get("COMMENT"):
         info["comment"] = inst.meta.get("comment") or inst.meta.get("COMMENT")
@@ -1238,7 +1261,7 @@ def cmd_info(args) -> int:
         lo, hi = inst.coords.min(0), inst.coords.max(0)
         ax_names = ("lat", "lon") if is_latlon(inst) else ("x", "y")
         info["bbox"] = {a: [float(lo[i]), float(hi[i])] for i, a in enumerate(ax_names)}
-    problem = make_problem(args) if args.robots is not None else sj.Problem(inst, 1)
+    problem = make_problem(args, inst) if args.robots is not None else Problem(inst, 1)
     t = time.perf_counter()
     tree = _stop.call(priors.mst, problem)
     info["mst_weight"] = float(tree.weight)
@@ -1260,7 +1283,7 @@ def cmd_info(args) -> int:
             labels[labels >= 0], minlength=problem.n_robots
         ).tolist()
     if args.bound is not None:
-        b = _stop.call(sj.lower_bound, problem, exact=args.bound == "exact")
+        b = _stop.call(lower_bound, problem, exact=args.bound == "exact")
         info["total_lower_bound" if not b.optimal else "total_optimum"] = float(b.value)
         info["max_lower_bound"] = float(b.max_bound(problem.n_robots))
         info["bound_seconds"] = round(b.seconds, 3)

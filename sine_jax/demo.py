@@ -38,20 +38,6 @@ def demo_problem(n_targets: int = N_TARGETS, n_robots: int = N_ROBOTS, seed: int
     return Problem.balanced(inst, n_robots, depots=0)
 
 
-def enable_compile_cache(path: str | Path | None = None) -> Path | None:
-    """JAX's persistent compilation cache (on at import: :mod:`sine_jax._cache`); with ``path``,
-    point it there instead. Returns the folder in use."""
-    if path is None:
-        from ._cache import enable
-
-        return enable()
-    import jax
-
-    Path(path).mkdir(parents=True, exist_ok=True)
-    jax.config.update("jax_compilation_cache_dir", str(path))
-    return Path(path)
-
-
 def run(
     out: str | Path = "out", n_iters: int = 100, n_ants: int = 20, front_iters: int = 40, quiet: bool = False
 ) -> dict:
@@ -134,12 +120,11 @@ def main(argv=None) -> int:
     p.add_argument("--iters", type=int, default=100, help="iterations per algorithm (default 100)")
     p.add_argument("--ants", type=int, default=20, help="ants per iteration (default 20)")
     p.add_argument("--front-iters", type=int, default=40, help="iterations of the λ-sweep (default 40)")
-    p.add_argument(
-        "--no-compile-cache", action="store_true", help="do not use JAX's persistent compilation cache"
-    )
+    p.add_argument("--no-cache", action="store_true", help="keep nothing on disk (compiled programs, priors)")
     a = p.parse_args(argv)
-    if not a.no_compile_cache:
-        enable_compile_cache()
+    from ._configure import configure
+
+    configure(cache=not a.no_cache)
     t = time.perf_counter()
     run(a.out, n_iters=a.iters, n_ants=a.ants, front_iters=a.front_iters)
     print(f"demo done in {time.perf_counter() - t:.1f}s")

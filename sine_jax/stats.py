@@ -29,7 +29,6 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import stats as _st
 
 ALPHA = 0.05
 MARKERS = {"better": "▲", "equal": "◆", "worse": "▼", "": ""}
@@ -73,6 +72,8 @@ def wilcoxon_p(x, y) -> float:
       the p-value; ``1.0`` when there is nothing to test (no pair, all differences zero, or
       constant samples), never NaN.
     """
+    from scipy import stats as _st  # here: text_table's users need no scipy
+
     a, b, paired = _paired(x, y)
     if not paired:
         if a.size == 0 or b.size == 0 or (np.ptp(np.concatenate([a, b])) == 0):
@@ -220,6 +221,8 @@ def friedman(matrix, names: Sequence[str]) -> FriedmanResult:
     Returns:
       a :class:`FriedmanResult` (its ``posthoc`` filled by :func:`friedman_posthoc`).
     """
+    from scipy import stats as _st  # here: text_table's users need no scipy
+
     x = np.asarray(matrix, dtype=float)
     if x.ndim != 2 or x.shape[1] != len(names):
         raise ValueError(f"matrix: expected shape (N, {len(names)}), got {x.shape}")
@@ -264,6 +267,8 @@ def friedman_posthoc(
     usual "Friedman + Holm" of García & Herrera 2008) or, with ``all_pairs``, every pair; the
     family is corrected with :func:`holm`. Stores the list in ``res.posthoc`` and returns it.
     """
+    from scipy import stats as _st  # here: text_table's users need no scipy
+
     k, n = len(res.names), res.n_blocks
     if k < 2 or n < 1 or not np.all(np.isfinite(res.avg_ranks)):
         res.posthoc = []

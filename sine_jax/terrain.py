@@ -29,7 +29,7 @@ partitions work on them unchanged.
 **Computation.** ``scipy.sparse.csgraph.dijkstra`` from the targets' cells only
 (``indices=``) on the sparse grid graph of the traversable cells; the predecessors give the
 paths (kept while small, else recomputed per leg on demand). The distance matrix is cached
-on disk like the priors (:mod:`sine_jax.priors.cache`, keyed by the raster, extent and
+on disk like the priors (:mod:`sine_jax._cache`, keyed by the raster, extent and
 points). scipy is imported when a metric is built, never by ``import sine_jax``.
 """
 
@@ -44,8 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _deps, _stop
-from .priors import cache as _cache
+from . import _cache, _deps, _stop
 from .problem.instance import EARTH_RADIUS_M, Instance, pair_distances
 
 #: Largest raster :meth:`Terrain.land` / :meth:`Terrain.sea` build (cells).
@@ -419,7 +418,7 @@ class Terrain:
             point). ``0``: such a point is an error. Snapped points are listed in
             ``meta["snapped"]``: ``{"point", "label", "cell", "centre", "offset"}`` each
             (``offset``: the straight length to the centre, in the instance's units).
-          cache: read and write the on-disk cache (``SINE_JAX_NO_CACHE=1`` turns it off).
+          cache: read and write the on-disk cache, when it is on (:func:`sine_jax.configure`).
         Returns:
           an explicit-metric instance: weights = the shortest-path matrix (planar units, or
           metres for lat/lon, marked ``meta["latlon"]`` and ``meta["length_unit"] = "m"``),
@@ -480,7 +479,7 @@ class Terrain:
             kept["legs"] = legs
             return {"weights": d}
 
-        weights = _cache.cached(key, compute, use_cache=cache)["weights"]
+        weights = _cache.arrays(key, compute, use=cache)["weights"]
         legs = kept.get("legs") or TerrainLegs(self, p, r, c)
         meta: dict[str, Any] = {"terrain": repr(self)}
         if labels is not None:

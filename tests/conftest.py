@@ -11,6 +11,9 @@ import pytest
 import sine_jax as sj
 
 os.environ.setdefault("JAX_PLATFORMS", "cpu")
+# What the command line sets up (before the first test starts JAX's backend): the disk caches
+# (the suite's second run loads its compiled programs) and XLA's CPU kernels.
+sj.configure(cache=True, cpu_kernels=True)
 
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:  # the checkout's experiments/ package, for the tests that use it

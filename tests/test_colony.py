@@ -459,14 +459,14 @@ def test_kernel_form_gives_the_vector_tours(monkeypatch, robots, depots, sparse,
 
 
 def test_construction_loop_is_one_kernel():
-    """Where ``sine_jax`` set the small-loop option (it is imported before JAX's backend starts
-    here), the construction's step loop compiles to one kernel: a call marked
+    """Where ``sine_jax.configure`` set the small-loop option (conftest calls it before JAX's
+    backend starts), the construction's step loop compiles to one kernel: a call marked
     ``xla_cpu_small_call`` around the loop."""
     from sine_jax import _xla_flags
 
     if os.environ.get("SINE_JAX_XLA_FLAGS", "").strip().lower() in ("0", "false", "no", "off"):
         pytest.skip("the small-loop option is turned off (SINE_JAX_XLA_FLAGS)")
-    assert _xla_flags.SMALL_LOOPS
+    assert _xla_flags.in_effect()
     prep = prepare(sj.Problem.balanced(sj.generators.uniform(300, seed=0), 1), n_ants=4, candidates=8)
     tau = jnp.ones(prep.arrays.log_eta.shape, jnp.float32)
     lg = _logits(tau, prep.arrays, as_params(Params()))

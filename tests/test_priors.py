@@ -17,8 +17,8 @@ import pytest
 from scipy.optimize import linear_sum_assignment
 
 import sine_jax as sj
+from sine_jax import _cache as pcache
 from sine_jax import plotting, priors
-from sine_jax.priors import cache as pcache
 
 SHARED = Path(__file__).resolve().parents[2] / "shared"
 
@@ -74,8 +74,8 @@ def load(name: str, rounding: str = "exact") -> sj.Instance:
 
 @pytest.fixture(autouse=True)
 def _private_cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("SINE_JAX_CACHE", str(tmp_path / "cache"))
-    monkeypatch.delenv("SINE_JAX_NO_CACHE", raising=False)
+    """Each test's priors in a fresh cache folder."""
+    monkeypatch.setattr(pcache._STATE, "root", tmp_path / "cache")
 
 
 def _nx_weight(inst: sj.Instance) -> float:
@@ -554,12 +554,13 @@ def test_candidates_explicit_clip_and_backbone_union():
 
 # ---------------------------------------------------------------------------------------- cache
 def test_cache_returns_identical_results_and_can_be_disabled(monkeypatch):
-    """A second call reads the .npz and returns identical arrays; SINE_JAX_NO_CACHE disables it."""
+    """A second call reads the entry and returns identical arrays; with the cache off
+    (``configure(cache=False)``) nothing is written."""
     inst = _rand_inst(120, seed=21)
     a = priors.christofides(inst)
     big = _rand_inst(400, seed=21)
     t1 = priors.mst(big)  # small trees are recomputed, not cached
-    files = sorted(pcache.cache_dir().glob("*.npz"))
+    files = sorted(pcache.PRIORS.folder.glob("*.bin"))
     assert sorted(f.name.split("-")[0] for f in files) == ["christofides", "mst"]
     b = priors.christofides(inst)
     assert np.array_equal(a.tour, b.tour) and a.length == b.length and a.matching == b.matching
@@ -567,32 +568,34 @@ def test_cache_returns_identical_results_and_can_be_disabled(monkeypatch):
     assert (
         np.array_equal(t1.edges, t2.edges) and np.array_equal(t2.edges, t3.edges) and t1.weight == t2.weight
     )
-    assert pcache.clear() == len(files)
-    monkeypatch.setenv("SINE_JAX_NO_CACHE", "1")
+    assert pcache.PRIORS.clear() == len(files)
+    folder = pcache.PRIORS.folder
+    monkeypatch.setattr(pcache._STATE, "root", None)
     priors.christofides(inst)
-    assert not list(pcache.cache_dir().glob("*.npz"))
+    assert not list(folder.glob("*.bin"))
 
 
 def test_cache_key_depends_on_content_and_parameters():
-    """Keys differ by instance content, prior name and parameters; corrupt files are misses."""
+    """Keys differ by instance content, prior name and parameters; corrupt entries are misses."""
     h1, h2 = _rand_inst(20, seed=1).content_hash(), _rand_inst(20, seed=2).content_hash()
     k = pcache.make_key("mst", h1, method="dense")
     assert k != pcache.make_key("mst", h2, method="dense")
     assert k != pcache.make_key("mst", h1, method="sparse") != pcache.make_key("tree", h1, method="dense")
-    pcache.save(k, {"x": np.arange(3)})
-    assert pcache.load(k)["x"].tolist() == [0, 1, 2]
-    pcache.path_for(k).write_bytes(b"not a zip file")
-    assert pcache.load(k) is None
+    assert pcache.arrays(k, lambda: {"x": np.arange(3)})["x"].tolist() == [0, 1, 2]
+    pcache.PRIORS.path(k).write_bytes(b"not an entry")
+    with pytest.warns(pcache.CacheWarning):
+        assert pcache.PRIORS.get(k) is None
 
 
 _WRITER = """
 import sys, numpy as np
-from sine_jax.priors import cache as c
+from sine_jax import _cache as c
+c.configure(sys.argv[1])
 x = np.arange(200_000, dtype=np.int64) * 7
 for _ in range(int(sys.argv[3])):
-    c.save(sys.argv[2], {"x": x, "name": np.array("same")})
-    got = c.load(sys.argv[2])
-    assert got is not None and np.array_equal(got["x"], x)
+    c.PRIORS.put(sys.argv[2], x.tobytes())
+    got = c.PRIORS.get(sys.argv[2])
+    assert got is not None and np.array_equal(np.frombuffer(got, np.int64), x)
 print("ok")
 """
 
@@ -600,11 +603,10 @@ print("ok")
 def test_cache_survives_concurrent_writers(tmp_path):
     """Two processes and four threads writing one key: every read is complete and identical."""
     key = pcache.make_key("stress", "h", n=1)
-    env = dict(os.environ, SINE_JAX_CACHE=os.environ["SINE_JAX_CACHE"])
     procs = [
         subprocess.Popen(
-            [sys.executable, "-c", _WRITER, str(PKG / "cache.py"), key, "25"],
-            env=env,
+            [sys.executable, "-c", _WRITER, str(pcache.root()), key, "25"],
+            env=dict(os.environ, JAX_PLATFORMS="cpu"),
             stdout=subprocess.PIPE,
             text=True,
         )
@@ -616,9 +618,9 @@ def test_cache_survives_concurrent_writers(tmp_path):
     def work():
         try:
             for _ in range(25):
-                pcache.save(key, {"x": x, "name": np.array("same")})
-                got = pcache.load(key)
-                assert got is not None and np.array_equal(got["x"], x)
+                pcache.PRIORS.put(key, x.tobytes())
+                got = pcache.PRIORS.get(key)
+                assert got is not None and np.array_equal(np.frombuffer(got, np.int64), x)
         except Exception as e:  # pragma: no cover - reported below
             errors.append(e)
 
@@ -629,7 +631,7 @@ def test_cache_survives_concurrent_writers(tmp_path):
         t.join()
     outs = [p.communicate(timeout=120)[0] for p in procs]
     assert not errors and all(p.returncode == 0 for p in procs) and outs == ["ok\n", "ok\n"]
-    assert not list(pcache.cache_dir().glob("*.tmp"))  # no temp files left behind
+    assert not list(pcache.PRIORS.folder.glob("*.tmp"))  # no temp files left behind
 
 
 # ---------------------------------------------------------------------------------- layer rules

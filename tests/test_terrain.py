@@ -297,12 +297,13 @@ def test_lazy_legs_equal_kept_legs_and_pickle(monkeypatch):
 
 
 def test_cached_metric(tmp_path, monkeypatch):
-    monkeypatch.setenv("SINE_JAX_CACHE", str(tmp_path))
-    monkeypatch.delenv("SINE_JAX_NO_CACHE", raising=False)
+    from sine_jax import _cache
+
+    monkeypatch.setattr(_cache._STATE, "root", tmp_path)
     t = _wall_with_gap()
     pts = [[0.5, 0.5], [4.5, 0.5], [1.5, 3.5]]
     first = t.instance(pts)
-    assert len(list((tmp_path / "priors").glob("terrain-*.npz"))) == 1
+    assert len(list((tmp_path / "priors").glob("terrain-*.bin"))) == 1
     calls = []
     monkeypatch.setattr(T, "_shortest_paths", lambda *a: calls.append(a))
     hit = t.instance(pts)  # from the cache: no Dijkstra for the distances

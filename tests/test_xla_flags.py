@@ -1,5 +1,6 @@
-"""sine_jax._xla_flags: the small-loop option goes into XLA_FLAGS only before JAX's backend
-starts, keeps the user's flags, and reports whether it is in effect."""
+"""sine_jax._xla_flags: sine_jax.configure(cpu_kernels=True) puts the small-loop option into
+XLA_FLAGS only before JAX's backend starts, keeps the user's flags, reports whether it is in
+effect, and takes back what it added with cpu_kernels=False; importing sine_jax sets nothing."""
 
 import json
 import os
@@ -13,7 +14,9 @@ _PROBE = (
     "if sys.argv[1] == 'started':\n"
     "    import jax; jax.devices()\n"
     "import sine_jax, jax\n"
-    "print(json.dumps({'small': sine_jax._xla_flags.SMALL_LOOPS, 'flags': os.environ.get('XLA_FLAGS', ''),"
+    "imported = os.environ.get('XLA_FLAGS', '')\n"
+    "small = sine_jax.configure(cache=False, cpu_kernels=sys.argv[1] != 'off').cpu_kernels\n"
+    "print(json.dumps({'small': small, 'flags': os.environ.get('XLA_FLAGS', ''), 'imported': imported,"
     " 'devices': len(jax.devices())}))\n"
 )
 
@@ -25,6 +28,20 @@ def _probe(mode, **env):
         [sys.executable, "-c", _PROBE, mode], env=e, capture_output=True, text=True, check=True
     )
     return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def test_configure_takes_back_what_it_added(monkeypatch):
+    """configure(False) after configure(True), before the backend starts: XLA_FLAGS as before
+    (unset stays unset)."""
+    monkeypatch.setattr(xf, "_initialized", lambda: False)
+    for before in (None, "--a=1"):
+        if before is None:
+            monkeypatch.delenv("XLA_FLAGS", raising=False)
+        else:
+            monkeypatch.setenv("XLA_FLAGS", before)
+        monkeypatch.delenv("SINE_JAX_XLA_FLAGS", raising=False)
+        assert xf.configure(True) and xf.KEY in os.environ["XLA_FLAGS"]
+        assert not xf.configure(False) and os.environ.get("XLA_FLAGS") == before
 
 
 def test_flag_strings():
@@ -42,6 +59,10 @@ def test_flag_strings():
 def test_set_before_the_backend_starts_and_not_after():
     fresh = _probe("fresh", XLA_FLAGS="--xla_force_host_platform_device_count=2")
     assert fresh["small"] and xf.KEY in fresh["flags"] and fresh["devices"] == 2  # the user's flag kept
+    assert fresh["imported"] == "--xla_force_host_platform_device_count=2"  # the import set nothing
+    user = "--xla_force_host_platform_device_count=3"
+    none = _probe("off", XLA_FLAGS=user)  # cpu_kernels=False: nothing added
+    assert not none["small"] and none["flags"] == user and none["devices"] == 3
     late = _probe("started")  # JAX started first: XLA_FLAGS is no longer read, so left alone
     assert not late["small"] and xf.KEY not in late["flags"]
     off = _probe("fresh", SINE_JAX_XLA_FLAGS="0")

@@ -66,7 +66,7 @@ def small_loops() -> bool:
     """Whether this trace takes the kernel form of the candidate step: on a CPU backend where
     loops compile to one kernel (:mod:`sine_jax._xla_flags`). Elsewhere (a GPU, or the option not
     in effect) the vector form, whose scatters and batched fallback suit per-operation dispatch."""
-    return _xla_flags.SMALL_LOOPS and jax.default_backend() == "cpu"
+    return _xla_flags.in_effect() and jax.default_backend() == "cpu"
 
 
 def _kernel_form(cfg: ColonyConfig) -> bool:

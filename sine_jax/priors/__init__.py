@@ -4,11 +4,12 @@
 * :func:`christofides` — MST + perfect matching + Euler circuit + shortcuts, :class:`ChristofidesTour`;
 * :func:`backbone_log_bias`, :func:`restricted_backbone`, :func:`tour_edges`, :func:`shortcut_tour`;
 * :func:`partition` — ``angle`` / ``kmeans`` / ``mst`` target subsets, :func:`balanced_sizes`;
-* :func:`candidates` — nearest-neighbour lists;
-* :mod:`~sine_jax.priors.cache` — the on-disk cache (plots: :func:`sine_jax.plotting.plot_partition`).
+* :func:`candidates` — nearest-neighbour lists.
+
+MSTs and Christofides tours are kept in the on-disk cache once :func:`sine_jax.configure` turns
+it on (:mod:`sine_jax._cache`). Plots: :func:`sine_jax.plotting.plot_partition`.
 """
 
-from . import cache
 from .backbone import DENSE_MST_MAX, SpanningTree, mst
 from .bias import backbone_log_bias, restricted_backbone, shortcut_tour, tour_edges
 from .initial_tour import AUTO_EXACT_MAX_ODD, ChristofidesTour, christofides, cycle_length, greedy_matching
@@ -23,7 +24,6 @@ __all__ = [
     "backbone_log_bias",
     "balanced_assignment",
     "balanced_sizes",
-    "cache",
     "candidates",
     "christofides",
     "cycle_length",

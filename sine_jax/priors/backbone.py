@@ -29,8 +29,8 @@ import numpy as np
 from scipy import sparse
 from scipy.sparse.csgraph import minimum_spanning_tree
 
+from .. import _cache
 from ..problem.instance import MAX_DENSE_NODES
-from . import cache as _cache
 from ._geometry import EUCLID_FAMILY, SPHERE_FAMILY, as_instance, sphere_vectors
 
 #: Above this many spanned nodes, coordinate instances use the sparse (Delaunay) path.
@@ -123,7 +123,7 @@ def mst(problem, *, nodes=None, method: str = "auto", cache: bool = True) -> Spa
       nodes: optional subset of node ids to span instead (e.g. ``problem.targets``).
       method: ``"auto"`` (dense up to :data:`DENSE_MST_MAX` nodes, sparse above for coordinate
         metrics), ``"dense"`` or ``"sparse"``.
-      cache: read / write the on-disk cache (:mod:`sine_jax.priors.cache`).
+      cache: read / write the on-disk cache (:mod:`sine_jax._cache`), when it is on.
     Returns:
       a :class:`SpanningTree`.
     """
@@ -149,7 +149,7 @@ def mst(problem, *, nodes=None, method: str = "auto", cache: bool = True) -> Spa
     # Small trees are cheaper to recompute than to read.
     use = cache and sub.size >= 200
     key = _cache.make_key("mst", inst.content_hash(), **params)
-    out = _cache.cached(key, compute, use)
+    out = _cache.arrays(key, compute, use)
     edges = np.asarray(out["edges"], dtype=np.int64).reshape(-1, 2)
     weight = float(inst.pair(edges[:, 0], edges[:, 1]).sum()) if len(edges) else 0.0
     edges.setflags(write=False)

@@ -21,8 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import _stop
-from . import cache as _cache
+from .. import _cache, _stop
 from ._geometry import as_instance, knn
 from .backbone import SpanningTree, mst
 
@@ -71,7 +70,7 @@ def christofides(
         to :data:`AUTO_EXACT_MAX_ODD` odd vertices, greedy above).
       nodes: optional node subset to tour instead of all nodes.
       tree: a precomputed spanning tree over the same nodes (default :func:`mst`).
-      cache: read / write the on-disk cache (:mod:`sine_jax.priors.cache`).
+      cache: read / write the on-disk cache (:mod:`sine_jax._cache`), when it is on.
     Returns:
       a :class:`ChristofidesTour`.
     """
@@ -96,7 +95,7 @@ def christofides(
     key = _cache.make_key("christofides", inst.content_hash(), **params)
     # small greedy tours are cheaper to recompute than to read; the exact matching is not (its
     # networkx import alone takes 0.2 s)
-    out = _cache.cached(key, compute, cache and (used == "exact" or tree.n_nodes >= 100))
+    out = _cache.arrays(key, compute, cache and (used == "exact" or tree.n_nodes >= 100))
     tour = np.asarray(out["tour"], dtype=np.int64)
     pairs = np.asarray(out["pairs"], dtype=np.int64).reshape(-1, 2)
     tour.setflags(write=False)
