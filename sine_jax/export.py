@@ -237,7 +237,8 @@ def write_stops_csv(path: str | os.PathLike, problem: Problem, routes_or_result)
     node, and at its last target on an open path; a free cycle ends with a row back at its
     first target (``order`` 1 again).
     ``leg_length`` is the distance from the previous row (0 on a robot's first row), so a
-    robot's legs sum to its route length; km for lat/lon instances.
+    robot's legs sum to its route length; km for lat/lon instances. RFC 4180: rows end in CR LF,
+    and a label holding a comma, a quote or a line break is quoted.
 
     Args:
       path: output file (written atomically; parent folders are created).
@@ -251,7 +252,7 @@ def write_stops_csv(path: str | os.PathLike, problem: Problem, routes_or_result)
     ex = _prepare(problem, routes_or_result, need_coords=False)
     xy_cols = [] if ex.xy is None else ["lat", "lon"] if ex.geographic else ["x", "y"]
     buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
+    w = csv.writer(buf, lineterminator="\r\n")  # "\r" in a label is then quoted too
     w.writerow(["robot", "order", "label", "node", "kind", *xy_cols, "leg_length", "unit"])
     for t in ex.tours:
         legs = [0.0, *t.legs.tolist()]

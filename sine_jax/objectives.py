@@ -24,10 +24,16 @@ import numpy as np
 from .problem.problem import Problem, as_routes
 
 
+def _numbers(name: str, value) -> np.ndarray:
+    try:
+        return np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: must be a number, got {value!r}") from None
+
+
 def check_lam_mu(lam, mu) -> None:
     """Raise ``ValueError`` unless ``0 <= λ <= 1`` and ``μ >= 0`` (scalars or arrays)."""
-    lam_a = np.asarray(lam, dtype=np.float64)
-    mu_a = np.asarray(mu, dtype=np.float64)
+    lam_a, mu_a = _numbers("lam", lam), _numbers("mu", mu)
     if not np.all(np.isfinite(lam_a)) or np.any((lam_a < 0) | (lam_a > 1)):
         raise ValueError(f"lam: must lie in [0, 1], got {lam!r}")
     if not np.all(np.isfinite(mu_a)) or np.any(mu_a < 0):
@@ -165,6 +171,9 @@ def evaluate(
       an :class:`Evaluation`.
     """
     check_lam_mu(lam, mu)
+    for name, v in (("lam", lam), ("mu", mu)):
+        if np.ndim(v):
+            raise ValueError(f"{name}: expected one number, got {v!r}")
     rs = validate(problem, routes, check_range) if check else as_routes(routes)
     lengths = route_lengths(problem, rs)
     times = lengths / problem.speed

@@ -27,10 +27,10 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
     """Write ``text`` to ``path`` so that a reader (or a crash) sees the old file or the whole
     new one, never a part: a temporary file in the same folder, flushed to disk, then renamed
     over ``path``. A path that exists and is not a regular file (``/dev/stdout``, a FIFO) is
-    written directly."""
+    written directly. UTF-8, line ends as they are in ``text`` on every platform."""
     p = Path(path)
     if p.exists() and not p.is_file():
-        with open(p, "w", encoding="utf-8") as f:
+        with open(p, "w", encoding="utf-8", newline="") as f:
             f.write(text)
         return p
     return atomic_write(p, lambda f: f.write(text))
@@ -115,7 +115,7 @@ def check_problem(rec: dict, problem: Problem, where: str) -> None:
         raise ValueError(f"{where}: instance.hash: {inst.get('hash')!r} does not match the problem's {h!r}")
     for key in ("n_robots", "depots", "min_targets", "max_targets", "ends", "speeds", "max_length"):
         if rec.get(key) != want.get(key) and (key in rec or key in want):
-            raise ValueError(f"{where}: {key}: the file has {rec[key]!r}, the problem {want[key]!r}")
+            raise ValueError(f"{where}: {key}: the file has {rec.get(key)!r}, the problem {want.get(key)!r}")
 
 
 def solution_dict(
@@ -219,17 +219,30 @@ def _load(path: str | os.PathLike) -> tuple[Path, Any]:
 
 
 def _solution(rec: Any, where: str, problem: Problem | None) -> dict:
-    """A solution record with ``routes`` as int64 arrays and ``lengths`` as a float array,
-    checked against ``problem`` when given."""
+    """A solution record with ``routes`` as int64 arrays and ``lengths`` as a float array.
+    With ``problem`` it must match it (:func:`check_problem`), its routes must solve it, and
+    its scores are those of its routes, recomputed (a file edited by hand says what its
+    routes are worth). ``ValueError`` naming ``where`` and the field otherwise."""
     if not isinstance(rec, dict) or not isinstance(rec.get("routes"), list):
         got = rec.get("routes") if isinstance(rec, dict) else rec
         raise ValueError(f"{where}: routes: expected a list of routes, got {got!r}")
     rec = dict(rec)
-    rec["routes"] = as_routes(rec["routes"])
-    rec["lengths"] = np.asarray(rec.get("lengths", []), dtype=np.float64)
+    try:
+        rec["routes"] = as_routes(rec["routes"])
+    except ValueError as e:
+        raise ValueError(f"{where}: {e}") from None
+    try:
+        rec["lengths"] = np.asarray(rec.get("lengths", []), dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"{where}: lengths: expected a list of numbers, got {rec['lengths']!r}") from None
     if problem is not None:
         check_problem(rec, problem, where)
-        validate(problem, rec["routes"])
+        try:
+            ev = evaluate(problem, rec["routes"], lam=rec.get("lam", 1.0), mu=rec.get("mu", 0.0))
+        except ValueError as e:
+            raise ValueError(f"{where}: {e}") from None
+        scores = {"lengths": ev.lengths, "total": ev.total, "max": ev.max, "objective": ev.objective}
+        rec.update(scores, overlap=ev.overlap, lam=ev.lam, mu=ev.mu)
     return rec
 
 

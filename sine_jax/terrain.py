@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 
 from . import _cache, _deps, _stop
-from .problem.instance import EARTH_RADIUS_M, Instance, pair_distances
+from .problem.instance import EARTH_RADIUS_M, MAX_COORD, Instance, pair_distances
 
 #: Largest raster :meth:`Terrain.land` / :meth:`Terrain.sea` build (cells).
 MAX_CELLS = 50_000_000
@@ -69,6 +69,8 @@ def _check_extent(extent, latlon: bool) -> tuple[float, float, float, float]:
         raise ValueError(f"extent: expected {names}, got {extent!r}") from None
     if len(vals) != 4 or not all(math.isfinite(v) for v in vals):
         raise ValueError(f"extent: expected four finite numbers {names}, got {extent!r}")
+    if max(abs(v) for v in vals) > MAX_COORD:  # the points' own limit: distances would overflow
+        raise ValueError(f"extent: beyond ±{MAX_COORD:g}, got {extent!r}; rescale the coordinates")
     a0, a1, b0, b1 = vals
     if not (a0 < a1 and b0 < b1):
         raise ValueError(f"extent: need min < max on both axes {names}, got {extent!r}")

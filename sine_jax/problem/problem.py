@@ -18,18 +18,29 @@ END_KINDS = ("start", "open")
 OPEN = -1
 
 
+def _whole(v) -> bool:
+    """Whether ``v`` is a whole number within int64 (not a bool, a string, NaN or ±inf)."""
+    try:
+        return not isinstance(v, (bool, np.bool_, str, bytes)) and int(v) == v and abs(int(v)) < 2**63
+    except (TypeError, ValueError, OverflowError):
+        return False
+
+
 def _as_bounds(value, m: int, field: str) -> tuple[int, ...] | None:
     if value is None:
         return None
     if np.isscalar(value):
-        if int(value) != value:
+        if not _whole(value):
             raise ValueError(f"{field}: must be an integer, got {value!r}")
         return (int(value),) * m
-    vals = tuple(value)
+    try:
+        vals = tuple(value)
+    except TypeError:
+        raise ValueError(f"{field}: must be an integer or one per robot, got {value!r}") from None
     if len(vals) != m:
         raise ValueError(f"{field}: expected one value per robot ({m}), got {len(vals)}: {list(vals)}")
     for v in vals:
-        if int(v) != v:
+        if not _whole(v):
             raise ValueError(f"{field}: must hold integers, got {v!r}")
     return tuple(int(v) for v in vals)
 
@@ -66,11 +77,7 @@ def _as_node(value, field: str, labels: Sequence[str] | None = None) -> int:
             why = "no node has" if not hits else f"{len(hits)} nodes ({hits[:5]}) have"
             raise ValueError(f"{field}: {why} the label {value!r}")
         return hits[0]
-    try:
-        ok = not isinstance(value, (bool, np.bool_)) and int(value) == value
-    except (TypeError, ValueError):
-        ok = False
-    if not ok:
+    if not _whole(value):
         raise ValueError(f"{field}: must be an int or a sequence of ints, got {value!r}")
     return int(value)
 
@@ -383,15 +390,24 @@ def slot_distance_rows(problem: Problem, nodes, end_of, rows=None):
 
 
 def as_routes(routes: Sequence) -> list[np.ndarray]:
-    """Normalise a route list to a list of 1-D int64 arrays (raises ValueError otherwise)."""
+    """Normalise a route list to a list of 1-D int64 arrays (``ValueError`` naming the route
+    otherwise: not a sequence of whole numbers within int64)."""
+    if isinstance(routes, (str, bytes)) or not isinstance(routes, (Sequence, np.ndarray)):
+        raise ValueError(f"routes: expected a list of routes, got {routes!r}")
     out = []
     for k, r in enumerate(routes):
-        a = np.asarray(r)
+        try:
+            a = np.asarray(r)
+        except ValueError:  # ragged nesting
+            raise ValueError(f"routes[{k}]: expected a 1-D sequence of node ids, got {r!r}") from None
         if a.size == 0:
             a = a.astype(np.int64).reshape(0)
         if a.ndim != 1:
             raise ValueError(f"routes[{k}]: expected a 1-D sequence of node ids, got shape {a.shape}")
-        if a.size and not np.issubdtype(a.dtype, np.integer) and not np.all(np.equal(np.mod(a, 1), 0)):
-            raise ValueError(f"routes[{k}]: node ids must be integers, got {a.dtype}")
+        whole = a.dtype.kind in "iu" or (
+            a.dtype.kind == "f" and bool(np.all(np.isfinite(a))) and bool(np.all(np.mod(a, 1) == 0))
+        )
+        if a.size and (not whole or np.any(np.abs(a.astype(np.float64)) >= 2.0**63)):
+            raise ValueError(f"routes[{k}]: node ids must be integers, got {r!r}"[:200])
         out.append(a.astype(np.int64))
     return out
