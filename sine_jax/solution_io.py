@@ -252,7 +252,10 @@ def read_solution_json(path: str | os.PathLike, problem: Problem | None = None) 
     Args:
       path: the JSON file.
       problem: when given, the routes are validated against it, and the instance's size and
-        geometry hash, the team size, the depots and the size bounds must match the file's.
+        geometry hash, the team size, the depots and the size bounds must match the file's;
+        the scores returned (``lengths``, ``total``, ``max``, ``objective``, ``overlap``, under
+        the file's ``lam`` / ``mu``) are then those of the routes, recomputed, whatever the
+        file says (a file edited by hand).
     Returns:
       the record, with ``routes`` as a list of int64 arrays and ``lengths`` as a float array.
     Raises:
