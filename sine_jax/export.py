@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import _deps
 from .objectives import validate
 from .plotting.routes import display_transform, route_colors, route_path
 from .problem.instance import is_latlon, latlon_degrees, length_unit
@@ -236,7 +237,8 @@ def write_stops_csv(path: str | os.PathLike, problem: Problem, routes_or_result)
     node, and at its last target on an open path; a free cycle ends with a row back at its
     first target (``order`` 1 again).
     ``leg_length`` is the distance from the previous row (0 on a robot's first row), so a
-    robot's legs sum to its route length; km for lat/lon instances.
+    robot's legs sum to its route length; km for lat/lon instances. RFC 4180: rows end in CR LF,
+    and a label holding a comma, a quote or a line break is quoted.
 
     Args:
       path: output file (written atomically; parent folders are created).
@@ -250,7 +252,7 @@ def write_stops_csv(path: str | os.PathLike, problem: Problem, routes_or_result)
     ex = _prepare(problem, routes_or_result, need_coords=False)
     xy_cols = [] if ex.xy is None else ["lat", "lon"] if ex.geographic else ["x", "y"]
     buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
+    w = csv.writer(buf, lineterminator="\r\n")  # "\r" in a label is then quoted too
     w.writerow(["robot", "order", "label", "node", "kind", *xy_cols, "leg_length", "unit"])
     for t in ex.tours:
         legs = [0.0, *t.legs.tolist()]
@@ -275,7 +277,7 @@ def _leaflet_page(ex: _Export, title: str, assets: dict[str, str | None] | None)
     try:
         import folium
     except ImportError:
-        raise ImportError("write_html: lat/lon maps need folium: pip install 'sine_jax[geo]'") from None
+        raise _deps.missing("folium") from None
     figure = folium.Figure(title=html.escape(title))
     fmap = folium.Map(tiles="OpenStreetMap", control_scale=True)
     fmap.add_to(figure)

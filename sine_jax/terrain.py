@@ -29,7 +29,7 @@ partitions work on them unchanged.
 **Computation.** ``scipy.sparse.csgraph.dijkstra`` from the targets' cells only
 (``indices=``) on the sparse grid graph of the traversable cells; the predecessors give the
 paths (kept while small, else recomputed per leg on demand). The distance matrix is cached
-on disk like the priors (:mod:`sine_jax.priors.cache`, keyed by the raster, extent and
+on disk like the priors (:mod:`sine_jax._cache`, keyed by the raster, extent and
 points). scipy is imported when a metric is built, never by ``import sine_jax``.
 """
 
@@ -44,8 +44,8 @@ from typing import Any
 
 import numpy as np
 
-from .priors import cache as _cache
-from .problem.instance import EARTH_RADIUS_M, Instance, pair_distances
+from . import _cache, _deps, _stop
+from .problem.instance import EARTH_RADIUS_M, MAX_COORD, Instance, pair_distances
 
 #: Largest raster :meth:`Terrain.land` / :meth:`Terrain.sea` build (cells).
 MAX_CELLS = 50_000_000
@@ -69,6 +69,8 @@ def _check_extent(extent, latlon: bool) -> tuple[float, float, float, float]:
         raise ValueError(f"extent: expected {names}, got {extent!r}") from None
     if len(vals) != 4 or not all(math.isfinite(v) for v in vals):
         raise ValueError(f"extent: expected four finite numbers {names}, got {extent!r}")
+    if max(abs(v) for v in vals) > MAX_COORD:  # the points' own limit: distances would overflow
+        raise ValueError(f"extent: beyond ±{MAX_COORD:g}, got {extent!r}; rescale the coordinates")
     a0, a1, b0, b1 = vals
     if not (a0 < a1 and b0 < b1):
         raise ValueError(f"extent: need min < max on both axes {names}, got {extent!r}")
@@ -160,9 +162,7 @@ class Terrain:
         try:
             from global_land_mask import globe
         except ImportError:
-            raise ImportError(
-                "Terrain.land / Terrain.sea need global-land-mask: pip install 'sine_jax[geo]'"
-            ) from None
+            raise _deps.missing("global_land_mask") from None
         lat = la0 + (np.arange(rows) + 0.5) * (la1 - la0) / rows
         lon = lo0 + (np.arange(cols) + 0.5) * (lo1 - lo0) / cols
         lon = (lon + 180.0) % 360.0 - 180.0
@@ -184,9 +184,7 @@ class Terrain:
         try:
             import rasterio
         except ImportError:
-            raise ImportError(
-                "Terrain.from_geotiff needs rasterio: pip install 'sine_jax[geotiff]'"
-            ) from None
+            raise _deps.missing("rasterio") from None
         try:
             with rasterio.open(path) as src:
                 if not 1 <= int(band) <= src.count:
@@ -422,7 +420,7 @@ class Terrain:
             point). ``0``: such a point is an error. Snapped points are listed in
             ``meta["snapped"]``: ``{"point", "label", "cell", "centre", "offset"}`` each
             (``offset``: the straight length to the centre, in the instance's units).
-          cache: read and write the on-disk cache (``SINE_JAX_NO_CACHE=1`` turns it off).
+          cache: read and write the on-disk cache, when it is on (:func:`sine_jax.configure`).
         Returns:
           an explicit-metric instance: weights = the shortest-path matrix (planar units, or
           metres for lat/lon, marked ``meta["latlon"]`` and ``meta["length_unit"] = "m"``),
@@ -483,7 +481,7 @@ class Terrain:
             kept["legs"] = legs
             return {"weights": d}
 
-        weights = _cache.cached(key, compute, use_cache=cache)["weights"]
+        weights = _cache.arrays(key, compute, use=cache)["weights"]
         legs = kept.get("legs") or TerrainLegs(self, p, r, c)
         meta: dict[str, Any] = {"terrain": repr(self)}
         if labels is not None:
@@ -541,6 +539,7 @@ def _shortest_paths(terrain: Terrain, p, r, c, who) -> tuple[np.ndarray, Terrain
     cell_d = np.empty((len(src), len(src)))
     batch = max(1, BATCH_BYTES // max(12 * n_g, 1))
     for s in range(0, len(src), batch):
+        _stop.check()
         d, pr = dijkstra(g, directed=True, indices=src[s : s + batch], return_predecessors=True)
         cell_d[s : s + batch] = d[:, src]
         if pred is not None:

@@ -134,7 +134,7 @@ def no_search(monkeypatch):
         (["--seeds", "1,x"], "seeds: expected comma-separated integers, got '1,x'"),
         (["--method", "pareto"], "argument --method: invalid choice: 'pareto'"),
         (["-a", "nope"], "algorithm: unknown algorithm 'nope'"),
-        (["--json", "{file}/f.json"], "output: cannot create folder"),
+        (["--json", "{file}/f.json"], "output: cannot write to folder"),
         (["--html", "{tmp}"], "is a folder, expected a file name"),
     ],
 )
@@ -147,6 +147,6 @@ def test_bad_input_is_one_line_before_the_search(tmp_path, capsys, no_search, ex
 def test_latlon_html_needs_folium_before_the_search(tmp_path, capsys, no_search, monkeypatch):
     monkeypatch.setitem(sys.modules, "folium", None)
     argv = ["front", "geographic-20", "--robots", "2", "--depot", "0", "--html", tmp_path / "m.html"]
-    assert "html: write_front_html: lat/lon pages need folium" in _usage_error(capsys, argv)
+    assert "lat/lon maps need folium" in _usage_error(capsys, argv)
     assert "robots: --robots M is required" in _usage_error(capsys, ["front", "uniform-40"])
     assert not list(tmp_path.iterdir())

@@ -104,3 +104,19 @@ def test_front_is_deterministic_with_fixed_budgets(small_front):
     p, kw, f = small_front
     g = sj.front(p, **kw)
     assert [(q.total, q.max) for q in f] == [(q.total, q.max) for q in g]
+
+
+def test_front_and_pareto_stay_functions_after_their_modules_are_imported():
+    import subprocess
+    import sys
+
+    code = (
+        "import sine_jax.front.search, sine_jax.pareto\n"
+        "from sine_jax.front import hypervolume\n"
+        "import sine_jax as sj\n"
+        "assert callable(sj.front) and sj.front.__module__ == 'sine_jax.front.search'\n"
+        "assert callable(sj.pareto) and sj.pareto.__module__ == 'sine_jax.pareto'\n"
+        "from sine_jax import front, pareto\n"
+        "assert front is sj.front and pareto is sj.pareto\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)

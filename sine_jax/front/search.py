@@ -37,6 +37,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .. import _stop
 from .. import algorithms as _alg
 from ..algorithms import sine_plus
 from ..colony.types import Params, as_params
@@ -214,13 +215,33 @@ def front(
     seed_list = _check(time_limit, points, method, seeds, algorithm)
     if method == "lambda" or (method == "auto" and algorithm != "sine+"):
         return _lambda_front(problem, seed_list, time_limit, points, algorithm, progress, kw)
+    with _stop.handling():  # a stop keeps what the archive holds by then
+        archive, rounds, lams = _search(problem, seed_list, t0, time_limit, points, progress, kw)
+    meta = {
+        "algorithm": "sine+",
+        "method": method,
+        "time_limit": float(time_limit),
+        "runtime": time.perf_counter() - t0,
+        "runs": len(archive),
+        "rounds": max(rounds, 0),
+        "lams": lams,
+        "stop_reason": "interrupted" if rounds < 0 else "time_limit",
+    }
+    return Front.from_points(archive, problem, meta)
+
+
+def _search(problem, seed_list, t0, time_limit, points, progress, kw) -> tuple[list, int, list]:
+    """The ends, then the ε rounds (module docstring): ``(archive, rounds run or -1 when a
+    signal stopped the search, the ends' λ values)``. A signal before any solution exists
+    raises :class:`~sine_jax._stop.Interrupted`."""
     split_end = sine_plus.choose_partition(problem, [1.0]) == "split"
     lams = [0.0] if split_end else [0.0, 1.0]  # λ = 1 alone from the tour's cut where it can
     n_ants = kw.pop("n_ants", 50)
     partition = kw.pop("partition", None)
     if partition is None:
         partition = sine_plus.choose_partition(problem, lams)
-    prep = sine_plus.prepare_plus(problem, n_ants, partition, kw.pop("candidates", "auto"), seed=0, chunk=25)
+    cand = kw.pop("candidates", "auto")
+    prep = _stop.call(sine_plus.prepare_plus, problem, n_ants, partition, cand, seed=0, chunk=25)
     stage1 = ENDS_SHARE * time_limit - (time.perf_counter() - t0)
     batch_share = len(lams) / (len(lams) + 1) if split_end else 1.0
     runs = solve_batch(
@@ -235,26 +256,28 @@ def front(
         eps_bound=True,  # the ε rounds' ILS program: compiled once, here
         **kw,
     )
-    archive = seed_points(problem) + [
+    archive = [
         _point(problem, r.routes, lams[i % len(lams)], None, r.seed, "lambda") for i, r in enumerate(runs)
     ]
+    if _stop.requested():
+        return archive, -1, lams
+    archive += _stop.call(seed_points, problem)
     if split_end:  # the min-sum end from the tour's cut, as sine+ solves λ = 1 alone
         for s in seed_list:
             left = ENDS_SHARE * time_limit - (time.perf_counter() - t0)
             share = left / (len(seed_list) - seed_list.index(s))
-            r = solve(problem, "sine+", seed=s, lam=1.0, n_ants=n_ants, time_limit=max(share, 1e-3), **kw)
+            try:
+                r = solve(problem, "sine+", seed=s, lam=1.0, n_ants=n_ants, time_limit=max(share, 1e-3), **kw)
+            except _stop.Interrupted:
+                return archive, -1, lams
             archive.append(_point(problem, r.routes, 1.0, None, s, "lambda"))
-    rounds = _eps_rounds(prep, archive, seed_list, points, t0, time_limit, kw)
-    meta = {
-        "algorithm": "sine+",
-        "method": method,
-        "time_limit": float(time_limit),
-        "runtime": time.perf_counter() - t0,
-        "runs": len(archive),
-        "rounds": rounds,
-        "lams": lams,
-    }
-    return Front.from_points(archive, problem, meta)
+            if _stop.requested():
+                return archive, -1, lams
+    try:
+        rounds = _eps_rounds(prep, archive, seed_list, points, t0, time_limit, kw)
+    except _stop.Interrupted:  # a stop before a round's first chunk ended: the archive stands
+        return archive, -1, lams
+    return archive, (-1 if _stop.requested() else rounds), lams
 
 
 def _eps_rounds(prep, archive: list, seed_list, points: int, t0: float, time_limit: float, kw) -> int:
@@ -283,19 +306,25 @@ def _eps_rounds(prep, archive: list, seed_list, points: int, t0: float, time_lim
         eps_row = [np.inf, np.inf, *probe, *eps]
         pj = _batch_params(base, lam_row * len(seed_list), eps_row * len(seed_list))
         if prog is None:
-            prog = sine_plus.ils_program(prep, pj, keys, opt, time_limit)
+            prog = _stop.call(sine_plus.ils_program, prep, pj, keys, opt, time_limit)
         starts = [best_max, best_tot, *([best_max] * len(probe)), *(_start_for(archive, e) for e in eps)]
         round_keys = jax.vmap(lambda k, r=r: jax.random.fold_in(k, 1000 + r))(prog.keys)
-        state = sine_plus.warm_start(
-            prep, pj, round_keys, [list(p.routes) for p in starts] * len(seed_list), opt
+        state = _stop.call(
+            sine_plus.warm_start, prep, pj, round_keys, [list(p.routes) for p in starts] * len(seed_list), opt
         )
         out = loop.run([sine_plus.ils_phase(prog, pj)], state, t0=t0, time_limit=end)
-        ph, st = out.last()
+        assert out.answer is not None  # loop.run raises where no chunk completed
+        ph, snap = out.answer
         held = False
         for b in range(B):
             i = b % points
             pt = _point(
-                problem, ph.routes(st, b), lam_row[i], eps_row[i], seed_list[b // points], _SOURCES[min(i, 3)]
+                problem,
+                ph.routes(snap, b),
+                lam_row[i],
+                eps_row[i],
+                seed_list[b // points],
+                _SOURCES[min(i, 3)],
             )
             if probe and i == 2:  # a probe that did not end within its ε is kept without it
                 ok = pt.max <= probe[0] * (1 + 1e-6)
