@@ -179,8 +179,10 @@ def test_sigterm_during_a_33810_target_preparation(tmp_path):
 
 
 def test_a_missing_optional_package_fails_before_solving(tmp_path):
-    """``--html`` of a lat/lon problem without folium (its import blocked) fails in under a
-    second, before anything is solved or written: one line naming folium, status 2."""
+    """``--html`` of a lat/lon problem without folium (its import blocked) fails before
+    anything is solved or written: one line naming folium, status 2. The process, interpreter
+    start-up included, ends within a few seconds of its 20-s solve (about 0.5 s idle, 1.4 s
+    seen under the parallel suite on 2 cores: the bound is loose so the test cannot flake)."""
     csv = tmp_path / "pts.csv"
     rows = (f"p{i},{-74.6 + 0.01 * i},{164.2 + 0.02 * (i % 3)}" for i in range(12))
     csv.write_text("label,lat,lon\n" + "\n".join(rows))
@@ -194,7 +196,8 @@ def test_a_missing_optional_package_fails_before_solving(tmp_path):
         [sys.executable, "-c", code, *args], capture_output=True, text=True, cwd=ROOT, timeout=60
     )
     took = time.monotonic() - t
-    assert p.returncode == 2 and took < 1.0, (p.returncode, took, p.stderr)
+    assert p.returncode == 2 and took < 5.0, (p.returncode, took, p.stderr)
+    assert not any(path.exists() for path in outs.values())
     assert p.stderr.strip().splitlines() == [
         "sine-jax: error: write_html: lat/lon maps need folium: pip install 'sine_jax[geo]'"
     ]
@@ -251,13 +254,23 @@ def test_a_step_that_cannot_check_is_abandoned_after_the_grace_time(handled):
     assert e.value.signal == "SIGINT" and 0.1 + _stop.GRACE <= took < 0.1 + _stop.GRACE + 0.3
 
 
+def _signals_at(handled, *ats: float) -> list[threading.Timer]:
+    """SIGINTs delivered at ``ats`` seconds from now; join the timers before the test ends, so
+    that no signal reaches a later test (outside the handler, a SIGINT raises there)."""
+    timers = [threading.Timer(at, handled, ("SIGINT",)) for at in ats]
+    for tm in timers:
+        tm.start()
+    return timers
+
+
 def test_a_second_signal_abandons_at_once(handled):
-    for at in (0.1, 0.15):  # apart: two signals pending at once are delivered as one
-        threading.Timer(at, handled, ("SIGINT",)).start()
+    timers = _signals_at(handled, 0.1, 0.15)  # apart: two signals pending at once are delivered as one
     t = time.monotonic()
     with pytest.raises(_stop.Interrupted):
         _stop.call(time.sleep, 3.0)
     assert time.monotonic() - t < 0.15 + _stop.GRACE / 2 and _stop.hurried()
+    for tm in timers:
+        tm.join()
 
 
 def test_a_checking_step_stops_itself_and_so_does_an_abandoned_one(handled):
@@ -272,11 +285,12 @@ def test_a_checking_step_stops_itself_and_so_does_an_abandoned_one(handled):
         pass
     stopped = threading.Event()
     _stop._REC.clear()  # a fresh record: the step runs until abandoned
-    for at in (0.1, 0.15):
-        threading.Timer(at, handled, ("SIGINT",)).start()
+    timers = _signals_at(handled, 0.1, 0.15)
     with pytest.raises(_stop.Interrupted):
         _stop.call(_spin, 30.0, stopped)
     assert stopped.wait(1.0)
+    for tm in timers:
+        tm.join()
 
 
 def test_handling_restores_the_handlers_and_forgets(defaults):

@@ -148,7 +148,7 @@ def test_loop_does_not_start_a_chunk_that_would_end_late(monkeypatch):
         time.sleep(0.3)
         return state + 1, np.zeros((1, 1, 3))
 
-    phase = Phase(run=run, budget=100, length=1, routes=lambda s, b: [], best=lambda s: s)
+    phase = Phase(run=run, budget=100, length=1, snapshot=lambda s: s, routes=lambda s, b: [], name="test")
     monkeypatch.setattr(loop, "LATE_SLACK", 0.05)
     t0 = time.perf_counter()
     out = loop.run([phase], 0, t0=t0, time_limit=1.0)
