@@ -37,7 +37,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import _exported
+from .. import _device, _exported
 from ..colony.engine import Spec
 from ..colony.types import Params
 from ..layout import Prepared, check_memory, nearest_slots, point_distances, prepare, use_points
@@ -379,8 +379,8 @@ def warm_start(prep: Prepared, params, keys, routes: list, opt: PlusOptions):
     phase under the same ``opt``."""
     L = ils_route_width(prep, opt)
     flat = [prep.layout.to_flat(r, L) for r in routes]
-    r = jnp.asarray(np.stack([f[0] for f in flat]))
-    c = jnp.asarray(np.stack([f[1] for f in flat]))
+    r = _device.put(np.stack([f[0] for f in flat]))
+    c = _device.put(np.stack([f[1] for f in flat]))
     bound = eps_bound(opt, params)
     return _ils_start_b(keys, r, c, prep.arrays.ls, params, batched=keys.shape[0] > 1, bound=bound)
 
@@ -443,7 +443,8 @@ class ILSProgram(NamedTuple):
       init: ``(keys, colony best tours, ls, params) -> state`` (compiled).
       chunk: ``(state, ls, params, n_steps) -> (state, history)`` (compiled).
       keys: the batch's ILS keys. ls: the LS arrays. steps: rounds (budget); length: rounds per
-      chunk; routes: ``(state, b) -> host routes``; compiled: seconds spent compiling, or None.
+      chunk; routes: ``(snapshot, b) -> host routes`` (the snapshot of :func:`_best_routes`);
+      compiled: seconds spent compiling, or None.
     """
 
     init: Any

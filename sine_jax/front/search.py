@@ -34,13 +34,12 @@ from dataclasses import replace
 from typing import Any
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 
-from .. import _stop
+from .. import _device, _stop
 from .. import algorithms as _alg
 from ..algorithms import sine_plus
-from ..colony.types import Params, as_params
+from ..colony.types import Params
 from ..objectives import evaluate
 from ..priors import partition
 from ..priors.initial_tour import christofides
@@ -166,8 +165,8 @@ def _point(problem: Problem, routes, lam, eps, seed: int, source: str) -> FrontP
 
 def _batch_params(base: Params, lams: Sequence[float], epss: Sequence[float]):
     """A batch of Params (float32 leaves with a leading axis) with these λ and ε."""
-    rows = [as_params(base._replace(lam=lam, eps=eps)) for lam, eps in zip(lams, epss)]
-    return jax.tree.map(lambda *xs: jnp.stack(xs), *rows)
+    rows = [base._replace(lam=lam, eps=eps) for lam, eps in zip(lams, epss)]
+    return jax.tree.map(lambda *xs: _device.put(np.asarray(xs, dtype=np.float32)), *rows)
 
 
 def _lambda_front(problem, seed_list, time_limit, points, algorithm, progress, kw) -> Front:
