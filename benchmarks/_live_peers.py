@@ -11,7 +11,9 @@ the peer cannot express, a crash, no feasible solution or a solution that breaks
 bounds is a run with that ``status`` (a row for the store), not an exception.
 
 LKH-3 (3.0.8; research/peers.md): the binary's path is given (``--lkh``, default ``$LKH3_BIN``);
-its sources and build stay outside the repository. The problem goes as an EXPLICIT FULL_MATRIX of
+its sources and build stay outside the repository (``benchmarks/build_lkh3.sh SRC`` builds it
+into ``~/.cache/sine_jax/lkh3`` and prints the path; checked: eil51, m = 3, MINMAX, 10 s →
+159.57, the published value). The problem goes as an EXPLICIT FULL_MATRIX of
 the float distances over ``[depot] + targets`` scaled by a power of ten so the longest edge is in
 ``[1e5, 1e6)`` and rounded (LKH-3 keeps ``M = INT_MAX / 2 / PRECISION`` ≈ 1.07e7 for the depot
 copies, so edges stay well below that); ``SPECIAL`` (Helsgaun's mTSP setting), ``RUNS = 1``,
