@@ -1,12 +1,14 @@
-"""Live peers for the benchmarks: LKH-3's mTSP (one depot, MINMAX / MINSUM) and PyVRP's iterated
-local search under an ε-constraint (least total, every route at most ε), each run to a wall-time
-budget and re-scored in float64 by :func:`sine_jax.evaluate`.
+"""Live peers for the benchmarks: LKH-3's mTSP (one depot, MINMAX / MINSUM), HGS-CVRP (one depot,
+capacities, least total) and PyVRP's iterated local search under an ε-constraint (least total,
+every route at most ε), each run to a wall-time budget and re-scored in float64 by
+:func:`sine_jax.evaluate`.
 
     run = lkh3_mtsp(prob, "MINMAX", seconds=7.5, seed=0, binary="~/.cache/lkh3/LKH-3.0.8/LKH")
+    run = hgs_cvrp(prob, seconds=7.5, seed=0)                 # least total, capacity = max_targets
     run = pyvrp_eps(prob, eps=None, seconds=7.5, seed=0)      # least total (no ε)
     run = pyvrp_eps(prob, eps=1234.5, seconds=7.5, seed=0)    # least total, every route <= ε
 
-Both return a :class:`PeerRun` and never raise for a peer's failure: a missing binary, a problem
+All return a :class:`PeerRun` and never raise for a peer's failure: a missing binary, a problem
 the peer cannot express, a crash, no feasible solution or a solution that breaks ε or the size
 bounds is a run with that ``status`` (a row for the store), not an exception.
 
@@ -26,6 +28,17 @@ and the process wall time is what is reported. The binary must print the best to
 ``LKH`` main writes ``TOUR_FILE`` instead, which is read when given). It has one depot: problems
 with per-robot depots, or size bounds that differ between robots, are "not applicable".
 
+HGS-CVRP (Vidal's C++ hybrid genetic search with SWAP*, through ``hygese`` in the ``bench``
+extra; research/peers.md): the float64 distances over ``[depot] + targets`` (the depot must be
+index 0; no rounding), unit demands, ``vehicle_capacity = max_targets`` (``n_targets`` when the
+problem has no bounds), ``num_vehicles = m`` (a fleet limit: fewer routes are padded with empty
+ones, which :func:`sine_jax.evaluate` refuses when every robot must visit a target), HGS's
+default parameters, ``seed = seed``. ``timeLimit`` counts CPU seconds from the start of the C
+call, so it is set to the budget less the wall time already spent and a ``slack`` for starting
+the process; the run is a child process (a crash of the C library is a row, not the end of the
+panel) and its wall time, process start included, is what is reported. It has one depot and no
+minimum sizes above 1: other problems are "not applicable".
+
 PyVRP ILS (``pyvrp >= 0.13``: an iterated local search, not the genetic algorithm): ``m``
 vehicles, one vehicle type per depot (``num_available`` = robots there, start = end = that
 depot); unit demands and capacity = ``max_targets`` when the problem has size bounds, no load
@@ -44,6 +57,8 @@ time windows), and ε is on ``max_distance``. The reported total and max are the
 
 from __future__ import annotations
 
+import importlib.util
+import json
 import math
 import os
 import shutil
@@ -61,11 +76,12 @@ import numpy as np
 LKH3_ENV = "LKH3_BIN"
 #: Names of the peers in tables and stores.
 LKH3 = "LKH-3"
+HGS = "HGS-CVRP"
 PYVRP = "PyVRP ILS"
 #: Run statuses. ``ok``: feasible and re-scored; ``infeasible``: the peer's answer breaks ε, the
 #: size bounds or the partition (or it found none); ``failed``: the peer crashed or timed out;
 #: ``unavailable``: the peer is not installed here; ``not applicable``: the peer cannot express
-#: the problem (LKH-3 and per-robot depots).
+#: the problem (LKH-3 and HGS-CVRP and per-robot depots).
 STATUSES = ("ok", "infeasible", "failed", "unavailable", "not applicable")
 
 
@@ -309,6 +325,104 @@ def lkh3_mtsp(
     return rescore(run, prob)
 
 
+# ------------------------------------------------------------------------------ HGS-CVRP
+def hgs_applicable(prob) -> str:
+    """``""`` when HGS-CVRP (one depot, one capacity, least total) can take ``prob``, else why not."""
+    deps = prob.robot_depots
+    if deps is None or len(set(deps.tolist())) != 1:
+        return "HGS-CVRP has one depot; this problem has per-robot depots"
+    if getattr(prob, "ends", "start") != "start":
+        return "HGS-CVRP's routes return to the depot; this problem has other ends"
+    if prob.max_length is not None or prob.speeds is not None:
+        return "HGS-CVRP (as run here) takes no per-robot speeds or route-length limits"
+    lo, hi = prob.bounds
+    if len(set(hi.tolist())) > 1 or int(lo.max()) > 1:
+        return "HGS-CVRP takes one vehicle capacity and no minimum route size above 1"
+    return ""
+
+
+def hgs_routes(paths: list[list[int]], prob) -> list[np.ndarray]:
+    """Our routes from HGS-CVRP's client paths over ``[depot] + targets`` (clients ``1 … N``),
+    padded with empty routes up to ``m`` (more than ``m`` are kept: the check refuses them)."""
+    targets = np.asarray(prob.targets, dtype=np.int64)
+    routes = [targets[np.asarray(p, dtype=np.int64) - 1] for p in paths]
+    routes += [np.zeros(0, dtype=np.int64)] * (prob.n_robots - len(routes))
+    return routes
+
+
+def _hgs_worker(folder: Path) -> None:  # pragma: no cover - runs in the child process
+    """The child process of :func:`hgs_cvrp`: solve ``folder/dist.npy`` with ``folder/job.json``,
+    write ``folder/out.json``."""
+    from hygese import AlgorithmParameters, Solver
+
+    job = json.loads((folder / "job.json").read_text())
+    d = np.load(folder / "dist.npy")
+    demands = np.ones(len(d))
+    demands[0] = 0.0
+    t0 = time.perf_counter()
+    sol = Solver(AlgorithmParameters(timeLimit=job["limit"], seed=job["seed"]), verbose=False).solve_cvrp(
+        {
+            "distance_matrix": d,
+            "demands": demands,
+            "vehicle_capacity": job["capacity"],
+            "num_vehicles": job["m"],
+            "depot": 0,
+        }
+    )
+    out = {"routes": [[int(x) for x in r] for r in sol.routes], "cost": sol.cost, "time": sol.time}
+    out["inner_wall"] = time.perf_counter() - t0
+    (folder / "out.json").write_text(json.dumps(out))
+
+
+def hgs_cvrp(prob, seconds: float, seed: int, slack: float = 0.3) -> PeerRun:
+    """HGS-CVRP on ``prob`` (least total, capacity ``max_targets``) to about ``seconds`` of wall
+    time; see the module docstring. ``slack``: the wall seconds expected beyond HGS's CPU limit
+    (starting the child process, importing ``hygese``, reading its answer), taken off the limit."""
+    run = PeerRun(HGS, "MINSUM", None, float(seconds))
+    why = hgs_applicable(prob)
+    if why:
+        run.status, run.error = "not applicable", why
+        return run
+    if importlib.util.find_spec("hygese") is None:
+        run.status, run.error = "unavailable", "hygese is not installed; pip install hygese (the bench extra)"
+        return run
+    t0 = time.perf_counter()
+    folder = Path(tempfile.mkdtemp(prefix="hgs_"))
+    try:
+        nodes = np.concatenate([prob.robot_depots[:1], np.asarray(prob.targets, dtype=np.int64)])
+        np.save(
+            folder / "dist.npy", np.ascontiguousarray(prob.instance.dist[np.ix_(nodes, nodes)], np.float64)
+        )
+        cap = int(prob.bounds[1][0]) if prob.has_bounds else prob.n_targets
+        limit = max(seconds - (time.perf_counter() - t0) - slack, 0.1 * seconds)
+        job = {"limit": limit, "seed": int(seed), "capacity": cap, "m": prob.n_robots}
+        (folder / "job.json").write_text(json.dumps(job))
+        run.limit = limit
+        cmd = [sys.executable, str(Path(__file__).resolve()), "--hgs-worker", str(folder)]
+        try:
+            out = subprocess.run(cmd, capture_output=True, text=True, timeout=3 * seconds + 60)
+        except subprocess.TimeoutExpired:
+            run.wall = time.perf_counter() - t0
+            run.error = f"HGS-CVRP did not stop within {3 * seconds + 60:g} s"
+            return run
+        run.wall = time.perf_counter() - t0
+        if out.returncode != 0 or not (folder / "out.json").is_file():
+            run.error = f"HGS-CVRP exit {out.returncode}; {(out.stderr or out.stdout)[-300:].strip()}"
+            return run
+        ans = json.loads((folder / "out.json").read_text())
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    run.routes, run.status = hgs_routes(ans["routes"], prob), "ok"
+    run.info = {
+        "capacity": cap,
+        "cost": ans["cost"],
+        "hgs_time": ans["time"],
+        "inner_wall": ans["inner_wall"],
+    }
+    run.info["n_routes"] = len(ans["routes"])
+    return rescore(run, prob)
+
+
 # ------------------------------------------------------------------------------ PyVRP
 def pyvrp_eps(prob, eps: float | None, seconds: float, seed: int) -> PeerRun:
     """PyVRP ILS: the least total with every route at most ``eps`` (``None``: no bound) in about
@@ -409,8 +523,14 @@ def _self_test() -> int:  # pragma: no cover - a manual check: python benchmarks
         print(obj, r.status, r.total, r.max, f"{r.wall:.2f} s", r.error)
     r = pyvrp_eps(prob, None, 5.0, 0)
     print("PyVRP", r.status, r.total, r.max, f"{r.wall:.2f} s", r.error)
+    cap = sj.Problem(prob.instance, m, depots=0, min_targets=1, max_targets=-(-prob.n_targets // m))
+    r = hgs_cvrp(cap, 5.0, 0)
+    print("HGS-CVRP", r.status, r.total, r.max, f"{r.wall:.2f} s", r.error)
     return 0
 
 
 if __name__ == "__main__":  # pragma: no cover
+    if sys.argv[1:2] == ["--hgs-worker"]:
+        _hgs_worker(Path(sys.argv[2]))
+        sys.exit(0)
     sys.exit(_self_test())

@@ -6,7 +6,9 @@ the documentation site ``docs/benchmarks/tables.md`` (the same tables) and
     python benchmarks/report.py --check    # exit 1 when a generated file is out of date
 
 Every panel is rendered by its benchmark's own ``table`` / ``report`` code (imported, not
-copied): the min-sum and min-max peer panels by :func:`benchmarks.peers.table`, the baselines by
+copied): the held-out and development panels against live peers by
+:func:`benchmarks.peers.table` (first: the held-out figures are the headline), the earlier
+min-sum and min-max peer stores by :func:`benchmarks._peers_published.table`, the baselines by
 :func:`benchmarks.baselines_bench.report`, the ``sj.front`` panel (when its store exists) by
 ``benchmarks/front.py table``. Each panel names its store, how many records it holds and the
 commits (and machines, where recorded) its records carry. The output depends on the stores
@@ -85,12 +87,34 @@ def _line(text: str, *starts: str) -> str:
 
 
 # ------------------------------------------------------------------------------ panels
-def _peers(part: str, time: float) -> Callable[[Path], str]:
+def _live(split: str) -> Callable[[Path], str]:
     def render(store: Path) -> str:
         from benchmarks import peers
 
+        args = argparse.Namespace(time=None, store=str(store), panel=split)
+        return _captured(lambda: peers.table(args))
+
+    return render
+
+
+def _live_headline(split: str) -> Callable[[str], str]:
+    return lambda text: "; ".join(
+        line[2:].strip() for line in text.splitlines() if line.startswith(f"- {split} ")
+    )
+
+
+def _live_records(split: str) -> Callable[[Path], list[dict]]:
+    return lambda store: [r for r in _jsonl(store) if r.get("split") == split]
+
+
+def _peers(part: str, time: float) -> Callable[[Path], str]:
+    def render(store: Path) -> str:
+        from benchmarks import _peers_published, peers
+
         args = argparse.Namespace(time=time, store=str(store), figure=None)
-        return _captured(lambda: peers.table(args, part, store))
+        return _captured(
+            lambda: _peers_published.table(args, part, store, peers.MINSUM_CELLS, peers.LKH3_MINMAX)
+        )
 
     return render
 
@@ -134,6 +158,22 @@ def _front_bench(store: Path) -> str:
 
 
 PANELS = [
+    Panel(
+        "Held-out cells: sine+ vs live LKH-3, HGS-CVRP and PyVRP ILS, same wall time",
+        "live-peers-held-out-and-development-panels",
+        BENCH / "peers.jsonl.gz",
+        _live("held-out"),
+        _live_headline("held-out"),
+        _live_records("held-out"),
+    ),
+    Panel(
+        "Development cells: sine+ vs live LKH-3, HGS-CVRP and PyVRP ILS, same wall time",
+        "live-peers-held-out-and-development-panels",
+        BENCH / "peers.jsonl.gz",
+        _live("dev"),
+        _live_headline("dev"),
+        _live_records("dev"),
+    ),
     Panel(
         "Min-sum with depots: sine+ vs PyVRP, 30 s",
         "min-sum-with-depots-sine-vs-pyvrp-hgs-same-wall-time",
