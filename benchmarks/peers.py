@@ -13,7 +13,8 @@ Protocol, per (cell, seed, peer), in this order:
 
 1. **The peer runs first**, to the cell's budget ``T`` (:func:`budget`: 60 s up to 1 000 targets,
    300 s above; ``--time`` overrides it, for smoke runs), through :mod:`benchmarks._live_peers`:
-   **LKH-3** 3.0.8's mTSP (``--lkh`` or ``$LKH3_BIN``; ``benchmarks/build_lkh3.sh`` builds it),
+   **LKH-3** 3.0.8's mTSP (``--lkh``, ``$LKH3_BIN`` or where ``benchmarks/build_lkh3.sh`` builds
+   it, :data:`LKH3_BUILT`),
    ``MTSP_OBJECTIVE = MINMAX`` on min-max cells (``MINSUM`` with the size bounds as
    ``MTSP_MIN_SIZE`` / ``MTSP_MAX_SIZE`` on min-sum cells when ``--peers`` names ``lkh3``);
    **HGS-CVRP** (``hygese``; float distances, depot index 0, capacity = ``max_targets``, unit
@@ -162,6 +163,9 @@ HELD_OUT_INSTANCES = ("tsp225", "pr299", "p654", "nrw1379", "u1817", "u2152", "f
 SEEDS = (0, 1, 2)
 SMALL_TARGETS, SMALL_T, LARGE_T = 1000, 60.0, 300.0
 DEFAULT_STORE = ROOT / "benchmarks" / "peers.jsonl.gz"
+#: Where ``benchmarks/build_lkh3.sh`` puts LKH-3 by default: used when neither ``--lkh`` nor
+#: ``$LKH3_BIN`` names a binary.
+LKH3_BUILT = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "sine_jax/lkh3/LKH-3.0.8/LKH"
 #: ``--peers`` keys and the peers' names.
 PEER_KEYS = {"lkh3": LKH3, "hgs": HGS, "pyvrp": PYVRP}
 
@@ -249,18 +253,19 @@ def panel_cells(panel: str) -> list[Cell]:
 
 
 def select_cells(panel: str, spec: str | None) -> list[Cell]:
-    """The panel's cells, or those of them named in ``spec`` (comma-separated)."""
+    """The panel's cells, or those of them named in ``spec`` (comma-separated cell or instance
+    names: an instance selects all its cells of the panel)."""
     cells = panel_cells(panel)
     if not spec:
         return cells
     want = spec.split(",")
-    names = {c.name for c in cells}
+    names = {c.name for c in cells} | {c.instance for c in cells}
     bad = [w for w in want if w not in names]
     if bad:
         raise SystemExit(
             f"--cells: not in the {panel} panel: {bad}; `peers.py cells --panel {panel}` lists them"
         )
-    return [c for c in cells if c.name in want]
+    return [c for c in cells if c.name in want or c.instance in want]
 
 
 def minsum_problem(instance: str, m: int, mode: str):
@@ -441,16 +446,23 @@ def plan(cells: list[Cell], seeds: list[int], keys, T_override, rows: list[dict]
     return todo
 
 
+def _expected(cell: Cell, T: float, peer: str, pending: dict | None) -> float:
+    """Wall seconds a planned pair should take: none where the peer cannot take the cell."""
+    if cell.depots != "s" and peer in (LKH3, HGS):
+        return 0.0
+    return T if pending is not None else 2 * T
+
+
 def panel(args) -> int:
     store = Path(args.store or DEFAULT_STORE)
-    binary = lkh3_binary(args.lkh)
+    binary = lkh3_binary(args.lkh) or lkh3_binary(LKH3_BUILT)
     seeds = [int(s) for s in args.seeds.split(",")]
     keys = args.peers.split(",") if args.peers else None
     if keys and not set(keys) <= set(PEER_KEYS):
         raise SystemExit(f"--peers: expected some of {sorted(PEER_KEYS)}, got {keys}")
     cells = select_cells(args.panel, args.cells)
     todo = plan(cells, seeds, keys, args.time, load(store))
-    est = sum(T if p is not None else 2 * T for _, _, T, _, p in todo)
+    est = sum(_expected(c, T, peer, p) for c, _, T, peer, p in todo)
     print(
         f"# peers {args.panel}: {len(cells)} cells, seeds {seeds}; {len(todo)} (peer, sine+) pairs to "
         f"run, about {est / 3600:.1f} h; LKH-3 {binary or 'unavailable'}; store {store}",
@@ -613,7 +625,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("command", choices=["cells", "run", "table", "published"])
     ap.add_argument("--panel", default=None, help="held-out (run's default), dev or all (table's default)")
-    ap.add_argument("--cells", default=None, help="run: only these cells of the panel")
+    ap.add_argument("--cells", default=None, help="run: only these cells (or instances) of the panel")
     ap.add_argument("--seeds", default=",".join(map(str, SEEDS)))
     ap.add_argument(
         "--peers",
@@ -623,7 +635,7 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--time", type=float, default=None, help="seconds per peer run instead of the rule (smoke runs)"
     )
-    ap.add_argument("--lkh", default=None, help="the LKH-3 binary (default $LKH3_BIN)")
+    ap.add_argument("--lkh", default=None, help="the LKH-3 binary (default $LKH3_BIN, else build_lkh3.sh's)")
     ap.add_argument(
         "--store", default=None, help=f"gzip JSONL store (default {DEFAULT_STORE.relative_to(ROOT)})"
     )
@@ -665,7 +677,8 @@ def print_cells(which: str) -> int:
         runs = [p for p in peers if c.depots == "s" or p == PYVRP]  # one depot: LKH-3, HGS-CVRP
         total += T * 2 * len(SEEDS) * len(runs)
         obj = "max" if c.part == "minmax" else "total"
-        print(f"| {c.name} | {c.split} | {c.instance} | {t} | {c.m} | {obj} | {T:g} | {', '.join(peers)} |")
+        names = ", ".join(p if p in runs else f"{p} (not applicable)" for p in peers)
+        print(f"| {c.name} | {c.split} | {c.instance} | {t} | {c.m} | {obj} | {T:g} | {names} |")
     rule = held_out_rule(sizes) if sizes else None
     n = len(panel_cells(which))
     print(f"\n{n} cells × {len(SEEDS)} seeds: about {total / 3600:.1f} h of runs (peer, then sine+)")

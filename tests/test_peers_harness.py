@@ -84,6 +84,8 @@ def test_panels_and_budget():
         peers.panel_cells("tuned")
     with pytest.raises(SystemExit):
         peers.select_cells("held-out", "lin318-3")  # a dev cell
+    both = peers.select_cells("held-out", f"{mm.instance},{ms.name}")
+    assert len(both) == len(peers.MINMAX_M) + len(peers.MINSUM_M)  # the instance's cells
 
 
 # ------------------------------------------------------------------------------ decode, re-score
@@ -224,10 +226,13 @@ def test_hgs_cvrp_live():
     assert all(len(r) <= 4 for r in run.routes)
 
 
-@pytest.mark.skipif(L.lkh3_binary() is None, reason="no LKH-3 binary ($LKH3_BIN)")
+LKH3_BIN = L.lkh3_binary() or L.lkh3_binary(peers.LKH3_BUILT)
+
+
+@pytest.mark.skipif(LKH3_BIN is None, reason="no LKH-3 binary ($LKH3_BIN, benchmarks/build_lkh3.sh)")
 def test_lkh3_live():
     prob = _problem(n=13, m=3)
-    run = L.lkh3_mtsp(prob, "MINMAX", 0.3, 0, L.lkh3_binary())
+    run = L.lkh3_mtsp(prob, "MINMAX", 0.3, 0, LKH3_BIN)
     assert run.status == "ok", run.error
     assert math.isclose(run.max, sj.evaluate(prob, run.routes).max)
 
