@@ -52,7 +52,11 @@ vehicles idle when that saves distance, so each target→target edge carries a *
 vehicle costs at most twice the longest edge in distance (serve one target alone from that
 vehicle's depot), so with ``B`` above that the least cost uses every vehicle and, among such
 solutions, has the least distance. ``duration`` is not otherwise constrained (no shift limit, no
-time windows), and ε is on ``max_distance``. The reported total and max are the float64 re-score.
+time windows), and ε is on ``max_distance``. Where the capacities already force every vehicle
+into use (``n_targets > (m − 1)·max_targets``: one vehicle fewer cannot carry them all) there is
+no bonus (zero durations, no duration cost): the bonus costs PyVRP about 3× its iterations per
+second (st70, 2 per-robot depots, capacity 34: 1 296 against 4 473 iterations in 4 s). The
+reported total and max are the float64 re-score.
 """
 
 from __future__ import annotations
@@ -444,13 +448,14 @@ def pyvrp_eps(prob, eps: float | None, seconds: float, seed: int) -> PeerRun:
     targets = [int(t) for t in prob.targets]
     is_t = np.zeros(n, dtype=bool)
     is_t[targets] = True
-    bonus = int(2 * D.max() + 10)
-    dur = np.where(is_t[:, None] & is_t[None, :], bonus, 0).astype(np.int64)
-    np.fill_diagonal(dur, 0)
     deps = prob.robot_depots
     dep_nodes = sorted(set(deps.tolist()))
     bounded = prob.has_bounds
     cap = int(prob.bounds[1].max()) if bounded else None
+    forced = cap is not None and prob.n_targets > (prob.n_robots - 1) * cap  # every vehicle used
+    bonus = 0 if forced else int(2 * D.max() + 10)
+    dur = np.where(is_t[:, None] & is_t[None, :], bonus, 0).astype(np.int64)
+    np.fill_diagonal(dur, 0)
     max_d = None if eps is None else math.floor(eps * s)
     model = Model()
     locs = [model.add_location(x=0, y=0) for _ in range(n)]
@@ -462,7 +467,7 @@ def pyvrp_eps(prob, eps: float | None, seconds: float, seed: int) -> PeerRun:
             capacity=[cap] if bounded else [],
             start_depot=depots[d],
             end_depot=depots[d],
-            unit_duration_cost=1,
+            unit_duration_cost=1 if bonus else 0,
             **kw,
         )
     for t in targets:

@@ -243,3 +243,57 @@ def test_pyvrp_live():
     run = L.pyvrp_eps(prob, None, 0.5, 0)
     assert run.status == "ok", run.error
     assert len(run.routes) == 3 and all(1 <= len(r) <= 4 for r in run.routes)
+
+
+def test_run_loop_stores_resumes_and_pairs_times(tmp_path, monkeypatch):
+    """The run loop with stand-in solvers: every pair stored, a rerun runs nothing, a peer row
+    without its sine+ row gets only sine+, with the peer's measured wall time."""
+    prob = _problem(n=13, m=3, min_targets=1, max_targets=4)
+    calls: list = []
+
+    def fake_peer(peer, cell, prob_, T, seed, binary):
+        calls.append(("peer", peer, seed))
+        if peer == L.HGS:
+            return L.PeerRun(peer, "MINSUM", None, T, status="failed", wall=0.1, error="crashed")
+        routes = [np.arange(1, 5), np.arange(5, 9), np.arange(9, 13)]
+        return L.rescore(L.PeerRun(peer, "eps", None, T, wall=T + 0.5, routes=routes, status="ok"), prob_)
+
+    def fake_ours(prob_, lam, seconds, seed):
+        calls.append(("ours", seconds, seed))
+        return {
+            "time_limit": seconds,
+            "status": "ok",
+            "wall": seconds,
+            "routes": None,
+            "total": 1.0,
+            "max": 1.0,
+        }
+
+    monkeypatch.setattr(peers, "run_peer", fake_peer)
+    monkeypatch.setattr(peers, "run_ours", fake_ours)
+    monkeypatch.setattr(peers, "cell_problem", lambda cell: prob)
+    store = tmp_path / "s.jsonl.gz"
+    argv = [
+        "run",
+        "--cells",
+        "tsp225-3s",
+        "--seeds",
+        "0",
+        "--time",
+        "2",
+        "--store",
+        str(store),
+        "--no-warmup",
+    ]
+    _printed(lambda: peers.main(argv))
+    # HGS failed without routes: sine+ gets the budget (2 s); PyVRP's wall was 2.5 s
+    assert calls == [("peer", L.HGS, 0), ("ours", 2.0, 0), ("peer", L.PYVRP, 0), ("ours", 2.5, 0)]
+    rows = peers.load(store)
+    assert [r["kind"] for r in rows] == ["peer", "ours", "peer", "ours"]
+    assert rows[2]["routes"] == [[1, 2, 3, 4], [5, 6, 7, 8], [9, 10, 11, 12]]
+    calls.clear()
+    _printed(lambda: peers.main(argv))
+    assert calls == []  # everything stored
+    append(store, {**rows[2], "seed": 1})  # a peer row of seed 1 cut off before its sine+ run
+    _printed(lambda: peers.main([*argv[:4], "0,1", *argv[5:]]))
+    assert calls == [("peer", L.HGS, 1), ("ours", 2.0, 1), ("ours", 2.5, 1)]
