@@ -7,6 +7,8 @@ import contextlib
 import importlib.util
 import io
 import math
+import re
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -57,6 +59,38 @@ def test_held_out_instances_are_the_rule_on_the_data():
     if not set(peers.HELD_OUT_INSTANCES) <= set(sizes):
         pytest.skip("the TSPLIB folder ($SINE_JAX_DATA) is not here")
     assert tuple(peers.held_out_rule(sizes)) == peers.HELD_OUT_INSTANCES
+
+
+#: Files that may name the held-out instances: the panel, its tests, its store and its reports.
+PANEL_FILES = {
+    "benchmarks/peers.py",
+    "tests/test_peers_harness.py",
+    "benchmarks/RESULTS.md",
+    "docs/benchmarks/notes.md",
+    "docs/benchmarks/tables.md",
+    "docs/benchmarks/summary.md",
+}
+
+
+def test_held_out_instances_are_named_nowhere_else():
+    """The rule's premise: no benchmark, experiment, test or document of the repository uses a
+    held-out instance (one that starts to must change the rule, in the open)."""
+    try:
+        files = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True)
+    except (OSError, subprocess.CalledProcessError):
+        pytest.skip("not a git checkout")
+    pattern = re.compile(r"\b(" + "|".join(peers.HELD_OUT_INSTANCES) + r")\b")
+    hits = []
+    for name in files.stdout.split():
+        path = ROOT / name
+        if name in PANEL_FILES or not path.is_file() or path.suffix in (".gz", ".png", ".npz"):
+            continue
+        try:
+            text = path.read_text()
+        except (UnicodeDecodeError, OSError):
+            continue
+        hits += [f"{name}: {m}" for m in sorted(set(pattern.findall(text)))]
+    assert hits == []
 
 
 def test_tsplib_sizes_reads_headers(tmp_path):
