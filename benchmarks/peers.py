@@ -80,6 +80,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+import sine_jax as sj  # noqa: E402
 from benchmarks import _peers_published  # noqa: E402
 from benchmarks._common import commit, machine  # noqa: E402
 from benchmarks._live_peers import (  # noqa: E402
@@ -270,10 +271,8 @@ def select_cells(panel: str, spec: str | None) -> list[Cell]:
 
 def minsum_problem(instance: str, m: int, mode: str):
     """A min-sum cell's problem: bounds 1 … ⌈targets/m⌉, shared depot 0 or per-robot depots."""
-    import sine_jax as sj
-
     if instance.startswith("antarctica-"):
-        from experiments import antarctica
+        from experiments import antarctica  # the scenario's generator, for its cells only
 
         inst, depots = antarctica.instance(int(instance.split("-")[1]), m)
     else:
@@ -286,8 +285,6 @@ def minsum_problem(instance: str, m: int, mode: str):
 
 def cell_problem(cell: Cell):
     """The cell's :class:`sine_jax.Problem`."""
-    import sine_jax as sj
-
     if cell.part == "minmax":
         return sj.Problem(sj.load_tsplib(cell.instance), cell.m, depots=0)
     return minsum_problem(cell.instance, cell.m, cell.depots)
@@ -333,8 +330,6 @@ def run_peer(peer: str, cell: Cell, prob, T: float, seed: int, binary: str | Non
 def run_ours(prob, lam: float, seconds: float, seed: int) -> dict:
     """sine+ with defaults for ``seconds``; its row's fields (routes re-scored by ``sj.evaluate``).
     Raises ``KeyboardInterrupt`` when the run was interrupted (Ctrl-C / SIGTERM: store nothing)."""
-    import sine_jax as sj
-
     out: dict = {"time_limit": seconds, "status": "failed", "error": "", "routes": None}
     out.update(total=None, max=None)
     t0 = time.perf_counter()
@@ -405,6 +400,19 @@ def _show(cell: Cell, seed: int, who: str, row: dict) -> None:
     )
 
 
+def warm_up(prob, lam: float, seed: int) -> dict:
+    """An untimed 1-s sine+ solve (fills the compile caches); its wall time, or its error (the
+    timed run that follows then fails as a row of its own)."""
+    tw = time.perf_counter()
+    try:
+        res = sj.solve(prob, "sine+", lam=lam, time_limit=1.0, seed=seed)
+    except Exception as e:
+        return {"warmup_wall": time.perf_counter() - tw, "warmup_error": f"{type(e).__name__}: {e}"}
+    if res.stop_reason == "interrupted":
+        raise KeyboardInterrupt("sine+ interrupted in the warm-up")
+    return {"warmup_wall": time.perf_counter() - tw}
+
+
 def run_pair(cell: Cell, prob, seed: int, T: float, peer: str, pending: dict | None, ctx: dict) -> None:
     """The peer run (or its stored row, ``pending``) and the sine+ run it pairs with, each
     appended to the store as it ends; ``ctx``: store, binary, stamp, warm-up state."""
@@ -420,11 +428,7 @@ def run_pair(cell: Cell, prob, seed: int, T: float, peer: str, pending: dict | N
     lam = 0.0 if cell.part == "minmax" else 1.0
     row = {"kind": "ours", **base, "attempt": pending["attempt"]}
     if ctx["warmup"] and cell.name not in ctx["warm"]:
-        import sine_jax as sj
-
-        tw = time.perf_counter()
-        sj.solve(prob, "sine+", lam=lam, time_limit=1.0, seed=seed)
-        row["warmup_wall"] = time.perf_counter() - tw
+        row.update(warm_up(prob, lam, seed))
         ctx["warm"].add(cell.name)
     row.update(run_ours(prob, lam, _given(pending), seed))
     append(ctx["store"], row)

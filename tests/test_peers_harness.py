@@ -331,3 +331,19 @@ def test_run_loop_stores_resumes_and_pairs_times(tmp_path, monkeypatch):
     append(store, {**rows[2], "seed": 1})  # a peer row of seed 1 cut off before its sine+ run
     _printed(lambda: peers.main([*argv[:4], "0,1", *argv[5:]]))
     assert calls == [("peer", L.HGS, 1), ("ours", 2.0, 1), ("ours", 2.5, 1)]
+
+
+def test_warm_up_keeps_going_on_a_failure_and_stops_on_an_interrupt(monkeypatch):
+    def broken(*a, **k):
+        raise RuntimeError("no memory")
+
+    monkeypatch.setattr(peers.sj, "solve", broken)
+    out = peers.warm_up(_problem(), 0.0, 0)
+    assert out["warmup_error"] == "RuntimeError: no memory" and out["warmup_wall"] >= 0
+    monkeypatch.setattr(
+        peers.sj, "solve", lambda *a, **k: argparse.Namespace(stop_reason="interrupted", runtime=0.5)
+    )
+    with pytest.raises(KeyboardInterrupt):
+        peers.warm_up(_problem(), 0.0, 0)
+    with pytest.raises(KeyboardInterrupt):
+        peers.run_ours(_problem(), 0.0, 1.0, 0)
