@@ -493,16 +493,24 @@ def _gmean(xs) -> float:
 
 
 def pairs(rows: list[dict], time: float | None = None) -> dict:
-    """``{(cell, seed, T, peer): {"peer": row, "ours": row}}``: the latest row of each kind per
-    key; only the budget rule's ``T`` per cell (``time``: only that ``T`` instead)."""
+    """``{(cell, seed, T, peer): {"peer": row, "ours": row}}``: per key the latest ``ours`` row
+    and the peer row of its attempt (no ``ours`` row: the latest peer row); only the budget
+    rule's ``T`` per cell (``time``: only that ``T`` instead)."""
     out: dict = {}
+    peer_rows: dict = {}
     for r in rows:
         if r.get("kind") not in ("peer", "ours"):
             continue
         rule = budget(int(r["targets"])) if time is None else float(time)
         if float(r["time"]) != rule:
             continue
-        out.setdefault((r["cell"], r["seed"], r["time"], r["peer"]), {})[r["kind"]] = r
+        key = (r["cell"], r["seed"], r["time"], r["peer"])
+        out.setdefault(key, {})[r["kind"]] = r
+        if r["kind"] == "peer":
+            peer_rows[(key, r.get("attempt"))] = r
+    for key, pr in out.items():
+        if "ours" in pr and (key, pr["ours"].get("attempt")) in peer_rows:
+            pr["peer"] = peer_rows[(key, pr["ours"].get("attempt"))]
     return out
 
 

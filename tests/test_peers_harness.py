@@ -347,3 +347,12 @@ def test_warm_up_keeps_going_on_a_failure_and_stops_on_an_interrupt(monkeypatch)
         peers.warm_up(_problem(), 0.0, 0)
     with pytest.raises(KeyboardInterrupt):
         peers.run_ours(_problem(), 0.0, 1.0, 0)
+
+
+def test_pairs_match_the_sine_run_to_its_peer_run():
+    first = {**_row("peer", "A-3", 0, L.LKH3, "ok", 100.0), "attempt": "x"}
+    ours = {**_row("ours", "A-3", 0, L.LKH3, "ok", 90.0), "attempt": "x"}
+    later = {**_row("peer", "A-3", 0, L.LKH3, "ok", 80.0), "attempt": "y"}  # a peer run with no sine+ run
+    got = peers.pairs([first, ours, later])[("A-3", 0, 60.0, L.LKH3)]
+    assert got["peer"] is first and got["ours"] is ours
+    assert peers.pairs([first, later])[("A-3", 0, 60.0, L.LKH3)]["peer"] is later
