@@ -18,7 +18,10 @@ into ``~/.cache/sine_jax/lkh3`` and prints the path; checked: eil51, m = 3, MINM
 159.57, the published value). The problem goes as an EXPLICIT FULL_MATRIX of
 the float distances over ``[depot] + targets`` scaled by a power of ten so the longest edge is in
 ``[1e5, 1e6)`` and rounded (LKH-3 keeps ``M = INT_MAX / 2 / PRECISION`` ≈ 1.07e7 for the depot
-copies, so edges stay well below that); ``SPECIAL`` (Helsgaun's mTSP setting), ``RUNS = 1``,
+copies, so edges stay well below that; not ``EUC_2D`` coordinates: elkai's LKH-3.0.8 sources,
+which ``build_lkh3.sh`` builds, read ``NODE_COORD_SECTION`` from their in-memory buffer only, and
+as float32; the matrix costs LKH-3 time at scale — 135 MB written in ~50 s at 4 461 nodes on the
+loaded 2-core machine, inside its budget); ``SPECIAL`` (Helsgaun's mTSP setting), ``RUNS = 1``,
 ``SALESMEN = m``, ``DEPOT = 1``, ``MTSP_MIN_SIZE`` / ``MTSP_MAX_SIZE`` when the problem has size
 bounds, ``SEED = seed + 1`` (LKH-3 reads 0 as "from the clock"). ``TIME_LIMIT`` and
 ``TOTAL_TIME_LIMIT`` count CPU seconds (the total from before the problem is read, so the ascent
@@ -200,8 +203,9 @@ def _lkh3_problem(prob, path: Path) -> float:
             f"NAME : sine_jax\nTYPE : TSP\nDIMENSION : {len(nodes)}\nEDGE_WEIGHT_TYPE : EXPLICIT\n"
             "EDGE_WEIGHT_FORMAT : FULL_MATRIX\nEDGE_WEIGHT_SECTION\n"
         )
-        f.write("\n".join(" ".join(map(str, row)) for row in D.tolist()))
-        f.write("\nEOF\n")
+        for row in D:  # row by row: a 4 461-node matrix as one list of Python ints is ~0.7 GB
+            f.write(" ".join(map(str, row.tolist())) + "\n")
+        f.write("EOF\n")
     return s
 
 
