@@ -125,6 +125,8 @@ LKH3_MINMAX = {
     ("pcb1173", 5): 12357.02,
     ("pcb1173", 10): 7525.07,
 }
+#: LKH-3's published min-max values of held-out cells (research/bks.md), shown beside the live runs.
+LKH3_PUBLISHED = {**LKH3_MINMAX, ("fnl4461", 10): 19767.17}
 #: Robots of the held-out min-max and min-sum cells.
 MINMAX_M = (3, 5, 10, 20)
 MINSUM_M = (3, 5, 8)
@@ -599,7 +601,7 @@ def _table_lines(cells: list[dict], split: str) -> list[str]:
     ):
         if c["not_applicable"] == c["seeds"]:
             continue
-        pub = LKH3_MINMAX.get((c["instance"], c["m"])) if c["part"] == "minmax" else None
+        pub = LKH3_PUBLISHED.get((c["instance"], c["m"])) if c["part"] == "minmax" else None
         walls = f"{c['wall_peer']:.1f} / {c['wall_ours']:.1f}" if "wall_peer" in c else "–"
         note = f" ({c['unavailable']} unavailable)" if c["unavailable"] else ""
         out.append(
