@@ -388,6 +388,7 @@ def _base(cell: Cell, prob, seed: int, T: float, peer: str, stamp: dict) -> dict
         seed=seed,
         time=T,
         peer=peer,
+        load=os.getloadavg()[0],  # the machine's 1-minute load average as the pair starts
         **stamp,
     )
 
