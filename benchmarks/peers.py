@@ -59,7 +59,8 @@ Store: gzip-compressed JSONL (``benchmarks/peers.jsonl.gz``; one gzip member per
 each run ends, so an interrupted panel keeps what it finished). Rows: ``peer`` (the peer run,
 :meth:`PeerRun.record`: status, wall, routes, re-scored total and max) and ``ours`` (the sine+ run
 paired with it: the time limit it was given, its wall time, status, routes, re-scored total and
-max). A rerun skips each (cell, seed, T, peer) with an ``ours`` row (or a "not applicable" peer
+max); both carry the commit, the machine, the LKH-3 binary and the 1-minute load average as the
+pair started. A rerun skips each (cell, seed, T, peer) with an ``ours`` row (or a "not applicable" peer
 row); a peer row without its ``ours`` row (cut off between the two) is kept and only sine+ runs,
 with that peer's wall time. The stores of the earlier harness (``peers_minsum.jsonl``,
 ``peers_minmax.jsonl``) are read by ``published`` (:mod:`benchmarks._peers_published`).
