@@ -53,7 +53,8 @@ Panels (fixed by this rule, 2026-12-25):
   :data:`MINMAX_M`; peer LKH-3 MINMAX) and min-sum cells (depot node 0, capacity ⌈(n−1)/m⌉ with
   unit demands and at least one target per robot, m ∈ :data:`MINSUM_M`; peers HGS-CVRP and PyVRP
   ILS); seeds 0–2. An instance that a benchmark, experiment or tuning starts using leaves the
-  held-out panel only by changing this rule, in the open.
+  held-out panel only by changing this rule, in the open (tests/test_peers_harness.py fails when
+  a tracked file other than the panel's own names a held-out instance).
 
 Store: gzip-compressed JSONL (``benchmarks/peers.jsonl.gz``; one gzip member per row, appended as
 each run ends, so an interrupted panel keeps what it finished). Rows: ``peer`` (the peer run,
