@@ -27,6 +27,7 @@ import numpy as np
 from . import _deps
 from .objectives import validate
 from .plotting.routes import display_transform, route_colors, route_path
+from .problem.constraints import schedule
 from .problem.instance import is_latlon, latlon_degrees, length_unit
 from .problem.problem import Problem
 from .solution_io import atomic_write_text
@@ -66,6 +67,46 @@ class _Tour:
     @property
     def length(self) -> float:
         return float(self.legs.sum())
+
+
+def _stop_columns(problem: Problem, t: _Tour) -> dict[str, list]:
+    """The fleet's columns of each of ``t.nodes`` (only those the problem has a field for):
+    ``arrival``, ``begin`` (of service) and ``service`` (dwell) with dwell times or windows,
+    ``demand`` and ``load`` (carried once served) with demands, ``prize`` with rewards. A
+    start's values are those of leaving it, an end's (or a free cycle's return) of arriving."""
+    out: dict[str, list] = {}
+    nodes, r = t.nodes, t.targets
+    head = int(t.has_depot)
+    tail = nodes.size - head - r.size  # the end's row, if any
+    if problem.service is not None or problem.windows is not None:
+        sch = schedule(problem, t.robot, r, nodes)
+        out["arrival"] = [sch.start] * head + sch.arrival.tolist() + [sch.finish] * tail
+        out["begin"] = [sch.start] * head + sch.begin.tolist() + [sch.finish] * tail
+        out["service"] = [0.0] * head + problem.service_times[r].tolist() + [0.0] * tail
+    if problem.demands is not None:
+        q = problem.demand[r]
+        out["demand"] = [0.0] * head + q.tolist() + [0.0] * tail
+        out["load"] = [0.0] * head + np.cumsum(q).tolist() + [float(q.sum())] * tail
+    if problem.prizes is not None:
+        out["prize"] = [0.0] * head + problem.prize[r].tolist() + [0.0] * tail
+    return out
+
+
+def _route_properties(problem: Problem, t: _Tour) -> dict:
+    """A route's fleet properties, only those the problem has: ``time`` (its route time, with
+    dwell times or windows), ``waiting`` (windows), ``load`` (demands), ``prize`` (rewards)."""
+    out: dict = {}
+    r = t.targets
+    if problem.service is not None or problem.windows is not None:
+        sch = schedule(problem, t.robot, r, t.nodes)
+        out["time"] = sch.duration
+        if problem.windows is not None:
+            out["waiting"] = sch.waiting
+    if problem.demands is not None:
+        out["load"] = float(problem.demand[r].sum())
+    if problem.prizes is not None:
+        out["prize"] = float(problem.prize[r].sum())
+    return out
 
 
 @dataclass(frozen=True)
@@ -175,7 +216,10 @@ def routes_geojson(problem: Problem, routes_or_result) -> dict:
     order — and ``depot``, its label or ``None``), then one ``Point`` per robot's depot, per
     target and per end node other than its depot (``label``, ``node``, ``robot``, ``order`` —
     1-based position in the route, 0 for a depot or an end — and ``kind``, ``"depot"``,
-    ``"target"`` or ``"end"``); a shared depot has one point per robot. Labels are the
+    ``"target"`` or ``"end"``); a shared depot has one point per robot. With the fleet's
+    constraints, routes carry ``time``, ``waiting``, ``load`` and ``prize`` and points
+    ``arrival``, ``begin``, ``service``, ``demand``, ``load`` and ``prize``, each where the
+    problem has its field (dwell times or windows; windows; demands; rewards). Labels are the
     instance's ``meta["labels"]`` (CSV input) or the node ids.
 
     Lat/lon instances give ``[lon, lat]`` positions in degrees and lengths in km (unit
@@ -197,10 +241,13 @@ def routes_geojson(problem: Problem, routes_or_result) -> dict:
         depot = ex.labels[t.nodes[0]] if t.has_depot else None
         stops = [ex.labels[v] for v in t.targets]
         props = dict(robot=t.robot, length=t.length, unit=ex.unit, n_stops=len(stops), stops=stops)
+        props.update(_route_properties(problem, t))
         lines.append(_feature("LineString", ex.path(t).tolist(), **props, depot=depot))
         stops_at = slice(None, -1 if t.returns else None)  # every stop once: not the return
-        for v, order, kind in zip(t.nodes[stops_at], t.orders[stops_at], t.kinds[stops_at]):
+        cols = _stop_columns(problem, t)
+        for j, (v, order, kind) in enumerate(zip(t.nodes[stops_at], t.orders[stops_at], t.kinds[stops_at])):
             point = dict(label=ex.labels[v], node=int(v), robot=t.robot, order=order, kind=kind)
+            point.update({c: vals[j] for c, vals in cols.items()})
             points.append(_feature("Point", ex.coords[v].tolist(), **point))
     lengths = [t.length for t in ex.tours]
     props = {
@@ -237,7 +284,10 @@ def write_stops_csv(path: str | os.PathLike, problem: Problem, routes_or_result)
     node, and at its last target on an open path; a free cycle ends with a row back at its
     first target (``order`` 1 again).
     ``leg_length`` is the distance from the previous row (0 on a robot's first row), so a
-    robot's legs sum to its route length; km for lat/lon instances. RFC 4180: rows end in CR LF,
+    robot's legs sum to its route length; km for lat/lon instances. With the fleet's
+    constraints, more columns follow: ``arrival``, ``begin`` (of service) and ``service``
+    (dwell) with dwell times or windows, ``demand`` and ``load`` (carried once served) with
+    demands, ``prize`` with rewards (a start's row: when the robot leaves). RFC 4180: rows end in CR LF,
     and a label holding a comma, a quote or a line break is quoted.
 
     Args:
@@ -253,12 +303,14 @@ def write_stops_csv(path: str | os.PathLike, problem: Problem, routes_or_result)
     xy_cols = [] if ex.xy is None else ["lat", "lon"] if ex.geographic else ["x", "y"]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\r\n")  # "\r" in a label is then quoted too
-    w.writerow(["robot", "order", "label", "node", "kind", *xy_cols, "leg_length", "unit"])
+    fleet = list(_stop_columns(problem, ex.tours[0])) if ex.tours else []
+    w.writerow(["robot", "order", "label", "node", "kind", *xy_cols, "leg_length", "unit", *fleet])
     for t in ex.tours:
         legs = [0.0, *t.legs.tolist()]
-        for v, order, kind, leg in zip(t.nodes.tolist(), t.orders, t.kinds, legs):
+        cols = list(_stop_columns(problem, t).values())
+        for j, (v, order, kind, leg) in enumerate(zip(t.nodes.tolist(), t.orders, t.kinds, legs)):
             xy = [] if ex.xy is None else ex.xy[v].tolist()[:: -1 if ex.geographic else 1]
-            w.writerow([t.robot, order, ex.labels[v], v, kind, *xy, leg, ex.unit])
+            w.writerow([t.robot, order, ex.labels[v], v, kind, *xy, leg, ex.unit, *(c[j] for c in cols)])
     return atomic_write_text(path, buf.getvalue())
 
 

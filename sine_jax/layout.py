@@ -312,8 +312,11 @@ def point_kind(problem: Problem) -> str | None:
     """The :data:`~sine_jax.metric.KINDS` entry that computes ``problem``'s distances on device,
     or ``None`` where only a matrix can: explicit weights, terrain legs, the spherical and ATT
     metrics, and routes that do not return to their start (an end node other than the start
-    makes the depot slot's column differ from its own coordinates)."""
+    makes the depot slot's column differ from its own coordinates), and dwell times (folded
+    into the legs by :func:`~sine_jax.problem.problem.slot_distances`; #36's one edit here)."""
     inst = problem.instance
+    if problem.service is not None:
+        return None
     if inst.coords is None or inst.weights is not None or getattr(inst, "legs", None) is not None:
         return None
     if inst.metric not in ("euclidean", "ceil", "manhattan", "max") or not problem.closed:

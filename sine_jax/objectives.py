@@ -21,6 +21,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .problem.constraints import RTOL, schedule
 from .problem.problem import Problem, as_routes
 
 
@@ -43,8 +44,17 @@ def check_lam_mu(lam, mu) -> None:
 # ---------------------------------------------------------------------------------- host
 @dataclass(frozen=True)
 class Evaluation:
-    """Scores of one solution. ``lengths`` is ``(m,)``; ``times`` ``(m,)`` is ``lengths`` over
-    the robots' speeds (equal to ``lengths`` at speed 1), what ``objective`` weighs."""
+    """Scores of one solution. ``lengths`` is ``(m,)``; ``times`` ``(m,)`` is each route's time,
+    what ``objective`` weighs: ``lengths`` over the robots' speeds (equal to ``lengths`` at
+    speed 1), plus its dwell times and its waiting for windows to open when the problem has
+    ``service`` or ``windows``.
+
+    With the fleet's constraints (:mod:`sine_jax.problem.constraints`): ``waiting`` ``(m,)`` the
+    time each route waits (``None`` without windows), ``loads`` ``(m,)`` the demands each
+    carries (``None`` without demands), ``prize`` the rewards collected (subtracted in
+    ``objective``), and ``violations`` why the routes break the problem's constraints (late
+    arrivals, overloads, skills, required targets skipped; empty when they keep them — always,
+    when the evaluation checked them)."""
 
     lengths: np.ndarray
     total: float
@@ -54,15 +64,25 @@ class Evaluation:
     lam: float
     mu: float
     times: np.ndarray | None = None
+    waiting: np.ndarray | None = None
+    loads: np.ndarray | None = None
+    prize: float = 0.0
+    violations: tuple[str, ...] = ()
+
+    @property
+    def feasible(self) -> bool:
+        """No constraint is broken (:attr:`violations` is empty)."""
+        return not self.violations
 
 
 def validate(problem: Problem, routes: Sequence, check_range: bool = True) -> list[np.ndarray]:
     """Check that ``routes`` is a feasible solution of ``problem``; return them normalised.
 
     Feasible: ``n_robots`` routes, each non-empty, no depot (or end node) inside a route, every
-    target visited exactly once, each route's size within the problem's bounds and its length
-    within the robot's ``max_length`` (relative tolerance 1e-9; ``check_range=False``: not
-    checked).
+    target visited at most once and every required one (all, without ``required``) once, each
+    route's size within the problem's bounds, its length within the robot's ``max_length``
+    (relative tolerance 1e-9; ``check_range=False``: not checked), and the fleet's constraints
+    kept (:func:`constraint_violations`: windows, capacities, skills).
 
     Raises:
       ValueError: naming the route or node at fault.
@@ -92,9 +112,10 @@ def validate(problem: Problem, routes: Sequence, check_range: bool = True) -> li
             seen[v] = k
         if not lo[k] <= r.size <= hi[k]:
             raise ValueError(f"routes[{k}]: visits {r.size} targets, outside the bounds [{lo[k]}, {hi[k]}]")
-    missing = [int(t) for t in problem.targets if seen[t] < 0]
+    missing = _skipped(problem, seen >= 0)
     if missing:
-        raise ValueError(f"routes: target {missing[0]} is not visited ({len(missing)} missing)")
+        what = "target" if problem.required is None else "required target"
+        raise ValueError(f"routes: {what} {missing[0]} is not visited ({len(missing)} missing)")
     if check_range and problem.max_length is not None:
         over = range_excess(problem, route_lengths(problem, rs))
         if np.any(over > 0):
@@ -103,7 +124,87 @@ def validate(problem: Problem, routes: Sequence, check_range: bool = True) -> li
             raise ValueError(
                 f"routes[{k}]: length {lim + over[k]:.6g} exceeds the robot's max_length {lim:.6g}"
             )
+    broken = constraint_violations(problem, rs)
+    if broken:
+        raise ValueError(broken[0])
     return rs
+
+
+def _skipped(problem: Problem, visited: np.ndarray) -> list[int]:
+    """The required targets not in ``visited`` (``(n,)`` bool)."""
+    t = problem.targets
+    return [int(i) for i in t[~visited[t] & problem.required_mask[t]]]
+
+
+def constraint_violations(problem: Problem, routes: Sequence) -> list[str]:
+    """Why ``routes`` (``m`` target arrays, in range) break the fleet's constraints: a target
+    whose required skills its robot lacks, a route whose demands exceed its robot's capacity, an
+    arrival after a window's closing (a target's, or the end's) — ``"routes[k]: …"`` messages,
+    empty when every constraint is kept (tolerance relative 1e-9). Routes, sizes and ranges are
+    :func:`validate`'s."""
+    rs = as_routes(routes)
+    out = []
+    if problem.requires is not None:
+        ok = problem.allowed
+        for k, r in enumerate(rs):
+            bad = r[~ok[k, r]]
+            if bad.size:
+                need = sorted(problem.requires[int(bad[0])])
+                out.append(
+                    f"routes[{k}]: target {int(bad[0])} needs the skills {need}, which robot {k} lacks"
+                )
+    if problem.demands is not None:
+        q, cap = problem.demand, problem.capacities
+        for k, r in enumerate(rs):
+            load = float(q[r].sum())
+            if load > cap[k] * (1 + RTOL):
+                out.append(
+                    f"routes[{k}]: carries demands {load:.6g}, above robot {k}'s capacity {cap[k]:.6g}"
+                )
+    if problem.windows is not None:
+        for k, r in enumerate(rs):
+            if r.size:
+                out.extend(_lateness(problem, k, r))
+    return out
+
+
+def _lateness(problem: Problem, k: int, r: np.ndarray) -> list[str]:
+    """Route ``k``'s first late arrival, as a message (none when it keeps every window)."""
+    nodes = problem.route_nodes(k, r)
+    sch = schedule(problem, k, r, nodes)
+    w = problem.time_windows
+    closing = np.append(w[r, 1], w[nodes[-1], 1])
+    late = sch.late > RTOL * np.maximum(1.0, np.abs(np.where(np.isfinite(closing), closing, 1.0)))
+    if not late.any():
+        return []
+    j = int(np.argmax(late))
+    if j < r.size:
+        i, t = int(r[j]), sch.arrival[j]
+        return [
+            f"routes[{k}]: arrives at target {i} at {t:.6g}, after its window [{w[i, 0]:.6g}, {w[i, 1]:.6g}]"
+        ]
+    e = int(nodes[-1])
+    return [
+        f"routes[{k}]: back at its end (node {e}) at {sch.finish:.6g}, "
+        f"after its window closes at {w[e, 1]:.6g}"
+    ]
+
+
+def route_times(
+    problem: Problem, routes: Sequence, lengths: np.ndarray
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """``(times, waiting)``: each route's time — ``lengths`` over the speeds, plus the dwell
+    times and the waiting for windows with ``service`` / ``windows`` — and ``(m,)`` waiting
+    (``None`` without windows)."""
+    if problem.service is None and problem.windows is None:
+        return np.asarray(lengths) / problem.speed, None
+    rs = as_routes(routes)
+    times, waiting = np.zeros(len(rs)), np.zeros(len(rs))
+    for k, r in enumerate(rs):
+        if r.size:
+            sch = schedule(problem, k, r, problem.route_nodes(k, r))
+            times[k], waiting[k] = sch.duration, sch.waiting
+    return times, (waiting if problem.windows is not None else None)
 
 
 def range_excess(problem: Problem, lengths: np.ndarray) -> np.ndarray:
@@ -168,7 +269,9 @@ def evaluate(
       check: validate the solution first (raises ``ValueError`` when infeasible).
       check_range: with ``check``, a route past its robot's ``max_length`` is infeasible too.
     Returns:
-      an :class:`Evaluation`.
+      an :class:`Evaluation`: ``J(λ, μ)`` over the route times, less the rewards collected;
+      without ``check``, its ``violations`` say which of the fleet's constraints the routes
+      break (windows, capacities, skills, required targets skipped).
     """
     check_lam_mu(lam, mu)
     for name, v in (("lam", lam), ("mu", mu)):
@@ -176,17 +279,31 @@ def evaluate(
             raise ValueError(f"{name}: expected one number, got {v!r}")
     rs = validate(problem, routes, check_range) if check else as_routes(routes)
     lengths = route_lengths(problem, rs)
-    times = lengths / problem.speed
+    times, waiting = route_times(problem, rs, lengths)
     ov = overlap(problem, rs)
+    prize, violations = 0.0, ()
+    if problem.constraints:
+        visited = np.zeros(problem.n, dtype=bool)
+        for r in rs:
+            visited[r[(r >= 0) & (r < problem.n)]] = True
+        prize = float(problem.prize[visited].sum())
+        if not check:
+            skipped = [f"routes: required target {t} is not visited" for t in _skipped(problem, visited)]
+            violations = (*constraint_violations(problem, rs), *skipped[:1])
+    loads = np.array([problem.demand[r].sum() for r in rs]) if problem.demands is not None else None
     return Evaluation(
         lengths=lengths,
         total=float(lengths.sum()),
         max=float(lengths.max()) if lengths.size else 0.0,
-        objective=float(objective(times, lam, mu, ov)),
+        objective=float(objective(times, lam, mu, ov)) - prize,
         overlap=ov,
         lam=float(lam),
         mu=float(mu),
         times=times,
+        waiting=waiting,
+        loads=loads,
+        prize=prize,
+        violations=violations,
     )
 
 

@@ -18,6 +18,7 @@ import numpy as np
 
 from ._files import atomic_write
 from .objectives import evaluate, validate
+from .problem.constraints import FIELDS
 from .problem.problem import Problem, as_routes
 
 SOLUTION_FORMAT = "sine_jax.solution/1"
@@ -68,7 +69,10 @@ def problem_fields(problem: Problem) -> dict:
     """The fields every JSON file of the package records about its problem: the instance (name,
     size, metric, rounding, geometry hash and, when known, the ``source`` it was read from),
     the team size, depot mode, depots (node ids, and their labels when the instance has labels)
-    and the size bounds. :func:`check_problem` compares them with a problem."""
+    and the size bounds, and the fleet's constraints it sets (``service``, ``windows`` — a
+    window that never closes as ``[early, null]`` —, ``demands``, ``capacity``, ``requires`` and
+    ``skills`` as sorted lists of names, ``prizes``, ``required``). :func:`check_problem`
+    compares them with a problem."""
     inst = problem.instance
     block = {
         "name": inst.name,
@@ -95,15 +99,32 @@ def problem_fields(problem: Problem) -> dict:
         out["speeds"] = problem.speeds
     if problem.max_length is not None:
         out["max_length"] = problem.max_length
+    for key in problem.constraints:  # the fleet's constraints, as the problem holds them
+        value = getattr(problem, key)
+        out[key] = [sorted(v) for v in value] if key in ("requires", "skills") else value
     labels = inst.meta.get("labels")
     if labels is not None and problem.robot_depots is not None:
         out["depot_labels"] = [str(labels[int(d)]) for d in problem.robot_depots]
     return _jsonable(out)
 
 
+def problem_constraints(rec: dict) -> dict:
+    """The :class:`~sine_jax.Problem` keywords of the fleet's constraints a record of
+    :func:`problem_fields` holds (``{}`` for none): what rebuilds its problem with the instance,
+    team and depots (a window's ``null`` closing read back as ``inf``)."""
+    out = {k: rec[k] for k in FIELDS if rec.get(k) is not None}
+    if "windows" in out:
+        try:
+            out["windows"] = [[a, math.inf if b is None else b] for a, b in out["windows"]]
+        except (TypeError, ValueError):
+            raise ValueError(f"windows: expected [early, late] pairs, got {out['windows']!r}"[:300]) from None
+    return out
+
+
 def check_problem(rec: dict, problem: Problem, where: str) -> None:
     """Raise ``ValueError`` when the record's problem fields (:func:`problem_fields`) differ
-    from ``problem``'s: node count, geometry hash, team size, depots or size bounds."""
+    from ``problem``'s: node count, geometry hash, team size, depots, size bounds, ends, speeds,
+    ranges or the fleet's constraints."""
     inst = rec.get("instance", {})
     if not isinstance(inst, dict):
         raise ValueError(f"{where}: instance: expected an object, got {inst!r}")
@@ -113,7 +134,7 @@ def check_problem(rec: dict, problem: Problem, where: str) -> None:
     h = want["instance"]["hash"]
     if inst.get("hash") not in (None, h):
         raise ValueError(f"{where}: instance.hash: {inst.get('hash')!r} does not match the problem's {h!r}")
-    for key in ("n_robots", "depots", "min_targets", "max_targets", "ends", "speeds", "max_length"):
+    for key in ("n_robots", "depots", "min_targets", "max_targets", "ends", "speeds", "max_length", *FIELDS):
         if rec.get(key) != want.get(key) and (key in rec or key in want):
             raise ValueError(f"{where}: {key}: the file has {rec.get(key)!r}, the problem {want.get(key)!r}")
 
@@ -129,8 +150,9 @@ def solution_dict(
 ) -> dict:
     """The JSON-ready record of a solution (validated and scored by ``sine_jax.evaluate``):
     :func:`problem_fields`, the routes (0-based node ids; ``route_labels`` too when the
-    instance has labels), per-robot lengths (and times, lengths over the speeds, when the robots
-    have speeds), total, max, ``J(λ, μ)``, and ``info``."""
+    instance has labels), per-robot lengths (and times when the robots have speeds, dwell times
+    or windows; the waiting for windows, the loads with demands, the rewards collected with
+    prizes), total, max, ``J(λ, μ)``, and ``info``."""
 
     ev = evaluate(problem, routes, lam=lam, mu=mu)
     rs = as_routes(routes)
@@ -141,7 +163,10 @@ def solution_dict(
     out.update(
         {
             "lengths": ev.lengths.tolist(),
-            **({"times": ev.times.tolist()} if problem.speeds is not None and ev.times is not None else {}),
+            **({"times": ev.times.tolist()} if _timed(problem) and ev.times is not None else {}),
+            **({"waiting": ev.waiting.tolist()} if ev.waiting is not None else {}),
+            **({"loads": ev.loads.tolist()} if ev.loads is not None else {}),
+            **({"prize": ev.prize} if problem.prizes is not None else {}),
             "total": ev.total,
             "max": ev.max,
             "objective": ev.objective,
@@ -157,6 +182,11 @@ def solution_dict(
         raise ValueError(f"info: keys {sorted(clash)} are reserved by the solution format")
     out.update(info)
     return _jsonable(out)
+
+
+def _timed(problem: Problem) -> bool:
+    """Route times differ from lengths: speeds, dwell times or windows."""
+    return problem.speeds is not None or problem.service is not None or problem.windows is not None
 
 
 def result_fields(result) -> dict:
@@ -243,6 +273,10 @@ def _solution(rec: Any, where: str, problem: Problem | None) -> dict:
             raise ValueError(f"{where}: {e}") from None
         scores = {"lengths": ev.lengths, "total": ev.total, "max": ev.max, "objective": ev.objective}
         rec.update(scores, overlap=ev.overlap, lam=ev.lam, mu=ev.mu)
+        extra = {"times": ev.times if _timed(problem) else None, "waiting": ev.waiting, "loads": ev.loads}
+        rec.update({k: np.asarray(v) for k, v in extra.items() if v is not None})
+        if problem.prizes is not None:
+            rec["prize"] = ev.prize
     return rec
 
 

@@ -6,6 +6,7 @@ from .generators import resolve_instance
 from .instance import MAX_DENSE_NODES, Instance, pair_distances
 from .problem import Problem, as_routes
 from .tsplib import TSPLIBError, load_tour, load_tsplib, parse_tsplib, write_tsplib
+from .vrptw import load_vrptw, parse_vrptw
 
 __all__ = [
     "MAX_DENSE_NODES",
@@ -16,8 +17,10 @@ __all__ = [
     "generators",
     "load_tour",
     "load_tsplib",
+    "load_vrptw",
     "pair_distances",
     "parse_tsplib",
+    "parse_vrptw",
     "read_csv",
     "read_csv_coords",
     "read_csv_latlon",

@@ -1,4 +1,5 @@
-"""The multi-robot problem: an instance, a team size, depots and per-robot size bounds."""
+"""The multi-robot problem: an instance, a team size, depots, per-robot size bounds, and a
+fleet's constraints (:mod:`sine_jax.problem.constraints`)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import constraints as _con
 from .instance import Instance
 
 MODES = ("free", "shared", "per_robot")
@@ -106,6 +108,26 @@ class Problem:
       max_length: per-robot maximum route length (a hard limit, in the instance's length
         units; ``inf`` = none). A problem no solution can meet, because some target is out
         of every robot's reach, is refused.
+      service: dwell time at each target (a number for every target, or one per node, 0 on
+        depots and ends), in time units (length over speed): it adds to the route's time.
+      windows: one ``[early, late]`` pair per node (needs depots): service at a target begins
+        in its window (a robot arriving early waits; arriving late is infeasible); a start's
+        window is its robot's horizon (it leaves at ``early`` and is back by ``late``), an end
+        node's the time its robot must be there by. ``late`` may be ``inf``.
+      demands, capacity: payload — a demand per target (a number for all, or one per node, 0
+        on depots and ends) and a capacity per robot (a number for all, or one per robot;
+        ``inf`` = none): a route's demands sum to at most its robot's capacity. Both or neither.
+      requires, skills: the skills each node needs (one entry per node, or a mapping node →
+        entry; an entry is a name, a set of names or ``None``) and those each robot has (one
+        entry per robot): robot ``k`` may visit target ``i`` only when ``requires[i] ⊆
+        skills[k]``.
+      prizes, required: a reward per target (a number for all, or one per node) and which
+        targets must be visited (``True``, the default; ``False``: every target is optional;
+        or one bool per node). An optional target may be skipped; ``J`` gains ``−Σ`` of the
+        rewards of the targets visited, in ``J``'s units (time).
+    A target no robot may visit (skills), carry (a demand above every capacity) or reach in its
+    window is refused with a ``ValueError`` naming the field, as is a reward when every target
+    is required (:func:`sine_jax.problem.constraints.check`).
     """
 
     instance: Instance
@@ -116,6 +138,14 @@ class Problem:
     ends: str | tuple = "start"
     speeds: float | tuple[float, ...] | None = None
     max_length: float | tuple[float, ...] | None = None
+    service: float | tuple[float, ...] | None = None
+    windows: tuple[tuple[float, float], ...] | None = None
+    demands: float | tuple[float, ...] | None = None
+    capacity: float | tuple[float, ...] | None = None
+    requires: tuple[frozenset, ...] | None = None
+    skills: tuple[frozenset, ...] | None = None
+    prizes: float | tuple[float, ...] | None = None
+    required: bool | tuple[bool, ...] | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.instance, Instance):
@@ -143,6 +173,7 @@ class Problem:
         object.__setattr__(self, "ends", self._check_ends(self.ends, dep, m, n, labels))
         object.__setattr__(self, "speeds", _as_positive(self.speeds, m, "speeds", allow_inf=False))
         object.__setattr__(self, "max_length", _as_positive(self.max_length, m, "max_length", allow_inf=True))
+        self._set_constraints()
         n_t = n - len(self.fixed_nodes)
         if m > n_t:
             raise ValueError(f"n_robots: {m} robots but only {n_t} targets")
@@ -158,10 +189,31 @@ class Problem:
             raise ValueError(f"max_targets: robot {k} has max_targets {hi_a[k]} < min_targets {lo_a[k]}")
         if lo_a.sum() > n_t:
             raise ValueError(f"min_targets: bounds sum to {int(lo_a.sum())}, more than the {n_t} targets")
-        if hi_a.sum() < n_t:
-            raise ValueError(f"max_targets: bounds sum to {int(hi_a.sum())}, fewer than the {n_t} targets")
+        n_req = int(self.required_mask[self.targets].sum())
+        if hi_a.sum() < n_req:
+            what = "targets" if n_req == n_t else "required targets"
+            raise ValueError(f"max_targets: bounds sum to {int(hi_a.sum())}, fewer than the {n_req} {what}")
         if self.max_length is not None:
             self._check_reach()
+        _con.check(self, self.mode)
+
+    def _set_constraints(self) -> None:
+        """Normalise the constraint fields (:mod:`~sine_jax.problem.constraints`) to tuples."""
+        n, m, fixed = self.instance.n, self.n_robots, self.fixed_nodes
+        for name in ("service", "demands", "prizes"):
+            object.__setattr__(self, name, _con.node_values(getattr(self, name), n, fixed, name))
+        object.__setattr__(self, "windows", _con.node_windows(self.windows, n))
+        object.__setattr__(self, "capacity", _as_positive(self.capacity, m, "capacity", allow_inf=True))
+        req = _con.skill_sets(self.requires, n, "requires", "node")
+        if req is not None:
+            for i in fixed:
+                if req[i]:
+                    raise ValueError(
+                        f"requires: node {i} is a depot or an end and needs no skills, got {sorted(req[i])}"
+                    )
+        object.__setattr__(self, "requires", req if req is None or any(req) else None)
+        object.__setattr__(self, "skills", _con.skill_sets(self.skills, m, "skills", "robot"))
+        object.__setattr__(self, "required", _con.node_flags(self.required, n, fixed))
 
     @staticmethod
     def _check_ends(ends, dep, m: int, n: int, labels) -> str | tuple:
@@ -276,6 +328,47 @@ class Problem:
         """``(m,)`` float64 maximum route lengths (``inf`` when none are given)."""
         return np.asarray(self.max_length if self.max_length is not None else (np.inf,) * self.n_robots)
 
+    @property
+    def constraints(self) -> tuple[str, ...]:
+        """The constraint fields this problem sets (:data:`~sine_jax.problem.constraints.FIELDS`
+        order): ``()`` for a plain problem."""
+        return _con.in_use(self)
+
+    @property
+    def service_times(self) -> np.ndarray:
+        """``(n,)`` float64 dwell times (0 without ``service``)."""
+        return _con.service_array(self)
+
+    @property
+    def time_windows(self) -> np.ndarray:
+        """``(n, 2)`` float64 ``[early, late]`` (``[0, inf]`` without ``windows``)."""
+        return _con.windows_array(self)
+
+    @property
+    def demand(self) -> np.ndarray:
+        """``(n,)`` float64 demands (0 without ``demands``)."""
+        return _con.demand_array(self)
+
+    @property
+    def capacities(self) -> np.ndarray:
+        """``(m,)`` float64 capacities (``inf`` without ``capacity``)."""
+        return _con.capacity_array(self)
+
+    @property
+    def allowed(self) -> np.ndarray:
+        """``(m, n)`` bool: robot ``k`` may visit node ``i`` (its skills cover ``requires[i]``)."""
+        return _con.allowed(self)
+
+    @property
+    def prize(self) -> np.ndarray:
+        """``(n,)`` float64 rewards (0 without ``prizes``)."""
+        return _con.prize_array(self)
+
+    @property
+    def required_mask(self) -> np.ndarray:
+        """``(n,)`` bool: the node must be visited (every node without ``required``)."""
+        return _con.required_mask(self)
+
     def route_nodes(self, k: int, route) -> np.ndarray:
         """Every node robot ``k`` passes along ``route`` (its targets), in order: start,
         targets and end (the start again on closed routes, nothing more on open paths); a
@@ -339,6 +432,8 @@ class Problem:
             extra += f", speeds {list(self.speeds)}"
         if self.max_length is not None:
             extra += f", max_length {list(self.max_length)}"
+        if self.constraints:
+            extra += f", constraints {list(self.constraints)}"
         return f"Problem({self.instance.name}, n={self.n}, robots={self.n_robots}, {self.mode}{extra})"
 
 
@@ -353,7 +448,11 @@ def slot_distances(problem: Problem, nodes, end_of) -> np.ndarray:
     robot ``k``'s start, and arriving there means arriving at robot ``k``'s end — the start
     again on closed routes, 0 on an open path, the end node's distance otherwise. So a closed
     cycle of slots through robot ``k``'s start slot has exactly robot ``k``'s route length
-    (every device form measures routes this way)."""
+    (every device form measures routes this way). With dwell times (``service``, robots of one
+    speed ``v``) a leg between slots ``i ≠ j`` holds ``v · (s_i + s_j) / 2`` more: every node of
+    a cycle ends two legs, so the cycle holds ``v · Σ s`` more, its time ``L / v + Σ s`` — the
+    route's time, on closed routes and open paths alike (the leg to an open end holds
+    ``v · s_last / 2``)."""
     N = np.asarray(nodes).size
     D = np.empty((N, N), dtype=np.float64)
     for rows, block in slot_distance_rows(problem, nodes, end_of):
@@ -374,6 +473,7 @@ def slot_distance_rows(problem: Problem, nodes, end_of, rows=None):
     end_of = np.asarray(end_of, dtype=np.int64)
     end_cols = np.flatnonzero(end_of >= 0) if ends is not None and not problem.closed else []
     padded = not valid.all()
+    half = None if problem.service is None else problem.service_times[safe] * float(problem.speed[0]) / 2
     step = max(1, PAIR_CHUNK // max(N, 1))  # rows per chunk: no (N, N, 2) temporaries
     for s in range(rows.start, rows.stop, step):
         r = slice(s, min(s + step, rows.stop))
@@ -381,6 +481,8 @@ def slot_distance_rows(problem: Problem, nodes, end_of, rows=None):
         for j in end_cols:
             e = int(ends[end_of[j]])
             D[:, j] = 0.0 if e == OPEN else problem.instance.pair(safe[r], np.full(r.stop - r.start, e))
+        if half is not None:  # dwell times folded into the legs (the slots' nodes; depots 0)
+            D += half[r, None] + half[None, :]
         if padded:
             D[~valid[r]] = 0.0
             D[:, ~valid] = 0.0

@@ -25,6 +25,7 @@ from ..colony import engine
 from ..colony.types import as_params
 from ..layout import Prepared, check_int, ls_options, prepare, with_local_search
 from ..objectives import check_lam_mu
+from ..problem.constraints import refuse_unsupported
 from ..problem.problem import Problem
 from . import loop
 from .result import Result, check_range, result_from_routes
@@ -88,7 +89,9 @@ def _prepared_for(
 ):
     """``prepared``, or a fresh preparation for ``spec``; with the ``local_search`` option
     attached for the one-phase algorithms; refuses joint allocation where ``spec`` cannot
-    build through the shared construction (:func:`sine_jax.colony.construct.construct`)."""
+    build through the shared construction (:func:`sine_jax.colony.construct.construct`) and
+    refuses the fleet's constraints ``spec`` cannot search under (``refuse_unsupported``)."""
+    refuse_unsupported(problem if prepared is None else prepared.problem, spec.name)
     if spec.prepare is not None:
         if prepared is not None and prepared.arrays.ls is None:
             raise ValueError(f"prepared: {spec.name!r} needs its own preparation (sine_plus.prepare_plus)")
