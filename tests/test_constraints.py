@@ -340,3 +340,10 @@ def test_any_constraints_give_a_problem_or_a_value_error_naming_a_field(case):
         assert ev.feasible
     except ValueError as e:
         assert not ev.feasible or "bounds" in str(e), (str(e), ev.violations)
+
+
+def test_lower_bound_refuses_the_constraints():
+    p = sj.Problem(sj.Instance.from_coords(np.random.default_rng(0).uniform(0, 9, (9, 2))), 2, min_targets=3,
+                   prizes=1, required=[True] * 8 + [False])  # fmt: skip
+    with pytest.raises(ValueError, match=r"prizes: lower_bound bounds the total length of identical robots"):
+        sj.lower_bound(p)
