@@ -199,7 +199,7 @@ def test_required_targets_cannot_be_skipped():
 def test_solvers_refuse_what_they_cannot_search_under():
     cases = [
         (dict(windows=horizon()), r"windows: not supported by algorithm 'sine' yet"),
-        (dict(demands=1, capacity=4), r"demands: not supported by algorithm 'sine' yet"),
+        (dict(demands=[0, 1, 1, 1, 2], capacity=4), r"demands: not supported by algorithm 'sine' yet"),
         (dict(prizes=1, required=False), r"prizes: not supported"),
         (dict(requires={3: "a"}, skills=["a", "b"]), r"requires: not supported"),
         (
@@ -211,6 +211,23 @@ def test_solvers_refuse_what_they_cannot_search_under():
     for kw, match in cases:
         with pytest.raises(ValueError, match=match):
             sj.solve(sj.Problem(inst(), 2, 0, **kw), "sine", n_iters=1, n_ants=4)
+
+
+def test_one_demand_per_target_makes_capacity_a_size_bound():
+    p = sj.Problem(inst(), 2, 0, demands=2, capacity=[3, 8])
+    assert p.bounds[1].tolist() == [1, 4]  # ⌊3 / 2⌋, ⌊8 / 2⌋ (of 4 targets)
+    assert sj.Problem(inst(), 2, 0, demands=[0, 1, 2, 1, 1], capacity=3).bounds[1].tolist() == [4, 4]
+    with pytest.raises(
+        ValueError, match=r"capacity: robot 0 has capacity 1, below the demand of every target"
+    ):
+        sj.Problem(inst(), 2, 0, demands=2, capacity=[1, 10])
+    with pytest.raises(
+        ValueError, match=r"demands: every target has demand 2, so the robots carry 3 targets"
+    ):
+        sj.Problem(inst(), 2, 0, demands=2, capacity=[3, 5])  # 8 of demand fits 8 of capacity, not 4 targets
+    res = sj.solve(p, "sine", n_ants=4, n_iters=3)
+    ev = sj.evaluate(p, res.routes)
+    assert ev.loads[0] <= 3 and len(res.routes[0]) == 1 and ev.feasible
 
 
 def test_solvers_search_under_dwell_times_folded_into_the_legs():

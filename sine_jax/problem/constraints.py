@@ -214,6 +214,26 @@ def prize_array(p: ProblemView) -> np.ndarray:
     return _array(p.prizes, p.n)
 
 
+def uniform_demand(p: ProblemView) -> float | None:
+    """The one demand every target has (``None`` without demands, or when they differ)."""
+    if p.demands is None:
+        return None
+    q = demand_array(p)[p.targets]
+    return float(q[0]) if q.size and np.all(q == q[0]) else None
+
+
+def count_limit(p: ProblemView) -> np.ndarray | None:
+    """``(m,)`` int64 most targets each robot can carry when every target has one demand
+    ``q > 0``: ``⌊capacity_k / q⌋`` (relative tolerance :data:`RTOL`; a robot without a
+    capacity: every target); ``None`` otherwise. A payload of one demand is then a size bound."""
+    q = uniform_demand(p)
+    if not q:
+        return None
+    n_t = len(p.targets)
+    cap = capacity_array(p)
+    return np.where(np.isfinite(cap), np.floor(cap / q * (1 + RTOL)), n_t).astype(np.int64)
+
+
 def required_mask(p: ProblemView) -> np.ndarray:
     """``(n,)`` bool: the node must be visited (every target without ``required``)."""
     return np.ones(p.n, dtype=bool) if p.required is None else np.asarray(p.required, dtype=bool)
@@ -272,6 +292,20 @@ def _check_demands(p: ProblemView, ok: np.ndarray) -> None:
         raise ValueError(
             f"demands: the required targets' demands sum to {need:.6g}, more than the fleet's capacity "
             f"{float(cap.sum()):.6g}"
+        )
+    least = np.where(ok, q[t][None, :], np.inf).min(axis=1)  # (m,) the lightest target each may take
+    if np.any(least > cap * (1 + RTOL)):
+        k = int(np.argmax(least > cap * (1 + RTOL)))
+        raise ValueError(
+            f"capacity: robot {k} has capacity {cap[k]:.6g}, below the demand of every target it may "
+            f"visit (the least {least[k]:.6g}); every robot visits at least one target"
+        )
+    carry = count_limit(p)
+    n_req = int(required_mask(p)[t].sum())
+    if carry is not None and carry.sum() < n_req:
+        raise ValueError(
+            f"demands: every target has demand {q[t[0]]:.6g}, so the robots carry {int(carry.sum())} "
+            f"targets in all (⌊capacity / demand⌋ each), fewer than the {n_req} required"
         )
 
 
@@ -364,9 +398,12 @@ def unsupported(p: ProblemView, algorithm: str) -> dict[str, str]:
     """The constraint fields of ``p`` that ``algorithm``'s search cannot handle yet, each with
     why. Dwell times are folded into the legs (:func:`~sine_jax.problem.problem.slot_distances`),
     which every algorithm reads, exactly when every robot has one speed and no range (a range
-    limits length, not time); the other fields are not searched under yet (the evaluation scores
-    and checks them all)."""
+    limits length, not time); demands when every target has the same one (then a capacity is a
+    size bound, :meth:`~sine_jax.Problem.bounds`, which every algorithm keeps); the other fields
+    are not searched under yet (the evaluation scores and checks them all)."""
     out = {f: "" for f in in_use(p)}
+    if "demands" in out and (count_limit(p) is not None or not demand_array(p).any()):
+        del out["demands"], out["capacity"]  # one demand each (a size bound: Problem.bounds), or none
     if "service" in out:
         if p.max_length is not None:
             out["service"] = " with max_length (the range limits length, the folded legs hold time)"

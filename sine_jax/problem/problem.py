@@ -181,6 +181,7 @@ class Problem:
         hi = _as_bounds(self.max_targets, m, "max_targets")
         object.__setattr__(self, "min_targets", lo)
         object.__setattr__(self, "max_targets", hi)
+        _con.check(self, self.mode)
         lo_a, hi_a = self.bounds
         if np.any(lo_a < 1):
             raise ValueError(f"min_targets: every robot visits at least 1 target, got {list(lo_a)}")
@@ -195,7 +196,6 @@ class Problem:
             raise ValueError(f"max_targets: bounds sum to {int(hi_a.sum())}, fewer than the {n_req} {what}")
         if self.max_length is not None:
             self._check_reach()
-        _con.check(self, self.mode)
 
     def _set_constraints(self) -> None:
         """Normalise the constraint fields (:mod:`~sine_jax.problem.constraints`) to tuples."""
@@ -407,10 +407,16 @@ class Problem:
 
     @property
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(lo, hi)``: per-robot min and max target counts as ``(m,)`` int arrays."""
+        """``(lo, hi)``: per-robot min and max target counts as ``(m,)`` int arrays — ``hi``
+        also within what each robot can carry when every target has one demand ``q``
+        (``⌊capacity_k / q⌋``: :func:`~sine_jax.problem.constraints.count_limit`), so that every
+        solver keeps such a payload as it keeps size bounds."""
         m, n_t = self.n_robots, self.n_targets
         lo = np.asarray(self.min_targets if self.min_targets is not None else (1,) * m, dtype=np.int64)
         hi = np.asarray(self.max_targets if self.max_targets is not None else (n_t,) * m, dtype=np.int64)
+        carry = _con.count_limit(self)
+        if carry is not None:
+            hi = np.minimum(hi, carry)
         return lo, np.minimum(hi, n_t)
 
     @property
