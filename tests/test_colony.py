@@ -184,7 +184,7 @@ def test_one_candidate_is_nearest_neighbour(monkeypatch, fallback_len):
     unvisited slot — through the longer sorted list or, when that is exhausted too (short
     ``FALLBACK_CAND``), the dense pass. Either way the tour is the greedy NN tour from the start.
     """
-    from sine_jax import layout as prep_mod
+    from sine_jax.layout import arrays as prep_mod
 
     monkeypatch.setattr(prep_mod, "FALLBACK_CAND", fallback_len)
     rng = np.random.default_rng(7)
@@ -333,9 +333,11 @@ def test_memory_refused_up_front(monkeypatch, small_problem):
     """A layout that does not fit the memory available is refused before any prior is
     computed, with the size, the estimate and the way out in the message."""
     from sine_jax import layout as L
+    from sine_jax import priors
+    from sine_jax.layout import memory
 
-    monkeypatch.setattr(L, "available_memory", lambda: {"host": 10_000, "device": None})
-    monkeypatch.setattr(L.priors, "mst", lambda *a, **k: pytest.fail("priors computed first"))
+    monkeypatch.setattr(memory, "available_memory", lambda: {"host": 10_000, "device": None})
+    monkeypatch.setattr(priors, "mst", lambda *a, **k: pytest.fail("priors computed first"))
     with pytest.raises(
         ValueError,
         match=r"problem: u24 with 3 robot\(s\) and 4 ants needs 3 dense block\(s\) of 8 × 8"
@@ -429,7 +431,7 @@ def test_kernel_form_gives_the_vector_tours(monkeypatch, robots, depots, sparse,
     XLA's one-kernel CPU loops) builds exactly the tours of its vector form, with free cycles
     and depots, both layouts, the greedy rule, and stuck rows served by the sorted list and by
     the dense pass (a short ``FALLBACK_CAND`` exhausts it); under ``vmap`` too."""
-    from sine_jax import layout as prep_mod
+    from sine_jax.layout import arrays as prep_mod
 
     monkeypatch.setattr(prep_mod, "FALLBACK_CAND", fallback_len)
     inst = sj.generators.uniform(70, seed=robots)

@@ -108,7 +108,7 @@ def test_sine_plus_on_points(monkeypatch):
     """The ILS over distances from coordinates: a valid answer, as good as the matrix's."""
     prob = sj.Problem(_inst(n=420, seed=5), 3, depots=0, max_targets=150)
     dense = sj.solve(prob, "sine+", n_ants=8, n_iters=4, ils_steps=10, seed=2)
-    monkeypatch.setattr(L, "POINT_MIN_ENTRIES", 0)
+    monkeypatch.setattr(L.distances, "POINT_MIN_ENTRIES", 0)  # read where use_points is
     prep = prepare_plus(prob, 8, "kmeans")
     assert isinstance(prep.arrays.ls.D, PointDistances) and isinstance(prep.arrays.dist, PointDistances)
     pts = sj.solve(prob, "sine+", n_ants=8, n_iters=4, ils_steps=10, seed=2)
