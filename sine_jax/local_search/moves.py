@@ -1,13 +1,24 @@
-"""The one move set on device, on fixed-shape route rows (``-1`` padding).
+"""The one move table on device: each move's gain and its apply, written once.
 
-Row primitives (reverse a segment, remove, insert, move a segment, exchange tails) and
-:func:`apply_move`, which the local search (:mod:`.core`), the ILS kicks (:mod:`.perturb`)
-and simulated annealing use; the single-tour deltas and the best-improvement 2-opt descent on
-one closed tour of a colony block (:func:`two_opt_descent`, DL-ACO's and SA's moves) are the
-same moves scored on a ``(W, W)`` block distance matrix.
+**Gains** (:func:`two_opt_gain`, :func:`removal_gain` / :func:`insertion_cost` for relocate
+and Or-opt, :func:`replace_cost` for swap) take the lengths of the legs a move removes and
+adds, however the caller reads them (a ``(W, W)`` block matrix, the local search's candidate
+table and route legs), so the local search (:func:`sine_jax.local_search.scan.best_move`),
+simulated annealing (:func:`two_opt_delta`, :func:`relocate_delta` on one closed tour) and
+DL-ACO's best-improvement 2-opt (:func:`two_opt_descent`) score a move the same way.
+
+**Applies** on fixed-shape route rows (``-1`` padding): :data:`MOVES`, one entry per move kind
+(row primitives: reverse a segment, move a segment, exchange tails, exchange segments), which
+:func:`apply_move` dispatches on for the local search (:mod:`.core`) and the ILS kicks
+(:mod:`.perturb`). Simulated annealing and DL-ACO apply the same 2-opt to one tour row
+(:func:`two_opt_apply`); :func:`relocate_apply` is relocate on one closed tour row in a single
+index remap (the annealer's hot loop; the route-table form moves a one-entry segment).
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -17,23 +28,37 @@ from .. import reduce
 SEG_MAX = 3  # longest Or-opt segment
 
 
+# --------------------------------------------------------------------------- gains
+def two_opt_gain(d_ac, d_be, d_ab, d_ce):
+    """Length change of 2-opt: the legs ``(a, b)`` and ``(c, e)`` of a route become ``(a, c)``
+    and ``(b, e)`` (the path ``b … c`` between them reversed)."""
+    return d_ac + d_be - d_ab - d_ce
+
+
+def removal_gain(d_px, d_yq, d_pq):
+    """Length saved by taking the path ``x … y`` (one node: ``x = y``) out from between ``p``
+    and ``q``: the legs ``(p, x)`` and ``(y, q)`` become ``(p, q)``."""
+    return d_px + d_yq - d_pq
+
+
+def insertion_cost(d_ux, d_yv, d_uv):
+    """Length added by putting the path ``x … y`` between ``u`` and ``v``: the leg ``(u, v)``
+    becomes ``(u, x)`` and ``(y, v)``. Relocate / Or-opt inside a route change its length by
+    ``insertion_cost − removal_gain``; between routes one loses the removal gain, the other
+    gains the insertion cost."""
+    return d_ux + d_yv - d_uv
+
+
+def replace_cost(d_px, d_xq, d_pa, d_aq):
+    """Length change of a route where ``x`` takes the place of ``a`` between ``p`` and ``q``
+    (swap: once for each of the two routes)."""
+    return d_px + d_xq - d_pa - d_aq
+
+
 def reverse(row: jax.Array, s, e) -> jax.Array:
     """Reverse positions ``s..e`` of a row (index remap)."""
     idx = jnp.arange(row.shape[0])
     return row[jnp.where((idx >= s) & (idx <= e), s + e - idx, idx)]
-
-
-def remove(row: jax.Array, i) -> jax.Array:
-    idx = jnp.arange(row.shape[0])
-    src = jnp.minimum(jnp.where(idx >= i, idx + 1, idx), row.shape[0] - 1)
-    out = row[src]
-    return out.at[-1].set(jnp.where(i <= row.shape[0] - 1, -1, out[-1]))
-
-
-def insert_after(row: jax.Array, j, v) -> jax.Array:
-    idx = jnp.arange(row.shape[0])
-    shifted = row[jnp.maximum(idx - 1, 0)]
-    return jnp.where(idx <= j, row, jnp.where(idx == j + 1, v, shifted))
 
 
 def move_segment(routes, cnt, r, r2, i, j, seg, rev):
@@ -93,39 +118,64 @@ def exchange_segments(row: jax.Array, p, q, r, variant) -> jax.Array:
     return row[src]
 
 
+# --------------------------------------------------------------------------- applies
+# Each takes the move's fields ``(routes, cnt, r, r2, i, j, v, w, seg, rev)`` (those of
+# :func:`apply_move`) and returns the new ``(routes, cnt)``.
+def _two_opt_succ(routes, cnt, r, r2, i, j, v, w, seg, rev):
+    return routes.at[r].set(two_opt_apply(routes[r], i + 1, j)), cnt
+
+
+def _two_opt_pred(routes, cnt, r, r2, i, j, v, w, seg, rev):
+    return routes.at[r].set(two_opt_apply(routes[r], i, j - 1)), cnt
+
+
+def _swap(routes, cnt, r, r2, i, j, v, w, seg, rev):
+    return routes.at[r, i].set(w).at[r2, j].set(v), cnt
+
+
+def _or_opt(routes, cnt, r, r2, i, j, v, w, seg, rev):
+    return move_segment(routes, cnt, r, r2, i, j, seg, rev)
+
+
+def _two_opt_star(routes, cnt, r, r2, i, j, v, w, seg, rev):
+    return exchange_tails(routes, cnt, r, r2, i, j)
+
+
+def _or3(routes, cnt, r, r2, i, j, v, w, seg, rev):
+    return routes.at[r].set(exchange_segments(routes[r], i, j, v, w)), cnt
+
+
+class Move(NamedTuple):
+    """One entry of the move table: its name and its apply on route rows."""
+
+    name: str
+    apply: Callable
+
+
+#: The move kinds, indexed by ``kind`` (the local search's moves, the kicks' relocations and
+#: swaps). Relocate is Or-opt of one entry (``seg = 1``, ``rev = 0``), so it shares that apply.
+MOVES: tuple[Move, ...] = (
+    Move("2-opt-succ", _two_opt_succ),  # reverse positions i+1..j of route r
+    Move("2-opt-pred", _two_opt_pred),  # reverse positions i..j−1 of route r
+    Move("relocate", _or_opt),  # position i of r to right after position j of r2
+    Move("swap", _swap),  # v (position i of r) and w (position j of r2) trade places
+    Move("or-opt", _or_opt),  # seg entries from position i of r to after j of r2 (rev: reversed)
+    Move("2-opt*", _two_opt_star),  # r continues after i with r2's tail from j
+    Move("or-3opt", _or3),  # route r's positions i+1..j and j+1..v trade places, variant w
+)
+KIND = {mv.name: k for k, mv in enumerate(MOVES)}
+_APPLIES = tuple(dict.fromkeys(mv.apply for mv in MOVES))  # each apply once (one switch branch)
+_BRANCH = tuple(_APPLIES.index(mv.apply) for mv in MOVES)
+
+
 def apply_move(routes, cnt, kind, r, r2, i, j, v, w, seg=1, rev=0):
-    """Apply one move (kind: 0 2-opt-succ, 1 2-opt-pred, 2 relocate, 3 swap, 4 Or-opt:
-    ``seg`` consecutive entries from position ``i`` of ``r`` to after ``j`` of ``r2``, 5 2-opt*:
-    ``r`` continues after position ``i`` with ``r2``'s tail from position ``j``, 6 or-3opt: route
-    ``r``'s positions ``i+1..j`` and ``j+1..v`` trade places, :func:`exchange_segments`)."""
-
-    def two_opt_succ(_):
-        return routes.at[r].set(reverse(routes[r], i + 1, j)), cnt
-
-    def two_opt_pred(_):
-        return routes.at[r].set(reverse(routes[r], i, j - 1)), cnt
-
-    def relocate(_):
-        rs = routes.at[r].set(remove(routes[r], i))
-        c = cnt.at[r].add(-1)
-        jj = jnp.where((r2 == r) & (j > i), j - 1, j)
-        rs = rs.at[r2].set(insert_after(rs[r2], jj, v))
-        return rs, c.at[r2].add(1)
-
-    def swap(_):
-        return routes.at[r, i].set(w).at[r2, j].set(v), cnt
-
-    def or_opt(_):
-        return move_segment(routes, cnt, r, r2, i, j, seg, rev)
-
-    def two_opt_star(_):
-        return exchange_tails(routes, cnt, r, r2, i, j)
-
-    def or3(_):
-        return routes.at[r].set(exchange_segments(routes[r], i, j, v, w)), cnt
-
-    fs = [two_opt_succ, two_opt_pred, relocate, swap, or_opt, two_opt_star, or3]
-    return jax.lax.switch(kind, fs, None)
+    """Apply one move of :data:`MOVES` (kind: 0 2-opt-succ, 1 2-opt-pred, 2 relocate, 3 swap,
+    4 Or-opt: ``seg`` consecutive entries from position ``i`` of ``r`` to after ``j`` of ``r2``
+    (``j`` as before the removal), 5 2-opt*: ``r`` continues after position ``i`` with ``r2``'s
+    tail from position ``j``, 6 or-3opt: route ``r``'s positions ``i+1..j`` and ``j+1..v`` trade
+    places, :func:`exchange_segments`). ``v`` / ``w``: the nodes a swap exchanges."""
+    branch = jnp.asarray(_BRANCH, jnp.int32)[kind]
+    return jax.lax.switch(branch, _APPLIES, routes, cnt, r, r2, i, j, v, w, seg, rev)
 
 
 # --------------------------------------------------------------------------- tour moves
@@ -139,7 +189,7 @@ def two_opt_delta(tour, d, i, j, L):
     ``d(a, b)`` returns the distance between slots (a callable, so no matrix is gathered)."""
     a, b = tour[i - 1], tour[i]
     c, e = tour[j], tour[(j + 1) % L]
-    return d(a, c) + d(b, e) - d(a, b) - d(c, e)
+    return two_opt_gain(d(a, c), d(b, e), d(a, b), d(c, e))
 
 
 def two_opt_apply(tour, i, j):
@@ -152,7 +202,7 @@ def relocate_delta(tour, d, i, j, L):
     ``j ∉ {i−1, i}`` (positions of the tour before the move); ``d`` as in :func:`two_opt_delta`."""
     x, p, q = tour[i], tour[i - 1], tour[(i + 1) % L]
     u, v = tour[j], tour[(j + 1) % L]
-    return d(p, q) - d(p, x) - d(x, q) + d(u, x) + d(x, v) - d(u, v)
+    return insertion_cost(d(u, x), d(x, v), d(u, v)) - removal_gain(d(p, x), d(x, q), d(p, q))
 
 
 def relocate_apply(tour, i, j):
@@ -176,11 +226,8 @@ def two_opt_descent(tour: jax.Array, d: jax.Array, max_steps: int | jax.Array) -
         f = jnp.where(t >= 0, t, t[0])
         prev = f[jnp.maximum(pos - 1, 0)]
         nxt = f[(pos + 1) % jnp.maximum(L, 1)]
-        g = (
-            d[prev[:, None], f[None, :]]
-            + d[f[:, None], nxt[None, :]]
-            - d[prev, f][:, None]
-            - d[f, nxt][None, :]
+        g = two_opt_gain(
+            d[prev[:, None], f[None, :]], d[f[:, None], nxt[None, :]], d[prev, f][:, None], d[f, nxt][None, :]
         )
         return jnp.where(ok, g, jnp.inf)
 

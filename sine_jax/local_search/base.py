@@ -1,0 +1,188 @@
+"""The LS form's arrays, topology and score (:mod:`.core` describes the form): the pieces the
+move scans (:mod:`.scan`) and the search (:mod:`.core`) share."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from ..metric import pairs
+from ..objectives import j_lambda
+
+TIE = 1e-4  # weight of the total in the LS score (lexicographic tie-break at λ = 0)
+EPS = 1e-6  # relative improvement below which a move is not taken
+
+
+class LSArrays(NamedTuple):
+    """Device arrays of the LS form."""
+
+    D: jax.Array  # (N, N) float32 distances, depots copied per robot
+    cand: jax.Array  # (N, K) int32 nearest targets of each node (never itself)
+    cand_len: jax.Array  # (2, N, K) float32 the candidate edges' lengths: D[v, cand[v]], D[cand[v], v]
+    is_target: jax.Array  # (N,) bool
+    lo: jax.Array  # (m,) int32 min targets per robot
+    hi: jax.Array  # (m,) int32 max targets per robot
+    # None when every robot has speed 1 / no robot has a range (then the score is computed
+    # exactly as without them, and nothing is spent on them):
+    inv_speed: jax.Array | None = None  # (m,) float32 1 / v_k (time per unit of length)
+    limit: jax.Array | None = None  # (m,) float32 most time per robot (objectives.device_limit)
+    # None: ``hi`` is hard (a move past it is never made). Else the upper bounds are soft: each
+    # target over ``hi`` adds this weight (in score units) to the score, and only the route
+    # width bounds the sizes (HGS's penalised capacity; :func:`size_excess` reports the rest).
+    size_weight: jax.Array | None = None  # () float32
+
+
+class LSState(NamedTuple):
+    routes: jax.Array  # (m, L) int32
+    cnt: jax.Array  # (m,) int32
+    moves: jax.Array  # () int32 moves applied
+    last_gain: jax.Array  # () float32 best score change of the last trip (< 0: improving)
+
+
+def topology(routes: jax.Array, cnt: jax.Array, N: int):
+    """``(succ, pred, pos, rid)``, each ``(N,)`` int32; nodes in no route map to themselves / -1."""
+    ar = jnp.arange(N, dtype=jnp.int32)
+    none = jnp.full(N, -1, jnp.int32)
+    return topology_rows((ar, ar, none, none), routes, cnt, jnp.arange(routes.shape[0], dtype=jnp.int32), N)
+
+
+def topology_rows(topo, routes: jax.Array, cnt: jax.Array, rows: jax.Array, N: int):
+    """``topo`` with the entries of the nodes of routes ``rows`` recomputed: :func:`topology`
+    (all rows over the empty topology), or its update after a move that changed only routes
+    ``rows`` (e.g. ``(r, r2)``; a move between two routes leaves every node it touched in one
+    of them), ``O(|rows| · L)`` instead of ``O(m · L)``."""
+    succ, pred, pos, rid = topo
+    sub, sc = routes[rows], cnt[rows]
+    L = routes.shape[1]
+    p = jnp.arange(L)[None, :]
+    valid = p < sc[:, None]
+    nxt = jnp.where(p + 1 < sc[:, None], p + 1, 0)
+    prv = jnp.where(p > 0, p - 1, jnp.maximum(sc[:, None] - 1, 0))
+    node = jnp.where(valid, sub, N).ravel()  # N: dropped
+    put = lambda a, v: a.at[node].set(v.ravel().astype(jnp.int32), mode="drop")  # noqa: E731
+    return (
+        put(succ, jnp.take_along_axis(sub, nxt, 1)),
+        put(pred, jnp.take_along_axis(sub, prv, 1)),
+        put(pos, jnp.broadcast_to(p, sub.shape)),
+        put(rid, jnp.broadcast_to(rows[:, None], sub.shape)),
+    )
+
+
+def route_legs(D: jax.Array, routes: jax.Array, cnt: jax.Array) -> jax.Array:
+    """``(m, L)`` length of the leg leaving each slot (the last real slot's leg closes the
+    cycle; 0 on padding)."""
+    _m, L = routes.shape
+    p = jnp.arange(L)[None, :]
+    valid = p < cnt[:, None]
+    nxt = jnp.where(p + 1 < cnt[:, None], p + 1, 0)
+    a = jnp.where(valid, routes, 0)
+    b = jnp.where(valid, jnp.take_along_axis(routes, nxt, 1), 0)
+    return jnp.where(valid, pairs(D, a, b), 0.0)
+
+
+def route_lengths(D: jax.Array, routes: jax.Array, cnt: jax.Array) -> jax.Array:
+    """``(m,)`` closed lengths in LS form."""
+    return route_legs(D, routes, cnt).sum(-1)
+
+
+def score(times: jax.Array, lam) -> jax.Array:
+    """LS score over the last axis: ``J(λ) + TIE·Σ T``."""
+    return j_lambda(times, lam) + TIE * times.sum(-1)
+
+
+def best_objective(routes: jax.Array, cnt: jax.Array, arrays: LSArrays, lam) -> jax.Array:
+    """``J(λ)`` of LS-form routes (their :func:`score` without the tie-break): what a search
+    reports per round, comparable with the colony's objective."""
+    t = route_lengths(arrays.D, routes, cnt)
+    return j_lambda(t if arrays.inv_speed is None else t * arrays.inv_speed, lam)
+
+
+def excess(times: jax.Array, arrays: LSArrays) -> jax.Array:
+    """How far the routes' times go past their limits, summed over the last axis (0 within)."""
+    if arrays.limit is None:
+        return jnp.zeros(times.shape[:-1], times.dtype)
+    return jnp.maximum(times - arrays.limit, 0.0).sum(-1)
+
+
+def rank(lengths: jax.Array, arrays: LSArrays, lam) -> tuple[jax.Array, jax.Array]:
+    """``(excess, score)`` of route lengths: what the search minimises, in that order."""
+    t = lengths if arrays.inv_speed is None else lengths * arrays.inv_speed
+    return excess(t, arrays), score(t, lam)
+
+
+def size_excess(cnt: jax.Array, arrays: LSArrays, has_depot: bool) -> jax.Array:
+    """Targets over the robots' upper bounds, summed (0 within them: what soft bounds allow)."""
+    return jnp.maximum(cnt - int(has_depot) - arrays.hi, 0).sum(-1)
+
+
+def lex_less(a: tuple, b: tuple) -> jax.Array:
+    """``a < b`` for ``(excess, score)`` pairs: less excess first (beyond a relative 1e-6 of
+    the scores), then a lower score."""
+    tol = 1e-6 * jnp.maximum(jnp.abs(a[1]), jnp.abs(b[1]))
+    return (a[0] < b[0] - tol) | ((a[0] <= b[0] + tol) & (a[1] < b[1]))
+
+
+#: Gains of moves that reduce the range excess are that reduction times this: far below the
+#: gain of any move that leaves the excess as it is (lexicographic order in one float32).
+EXCESS_SCALE = 1e20
+
+
+def score_changes(lengths, arrays: LSArrays, lam, n_t=None):
+    """``(cur, top_i, new_score)`` of routes of these ``lengths``: the current score, the
+    routes by decreasing time (the three longest) and ``new_score(r1, d1, r2, d2,
+    s1=None, s2=None)``, the score change when routes ``r1`` / ``r2`` change length by ``d1``
+    / ``d2`` (``r1 == r2``: one route by ``d1 + d2``; with soft bounds and ``n_t`` the routes'
+    target counts, also size by ``s1`` / ``s2`` targets), range excess first
+    (:data:`EXCESS_SCALE`). O(1) per move: a move changes at most two routes, so the new max
+    is the larger of their new times and the longest of the other routes — the first of the
+    three longest that is neither."""
+    spd = arrays.inv_speed
+    T = lengths if spd is None else lengths * spd
+    cur = score(T, lam)
+    tol = 1e-6 * jnp.abs(cur)
+    t_max = T.max()
+    top_v, top_i = jax.lax.top_k(T, min(3, T.shape[0]))
+
+    def size_pen(r, ds):
+        """Change of the soft-bound penalty when route ``r`` changes by ``ds`` targets."""
+        over = lambda s: jnp.maximum(s - arrays.hi[r], 0)  # noqa: E731
+        return arrays.size_weight * (over(n_t[r] + ds) - over(n_t[r])).astype(T.dtype)
+
+    def new_score(r1, d1, r2, d2, s1=None, s2=None):
+        same = r1 == r2
+        t1 = T[r1] + (d1 + jnp.where(same, d2, 0.0)) * (1.0 if spd is None else spd[r1])
+        t2 = jnp.where(same, -jnp.inf, T[r2] + d2 * (1.0 if spd is None else spd[r2]))
+        rest = jnp.full_like(t1, -jnp.inf)
+        for q in reversed(range(top_v.shape[0])):
+            rest = jnp.where((top_i[q] != r1) & (top_i[q] != r2), top_v[q], rest)
+        d_t = t1 - T[r1] + jnp.where(same, 0.0, t2 - T[r2])
+        gain = (lam + TIE) * d_t + (1.0 - lam) * (jnp.maximum(rest, jnp.maximum(t1, t2)) - t_max)
+        if arrays.limit is not None:
+            lim = arrays.limit
+            dex = jnp.maximum(t1 - lim[r1], 0.0) - jnp.maximum(T[r1] - lim[r1], 0.0)
+            dex = dex + jnp.where(
+                same, 0.0, jnp.maximum(t2 - lim[r2], 0.0) - jnp.maximum(T[r2] - lim[r2], 0.0)
+            )
+            gain = jnp.where(dex > tol, jnp.inf, jnp.where(dex < -tol, dex * EXCESS_SCALE, gain))
+        if arrays.size_weight is not None and s1 is not None:
+            gain = gain + jnp.where(same, 0.0, size_pen(r1, s1) + size_pen(r2, s2))
+        return gain
+
+    return cur, top_i, new_score
+
+
+def take_bar(cur, r, r2, top_i, lam):
+    """The gain a move of routes ``r`` / ``r2`` needs to be taken: EPS of the score, which is
+    float32 noise for a move that changes the longest route; a move that leaves it alone
+    changes the score by (λ + TIE)·d exactly (its max term is 0), so EPS of that share: else,
+    at λ = 0, the tie-break on the total would count only for gains above EPS / TIE = 1 % of J."""
+    touches = (r == top_i[0]) | (r2 == top_i[0])
+    return -EPS * jnp.maximum(jnp.abs(cur), 1e-9) * jnp.where(touches, 1.0, jnp.minimum(lam + TIE, 1.0))
+
+
+def changed_nodes(before, after) -> jax.Array:
+    """``(N,)`` bool: nodes whose successor, predecessor or robot differ between two
+    :func:`topology` results (the ends of every edge a move or kick changed)."""
+    return (before[0] != after[0]) | (before[1] != after[1]) | (before[3] != after[3])
