@@ -52,9 +52,11 @@ def import_graph(pkg_dir: Path, name: str = "sine_jax") -> nx.DiGraph:
 
 
 def _cycles(g: nx.DiGraph) -> list:
-    # A package's __init__ re-exporting its own submodules is not a cycle of logic.
+    # A module importing its own ancestor package (whose __init__ re-exports it) is not a
+    # cycle of logic; the package's edges to its submodules stay, so a cycle through a
+    # re-exporting package (solver → layout → layout.preparation → … → solver) is one.
     h = g.copy()
-    h.remove_edges_from([(a, b) for a, b in g.edges if b.startswith(a + ".")])
+    h.remove_edges_from([(a, b) for a, b in g.edges if a.startswith(b + ".")])
     return [c for c in nx.simple_cycles(h)]
 
 
