@@ -363,7 +363,7 @@ def test_compare_keeps_finished_work_when_a_later_run_fails(tmp_path, monkeypatc
         return real(problem, algorithm, **kw)
 
     monkeypatch.setattr(api, "solve", flaky)
-    monkeypatch.setattr("sine_jax.solver.solve", flaky)
+    monkeypatch.setattr("sine_jax.cli.compare.solve", flaky)  # the function the command calls
     out = tmp_path / "c.json"
     with pytest.raises(SystemExit) as e:
         main(["compare", *TINY, "-a", "sine,aco", "--iters", "2", "--ants", "4", "--json", str(out)])
@@ -433,6 +433,51 @@ def test_defaults_are_the_strongest_and_work_without_coordinates(tmp_path):
     p = cli("solve", *TINY, "--iters", "2", "--ants", "4", "--time-limit", "3")
     assert p.returncode == 0, p.stderr
     assert "algorithm=sine+" in p.stdout
+
+
+def test_help_and_bad_options_import_no_jax():
+    """``--help``, ``python -m sine_jax`` and an option the parser refuses answer from the parser
+    alone: neither JAX nor numpy nor a command's module is imported."""
+    code = (
+        "import sys, runpy; sys.argv = ['sine_jax'] + sys.argv[1:]\n"
+        "try:\n    runpy.run_module('sine_jax', run_name='__main__')\n"
+        "except SystemExit as e:\n    rc = e.code\n"
+        "heavy = ('jax', 'numpy')\n"
+        "mods = sorted(m for m in sys.modules if m.split('.')[0] in heavy or m.startswith('sine_jax.cli.'))\n"
+        "print(rc, mods, file=sys.stderr)"
+    )
+    for args in (["--help"], ["solve", "--help"], ["solve", "uniform-12", "--robots", "x"], ["nope"]):
+        p = subprocess.run(
+            [sys.executable, "-c", code, *args],
+            capture_output=True,
+            text=True,
+            cwd=ROOT,
+            env=_env(),
+            timeout=60,
+        )
+        last = p.stderr.strip().splitlines()[-1]
+        want = "0" if "--help" in args else "2"
+        assert last == f"{want} ['sine_jax.cli.base', 'sine_jax.cli.parser']", (args, p.stderr)
+
+
+def test_every_command_has_its_module():
+    """One table: every sub-parser's command is run by ``sine_jax.cli.<command>.run``; the
+    parser's ``front --method`` choices are the front's methods."""
+    import importlib
+
+    from sine_jax.cli import COMMANDS
+    from sine_jax.cli.parser import FRONT_METHODS, build_parser
+    from sine_jax.front import METHODS
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    assert (
+        list(COMMANDS)
+        == list(sub.choices)
+        == ["solve", "evaluate", "plot", "front", "pareto", "compare", "info"]
+    )
+    for name, module in COMMANDS.items():
+        assert callable(importlib.import_module(module).run), name
+    assert FRONT_METHODS == METHODS
 
 
 def test_help_has_examples_and_exit_codes():

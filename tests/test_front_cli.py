@@ -13,7 +13,9 @@ import numpy as np
 import pytest
 
 import sine_jax as sj
-from sine_jax.cli import _fmt, main
+from sine_jax.cli import front as front_command
+from sine_jax.cli import main
+from sine_jax.cli.outputs import fmt
 from sine_jax.front import Front, FrontPoint, read_front_json
 
 PROBLEM = ["uniform-40", "--robots", "3", "--depot", "0"]
@@ -49,7 +51,7 @@ def test_front_writes_a_table_and_files_that_evaluate_and_plot_read(tmp_path, ca
     assert len(f) >= 1 and f.meta["algorithm"] == "sine+"
     assert re.search(r"^point\s+total\s+max\s+lam\s+eps\s+seed\s+source$", out, re.M)
     for i, p in enumerate(f):
-        assert re.search(rf"^{i}\s+{re.escape(_fmt(p.total))}\s+{re.escape(_fmt(p.max))}\s", out, re.M), out
+        assert re.search(rf"^{i}\s+{re.escape(fmt(p.total))}\s+{re.escape(fmt(p.max))}\s", out, re.M), out
     assert f"{len(f)} non-dominated" in out and all(f"wrote {x}" in out for x in (j, h, png))
     assert h.read_text().count('<circle class="pt" data-i=') == len(f)
     assert mpimg.imread(png).ndim == 3
@@ -122,7 +124,7 @@ def no_search(monkeypatch):
     def search(*args, **kw):
         raise AssertionError("the search started before the input was checked")
 
-    monkeypatch.setattr(sys.modules["sine_jax.front"], "front", search)
+    monkeypatch.setattr(front_command, "front", search)  # the function the command calls
 
 
 @pytest.mark.parametrize(

@@ -351,15 +351,16 @@ def test_read_csv_cr_only_line_ends(tmp_path):
 def test_cli_format_and_ignore_columns(tmp_path, capsys):
     """--format and --ignore-columns reach the reader; a bad CSV is one stderr line and exit 2."""
     from sine_jax import cli
+    from sine_jax.cli.problems import make_problem
 
     sq = _csv(tmp_path, "\n".join(",".join(map(str, r)) for r in MATRIX3) + "\n", "sq.csv")
     args = cli.build_parser().parse_args(["solve", str(sq), "-m", "1"])
-    assert cli.make_problem(args).instance.metric == "explicit"
+    assert make_problem(args).instance.metric == "explicit"
     args = cli.build_parser().parse_args(["solve", str(sq), "-m", "1", "--format", "xy"])
-    assert cli.make_problem(args).instance.metric == "euclidean"
+    assert make_problem(args).instance.metric == "euclidean"
     extra = _csv(tmp_path, "x,y,demand\n0,0,1\n3,4,2\n5,5,1\n", "extra.csv")
     args = cli.build_parser().parse_args(["solve", str(extra), "-m", "1", "--ignore-columns"])
-    assert cli.make_problem(args).instance.n == 3
+    assert make_problem(args).instance.n == 3
     with pytest.raises(SystemExit) as info:
         cli.main(["solve", str(extra), "-m", "1"])
     assert info.value.code == 2

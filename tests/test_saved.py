@@ -13,6 +13,7 @@ import pytest
 
 import sine_jax as sj
 from sine_jax import cli as C
+from sine_jax.cli.options import run_kwargs
 
 BUDGET = ["--iters", "3", "--ants", "4", "--chunk", "3", "--no-progress"]
 ROWS = [
@@ -165,5 +166,5 @@ def test_one_iteration_default_for_api_and_cli():
     args = C.build_parser().parse_args(["solve", "uniform-10", "-m", "2"])
     default = inspect.signature(sj.solve).parameters["n_iters"].default
     assert default == sj.solver.DEFAULT_N_ITERS
-    assert C._run_kwargs(args)["n_iters"] == default
+    assert run_kwargs(args)["n_iters"] == default
     assert inspect.signature(sj.solve_batch).parameters["n_iters"].default == default
