@@ -1,4 +1,4 @@
-"""The ``sine-jax`` argument parser: one sub-parser per command, built from :data:`COMMANDS`.
+"""The ``sine-jax`` argument parser: one sub-parser per command, built from :data:`SUBPARSERS`.
 
 Standard library only (no JAX, no numpy): ``sine-jax --help`` and a mistyped option are
 answered from this module alone.
