@@ -12,11 +12,11 @@ from scipy import stats
 
 import sine_jax as sj
 from sine_jax import algorithms
-from sine_jax.colony import engine
 from sine_jax.colony.construct import construct as _construct
 from sine_jax.colony.construct import logits as _logits
 from sine_jax.colony.types import ColonyConfig, Params, as_params
 from sine_jax.layout import prepare
+from sine_jax.search import colony as engine
 from sine_jax.solver import solve, solve_batch
 
 

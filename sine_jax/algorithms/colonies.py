@@ -8,16 +8,25 @@ and its default Params. :data:`SPECS` lists them in registry order.
 
 from __future__ import annotations
 
-from ..colony.construct_acs import construct_acs
+import jax
+import jax.numpy as jnp
+
+from ..colony.construct_acs import make_construct_acs
 from ..colony.construct_dl import make_construct_dl
-from ..colony.engine import Spec
-from ..colony.types import Params
+from ..colony.types import Params, ProblemArrays
+from ..local_search import hook
+from ..local_search.moves import two_opt_descent
+from ..objectives import tour_lengths
 from ..pheromone import baselines as B
 from ..pheromone import rules as R
 from ..pheromone.base import Rule, chain
 from ..popsearch.ga import GADriver, GAParams
 from ..popsearch.sa import SADriver, SAParams
+from ..search.spec import LocalSearch, Spec
 from .spec import AlgorithmSpec
+
+#: The ``local_search=`` option's device functions, handed to every colony's engine spec.
+LOCAL_SEARCH = LocalSearch(improve=hook.improve_ants, polish=hook.polish_best)
 
 
 def _spec(
@@ -34,7 +43,9 @@ def _spec(
     **kw,
 ) -> AlgorithmSpec:
     """An :class:`AlgorithmSpec` with its engine spec built from the given pieces."""
-    engine = Spec(rule, seed_best, seed_deposit, construct, tau_init, schedule, driver)
+    engine = Spec(
+        rule, seed_best, seed_deposit, construct, tau_init, schedule, driver, local_search=LOCAL_SEARCH
+    )
     return AlgorithmSpec(name=name, engine=engine, params=params, **kw)
 
 
@@ -71,7 +82,21 @@ ACO = _spec(
 # prior: γ = κ = 0; defaults are the paper's table (50 ants, α = 1, β = 2, ρ = 0.1) except
 # where a variant's own rule fixes a knob (stated in its doc).
 NO_PRIOR = {"gamma": 0.0, "kappa": 0.0}
-_construct_dl = make_construct_dl(n_colonies=2)
+
+
+def improve_iteration_best(tours: jax.Array, arrays: ProblemArrays, max_steps) -> jax.Array:
+    """DL-ACO's second layer: replace robot ``k``'s tour of its iteration-best ant by its 2-opt
+    local optimum (at most ``max_steps`` moves)."""
+    _A, m, _W = tours.shape
+    lengths = tour_lengths(tours, arrays)
+    ib = jnp.argmin(lengths, axis=0)  # (m,)
+    r = jnp.arange(m)
+    best = tours[ib, r]  # (m, W)
+    better = jax.vmap(two_opt_descent, in_axes=(0, 0, None))(best, arrays.dist, max_steps)
+    return tours.at[ib, r].set(better)
+
+
+_construct_dl = make_construct_dl(improve_iteration_best, B.layer2_start, n_colonies=2)
 _tau_init_dl = B.make_tau_init_dl(n_colonies=2)
 
 AR_ACO = _spec(
@@ -161,7 +186,7 @@ ACS = _spec(
     name="acs",
     rule=B.acs_global(),
     defaults={**NO_PRIOR, "q0": 0.9, "xi": 0.1},
-    construct=construct_acs,
+    construct=make_construct_acs(B.acs_tau0),
     joint=False,
     tau_init=B.tau_init_acs,
     doc=(

@@ -38,7 +38,6 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import _device, _exported
-from ..colony.engine import Spec
 from ..colony.types import Params
 from ..layout import Prepared, check_memory, nearest_slots, point_distances, prepare, use_points
 from ..local_search.core import local_search
@@ -50,7 +49,9 @@ from ..objectives import device_objective, eps_limit, tour_lengths
 from ..pheromone import rules as R
 from ..pheromone.base import chain
 from ..problem.problem import Problem
+from ..search.spec import Spec
 from ..sharding import to_host
+from .colonies import LOCAL_SEARCH
 from .spec import UNBOUNDED, AlgorithmSpec, Phase
 
 N_CAND_LS = 10
@@ -177,7 +178,7 @@ class PlusImprove(NamedTuple):
         return tours, lengths, device_objective(lengths, params, arrays.limit)
 
 
-_ENGINE = Spec(rule=plus_rule(), seed_best=True, seed_deposit=True)
+_ENGINE = Spec(rule=plus_rule(), seed_best=True, seed_deposit=True, local_search=LOCAL_SEARCH)
 
 
 def engine_for(opt: PlusOptions) -> Spec:

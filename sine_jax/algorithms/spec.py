@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
-from ..colony.engine import Spec
+from ..search.spec import Spec
 
 
 @dataclass(frozen=True, eq=False)
@@ -16,7 +16,7 @@ class AlgorithmSpec:
 
     Attributes:
       name: registry key.
-      engine: the hashable engine :class:`~sine_jax.colony.engine.Spec` (pheromone rule chain,
+      engine: the hashable engine :class:`~sine_jax.search.spec.Spec` (pheromone rule chain,
         seeding, construction / τ0 / schedule / improve hooks, or a population ``driver``);
         built once, so the jit cache hits on every later call.
       params: the family's Params class (:class:`~sine_jax.colony.types.Params` for colonies,

@@ -1,4 +1,5 @@
-"""DEVICE layer: partitioned colony construction and the colony engine (pure jnp)."""
+"""DEVICE layer: partitioned colony construction (pure jnp); the engine that drives it is
+:mod:`sine_jax.search`."""
 
 from .construct import construct, logits
 from .types import ColonyConfig, Params, ProblemArrays, State

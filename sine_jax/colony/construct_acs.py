@@ -13,7 +13,8 @@ undirected edge in this step, ``c`` sequential applications of ``τ ← (1 − �
 difference from the sequential reading of the paper is that ant ``k+1`` does not see the edges
 ant ``k`` takes later in its own tour; the ACS paper itself describes the ants as moving in
 parallel. The closing edge (last target → start / depot) gets the same update after the last
-step. Dense rows only (no candidate lists: W·B work per step).
+step. Dense rows only (no candidate lists: W·B work per step). The local update's ``τ0`` is
+the pheromone rule's, handed in by the algorithm (:func:`make_construct_acs`).
 """
 
 from __future__ import annotations
@@ -21,7 +22,6 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from ..pheromone.baselines import acs_tau0
 from . import sampling as rng
 from .construct import _start
 from .sampling import NEG, argmax_last
@@ -41,19 +41,33 @@ def _local_update(tau, robot, u, v, active, tau0, xi):
     return tau.at[robot, u, v].set(new).at[robot, v, u].set(new)
 
 
-def construct_acs(key, state: State, arrays: ProblemArrays, params: Params, cfg: ColonyConfig, n_iters=None):
-    """ACS construction hook (:class:`~sine_jax.colony.engine.Spec` ``construct``).
+def make_construct_acs(tau0_of):
+    """The ACS construction hook (:class:`~sine_jax.search.spec.Spec` ``construct``) with the
+    local update's target ``τ0 = tau0_of(arrays, params)`` ``(m,)`` (the pheromone rule's,
+    :func:`sine_jax.pheromone.baselines.acs_tau0`)."""
 
-    Args:
-      key: this iteration's key.
-      state: the colony state (``state.tau`` is read and locally updated).
-      arrays, params, cfg: as for :func:`sine_jax.colony.construct.construct`;
-        ``params.q0`` is the greedy probability, ``params.xi`` the local evaporation ξ.
-      n_iters: unused.
-    Returns:
-      ``(tours (n_ants, m, W), tau (m, W, W))``: local tours (slot 0 = start, ``-1`` padding)
-      and the pheromone after all local updates.
-    """
+    def construct_acs(
+        key, state: State, arrays: ProblemArrays, params: Params, cfg: ColonyConfig, n_iters=None
+    ):
+        """ACS construction.
+
+        Args:
+          key: this iteration's key.
+          state: the colony state (``state.tau`` is read and locally updated).
+          arrays, params, cfg: as for :func:`sine_jax.colony.construct.construct`;
+            ``params.q0`` is the greedy probability, ``params.xi`` the local evaporation ξ.
+          n_iters: unused.
+        Returns:
+          ``(tours (n_ants, m, W), tau (m, W, W))``: local tours (slot 0 = start, ``-1``
+          padding) and the pheromone after all local updates.
+        """
+        return _construct(key, state, arrays, params, cfg, tau0_of(arrays, params))
+
+    return construct_acs
+
+
+def _construct(key, state: State, arrays: ProblemArrays, params: Params, cfg: ColonyConfig, tau0):
+    """ACS construction with the local update's target ``tau0 (m,)``."""
     A, m, W = cfg.n_ants, cfg.n_robots, cfg.width
     B = A * m
     k_start, k_steps = jax.random.split(key)
@@ -62,7 +76,6 @@ def construct_acs(key, state: State, arrays: ProblemArrays, params: Params, cfg:
     rows = jnp.arange(B)
     visited = (~arrays.valid[robot]).at[rows, start].set(True)
     n_todo = arrays.size[robot] - (0 if cfg.has_depot else 1)
-    tau0 = acs_tau0(arrays, params)
     seed = rng.seed_words(k_steps)
     q_seed = rng.substream(seed, 0)
 

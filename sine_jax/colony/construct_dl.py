@@ -7,6 +7,7 @@ tours from ``τ_c`` with the ordinary roulette-wheel construction
 (iterations ``t ≥ T/2``) every colony holds the same τ (see
 :func:`sine_jax.pheromone.baselines.dl_aco`), so the groups form one colony, and each robot's
 iteration-best tour is improved by best-improvement 2-opt before it is scored and deposited.
+The 2-opt and the layer boundary are the algorithm's, handed in (:func:`make_construct_dl`).
 """
 
 from __future__ import annotations
@@ -16,27 +17,22 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
-from ..local_search.moves import two_opt_descent
-from ..objectives import tour_lengths
-from ..pheromone.baselines import layer2_start
 from .construct import construct, logits
 from .types import ColonyConfig, Params, ProblemArrays, State
 
 
-def improve_iteration_best(tours: jax.Array, arrays: ProblemArrays, max_steps) -> jax.Array:
-    """Replace robot ``k``'s tour of its iteration-best ant by its 2-opt local optimum."""
-    _A, m, _W = tours.shape
-    lengths = tour_lengths(tours, arrays)
-    ib = jnp.argmin(lengths, axis=0)  # (m,)
-    r = jnp.arange(m)
-    best = tours[ib, r]  # (m, W)
-    better = jax.vmap(two_opt_descent, in_axes=(0, 0, None))(best, arrays.dist, max_steps)
-    return tours.at[ib, r].set(better)
+def make_construct_dl(improve, layer2_start, n_colonies: int = 2, two_opt_steps_per_width: int = 2):
+    """The DL-ACO ``construct`` hook for ``n_colonies`` sub-colonies.
 
-
-def make_construct_dl(n_colonies: int = 2, two_opt_steps_per_width: int = 2):
-    """The DL-ACO ``construct`` hook for ``n_colonies`` sub-colonies (2-opt capped at
-    ``two_opt_steps_per_width·W`` moves per tour)."""
+    Args:
+      improve: ``improve(tours, arrays, max_steps) -> tours``: the second layer's local search
+        (each robot's iteration-best tour by 2-opt), capped at ``max_steps`` moves per tour,
+        ``two_opt_steps_per_width`` times the actual width.
+      layer2_start: ``layer2_start(n_iters) -> iteration``: the second layer's first iteration
+        (:func:`sine_jax.pheromone.baselines.layer2_start`).
+      n_colonies: sub-colonies of the first layer.
+      two_opt_steps_per_width: see ``improve``.
+    """
 
     def construct_dl(key, state: State, arrays: ProblemArrays, params: Params, cfg: ColonyConfig, n_iters):
         A, C = cfg.n_ants, n_colonies
@@ -59,7 +55,7 @@ def make_construct_dl(n_colonies: int = 2, two_opt_steps_per_width: int = 2):
         steps = two_opt_steps_per_width * (jnp.max(arrays.size) + int(cfg.has_depot))
         tours = jax.lax.cond(
             state.iteration >= layer2_start(n_iters),
-            lambda t: improve_iteration_best(t, arrays, steps),
+            lambda t: improve(t, arrays, steps),
             lambda t: t,
             tours,
         )

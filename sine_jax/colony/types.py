@@ -39,7 +39,7 @@ class ColonyConfig:
         0 = off. ls_moves: move cap of each of those searches. ls_inter: moves between
         robots too (joint allocation only).
       lockstep: set by ``solve_batch`` for its ``vmap``-ed runs (see
-        :func:`sine_jax.colony.engine.masked_scan`).
+        :func:`sine_jax.search.scan.masked_scan`).
       sparse: the sparse layout (with candidates, ``n_cand > 0``): τ, log η and the backbone
         are held only on each slot's ``n_cand`` candidate edges, ``(m, W, n_cand)``, entry
         ``(k, s, j)`` being edge ``(s, cand[k, s, j])``; the logits are computed only there and
@@ -59,7 +59,7 @@ class ColonyConfig:
     ls_ants: int = 0  # local_search=: solutions improved per iteration (0 = off)
     ls_moves: int = 100  # move cap per local search
     ls_inter: bool = False  # moves between robots (joint allocation)
-    lockstep: bool = False  # a vmap-ed batch whose runs advance together (engine.masked_scan)
+    lockstep: bool = False  # a vmap-ed batch whose runs advance together (search.masked_scan)
     sparse: bool = False  # τ, log η, backbone on the candidate entries only, (m, W, n_cand)
 
     @property

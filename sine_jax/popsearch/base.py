@@ -5,9 +5,10 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from ..colony.engine import keep_best, masked_scan
 from ..local_search.hook import polish_best
 from ..objectives import device_objective
+from ..search.scan import masked_scan
+from ..search.state import keep_best
 
 
 def track_best(state, tours: jax.Array, lengths: jax.Array, params, arrays, cfg=None):
@@ -35,6 +36,6 @@ def track_best(state, tours: jax.Array, lengths: jax.Array, params, arrays, cfg=
 
 def run_chunk(iteration, state, arrays, params, n_iters, cfg, spec):
     """``cfg.chunk`` iterations of ``iteration`` in one ``lax.scan``; iterations at or past
-    ``n_iters`` are no-ops (:func:`sine_jax.colony.engine.masked_scan`)."""
+    ``n_iters`` are no-ops (:func:`sine_jax.search.scan.masked_scan`)."""
     step = lambda s: iteration(s, arrays, params, n_iters, cfg, spec)  # noqa: E731
     return masked_scan(step, state, n_iters, cfg.chunk, cfg.lockstep)

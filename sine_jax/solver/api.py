@@ -21,11 +21,12 @@ import numpy as np
 from .. import _device, _stop, sharding
 from .. import algorithms as _alg
 from ..algorithms.spec import AlgorithmSpec, Phase
-from ..colony import engine
 from ..colony.types import as_params
 from ..layout import Prepared, check_int, ls_options, prepare, with_local_search
 from ..objectives import check_lam_mu
 from ..problem.problem import Problem
+from ..search import colony as colony_driver
+from ..search.spec import Spec
 from . import loop
 from .result import Result, check_range, result_from_routes
 
@@ -93,7 +94,7 @@ def _prepared_for(
         if prepared is not None and prepared.arrays.ls is None:
             raise ValueError(f"prepared: {spec.name!r} needs its own preparation (sine_plus.prepare_plus)")
         return prepared or spec.prepare(problem, n_ants, partition, candidates, seed=seed, chunk=chunk)
-    sparse_ok = spec.kind == "colony" and engine.supports_sparse(spec.engine)
+    sparse_ok = spec.kind == "colony" and colony_driver.supports_sparse(spec.engine)
     if prepared is not None and prepared.cfg.sparse and not sparse_ok:
         raise ValueError(
             f"prepared: built with the sparse layout, which {spec.name!r} cannot run (its update "
@@ -185,10 +186,11 @@ def _options(spec: AlgorithmSpec, params: dict, local_search):
 
 
 # ------------------------------------------------------------------------------ compiled pieces
-def driver(spec: engine.Spec):
-    """The search driver of an engine spec: the colony engine, or ``spec.driver`` (GA, SA),
-    anything with ``init_state``, ``iteration`` and ``run_chunk`` of the engine's signatures."""
-    return engine if spec.driver is None else spec.driver
+def driver(spec: Spec):
+    """The search driver of an engine spec: the colony driver (:mod:`sine_jax.search.colony`),
+    or ``spec.driver`` (GA, SA), anything with ``init_state``, ``iteration`` and ``run_chunk``
+    of the colony driver's signatures."""
+    return colony_driver if spec.driver is None else spec.driver
 
 
 @partial(jax.jit, static_argnames=("cfg", "spec"))

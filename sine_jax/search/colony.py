@@ -1,67 +1,22 @@
-"""One colony iteration and a chunk of iterations, pure functions of explicit inputs."""
+"""The colony driver: one iteration and a chunk of iterations, pure functions of explicit inputs.
+
+Construction comes from :mod:`sine_jax.colony` (or the spec's ``construct`` hook); the
+pheromone update (``spec.rule``) and the ``local_search=`` option's functions
+(``spec.local_search``) are handed in by the algorithm through the :class:`~.spec.Spec`.
+"""
 
 from __future__ import annotations
-
-from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
 
-from ..local_search.hook import improve_ants, polish_best
+from ..colony.construct import construct, logits
+from ..colony.types import ColonyConfig, Params, ProblemArrays, State
 from ..objectives import device_objective, tour_lengths
-from ..pheromone.base import Batch, Rule, add_edges, sparse_cand
-from .construct import construct, logits
-from .types import ColonyConfig, Params, ProblemArrays, State
-
-
-class Spec(NamedTuple):
-    """What the engine needs from an algorithm (static, hashable).
-
-    The optional hooks (all ``None`` by default, i.e. the plain colony of SINE / AS) let the
-    baselines plug in without touching construction:
-
-    * ``construct(key, state, arrays, params, cfg, n_iters) -> (tours, tau)``: replaces the
-      roulette-wheel construction; returns ``(n_ants, m, W)`` tours and the pheromone after
-      construction (ACS's local update changes τ while ants move; DL-ACO's colony axis).
-    * ``tau_init(tau, arrays, params, cfg) -> tau``: transforms the default τ0 (MMAS starts at
-      τ_max, ACS at 1/(n·L_nn), DL-ACO stacks one τ per sub-colony).
-    * ``schedule(params, state, arrays, n_iters) -> params``: the Params this iteration's construction
-      and update see (scheduled α, β, ε-greedy q0, entropy-controlled ρ); J uses the original.
-    * ``driver``: an object with ``init_state``, ``iteration`` and ``run_chunk`` of the same
-      signatures as this module's, for searches that are not colonies (GA, SA).
-    * ``improve(tours, lengths, obj, arrays, params, cfg) -> (tours, lengths, obj)``: a local
-      search on the iteration's ants before they are scored into the best-so-far and deposit
-      (sine+'s intra-route LS); ``None`` keeps the ``local_search=`` option's
-      (:mod:`sine_jax.local_search.hook`).
-
-    Every field is a value created once per registered algorithm, so a Spec is hashable and
-    serves as a static argument of the compiled chunk.
-    """
-
-    rule: Rule
-    seed_best: bool  # best-so-far starts at the Christofides seed solution
-    seed_deposit: bool  # deposit the seed once at start (weight Params.seed_weight)
-    construct: Any = None
-    tau_init: Any = None
-    schedule: Any = None
-    driver: Any = None
-    improve: Any = None
-
-
-def keep_best(best_tours, best_lengths, best_obj, tours, lengths, obj):
-    """Fold a batch of solutions ``(B, m, W)`` scored ``obj (B,)`` into the best-so-far.
-
-    Returns ``(best_tours, best_lengths, best_obj, improved, ib)`` with ``ib`` the batch's best
-    (strict improvement only: ties keep the earlier solution). Every driver uses it."""
-    ib = jnp.argmin(obj)
-    improved = obj[ib] < best_obj
-    return (
-        jnp.where(improved, tours[ib], best_tours),
-        jnp.where(improved, lengths[ib], best_lengths),
-        jnp.where(improved, obj[ib], best_obj),
-        improved,
-        ib,
-    )
+from ..pheromone.base import Batch, add_edges, sparse_cand
+from .scan import masked_scan
+from .spec import LocalSearch, Spec
+from .state import keep_best
 
 
 def init_tau(arrays: ProblemArrays, params: Params, cfg: ColonyConfig, spec: Spec) -> jax.Array:
@@ -118,6 +73,13 @@ def init_state(key: jax.Array, arrays: ProblemArrays, params: Params, cfg: Colon
     )
 
 
+def _local_search(spec: Spec) -> LocalSearch:
+    """The spec's ``local_search=`` functions (``ValueError`` where the algorithm has none)."""
+    if spec.local_search is None:
+        raise ValueError("local_search: this algorithm's engine spec has no local search (Spec.local_search)")
+    return spec.local_search
+
+
 def iteration(state: State, arrays: ProblemArrays, params: Params, n_iters, cfg: ColonyConfig, spec: Spec):
     """One iteration: construct, score by J(λ), (local search,) keep the best-so-far, update τ.
 
@@ -135,12 +97,12 @@ def iteration(state: State, arrays: ProblemArrays, params: Params, n_iters, cfg:
     if spec.improve is not None:
         tours, lengths, obj = spec.improve(tours, lengths, obj, arrays, params, cfg)
     elif cfg.ls_ants > 0:  # local_search=: improve the best ants in place (they deposit)
-        tours, lengths, obj = improve_ants(tours, lengths, obj, arrays, params, cfg)
+        tours, lengths, obj = _local_search(spec).improve(tours, lengths, obj, arrays, params, cfg)
     best_tours, best_lengths, best_obj, improved, ib = keep_best(
         state.best_tours, state.best_lengths, state.best_obj, tours, lengths, obj
     )
     if cfg.ls_ants > 0:  # ... and the best-so-far (continues where a capped LS stopped)
-        best_tours, best_lengths, best_obj = polish_best(
+        best_tours, best_lengths, best_obj = _local_search(spec).polish(
             None, best_tours, best_lengths, best_obj, arrays, params, cfg
         )
         improved = best_obj < state.best_obj
@@ -148,32 +110,6 @@ def iteration(state: State, arrays: ProblemArrays, params: Params, n_iters, cfg:
     tau, rs = spec.rule.update(tau, state.rule_state, batch, arrays, p)
     new = State(tau, best_tours, best_lengths, best_obj, rs, state.iteration + 1, state.key)
     return new, (best_obj, obj.mean(), obj[ib])
-
-
-def masked_scan(step, state, n_iters, length: int, lockstep: bool = False):
-    """``length`` calls of ``step(state) -> (state, (best, mean, iter_best))`` in one
-    ``lax.scan``; calls once ``state.iteration >= n_iters`` are no-ops with NaN history, so one
-    compiled chunk serves every budget. Shared by every driver (colonies, GA, SA, sine+).
-
-    ``lockstep`` (static; ``ColonyConfig.lockstep``, set by ``solve_batch``): the runs of a
-    ``vmap``-ed batch advance together, so every step is computed and kept with a ``where``
-    instead of a ``cond``. Under ``vmap`` a ``cond`` with a batched predicate turns into that
-    same select anyway, but it also marks every value the step closes over (the problem
-    arrays) as batched, which defeats the construction's batch folding
-    (``construct._folded``) and every inner ``cond``."""
-    nan = jnp.float32(jnp.nan)
-
-    def skip(s):
-        return s, (s.best_obj, nan, nan)
-
-    def body(s, _):
-        if not lockstep:
-            return jax.lax.cond(s.iteration < n_iters, step, skip, s)
-        active = s.iteration < n_iters
-        new, out = step(s)
-        return jax.tree.map(lambda a, b: jnp.where(active, a, b), (new, out), skip(s))
-
-    return jax.lax.scan(body, state, None, length=length)
 
 
 def run_chunk(state: State, arrays: ProblemArrays, params: Params, n_iters, cfg: ColonyConfig, spec: Spec):
