@@ -71,6 +71,7 @@ _EXPORTS = {
         ("read_json", "read_solution_json", "write_solution_json", "write_tours"), ".solution_io"
     ),
     **dict.fromkeys(("InfeasibleError", "Result", "solve", "solve_batch"), ".solver"),
+    **dict.fromkeys(("MaxIterations", "MaxRuntime", "NoImprovement"), ".solver.stop"),
     "Terrain": ".terrain",
 }
 
@@ -83,6 +84,9 @@ __all__ = [
     "FrontPoint",
     "InfeasibleError",
     "Instance",
+    "MaxIterations",
+    "MaxRuntime",
+    "NoImprovement",
     "Problem",
     "Result",
     "Terrain",
@@ -166,6 +170,7 @@ if TYPE_CHECKING:  # what the names are, for type checkers and editors
     )
     from .solution_io import read_json, read_solution_json, write_solution_json, write_tours
     from .solver import InfeasibleError, Result, solve, solve_batch
+    from .solver.stop import MaxIterations, MaxRuntime, NoImprovement
     from .terrain import Terrain
 
     __version__: str

@@ -143,19 +143,20 @@ def test_loop_does_not_start_a_chunk_that_would_end_late(monkeypatch):
 
     from sine_jax.algorithms.spec import Phase
     from sine_jax.solver import loop
+    from sine_jax.solver import stop as stops
 
     def run(state):
         time.sleep(0.3)
         return state + 1, np.zeros((1, 1, 3))
 
     phase = Phase(run=run, budget=100, length=1, snapshot=lambda s: s, routes=lambda s, b: [], name="test")
-    monkeypatch.setattr(loop, "LATE_SLACK", 0.05)
+    monkeypatch.setattr(stops, "LATE_SLACK", 0.05)
     t0 = time.perf_counter()
-    out = loop.run([phase], 0, t0=t0, time_limit=1.0)
+    out = loop.run([phase], 0, t0=t0, stop=stops.MaxRuntime(1.0))
     took = time.perf_counter() - t0
     assert out.reason == "time_limit"
     assert took <= 1.0 + 0.05 + 0.1  # never a chunk that ends well past the limit
     assert out.done[0] == 3  # 0.9 s: a fourth (to 1.2 s) would end 0.2 s late
-    monkeypatch.setattr(loop, "LATE_SLACK", 10.0)
-    out = loop.run([phase], 0, t0=time.perf_counter(), time_limit=1.0)
+    monkeypatch.setattr(stops, "LATE_SLACK", 10.0)
+    out = loop.run([phase], 0, t0=time.perf_counter(), stop=stops.MaxRuntime(1.0))
     assert out.done[0] == 4  # with room: chunks until the limit is spent

@@ -45,6 +45,7 @@ from ..priors import partition
 from ..priors.initial_tour import christofides
 from ..problem.problem import Problem
 from ..solver import loop, solve, solve_batch
+from ..solver import stop as stops
 from ..solver.api import check_seed, params_for, seed_keys
 from .model import Front, FrontPoint, non_dominated
 
@@ -169,25 +170,54 @@ def _batch_params(base: Params, lams: Sequence[float], epss: Sequence[float]):
     return jax.tree.map(lambda *xs: _device.put(np.asarray(xs, dtype=np.float32)), *rows)
 
 
-def _lambda_front(problem, seed_list, time_limit, points, algorithm, progress, kw) -> Front:
-    """``method="lambda"``: one batched λ sweep (:func:`lambda_grid`) for the whole time."""
+def _lambda_front(problem, seed_list, stop: stops.Criterion, points, algorithm, progress, kw) -> Front:
+    """``method="lambda"``: one batched λ sweep (:func:`lambda_grid`) until ``stop`` (the
+    whole time)."""
+    time_limit = _seconds(stop)
     lams = lambda_grid(problem, points)
-    runs = solve_batch(
-        problem, algorithm, seeds=seed_list, lams=lams, time_limit=time_limit, progress=progress, **kw
-    )
+    runs = solve_batch(problem, algorithm, seeds=seed_list, lams=lams, stop=stop, progress=progress, **kw)
     pts = [_point(problem, r.routes, lams[i % len(lams)], None, r.seed, "lambda") for i, r in enumerate(runs)]
     meta = {"algorithm": algorithm, "method": "lambda", "time_limit": float(time_limit), "runs": len(pts)}
     return Front.from_points(pts, problem, meta)
 
 
+#: The front's default time budget (wall seconds).
+DEFAULT_TIME_LIMIT = 60.0
+
+
+def _stop_for(time_limit, stop, method: str, algorithm: str) -> stops.Criterion:
+    """The front's stopping criterion: ``stop`` (a :class:`~sine_jax.solver.stop.MaxRuntime`,
+    with ``method="lambda"`` combined with any other criterion), or ``MaxRuntime(time_limit)``."""
+    if stop is None:
+        return stops.MaxRuntime(time_limit)
+    if time_limit != DEFAULT_TIME_LIMIT:
+        raise ValueError("stop: give stop= or time_limit, not both")
+    stop = stops.check("stop", stop)
+    secs = stops.runtime(stop)
+    if secs is None or not np.isfinite(secs):
+        raise ValueError(f"stop: the front needs a finite sj.MaxRuntime (its time budget), got {stop!r}")
+    lam = method == "lambda" or (method == "auto" and algorithm != "sine+")
+    if not lam and any(not isinstance(c, stops.MaxRuntime) for c in stop.parts()):
+        raise ValueError(f"stop: the ε search stops on time only (sj.MaxRuntime), got {stop!r}")
+    return stop
+
+
+def _seconds(stop: stops.Criterion) -> float:
+    """The front's time budget: ``stop``'s MaxRuntime (:func:`_stop_for` made sure of one)."""
+    secs = stops.runtime(stop)
+    assert secs is not None, "the front's stop has a MaxRuntime"
+    return secs
+
+
 def front(
     problem: Problem,
-    time_limit: float = 60.0,
+    time_limit: float = DEFAULT_TIME_LIMIT,
     points: int = 8,
     method: str = "auto",
     seeds: Sequence[int] = (0,),
     algorithm: str = "sine+",
     progress: bool | None = None,
+    stop: stops.Criterion | None = None,
     **kw: Any,
 ) -> Front:
     """The trade-off front of ``problem`` between total travel and the longest route.
@@ -204,6 +234,9 @@ def front(
       seeds: run seeds; every seed's searches join one batch.
       algorithm: ``"sine+"`` (any registered algorithm with ``method="lambda"``).
       progress: show a progress bar.
+      stop: instead of ``time_limit``, an ``sj.MaxRuntime(seconds)``; with
+        ``method="lambda"`` it may be combined with the other criteria (``|``), which then
+        stop each λ run (:mod:`sine_jax.solver.stop`).
       **kw: passed on to :func:`~sine_jax.solver.solve_batch` (``n_ants``, ``partition``,
         sine+'s options, Params fields).
     Returns:
@@ -212,8 +245,10 @@ def front(
     """
     t0 = time.perf_counter()
     seed_list = _check(time_limit, points, method, seeds, algorithm)
+    crit = _stop_for(time_limit, stop, method, algorithm)
+    time_limit = _seconds(crit)
     if method == "lambda" or (method == "auto" and algorithm != "sine+"):
-        return _lambda_front(problem, seed_list, time_limit, points, algorithm, progress, kw)
+        return _lambda_front(problem, seed_list, crit, points, algorithm, progress, kw)
     with _stop.handling():  # a stop keeps what the archive holds by then
         archive, rounds, lams = _search(problem, seed_list, t0, time_limit, points, progress, kw)
     meta = {
@@ -311,7 +346,7 @@ def _eps_rounds(prep, archive: list, seed_list, points: int, t0: float, time_lim
         state = _stop.call(
             sine_plus.warm_start, prep, pj, round_keys, [list(p.routes) for p in starts] * len(seed_list), opt
         )
-        out = loop.run([sine_plus.ils_phase(prog, pj)], state, t0=t0, time_limit=end)
+        out = loop.run([sine_plus.ils_phase(prog, pj)], state, t0=t0, stop=stops.MaxRuntime(end))
         assert out.answer is not None  # loop.run raises where no chunk completed
         ph, snap = out.answer
         held = False

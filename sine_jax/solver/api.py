@@ -2,8 +2,9 @@
 
 ``solve`` runs one seed; ``solve_batch`` runs many seeds × parameter values in one compiled,
 ``vmap``-ed call (sharded over ``jax.devices()``). Both hand their phases to
-:func:`sine_jax.solver.loop.run` (stopping on iterations, wall time, no improvement or
-Ctrl-C, checked on the host between chunks) and re-evaluate the answer on the host.
+:func:`sine_jax.solver.loop.run` (stopping on a criterion of :mod:`sine_jax.solver.stop` —
+iterations, wall time, no improvement — or Ctrl-C, checked on the host between chunks) and
+re-evaluate the answer on the host.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from ..problem.problem import Problem
 from ..search import colony as colony_driver
 from ..search.spec import Spec
 from . import loop
+from . import stop as stops
 from .result import Result, check_range, result_from_routes
 
 # ------------------------------------------------------------------------------ parameters
@@ -230,7 +232,7 @@ def _colony_phase(
 
 
 #: The iteration budget of :func:`solve` / :func:`solve_batch` (and ``sine-jax --iters``).
-DEFAULT_N_ITERS = 1000
+DEFAULT_N_ITERS = stops.DEFAULT_N_ITERS
 #: Seeds are any integer in [0, SEED_LIMIT): both 32-bit halves go into the key, so no two alias.
 SEED_LIMIT = 2**63
 
@@ -265,15 +267,6 @@ def default_chunk(spec: AlgorithmSpec, problem: Problem, n_ants: int) -> int:
     return int(max(1, min(spec.chunk, CHUNK_ANT_STEPS // per)))
 
 
-def _check_budget(n_iters, time_limit, patience=None) -> int:
-    n_iters = check_int("n_iters", n_iters)
-    if patience is not None:
-        check_int("patience", patience)
-    if time_limit is not None and not time_limit > 0:
-        raise ValueError(f"time_limit: must be > 0 seconds, got {time_limit!r}")
-    return n_iters
-
-
 # ------------------------------------------------------------------------------ solve
 def solve(
     problem: Problem,
@@ -290,6 +283,7 @@ def solve(
     progress: bool | None = None,
     prepared: Prepared | None = None,
     local_search: bool | int | dict | None = None,
+    stop: stops.Criterion | None = None,
     **params: Any,
 ) -> Result:
     """Solve ``problem`` with a registered algorithm.
@@ -299,9 +293,11 @@ def solve(
       algorithm: a name in :data:`sine_jax.ALGORITHMS` (default ``"sine+"``, the strongest;
         the paper's method is ``"sine"``).
       seed: run seed (``seed → key`` happens here, once).
-      n_ants: ants per iteration. n_iters: iteration budget.
-      time_limit: wall seconds; checked between chunks of ``chunk`` iterations.
-      patience: stop after this many iterations without improvement (checked per chunk).
+      n_ants: ants per iteration. n_iters: iteration budget (``MaxIterations(n_iters)``).
+      time_limit: wall seconds; checked between chunks of ``chunk`` iterations
+        (``MaxRuntime(time_limit)``).
+      patience: stop after this many iterations without improvement (checked per chunk;
+        ``NoImprovement(patience)``).
       partition, candidates: see :func:`sine_jax.layout.prepare`; ``partition=None`` takes the
         algorithm's default (``"angle"`` for the paper's methods, ``"kmeans"`` for ``sine+``).
       partition_seed: seed of a randomised partition (k-means' start); separate from ``seed``
@@ -316,6 +312,10 @@ def solve(
         between robots need ``partition="joint"``. Off by default (the paper's methods have none).
       **params: any field of the algorithm's Params (``lam``, ``alpha``, ``kappa`` …), and
         sine+'s options (``ils_steps`` …).
+      stop: a stopping criterion instead of ``n_iters`` / ``time_limit`` / ``patience``:
+        ``sj.MaxIterations(n)``, ``sj.MaxRuntime(seconds)``, ``sj.NoImprovement(n)`` or any
+        ``|`` of them (:mod:`sine_jax.solver.stop`); the iteration budget is its least
+        ``MaxIterations``, else :data:`DEFAULT_N_ITERS`.
     Returns:
       a :class:`Result`.
     """
@@ -323,7 +323,8 @@ def solve(
     spec = _alg.get(algorithm)
     seed = check_seed("seed", seed)
     partition_seed = check_seed("partition_seed", partition_seed)
-    n_iters = _check_budget(n_iters, time_limit, patience)
+    crit = stops.from_arguments(n_iters, time_limit, patience, stop)
+    n_iters = stops.iterations(crit)
     check_settings(algorithm, n_ants, partition, local_search, **params)
     if spec.phases is not None:  # a run of several phases is a batch of one
         return solve_batch(
@@ -331,9 +332,7 @@ def solve(
             algorithm,
             seeds=[seed],
             n_ants=n_ants,
-            n_iters=n_iters,
-            time_limit=time_limit,
-            patience=patience,
+            stop=crit,
             partition=partition,
             partition_seed=partition_seed,
             candidates=candidates,
@@ -369,8 +368,7 @@ def solve(
             [phase],
             state,
             t0=t0,
-            time_limit=time_limit,
-            patience=patience,
+            stop=crit,
             progress=progress,
             desc=algorithm,
             compile_time=time.perf_counter() - tc,
@@ -436,6 +434,7 @@ def solve_batch(
     prepared: Prepared | None = None,
     shard: bool = True,
     local_search: bool | int | dict | None = None,
+    stop: stops.Criterion | None = None,
     **params: Any,
 ) -> list[Result]:
     """Many runs in one compiled, ``vmap``-ed call: the grid seeds × lams × (any Params field
@@ -443,7 +442,8 @@ def solve_batch(
 
     Each run equals ``solve(problem, algorithm, seed=s, lam=l, …)`` with the same settings.
     With several devices (``jax.devices()``) the batch axis is sharded over them (``shard``),
-    with results identical to one device. ``patience`` stops once every run stalled.
+    with results identical to one device. ``patience`` (``NoImprovement``) stops once every
+    run stalled; ``stop`` as in :func:`solve`.
     Changing parameter values does not recompile; the partition is shared (computed with
     ``partition_seed``, never with a run seed, so a run does not depend on its batch).
     """
@@ -453,7 +453,7 @@ def solve_batch(
     if not seeds:
         raise ValueError("seeds: need at least one seed")
     partition_seed = check_seed("partition_seed", partition_seed)
-    n_iters = _check_budget(n_iters, time_limit, patience)
+    crit = stops.from_arguments(n_iters, time_limit, patience, stop)
     grid = {"lam": list(lams)} if lams is not None else {}
     check_settings(algorithm, n_ants, partition, local_search, **grid, **params)
     if partition is None:
@@ -482,13 +482,14 @@ def solve_batch(
             ls_opt,
         )  # fmt: skip
         prepare_time = time.perf_counter() - tp
-        out = _run_batch(spec, prep, combos, plist, opt, n_iters, t0, time_limit, patience, progress, shard)
+        out = _run_batch(spec, prep, combos, plist, opt, crit, t0, progress, shard)
     return _results(prep, spec, [c[0] for c in combos], plist, out, time.perf_counter() - t0, prepare_time)
 
 
-def _run_batch(spec, prep, combos, plist, opt, n_iters, t0, time_limit, patience, progress, shard):
+def _run_batch(spec, prep, combos, plist, opt, crit: stops.Criterion, t0, progress, shard):
     """The batch's device arrays, its phases (compiled through :func:`sine_jax._stop.call`)
-    and the loop over them."""
+    and the loop over them until ``crit`` holds."""
+    n_iters, time_limit = stops.iterations(crit), stops.runtime(crit)
     espec = spec.engine if opt is None or spec.engine_for is None else spec.engine_for(opt)
     cfg, arrays = replace(prep.cfg, lockstep=True), prep.arrays
     # Pad the batch to a multiple of the device count and shard it (one device: unchanged).
@@ -520,8 +521,7 @@ def _run_batch(spec, prep, combos, plist, opt, n_iters, t0, time_limit, patience
         phases,
         states,
         t0=t0,
-        time_limit=time_limit,
-        patience=patience,
+        stop=crit,
         progress=progress,
         desc=f"{spec.name} ×{len(combos)}",
         compile_time=time.perf_counter() - tc,

@@ -2,16 +2,15 @@
 
 A run is a list of :class:`~sine_jax.algorithms.spec.Phase` s (one for the colonies, GA and
 SA; colony + iterated local search for sine+). Each phase calls its compiled chunk until its
-budget is spent or a stop criterion holds; criteria are checked on the host between chunks:
+budget is spent or the run's stopping criterion holds (:mod:`sine_jax.solver.stop`:
+:class:`~.stop.MaxIterations`, :class:`~.stop.MaxRuntime`, :class:`~.stop.NoImprovement` and
+their ``|``), asked on the host before every chunk with the run's :class:`~.stop.Progress`:
 
-* ``time_limit`` (wall seconds since ``t0``, the call's start: host preparation and
-  compilation count): checked before every chunk but the first of the last phase, so a run
-  whose preparation used the whole budget still makes one step; an earlier phase with
-  ``time_share < 1`` ends (or is skipped) once that share of the budget is spent. A chunk
-  that would end more than :data:`LATE_SLACK` past the share if it took as long as the
-  latest one is not started either, so a run whose chunks take seconds (100 000 targets)
-  ends at most about that much late — and up to one chunk early;
-* ``patience``: the first phase ends once every run of the batch went that many iterations
+* a time limit counts from ``t0``, the call's start (host preparation and compilation count);
+  an earlier phase with ``time_share < 1`` ends (or is skipped) once that share is spent, a
+  chunk that would end more than :data:`~.stop.LATE_SLACK` late is not started, and the last
+  phase makes one step (:class:`~.stop.MaxRuntime`);
+* no improvement: the first phase ends once every run of the batch went that many iterations
   without improving its best (history column 0);
 * Ctrl-C or SIGTERM (:mod:`sine_jax._stop`): every chunk runs through
   :func:`sine_jax._stop.call`, so the first signal lets the chunk in flight finish if it does
@@ -30,11 +29,7 @@ import numpy as np
 
 from .. import _stop
 from ..algorithms.spec import UNBOUNDED, Phase
-
-#: A chunk is not started when, taking as long as the phase's latest chunk, it would end more
-#: than this many seconds after the phase's share of the time limit (measured from the second
-#: chunk on: the first one compiles).
-LATE_SLACK = 1.0
+from .stop import Criterion, Progress
 
 
 @dataclass
@@ -51,7 +46,8 @@ class Outcome:
       answer: ``(phase, snapshot)`` of the latest chunk (or phase start) that completed: the
         run's answer (``None``: none completed).
       reason: why the last phase reached ended: ``"n_iters"`` (its budget: iterations, or ILS
-        rounds) ``| "time_limit" | "patience" | "interrupted"``.
+        rounds) ``| "time_limit" | "patience" | "interrupted"`` (a criterion's
+        :meth:`~.stop.Criterion.reason`).
       signal: the signal that interrupted the run (``"SIGINT"`` / ``"SIGTERM"``), or ``None``.
       compile_time: wall seconds of the run's compilation, all phases together (see
         :func:`run`): it includes tracing and compiling, or loading the programs from the
@@ -110,13 +106,13 @@ def run(
     state: Any,
     *,
     t0: float,
-    time_limit: float | None = None,
-    patience: int | None = None,
+    stop: Criterion,
     progress: bool | None = None,
     desc: str = "",
     compile_time: float = 0.0,
 ) -> Outcome:
-    """Run ``phases`` in order from ``state`` (the first phase's initial state).
+    """Run ``phases`` in order from ``state`` (the first phase's initial state) until each
+    one's budget is spent or ``stop`` holds (asked before every chunk).
 
     ``Outcome.compile_time`` is ``compile_time`` (what the caller spent compiling before the
     loop: the first phase's initial state) plus, per phase, ``Phase.compiled`` (compiled
@@ -137,7 +133,7 @@ def run(
                     out.answer = (ph, snap)
                     if ph.compiled is None:
                         out.compile_time += time.perf_counter() - tc
-                state = _phase(out, n, ph, state, n == len(phases) - 1, t0, time_limit, patience, bar)
+                state = _phase(out, n, ph, state, n == len(phases) - 1, t0, stop, bar)
             if _stop.requested():
                 out.reason = "interrupted"
                 out.signal = _stop.requested()
@@ -154,9 +150,9 @@ def run(
     return out
 
 
-def _phase(out: Outcome, n: int, ph: Phase, state, last: bool, t0, time_limit, patience, bar):
-    """Phase ``n``'s chunks until its budget, its share of the time limit, patience (the first
-    phase) or a stop request; returns its final state."""
+def _phase(out: Outcome, n: int, ph: Phase, state, last: bool, t0: float, stop: Criterion, bar):
+    """Phase ``n``'s chunks until its budget, ``stop`` or a stop request; returns its final
+    state."""
     out.phases.append(ph)
     out.history.append([])
     out.stamps.append([])
@@ -165,14 +161,12 @@ def _phase(out: Outcome, n: int, ph: Phase, state, last: bool, t0, time_limit, p
     best_seen = last_improve = None
     took, chunks = 0.0, 0  # wall seconds of this phase's latest chunk; chunks run
     while out.done[n] < ph.budget and not _stop.requested():
-        if time_limit is not None:
-            now, end = time.perf_counter() - t0, ph.time_share * time_limit
-            # spent, or the next chunk (as long as the latest) would end past it by more than
-            # LATE_SLACK: on large problems one chunk takes seconds
-            late = now >= end or (chunks > 1 and now + took > end + LATE_SLACK)
-            if late and not (last and out.done[n] == 0):  # the last phase makes one step
-                out.reason = "time_limit"
-                return state
+        stalled: int | None = None if last_improve is None else int(np.min(out.done[n] - last_improve))
+        p = Progress(n, last, out.done[n], time.perf_counter() - t0, ph.time_share, took, chunks, stalled)
+        reason = stop.reason(p)
+        if reason is not None:
+            out.reason = reason
+            return state
         tc = time.perf_counter()
         state, h, snap = _stop.call(_chunk, ph, state)
         out.answer = (ph, snap)
@@ -183,22 +177,13 @@ def _phase(out: Outcome, n: int, ph: Phase, state, last: bool, t0, time_limit, p
         h = h[:, :step]
         out.history[n].append(h)
         out.stamps[n].append(np.full(step, time.perf_counter() - t0))
-        if n == 0 and h.ndim == 3:  # best-so-far per run: patience and the bar
+        if n == 0 and h.ndim == 3:  # best-so-far per run: no improvement and the bar
             best_seen, last_improve = _improvements(h[..., 0], out.done[n], best_seen, last_improve)
         out.done[n] += step
         if bar is not None:
             bar.update(step)
             if best_seen is not None:
                 bar.set_postfix(best=f"{np.min(best_seen):.4g}")
-        if (
-            n == 0
-            and patience is not None
-            and last_improve is not None
-            and out.done[n] < ph.budget
-            and np.all(out.done[n] - last_improve >= patience)
-        ):
-            out.reason = "patience"
-            return state
     return state
 
 
