@@ -1,6 +1,7 @@
 """Shared fixtures: tiny hand-checkable instances."""
 
 import contextlib
+import functools
 import os
 import sys
 from pathlib import Path
@@ -39,18 +40,36 @@ def small_problem():
 @contextlib.contextmanager
 def max_traces(n: int):
     """Within the block, the solver's compiled chunk may be traced at most ``n`` times
-    (``chex.assert_max_traces`` around the function ``solve`` jits; a retrace raises)."""
+    (``chex.assert_max_traces`` around the function ``solve`` / ``solve_batch`` jit; a retrace
+    raises)."""
     import chex
     import jax
 
     from sine_jax.solver import api as S
 
-    orig = S._chunk
-    S._chunk = jax.jit(
+    orig = S._chunk_batch
+    S._chunk_batch = jax.jit(
         chex.assert_max_traces(orig.__wrapped__, n=n), static_argnames=("cfg", "spec"), donate_argnums=(0,)
     )
     try:
         yield
     finally:
-        S._chunk = orig
+        S._chunk_batch = orig
         chex.clear_trace_counter()
+
+
+@functools.cache
+def unbatched():
+    """``(init, chunk)``: one run's initial state and chunk of an engine spec's driver, each
+    compiled unbatched (the solver runs batches; these tests look inside one run)."""
+    import jax
+
+    from sine_jax.solver.api import driver
+
+    def init(key, arrays, params, cfg, spec):
+        return driver(spec).init_state(key, arrays, params, cfg, spec)
+
+    def chunk(state, arrays, params, n_iters, cfg, spec):
+        return driver(spec).run_chunk(state, arrays, params, n_iters, cfg, spec)
+
+    return jax.jit(init, static_argnames=("cfg", "spec")), jax.jit(chunk, static_argnames=("cfg", "spec"))

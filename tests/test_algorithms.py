@@ -8,7 +8,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from conftest import max_traces
+from conftest import max_traces, unbatched
 
 import sine_jax as sj
 from sine_jax import algorithms
@@ -16,7 +16,9 @@ from sine_jax.algorithms import ALGORITHMS
 from sine_jax.colony.types import as_params
 from sine_jax.layout import prepare
 from sine_jax.solver import solve, solve_batch
-from sine_jax.solver.api import _chunk, _init, driver
+from sine_jax.solver.api import driver
+
+_init, _chunk = unbatched()
 
 NAMES = list(ALGORITHMS)
 KW = dict(n_ants=20, chunk=10)  # one compiled chunk shape shared by the tests below

@@ -4,6 +4,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from conftest import unbatched
 
 import sine_jax as sj
 from sine_jax.colony.construct_acs import _local_update
@@ -120,8 +121,7 @@ def test_mmas_keeps_trails_in_bounds():
     """After MMAS iterations every real trail lies in [τ_min, τ_max] of its robot's best-so-far."""
     xy = np.random.default_rng(4).uniform(0, 100, (20, 2))
     prob = sj.Problem.balanced(sj.Instance.from_coords(xy, name="u20"), 2)
-    from sine_jax.solver.api import _chunk, _init
-
+    _init, _chunk = unbatched()
     pr = prepare(prob, n_ants=6, chunk=15)
     spec = sj.ALGORITHMS["mmas"].engine
     p = as_params(Params(**sj.ALGORITHMS["mmas"].defaults))
@@ -158,8 +158,7 @@ def test_dl_aco_colonies_merge_in_layer_two():
     """DL-ACO keeps one τ per colony in layer 1; from T/2 on the colonies share one τ."""
     xy = np.random.default_rng(5).uniform(0, 100, (16, 2))
     prob = sj.Problem.balanced(sj.Instance.from_coords(xy, name="u16"), 2)
-    from sine_jax.solver.api import _chunk, _init
-
+    _init, _chunk = unbatched()
     pr = prepare(prob, n_ants=6, chunk=4)
     spec = sj.ALGORITHMS["dl-aco"].engine
     p = as_params(Params(**sj.ALGORITHMS["dl-aco"].defaults))

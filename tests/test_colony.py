@@ -109,6 +109,12 @@ def test_batch_equals_separate_solves(small_problem):
         np.testing.assert_allclose(rb.history["best"], rs.history["best"], rtol=1e-6)
 
 
+def test_solve_takes_one_value_per_parameter(small_problem):
+    """solve is a batch of one: a list of values is solve_batch's (ValueError naming it)."""
+    with pytest.raises(ValueError, match=r"lam: solve takes one value, got \[0.1, 0.2\]"):
+        solve(small_problem, "sine", n_ants=4, n_iters=2, lam=[0.1, 0.2])
+
+
 def test_batch_grid_over_params(small_problem):
     """solve_batch grids seeds × lams × list-valued Params, seeds varying slowest."""
     res = solve_batch(

@@ -1,7 +1,8 @@
 """``solve`` and ``solve_batch``: prepare a problem, build the run's phases, run the one loop.
 
-``solve`` runs one seed; ``solve_batch`` runs many seeds × parameter values in one compiled,
-``vmap``-ed call (sharded over ``jax.devices()``). Both hand their phases to
+``solve_batch`` runs many seeds × parameter values in one compiled, ``vmap``-ed call (sharded
+over ``jax.devices()``); ``solve`` is a batch of one (one seed, one value of each parameter,
+on one device): one code path, one set of compiled programs. Both hand their phases to
 :func:`sine_jax.solver.loop.run` (stopping on a criterion of :mod:`sine_jax.solver.stop` —
 iterations, wall time, no improvement — or Ctrl-C, checked on the host between chunks) and
 re-evaluate the answer on the host.
@@ -196,16 +197,6 @@ def driver(spec: Spec):
 
 
 @partial(jax.jit, static_argnames=("cfg", "spec"))
-def _init(key, arrays, params, cfg, spec):
-    return driver(spec).init_state(key, arrays, params, cfg, spec)
-
-
-@partial(jax.jit, static_argnames=("cfg", "spec"), donate_argnums=(0,))
-def _chunk(state, arrays, params, n_iters, cfg, spec):
-    return driver(spec).run_chunk(state, arrays, params, n_iters, cfg, spec)
-
-
-@partial(jax.jit, static_argnames=("cfg", "spec"))
 def _init_batch(keys, arrays, params, cfg, spec):
     return jax.vmap(lambda k, p: driver(spec).init_state(k, arrays, p, cfg, spec))(keys, params)
 
@@ -215,17 +206,15 @@ def _chunk_batch(states, arrays, params, n_iters, cfg, spec):
     return jax.vmap(lambda s, p: driver(spec).run_chunk(s, arrays, p, n_iters, cfg, spec))(states, params)
 
 
-def _colony_phase(
-    prep: Prepared, name: str, run, n_iters: int, time_share: float, batched: bool = True
-) -> Phase:
-    """The first phase of every algorithm: the engine's (or GA / SA's) chunks, over a batch of
-    runs (``solve_batch``) or one unbatched run (``solve``)."""
+def _colony_phase(prep: Prepared, name: str, run, n_iters: int, time_share: float) -> Phase:
+    """The first phase of every algorithm: the engine's (or GA / SA's) chunks over the batch of
+    runs (one run for ``solve``)."""
     return Phase(
         run=run,
         budget=n_iters,
         length=prep.cfg.chunk,
         snapshot=lambda st: sharding.to_host(st.best_tours),
-        routes=lambda tours, b: prep.layout.to_routes(tours[b] if batched else tours),
+        routes=lambda tours, b: prep.layout.to_routes(tours[b]),
         name=name,
         time_share=time_share,
     )
@@ -319,61 +308,30 @@ def solve(
     Returns:
       a :class:`Result`.
     """
-    t0 = time.perf_counter()
-    spec = _alg.get(algorithm)
     seed = check_seed("seed", seed)
-    partition_seed = check_seed("partition_seed", partition_seed)
-    crit = stops.from_arguments(n_iters, time_limit, patience, stop)
-    n_iters = stops.iterations(crit)
-    check_settings(algorithm, n_ants, partition, local_search, **params)
-    if spec.phases is not None:  # a run of several phases is a batch of one
-        return solve_batch(
-            problem,
-            algorithm,
-            seeds=[seed],
-            n_ants=n_ants,
-            stop=crit,
-            partition=partition,
-            partition_seed=partition_seed,
-            candidates=candidates,
-            chunk=chunk,
-            progress=progress,
-            prepared=prepared,
-            local_search=local_search,
-            **params,
-        )[0]
-    partition = _default_partition(spec, problem, _lams(spec, params)) if partition is None else partition
-    chunk = default_chunk(spec, problem, n_ants) if chunk is None else chunk
-    p = params_for(spec, params)
-    with _stop.handling():
-        tp = time.perf_counter()
-        prep = _stop.call(
-            _prepared_for, spec, prepared, problem, n_ants, partition, candidates, partition_seed, chunk,
-            local_search,
-        )  # fmt: skip
-        prepare_time = time.perf_counter() - tp
-        cfg, arrays, espec = prep.cfg, prep.arrays, spec.engine
-        pj = jax.tree.map(_device.put, as_params(p))
-        n_j = np.int32(n_iters)
-
-        def run(state):
-            state, h = _chunk(state, arrays, pj, n_j, cfg, espec)
-            return state, np.stack([np.asarray(x) for x in h], axis=-1)[None]  # (1, chunk, 3)
-
-        phase = _colony_phase(prep, spec.kind, run, n_iters, 1.0, batched=False)
-        key = seed_keys([seed])[0]
-        tc = time.perf_counter()
-        state = _stop.call(_init, key, arrays, pj, cfg, espec)  # its first call compiles (counted)
-        out = loop.run(
-            [phase],
-            state,
-            t0=t0,
-            stop=crit,
-            progress=progress,
-            desc=algorithm,
-            compile_time=time.perf_counter() - tc,
-        )
-    return _results(prep, spec, [seed], [p], out, time.perf_counter() - t0, prepare_time)[0]
+    spec = _alg.get(algorithm)
+    for k, v in params.items():
+        if k in spec.params._fields and isinstance(v, (list, tuple, np.ndarray)):
+            raise ValueError(f"{k}: solve takes one value, got {v!r} (solve_batch runs a list)")
+    return solve_batch(
+        problem,
+        algorithm,
+        seeds=[seed],
+        n_ants=n_ants,
+        n_iters=n_iters,
+        time_limit=time_limit,
+        patience=patience,
+        partition=partition,
+        partition_seed=partition_seed,
+        candidates=candidates,
+        chunk=chunk,
+        progress=progress,
+        prepared=prepared,
+        shard=False,
+        local_search=local_search,
+        stop=stop,
+        **params,
+    )[0]
 
 
 def _results(
@@ -523,6 +481,6 @@ def _run_batch(spec, prep, combos, plist, opt, crit: stops.Criterion, t0, progre
         t0=t0,
         stop=crit,
         progress=progress,
-        desc=f"{spec.name} ×{len(combos)}",
+        desc=spec.name if len(combos) == 1 else f"{spec.name} ×{len(combos)}",
         compile_time=time.perf_counter() - tc,
     )
