@@ -47,7 +47,7 @@ PER_ROBOT = sj.Problem(sj.Instance.from_coords(_XY, name="u18"), 3, depots=(0, 5
 def _compiled_loop(name):
     """Skip entries that run several phases (``sine+``: tested in test_plus.py) in the tests
     that look inside the single-run compiled chunk."""
-    if ALGORITHMS[name].phases is not None:
+    if ALGORITHMS[name].pipeline is not None:
         pytest.skip(f"{name} runs several phases as a batch, not one compiled loop")
 
 

@@ -29,7 +29,7 @@ tenth where the ILS's size bounds are soft), the ILS runs until it is spent.
 from __future__ import annotations
 
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from functools import partial
 from typing import Any, NamedTuple
 
@@ -626,6 +626,30 @@ def choose_partition(problem: Problem, lams) -> str:
     return "split" if all(lam >= edge for lam in lams) else "kmeans"
 
 
+@dataclass(frozen=True)
+class PlusPipeline:
+    """sine+ as one :class:`~sine_jax.algorithms.spec.Pipeline`: :class:`PlusOptions`
+    (:func:`parse_options`), :func:`prepare_plus`, :func:`engine_for`, :func:`phases` (the
+    ILS or HGS phase) and :func:`colony_share`."""
+
+    options: type = PlusOptions
+
+    def parse(self, opts: dict) -> PlusOptions:
+        return parse_options(opts)
+
+    def prepare(self, problem, n_ants, partition, candidates, *, seed, chunk) -> Prepared:
+        return prepare_plus(problem, n_ants, partition, candidates, seed=seed, chunk=chunk)
+
+    def engine(self, opt: PlusOptions) -> Spec:
+        return engine_for(opt)
+
+    def phases(self, prep, params, keys, opt: PlusOptions, time_limit: float | None) -> list[Phase]:
+        return phases(prep, params, keys, opt, time_limit)
+
+    def colony_share(self, problem, opt: PlusOptions) -> float:
+        return colony_share(problem, opt)
+
+
 SPEC = AlgorithmSpec(
     name="sine+",
     engine=_ENGINE,
@@ -634,12 +658,7 @@ SPEC = AlgorithmSpec(
     faithful="ours",
     partition=choose_partition,
     chunk=25,
-    colony_share=colony_share,
-    options=PlusOptions,
-    parse_options=parse_options,
-    prepare=prepare_plus,
-    phases=phases,
-    engine_for=engine_for,
+    pipeline=PlusPipeline(),
     doc=(
         "sine+ (ours): SINE's ψ/κ backbone prior and Christofides seed on a partition chosen "
         "from the problem (the Christofides tour cut for least total where the total dominates J "

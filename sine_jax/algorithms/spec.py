@@ -1,13 +1,50 @@
-"""What a registered algorithm is: :class:`AlgorithmSpec` (static data, created once)."""
+"""What a registered algorithm is: :class:`AlgorithmSpec` (static data, created once), and
+:class:`Pipeline`, what an algorithm whose run is more than the engine's chunks hands in."""
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any
+from typing import Any, Protocol
 
 from ..search.spec import Spec
+
+
+class Pipeline(Protocol):
+    """An algorithm whose run is more than the engine's chunks (sine+: colony, then iterated
+    local search), as one object: its static options, its preparation, the engine spec under
+    those options and the phases after the first. The solver asks ``spec.pipeline`` for each
+    and nothing else (:mod:`sine_jax.solver.api`).
+
+    """
+
+    @property
+    def options(self) -> Any:
+        """The NamedTuple class of the extra static keywords (sine+'s ``PlusOptions``)."""
+        ...
+
+    def parse(self, opts: dict) -> Any:
+        """The keywords of :attr:`options` given to a call, validated (``ValueError`` naming
+        a bad one), as an :attr:`options` value."""
+        ...
+
+    def prepare(self, problem, n_ants: int, partition, candidates, *, seed: int, chunk: int) -> Any:
+        """The :class:`~sine_jax.layout.Prepared` arrays the pipeline runs on (replacing
+        :func:`sine_jax.layout.prepare`)."""
+        ...
+
+    def engine(self, opt) -> Spec:
+        """The engine :class:`~sine_jax.search.spec.Spec` of the first phase under ``opt``."""
+        ...
+
+    def phases(self, prep, params, keys, opt, time_limit: float | None) -> list[Phase]:
+        """The phases after the first, run by the same loop (:func:`sine_jax.solver.loop.run`)."""
+        ...
+
+    def colony_share(self, problem, opt) -> float:
+        """With a time limit, the share of it the first phase may spend."""
+        ...
 
 
 @dataclass(frozen=True, eq=False)
@@ -20,7 +57,8 @@ class AlgorithmSpec:
         seeding, construction / τ0 / schedule / improve hooks, or a population ``driver``);
         built once, so the jit cache hits on every later call.
       params: the family's Params class (:class:`~sine_jax.colony.types.Params` for colonies,
-        :class:`~sine_jax.popsearch.ga.GAParams`, :class:`~sine_jax.popsearch.sa.SAParams`).
+        :class:`~sine_jax.popsearch.ga.GAParams`, :class:`~sine_jax.popsearch.sa.SAParams`),
+        each with its own ranges (``checked()``: the values validated on the host).
       defaults: overrides of that class's defaults.
       greedy: compile in the pseudo-random-proportional choice (``Params.q0``).
       faithful: ``"paper"`` (the paper's own method), ``"source"`` (from the cited source),
@@ -32,22 +70,11 @@ class AlgorithmSpec:
         ``partition(problem, lams) -> method`` that picks it from the problem and the run's λ
         values (sine+: :func:`~sine_jax.algorithms.sine_plus.choose_partition`).
       chunk: default iterations per compiled chunk.
-      options: a NamedTuple class of extra static keywords (sine+'s phases), or ``None``.
-      parse_options: ``parse_options(dict) -> options``: those keywords validated (``ValueError``
-        naming a bad one); set with ``options``.
-      prepare: ``prepare(problem, n_ants, partition, candidates, seed, chunk) -> Prepared``
-        replacing :func:`sine_jax.layout.prepare` (sine+ adds its LS arrays), or ``None``.
-      phases: ``phases(prepared, params, keys, options, time_limit) -> [Phase]``: the stages after the
-        colony phase (sine+'s iterated local search), run by the same loop; ``None`` for one.
-      engine_for: ``engine_for(options) -> Spec``: the engine spec under given options
-        (sine+'s improve hook carries its LS settings); ``None`` keeps :attr:`engine`.
+      pipeline: a :class:`Pipeline` (sine+: its options, preparation, engine spec and later
+        phases), or ``None``: the run is :attr:`engine`'s chunks alone.
       ants: ``(minimum, multiple)``: ``n_ants`` must be at least the first and a multiple of
         the second (GA: more individuals than elites; DL-ACO: ants split into 2 colonies).
       joint: supports ``partition="joint"`` (built through the shared construction).
-      colony_share: with later ``phases`` and a ``time_limit``, the share of it the colony
-        phase may spend (the later phases get the rest); or a function
-        ``colony_share(problem, options) -> share`` (sine+:
-        :func:`~sine_jax.algorithms.sine_plus.colony_share`).
     """
 
     name: str
@@ -60,20 +87,22 @@ class AlgorithmSpec:
     kind: str = "colony"
     partition: str | Callable[..., str] = "angle"
     chunk: int = 50
-    options: Any = None  # a NamedTuple class
-    parse_options: Callable[[dict], Any] | None = None
-    prepare: Callable[..., Any] | None = None
-    phases: Callable[..., list] | None = None
-    engine_for: Callable[..., Spec] | None = None
+    pipeline: Pipeline | None = None
     ants: tuple[int, int] = (1, 1)
     joint: bool = True
-    colony_share: float | Callable[..., float] = 0.5
 
     def __post_init__(self):
+        if not callable(getattr(self.params, "checked", None)):
+            raise ValueError(f"params: {self.params.__name__} has no checked() (its own ranges)")
         unknown = set(self.defaults) - set(self.params._fields)
         if unknown:
             raise ValueError(f"defaults: {sorted(unknown)} are not fields of {self.params.__name__}")
         object.__setattr__(self, "defaults", MappingProxyType(dict(self.defaults)))
+
+    @property
+    def options(self) -> Any:
+        """The NamedTuple class of the pipeline's extra keywords (``None`` without one)."""
+        return None if self.pipeline is None else self.pipeline.options
 
 
 #: A phase budget this large means "no budget": the phase runs until the time limit (the

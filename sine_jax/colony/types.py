@@ -17,6 +17,9 @@ from typing import Any, NamedTuple
 import jax
 import numpy as np
 
+from .._ranges import Range, check_fields
+from ..objectives import check_lam_mu
+
 
 @dataclass(frozen=True)
 class ColonyConfig:
@@ -68,6 +71,24 @@ class ColonyConfig:
         return self.width - 1
 
 
+#: Range of every colony Params field but λ and μ (:func:`sine_jax.objectives.check_lam_mu`):
+#: ``(low, high, low open, high open)`` (:data:`sine_jax._ranges.Range`). Q and τ0 stay inside
+#: float32's normal range (a τ0 or Q of 0, or one that underflows, makes every logit −∞ and
+#: the colony emits infeasible tours).
+PARAM_RANGES: dict[str, Range] = {
+    **dict.fromkeys(
+        ("alpha", "beta", "gamma", "kappa", "seed_weight", "elite", "n_rank", "delta", "stall"),
+        (0.0, np.inf, False, True),
+    ),
+    **dict.fromkeys(("migrate", "knn_boost", "alpha_end", "beta_end"), (0.0, np.inf, False, True)),
+    "omega": (0.0, np.inf, True, True),
+    **dict.fromkeys(("Q", "tau0"), (1e-30, 1e30, False, False)),
+    **dict.fromkeys(("rho", "rho_min", "rho_max"), (0.0, 1.0, True, False)),
+    **dict.fromkeys(("q0", "xi", "p_best", "eps_start", "eps_end"), (0.0, 1.0, False, False)),
+    "eps": (0.0, np.inf, True, False),  # the ε-constraint: inf (none) allowed
+}
+
+
 class Params(NamedTuple):
     """Tunable numbers of the colonies (a pytree of scalars: vmap over any of them without
     recompiling). GA and SA have their own (:mod:`sine_jax.popsearch`).
@@ -107,6 +128,14 @@ class Params(NamedTuple):
     # for as a range (objectives.device_objective's penalty; sine+'s ILS keeps routes within
     # it lexicographically). inf: none. Not the ε-greedy shares eps_start / eps_end above.
     eps: jax.Array | float = float("inf")
+
+    def checked(self) -> Params:
+        """These Params, every field validated on the host: λ and μ by
+        :func:`~sine_jax.objectives.check_lam_mu`, the others against :data:`PARAM_RANGES`
+        (``ValueError`` naming the field and the value)."""
+        check_lam_mu(self.lam, self.mu)
+        check_fields(self, PARAM_RANGES)
+        return self
 
 
 class ProblemArrays(NamedTuple):

@@ -23,9 +23,13 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from ..objectives import tour_lengths
+from .._ranges import Range, check_fields
+from ..objectives import check_lam_mu, tour_lengths
 from . import base
 from .moves import genomes_to_tours, inversion, ox1, random_genomes
+
+#: Range of every GAParams field but λ and μ (:data:`sine_jax._ranges.Range`).
+GA_RANGES: dict[str, Range] = dict.fromkeys(("p_cross", "p_mut"), (0.0, 1.0, False, False))
 
 
 class GAParams(NamedTuple):
@@ -35,6 +39,12 @@ class GAParams(NamedTuple):
     mu: jax.Array | float = 0.0  # μ (overlap penalty; structurally 0 for partitioned tours)
     p_cross: jax.Array | float = 0.8  # OX1 crossover probability
     p_mut: jax.Array | float = 0.2  # inversion-mutation probability per child and robot
+
+    def checked(self) -> GAParams:
+        """These Params validated on the host (λ, μ and :data:`GA_RANGES`; ``ValueError``)."""
+        check_lam_mu(self.lam, self.mu)
+        check_fields(self, GA_RANGES)
+        return self
 
 
 class GAState(NamedTuple):

@@ -28,8 +28,9 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
+from .._ranges import Range, check_fields
 from ..local_search.moves import relocate_apply, relocate_delta, two_opt_apply, two_opt_delta
-from ..objectives import tour_lengths
+from ..objectives import check_lam_mu, tour_lengths
 from . import base
 from .moves import genomes_to_tours, random_genomes
 
@@ -74,6 +75,10 @@ def _propose(key, tour, dist, k, L):
     return jnp.where(valid, delta, 0.0), new, valid
 
 
+#: Range of every SAParams field but λ and μ (:data:`sine_jax._ranges.Range`).
+SA_RANGES: dict[str, Range] = dict.fromkeys(("accept0", "temp_end"), (0.0, 1.0, True, True))
+
+
 class SAParams(NamedTuple):
     """Tunable numbers of simulated annealing (a pytree of scalars)."""
 
@@ -81,6 +86,12 @@ class SAParams(NamedTuple):
     mu: jax.Array | float = 0.0  # μ (overlap penalty; structurally 0 for partitioned tours)
     temp_end: jax.Array | float = 1e-3  # final / initial temperature (geometric cooling)
     accept0: jax.Array | float = 0.8  # initial acceptance rate of uphill moves (sets T0)
+
+    def checked(self) -> SAParams:
+        """These Params validated on the host (λ, μ and :data:`SA_RANGES`; ``ValueError``)."""
+        check_lam_mu(self.lam, self.mu)
+        check_fields(self, SA_RANGES)
+        return self
 
 
 @dataclass(frozen=True)

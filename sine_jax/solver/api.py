@@ -25,7 +25,6 @@ from .. import algorithms as _alg
 from ..algorithms.spec import AlgorithmSpec, Phase
 from ..colony.types import as_params
 from ..layout import Prepared, check_int, ls_options, prepare, with_local_search
-from ..objectives import check_lam_mu
 from ..problem.problem import Problem
 from ..search import colony as colony_driver
 from ..search.spec import Spec
@@ -33,58 +32,19 @@ from . import loop
 from . import stop as stops
 from .result import Result, check_range, result_from_routes
 
+
 # ------------------------------------------------------------------------------ parameters
-#: Range of every Params field but λ and μ (objectives.check_lam_mu): (low, high, low open,
-#: high open); every value must be finite, but where the upper bound is a closed inf.
-#: Q and τ0 stay inside float32's normal range (a τ0 or Q of 0, or one that underflows,
-#: makes every logit −∞ and the colony emits infeasible tours).
-PARAM_RANGES: dict[str, tuple[float, float, bool, bool]] = {
-    **dict.fromkeys(
-        ("alpha", "beta", "gamma", "kappa", "seed_weight", "elite", "n_rank", "delta", "stall"),
-        (0.0, np.inf, False, True),
-    ),
-    **dict.fromkeys(("migrate", "knn_boost", "alpha_end", "beta_end"), (0.0, np.inf, False, True)),
-    "omega": (0.0, np.inf, True, True),
-    **dict.fromkeys(("Q", "tau0"), (1e-30, 1e30, False, False)),
-    **dict.fromkeys(("rho", "rho_min", "rho_max"), (0.0, 1.0, True, False)),
-    **dict.fromkeys(
-        ("q0", "xi", "p_best", "eps_start", "eps_end", "p_cross", "p_mut"), (0.0, 1.0, False, False)
-    ),
-    **dict.fromkeys(("accept0", "temp_end"), (0.0, 1.0, True, True)),
-    "eps": (0.0, np.inf, True, False),  # the ε-constraint: inf (none) allowed
-}
-
-
-def _check_param(name: str, value) -> None:
-    try:
-        v = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: must be a number, got {value!r}") from None
-    lo, hi, lo_open, hi_open = PARAM_RANGES.get(name, (-np.inf, np.inf, True, True))
-    inf_ok = hi == np.inf and not hi_open
-    bad = np.isnan(v) | (np.isinf(v) & ~(inf_ok & (v > 0)))
-    bad |= ((v <= lo) if lo_open else (v < lo)) | ((v >= hi) if hi_open else (v > hi))
-    if np.any(bad):
-        lb, rb = "(" if lo_open else "[", ")" if hi_open else "]"
-        what = "lie" if inf_ok else "be finite and lie"
-        raise ValueError(f"{name}: must {what} in {lb}{lo:g}, {hi:g}{rb}, got {value!r}")
-
-
 def params_for(spec: AlgorithmSpec, overrides: dict):
     """The run's Params (``spec``'s family, its defaults, then ``overrides``), every field
-    validated against :data:`PARAM_RANGES` (``ValueError`` naming the field and value)."""
+    validated by the family's own ranges (``checked``: ``ValueError`` naming the field and
+    value)."""
     cls = spec.params
     for k in overrides:
         if k not in cls._fields:
             raise ValueError(
                 f"params: unknown parameter {k!r} for {spec.name!r}; known: {', '.join(cls._fields)}"
             )
-    p = cls(**{**spec.defaults, **overrides})
-    check_lam_mu(p.lam, p.mu)
-    for name in cls._fields:
-        if name not in ("lam", "mu"):
-            _check_param(name, getattr(p, name))
-    return p
+    return cls(**{**spec.defaults, **overrides}).checked()
 
 
 def _prepared_for(
@@ -93,10 +53,12 @@ def _prepared_for(
     """``prepared``, or a fresh preparation for ``spec``; with the ``local_search`` option
     attached for the one-phase algorithms; refuses joint allocation where ``spec`` cannot
     build through the shared construction (:func:`sine_jax.colony.construct.construct`)."""
-    if spec.prepare is not None:
+    if spec.pipeline is not None:
         if prepared is not None and prepared.arrays.ls is None:
             raise ValueError(f"prepared: {spec.name!r} needs its own preparation (sine_plus.prepare_plus)")
-        return prepared or spec.prepare(problem, n_ants, partition, candidates, seed=seed, chunk=chunk)
+        return prepared or spec.pipeline.prepare(
+            problem, n_ants, partition, candidates, seed=seed, chunk=chunk
+        )
     sparse_ok = spec.kind == "colony" and colony_driver.supports_sparse(spec.engine)
     if prepared is not None and prepared.cfg.sparse and not sparse_ok:
         raise ValueError(
@@ -162,7 +124,7 @@ def check_settings(
         _check_joint(spec)
     params = dict(params)
     _options(spec, params, local_search)
-    if spec.options is None:
+    if spec.pipeline is None:
         ls_options(local_search)
     lists = {k: list(v) for k, v in params.items() if isinstance(v, (list, tuple, np.ndarray))}
     for k, v in lists.items():
@@ -176,16 +138,15 @@ def check_settings(
 
 
 def _options(spec: AlgorithmSpec, params: dict, local_search):
-    """Pop ``spec``'s extra static options (sine+'s) out of ``params``; the ``local_search``
+    """Pop ``spec``'s pipeline options (sine+'s) out of ``params``; the ``local_search``
     option maps onto them (sine+'s per-iteration LS; its ILS always moves between robots)."""
-    if spec.options is None:
+    if spec.pipeline is None:
         return None
-    opts = {k: params.pop(k) for k in list(params) if k in spec.options._fields}
+    opts = {k: params.pop(k) for k in list(params) if k in spec.pipeline.options._fields}
     ls = ls_options(local_search)
     if ls is not None:
         opts = {"n_ls": ls["ants"], "ls_moves": ls["moves"], **opts}
-    assert spec.parse_options is not None, f"{spec.name}: options need parse_options"
-    return spec.parse_options(opts)
+    return spec.pipeline.parse(opts)
 
 
 # ------------------------------------------------------------------------------ compiled pieces
@@ -448,7 +409,8 @@ def _run_batch(spec, prep, combos, plist, opt, crit: stops.Criterion, t0, progre
     """The batch's device arrays, its phases (compiled through :func:`sine_jax._stop.call`)
     and the loop over them until ``crit`` holds."""
     n_iters, time_limit = stops.iterations(crit), stops.runtime(crit)
-    espec = spec.engine if opt is None or spec.engine_for is None else spec.engine_for(opt)
+    pipe = spec.pipeline
+    espec = spec.engine if pipe is None else pipe.engine(opt)
     cfg, arrays = replace(prep.cfg, lockstep=True), prep.arrays
     # Pad the batch to a multiple of the device count and shard it (one device: unchanged).
     n_pad = sharding.padded_size(len(combos)) - len(combos) if shard else 0
@@ -468,11 +430,11 @@ def _run_batch(spec, prep, combos, plist, opt, crit: stops.Criterion, t0, progre
 
     more = (
         []
-        if spec.phases is None
-        else _stop.call(spec.phases, replace(prep, arrays=arrays), pj, keys, opt, time_limit)
+        if pipe is None
+        else _stop.call(pipe.phases, replace(prep, arrays=arrays), pj, keys, opt, time_limit)
     )
-    share = spec.colony_share(prep.problem, opt) if callable(spec.colony_share) else spec.colony_share
-    phases = [_colony_phase(prep, spec.kind, run, n_iters, share if more else 1.0), *more]
+    share = pipe.colony_share(prep.problem, opt) if pipe is not None and more else 1.0
+    phases = [_colony_phase(prep, spec.kind, run, n_iters, share), *more]
     tc = time.perf_counter()
     states = _stop.call(_init_batch, keys, arrays, pj, cfg, espec)  # its first call compiles (counted)
     return loop.run(
