@@ -8,7 +8,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from conftest import max_traces
+from conftest import max_traces, unbatched
 
 import sine_jax as sj
 from sine_jax import algorithms
@@ -16,7 +16,9 @@ from sine_jax.algorithms import ALGORITHMS
 from sine_jax.colony.types import as_params
 from sine_jax.layout import prepare
 from sine_jax.solver import solve, solve_batch
-from sine_jax.solver.api import _chunk, _init, driver
+from sine_jax.solver.api import driver
+
+_init, _chunk = unbatched()
 
 NAMES = list(ALGORITHMS)
 KW = dict(n_ants=20, chunk=10)  # one compiled chunk shape shared by the tests below
@@ -45,7 +47,7 @@ PER_ROBOT = sj.Problem(sj.Instance.from_coords(_XY, name="u18"), 3, depots=(0, 5
 def _compiled_loop(name):
     """Skip entries that run several phases (``sine+``: tested in test_plus.py) in the tests
     that look inside the single-run compiled chunk."""
-    if ALGORITHMS[name].phases is not None:
+    if ALGORITHMS[name].pipeline is not None:
         pytest.skip(f"{name} runs several phases as a batch, not one compiled loop")
 
 

@@ -12,11 +12,11 @@ from scipy import stats
 
 import sine_jax as sj
 from sine_jax import algorithms
-from sine_jax.colony import engine
 from sine_jax.colony.construct import construct as _construct
 from sine_jax.colony.construct import logits as _logits
 from sine_jax.colony.types import ColonyConfig, Params, as_params
 from sine_jax.layout import prepare
+from sine_jax.search import colony as engine
 from sine_jax.solver import solve, solve_batch
 
 
@@ -107,6 +107,12 @@ def test_batch_equals_separate_solves(small_problem):
         assert rb.seed == s
         assert all(np.array_equal(x, y) for x, y in zip(rb.routes, rs.routes))
         np.testing.assert_allclose(rb.history["best"], rs.history["best"], rtol=1e-6)
+
+
+def test_solve_takes_one_value_per_parameter(small_problem):
+    """solve is a batch of one: a list of values is solve_batch's (ValueError naming it)."""
+    with pytest.raises(ValueError, match=r"lam: solve takes one value, got \[0.1, 0.2\]"):
+        solve(small_problem, "sine", n_ants=4, n_iters=2, lam=[0.1, 0.2])
 
 
 def test_batch_grid_over_params(small_problem):

@@ -17,6 +17,9 @@ from typing import Any, NamedTuple
 import jax
 import numpy as np
 
+from .._ranges import Range, check_fields
+from ..objectives import check_lam_mu
+
 
 @dataclass(frozen=True)
 class ColonyConfig:
@@ -39,7 +42,7 @@ class ColonyConfig:
         0 = off. ls_moves: move cap of each of those searches. ls_inter: moves between
         robots too (joint allocation only).
       lockstep: set by ``solve_batch`` for its ``vmap``-ed runs (see
-        :func:`sine_jax.colony.engine.masked_scan`).
+        :func:`sine_jax.search.scan.masked_scan`).
       sparse: the sparse layout (with candidates, ``n_cand > 0``): τ, log η and the backbone
         are held only on each slot's ``n_cand`` candidate edges, ``(m, W, n_cand)``, entry
         ``(k, s, j)`` being edge ``(s, cand[k, s, j])``; the logits are computed only there and
@@ -59,13 +62,31 @@ class ColonyConfig:
     ls_ants: int = 0  # local_search=: solutions improved per iteration (0 = off)
     ls_moves: int = 100  # move cap per local search
     ls_inter: bool = False  # moves between robots (joint allocation)
-    lockstep: bool = False  # a vmap-ed batch whose runs advance together (engine.masked_scan)
+    lockstep: bool = False  # a vmap-ed batch whose runs advance together (search.masked_scan)
     sparse: bool = False  # τ, log η, backbone on the candidate entries only, (m, W, n_cand)
 
     @property
     def n_steps(self) -> int:
         """Construction steps after the start slot."""
         return self.width - 1
+
+
+#: Range of every colony Params field but λ and μ (:func:`sine_jax.objectives.check_lam_mu`):
+#: ``(low, high, low open, high open)`` (:data:`sine_jax._ranges.Range`). Q and τ0 stay inside
+#: float32's normal range (a τ0 or Q of 0, or one that underflows, makes every logit −∞ and
+#: the colony emits infeasible tours).
+PARAM_RANGES: dict[str, Range] = {
+    **dict.fromkeys(
+        ("alpha", "beta", "gamma", "kappa", "seed_weight", "elite", "n_rank", "delta", "stall"),
+        (0.0, np.inf, False, True),
+    ),
+    **dict.fromkeys(("migrate", "knn_boost", "alpha_end", "beta_end"), (0.0, np.inf, False, True)),
+    "omega": (0.0, np.inf, True, True),
+    **dict.fromkeys(("Q", "tau0"), (1e-30, 1e30, False, False)),
+    **dict.fromkeys(("rho", "rho_min", "rho_max"), (0.0, 1.0, True, False)),
+    **dict.fromkeys(("q0", "xi", "p_best", "eps_start", "eps_end"), (0.0, 1.0, False, False)),
+    "eps": (0.0, np.inf, True, False),  # the ε-constraint: inf (none) allowed
+}
 
 
 class Params(NamedTuple):
@@ -107,6 +128,14 @@ class Params(NamedTuple):
     # for as a range (objectives.device_objective's penalty; sine+'s ILS keeps routes within
     # it lexicographically). inf: none. Not the ε-greedy shares eps_start / eps_end above.
     eps: jax.Array | float = float("inf")
+
+    def checked(self) -> Params:
+        """These Params, every field validated on the host: λ and μ by
+        :func:`~sine_jax.objectives.check_lam_mu`, the others against :data:`PARAM_RANGES`
+        (``ValueError`` naming the field and the value)."""
+        check_lam_mu(self.lam, self.mu)
+        check_fields(self, PARAM_RANGES)
+        return self
 
 
 class ProblemArrays(NamedTuple):

@@ -79,7 +79,7 @@ def prepare(
         ``"auto"`` (default) wherever candidate lists are on and the partition is fixed
         (joint allocation reads the dense arrays); ``True`` requires that; ``False``: dense.
         The solver passes ``False`` for the algorithms whose rules need the dense τ
-        (:func:`sine_jax.colony.engine.supports_sparse`).
+        (:func:`sine_jax.search.colony.supports_sparse`).
       points: compute the distances on device from the coordinates instead of holding the
         ``m × W × W`` matrix (:func:`use_points`; sparse layout only): ``"auto"`` (default)
         above :data:`POINT_MIN_ENTRIES` entries where the metric allows it; ``True`` requires

@@ -1,9 +1,11 @@
 """``solve`` and ``solve_batch``: prepare a problem, build the run's phases, run the one loop.
 
-``solve`` runs one seed; ``solve_batch`` runs many seeds × parameter values in one compiled,
-``vmap``-ed call (sharded over ``jax.devices()``). Both hand their phases to
-:func:`sine_jax.solver.loop.run` (stopping on iterations, wall time, no improvement or
-Ctrl-C, checked on the host between chunks) and re-evaluate the answer on the host.
+``solve_batch`` runs many seeds × parameter values in one compiled, ``vmap``-ed call (sharded
+over ``jax.devices()``); ``solve`` is a batch of one (one seed, one value of each parameter,
+on one device): one code path, one set of compiled programs. Both hand their phases to
+:func:`sine_jax.solver.loop.run` (stopping on a criterion of :mod:`sine_jax.solver.stop` —
+iterations, wall time, no improvement — or Ctrl-C, checked on the host between chunks) and
+re-evaluate the answer on the host.
 """
 
 from __future__ import annotations
@@ -21,67 +23,29 @@ import numpy as np
 from .. import _device, _stop, sharding
 from .. import algorithms as _alg
 from ..algorithms.spec import AlgorithmSpec, Phase
-from ..colony import engine
 from ..colony.types import as_params
 from ..layout import Prepared, check_int, ls_options, prepare, with_local_search
-from ..objectives import check_lam_mu
 from ..problem.constraints import refuse_unsupported
 from ..problem.problem import Problem
+from ..search import colony as colony_driver
+from ..search.spec import Spec
 from . import loop
+from . import stop as stops
 from .result import Result, check_range, result_from_routes
 
+
 # ------------------------------------------------------------------------------ parameters
-#: Range of every Params field but λ and μ (objectives.check_lam_mu): (low, high, low open,
-#: high open); every value must be finite, but where the upper bound is a closed inf.
-#: Q and τ0 stay inside float32's normal range (a τ0 or Q of 0, or one that underflows,
-#: makes every logit −∞ and the colony emits infeasible tours).
-PARAM_RANGES: dict[str, tuple[float, float, bool, bool]] = {
-    **dict.fromkeys(
-        ("alpha", "beta", "gamma", "kappa", "seed_weight", "elite", "n_rank", "delta", "stall"),
-        (0.0, np.inf, False, True),
-    ),
-    **dict.fromkeys(("migrate", "knn_boost", "alpha_end", "beta_end"), (0.0, np.inf, False, True)),
-    "omega": (0.0, np.inf, True, True),
-    **dict.fromkeys(("Q", "tau0"), (1e-30, 1e30, False, False)),
-    **dict.fromkeys(("rho", "rho_min", "rho_max"), (0.0, 1.0, True, False)),
-    **dict.fromkeys(
-        ("q0", "xi", "p_best", "eps_start", "eps_end", "p_cross", "p_mut"), (0.0, 1.0, False, False)
-    ),
-    **dict.fromkeys(("accept0", "temp_end"), (0.0, 1.0, True, True)),
-    "eps": (0.0, np.inf, True, False),  # the ε-constraint: inf (none) allowed
-}
-
-
-def _check_param(name: str, value) -> None:
-    try:
-        v = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: must be a number, got {value!r}") from None
-    lo, hi, lo_open, hi_open = PARAM_RANGES.get(name, (-np.inf, np.inf, True, True))
-    inf_ok = hi == np.inf and not hi_open
-    bad = np.isnan(v) | (np.isinf(v) & ~(inf_ok & (v > 0)))
-    bad |= ((v <= lo) if lo_open else (v < lo)) | ((v >= hi) if hi_open else (v > hi))
-    if np.any(bad):
-        lb, rb = "(" if lo_open else "[", ")" if hi_open else "]"
-        what = "lie" if inf_ok else "be finite and lie"
-        raise ValueError(f"{name}: must {what} in {lb}{lo:g}, {hi:g}{rb}, got {value!r}")
-
-
 def params_for(spec: AlgorithmSpec, overrides: dict):
     """The run's Params (``spec``'s family, its defaults, then ``overrides``), every field
-    validated against :data:`PARAM_RANGES` (``ValueError`` naming the field and value)."""
+    validated by the family's own ranges (``checked``: ``ValueError`` naming the field and
+    value)."""
     cls = spec.params
     for k in overrides:
         if k not in cls._fields:
             raise ValueError(
                 f"params: unknown parameter {k!r} for {spec.name!r}; known: {', '.join(cls._fields)}"
             )
-    p = cls(**{**spec.defaults, **overrides})
-    check_lam_mu(p.lam, p.mu)
-    for name in cls._fields:
-        if name not in ("lam", "mu"):
-            _check_param(name, getattr(p, name))
-    return p
+    return cls(**{**spec.defaults, **overrides}).checked()
 
 
 def _prepared_for(
@@ -92,11 +56,13 @@ def _prepared_for(
     build through the shared construction (:func:`sine_jax.colony.construct.construct`) and
     refuses the fleet's constraints ``spec`` cannot search under (``refuse_unsupported``)."""
     refuse_unsupported(problem if prepared is None else prepared.problem, spec.name)
-    if spec.prepare is not None:
+    if spec.pipeline is not None:
         if prepared is not None and prepared.arrays.ls is None:
             raise ValueError(f"prepared: {spec.name!r} needs its own preparation (sine_plus.prepare_plus)")
-        return prepared or spec.prepare(problem, n_ants, partition, candidates, seed=seed, chunk=chunk)
-    sparse_ok = spec.kind == "colony" and engine.supports_sparse(spec.engine)
+        return prepared or spec.pipeline.prepare(
+            problem, n_ants, partition, candidates, seed=seed, chunk=chunk
+        )
+    sparse_ok = spec.kind == "colony" and colony_driver.supports_sparse(spec.engine)
     if prepared is not None and prepared.cfg.sparse and not sparse_ok:
         raise ValueError(
             f"prepared: built with the sparse layout, which {spec.name!r} cannot run (its update "
@@ -161,7 +127,7 @@ def check_settings(
         _check_joint(spec)
     params = dict(params)
     _options(spec, params, local_search)
-    if spec.options is None:
+    if spec.pipeline is None:
         ls_options(local_search)
     lists = {k: list(v) for k, v in params.items() if isinstance(v, (list, tuple, np.ndarray))}
     for k, v in lists.items():
@@ -175,33 +141,23 @@ def check_settings(
 
 
 def _options(spec: AlgorithmSpec, params: dict, local_search):
-    """Pop ``spec``'s extra static options (sine+'s) out of ``params``; the ``local_search``
+    """Pop ``spec``'s pipeline options (sine+'s) out of ``params``; the ``local_search``
     option maps onto them (sine+'s per-iteration LS; its ILS always moves between robots)."""
-    if spec.options is None:
+    if spec.pipeline is None:
         return None
-    opts = {k: params.pop(k) for k in list(params) if k in spec.options._fields}
+    opts = {k: params.pop(k) for k in list(params) if k in spec.pipeline.options._fields}
     ls = ls_options(local_search)
     if ls is not None:
         opts = {"n_ls": ls["ants"], "ls_moves": ls["moves"], **opts}
-    assert spec.parse_options is not None, f"{spec.name}: options need parse_options"
-    return spec.parse_options(opts)
+    return spec.pipeline.parse(opts)
 
 
 # ------------------------------------------------------------------------------ compiled pieces
-def driver(spec: engine.Spec):
-    """The search driver of an engine spec: the colony engine, or ``spec.driver`` (GA, SA),
-    anything with ``init_state``, ``iteration`` and ``run_chunk`` of the engine's signatures."""
-    return engine if spec.driver is None else spec.driver
-
-
-@partial(jax.jit, static_argnames=("cfg", "spec"))
-def _init(key, arrays, params, cfg, spec):
-    return driver(spec).init_state(key, arrays, params, cfg, spec)
-
-
-@partial(jax.jit, static_argnames=("cfg", "spec"), donate_argnums=(0,))
-def _chunk(state, arrays, params, n_iters, cfg, spec):
-    return driver(spec).run_chunk(state, arrays, params, n_iters, cfg, spec)
+def driver(spec: Spec):
+    """The search driver of an engine spec: the colony driver (:mod:`sine_jax.search.colony`),
+    or ``spec.driver`` (GA, SA), anything with ``init_state``, ``iteration`` and ``run_chunk``
+    of the colony driver's signatures."""
+    return colony_driver if spec.driver is None else spec.driver
 
 
 @partial(jax.jit, static_argnames=("cfg", "spec"))
@@ -214,24 +170,22 @@ def _chunk_batch(states, arrays, params, n_iters, cfg, spec):
     return jax.vmap(lambda s, p: driver(spec).run_chunk(s, arrays, p, n_iters, cfg, spec))(states, params)
 
 
-def _colony_phase(
-    prep: Prepared, name: str, run, n_iters: int, time_share: float, batched: bool = True
-) -> Phase:
-    """The first phase of every algorithm: the engine's (or GA / SA's) chunks, over a batch of
-    runs (``solve_batch``) or one unbatched run (``solve``)."""
+def _colony_phase(prep: Prepared, name: str, run, n_iters: int, time_share: float) -> Phase:
+    """The first phase of every algorithm: the engine's (or GA / SA's) chunks over the batch of
+    runs (one run for ``solve``)."""
     return Phase(
         run=run,
         budget=n_iters,
         length=prep.cfg.chunk,
         snapshot=lambda st: sharding.to_host(st.best_tours),
-        routes=lambda tours, b: prep.layout.to_routes(tours[b] if batched else tours),
+        routes=lambda tours, b: prep.layout.to_routes(tours[b]),
         name=name,
         time_share=time_share,
     )
 
 
 #: The iteration budget of :func:`solve` / :func:`solve_batch` (and ``sine-jax --iters``).
-DEFAULT_N_ITERS = 1000
+DEFAULT_N_ITERS = stops.DEFAULT_N_ITERS
 #: Seeds are any integer in [0, SEED_LIMIT): both 32-bit halves go into the key, so no two alias.
 SEED_LIMIT = 2**63
 
@@ -266,15 +220,6 @@ def default_chunk(spec: AlgorithmSpec, problem: Problem, n_ants: int) -> int:
     return int(max(1, min(spec.chunk, CHUNK_ANT_STEPS // per)))
 
 
-def _check_budget(n_iters, time_limit, patience=None) -> int:
-    n_iters = check_int("n_iters", n_iters)
-    if patience is not None:
-        check_int("patience", patience)
-    if time_limit is not None and not time_limit > 0:
-        raise ValueError(f"time_limit: must be > 0 seconds, got {time_limit!r}")
-    return n_iters
-
-
 # ------------------------------------------------------------------------------ solve
 def solve(
     problem: Problem,
@@ -291,6 +236,7 @@ def solve(
     progress: bool | None = None,
     prepared: Prepared | None = None,
     local_search: bool | int | dict | None = None,
+    stop: stops.Criterion | None = None,
     **params: Any,
 ) -> Result:
     """Solve ``problem`` with a registered algorithm.
@@ -300,9 +246,11 @@ def solve(
       algorithm: a name in :data:`sine_jax.ALGORITHMS` (default ``"sine+"``, the strongest;
         the paper's method is ``"sine"``).
       seed: run seed (``seed → key`` happens here, once).
-      n_ants: ants per iteration. n_iters: iteration budget.
-      time_limit: wall seconds; checked between chunks of ``chunk`` iterations.
-      patience: stop after this many iterations without improvement (checked per chunk).
+      n_ants: ants per iteration. n_iters: iteration budget (``MaxIterations(n_iters)``).
+      time_limit: wall seconds; checked between chunks of ``chunk`` iterations
+        (``MaxRuntime(time_limit)``).
+      patience: stop after this many iterations without improvement (checked per chunk;
+        ``NoImprovement(patience)``).
       partition, candidates: see :func:`sine_jax.layout.prepare`; ``partition=None`` takes the
         algorithm's default (``"angle"`` for the paper's methods, ``"kmeans"`` for ``sine+``).
       partition_seed: seed of a randomised partition (k-means' start); separate from ``seed``
@@ -317,66 +265,37 @@ def solve(
         between robots need ``partition="joint"``. Off by default (the paper's methods have none).
       **params: any field of the algorithm's Params (``lam``, ``alpha``, ``kappa`` …), and
         sine+'s options (``ils_steps`` …).
+      stop: a stopping criterion instead of ``n_iters`` / ``time_limit`` / ``patience``:
+        ``sj.MaxIterations(n)``, ``sj.MaxRuntime(seconds)``, ``sj.NoImprovement(n)`` or any
+        ``|`` of them (:mod:`sine_jax.solver.stop`); the iteration budget is its least
+        ``MaxIterations``, else :data:`DEFAULT_N_ITERS`.
     Returns:
       a :class:`Result`.
     """
-    t0 = time.perf_counter()
-    spec = _alg.get(algorithm)
     seed = check_seed("seed", seed)
-    partition_seed = check_seed("partition_seed", partition_seed)
-    n_iters = _check_budget(n_iters, time_limit, patience)
-    check_settings(algorithm, n_ants, partition, local_search, **params)
-    if spec.phases is not None:  # a run of several phases is a batch of one
-        return solve_batch(
-            problem,
-            algorithm,
-            seeds=[seed],
-            n_ants=n_ants,
-            n_iters=n_iters,
-            time_limit=time_limit,
-            patience=patience,
-            partition=partition,
-            partition_seed=partition_seed,
-            candidates=candidates,
-            chunk=chunk,
-            progress=progress,
-            prepared=prepared,
-            local_search=local_search,
-            **params,
-        )[0]
-    partition = _default_partition(spec, problem, _lams(spec, params)) if partition is None else partition
-    chunk = default_chunk(spec, problem, n_ants) if chunk is None else chunk
-    p = params_for(spec, params)
-    with _stop.handling():
-        tp = time.perf_counter()
-        prep = _stop.call(
-            _prepared_for, spec, prepared, problem, n_ants, partition, candidates, partition_seed, chunk,
-            local_search,
-        )  # fmt: skip
-        prepare_time = time.perf_counter() - tp
-        cfg, arrays, espec = prep.cfg, prep.arrays, spec.engine
-        pj = jax.tree.map(_device.put, as_params(p))
-        n_j = np.int32(n_iters)
-
-        def run(state):
-            state, h = _chunk(state, arrays, pj, n_j, cfg, espec)
-            return state, np.stack([np.asarray(x) for x in h], axis=-1)[None]  # (1, chunk, 3)
-
-        phase = _colony_phase(prep, spec.kind, run, n_iters, 1.0, batched=False)
-        key = seed_keys([seed])[0]
-        tc = time.perf_counter()
-        state = _stop.call(_init, key, arrays, pj, cfg, espec)  # its first call compiles (counted)
-        out = loop.run(
-            [phase],
-            state,
-            t0=t0,
-            time_limit=time_limit,
-            patience=patience,
-            progress=progress,
-            desc=algorithm,
-            compile_time=time.perf_counter() - tc,
-        )
-    return _results(prep, spec, [seed], [p], out, time.perf_counter() - t0, prepare_time)[0]
+    spec = _alg.get(algorithm)
+    for k, v in params.items():
+        if k in spec.params._fields and isinstance(v, (list, tuple, np.ndarray)):
+            raise ValueError(f"{k}: solve takes one value, got {v!r} (solve_batch runs a list)")
+    return solve_batch(
+        problem,
+        algorithm,
+        seeds=[seed],
+        n_ants=n_ants,
+        n_iters=n_iters,
+        time_limit=time_limit,
+        patience=patience,
+        partition=partition,
+        partition_seed=partition_seed,
+        candidates=candidates,
+        chunk=chunk,
+        progress=progress,
+        prepared=prepared,
+        shard=False,
+        local_search=local_search,
+        stop=stop,
+        **params,
+    )[0]
 
 
 def _results(
@@ -437,6 +356,7 @@ def solve_batch(
     prepared: Prepared | None = None,
     shard: bool = True,
     local_search: bool | int | dict | None = None,
+    stop: stops.Criterion | None = None,
     **params: Any,
 ) -> list[Result]:
     """Many runs in one compiled, ``vmap``-ed call: the grid seeds × lams × (any Params field
@@ -444,7 +364,8 @@ def solve_batch(
 
     Each run equals ``solve(problem, algorithm, seed=s, lam=l, …)`` with the same settings.
     With several devices (``jax.devices()``) the batch axis is sharded over them (``shard``),
-    with results identical to one device. ``patience`` stops once every run stalled.
+    with results identical to one device. ``patience`` (``NoImprovement``) stops once every
+    run stalled; ``stop`` as in :func:`solve`.
     Changing parameter values does not recompile; the partition is shared (computed with
     ``partition_seed``, never with a run seed, so a run does not depend on its batch).
     """
@@ -454,7 +375,7 @@ def solve_batch(
     if not seeds:
         raise ValueError("seeds: need at least one seed")
     partition_seed = check_seed("partition_seed", partition_seed)
-    n_iters = _check_budget(n_iters, time_limit, patience)
+    crit = stops.from_arguments(n_iters, time_limit, patience, stop)
     grid = {"lam": list(lams)} if lams is not None else {}
     check_settings(algorithm, n_ants, partition, local_search, **grid, **params)
     if partition is None:
@@ -483,14 +404,16 @@ def solve_batch(
             ls_opt,
         )  # fmt: skip
         prepare_time = time.perf_counter() - tp
-        out = _run_batch(spec, prep, combos, plist, opt, n_iters, t0, time_limit, patience, progress, shard)
+        out = _run_batch(spec, prep, combos, plist, opt, crit, t0, progress, shard)
     return _results(prep, spec, [c[0] for c in combos], plist, out, time.perf_counter() - t0, prepare_time)
 
 
-def _run_batch(spec, prep, combos, plist, opt, n_iters, t0, time_limit, patience, progress, shard):
+def _run_batch(spec, prep, combos, plist, opt, crit: stops.Criterion, t0, progress, shard):
     """The batch's device arrays, its phases (compiled through :func:`sine_jax._stop.call`)
-    and the loop over them."""
-    espec = spec.engine if opt is None or spec.engine_for is None else spec.engine_for(opt)
+    and the loop over them until ``crit`` holds."""
+    n_iters, time_limit = stops.iterations(crit), stops.runtime(crit)
+    pipe = spec.pipeline
+    espec = spec.engine if pipe is None else pipe.engine(opt)
     cfg, arrays = replace(prep.cfg, lockstep=True), prep.arrays
     # Pad the batch to a multiple of the device count and shard it (one device: unchanged).
     n_pad = sharding.padded_size(len(combos)) - len(combos) if shard else 0
@@ -510,20 +433,19 @@ def _run_batch(spec, prep, combos, plist, opt, n_iters, t0, time_limit, patience
 
     more = (
         []
-        if spec.phases is None
-        else _stop.call(spec.phases, replace(prep, arrays=arrays), pj, keys, opt, time_limit)
+        if pipe is None
+        else _stop.call(pipe.phases, replace(prep, arrays=arrays), pj, keys, opt, time_limit)
     )
-    share = spec.colony_share(prep.problem, opt) if callable(spec.colony_share) else spec.colony_share
-    phases = [_colony_phase(prep, spec.kind, run, n_iters, share if more else 1.0), *more]
+    share = pipe.colony_share(prep.problem, opt) if pipe is not None and more else 1.0
+    phases = [_colony_phase(prep, spec.kind, run, n_iters, share), *more]
     tc = time.perf_counter()
     states = _stop.call(_init_batch, keys, arrays, pj, cfg, espec)  # its first call compiles (counted)
     return loop.run(
         phases,
         states,
         t0=t0,
-        time_limit=time_limit,
-        patience=patience,
+        stop=crit,
         progress=progress,
-        desc=f"{spec.name} ×{len(combos)}",
+        desc=spec.name if len(combos) == 1 else f"{spec.name} ×{len(combos)}",
         compile_time=time.perf_counter() - tc,
     )
