@@ -26,8 +26,10 @@ from __future__ import annotations
 import dataclasses
 import time
 
+import networkx as nx
 import numpy as np
-import scipy.sparse as sp  # networkx, scipy.optimize: imported where used (a solve needs neither)
+import scipy.sparse as sp
+from scipy.optimize import Bounds, LinearConstraint, linprog, milp
 
 from . import _stop
 from .problem import Problem
@@ -126,8 +128,6 @@ def _cut_row(S: np.ndarray, iu: np.ndarray, ju: np.ndarray, n: int) -> np.ndarra
 
 def _lp_cuts(x: np.ndarray, iu, ju, n: int, feasible: np.ndarray, seen: set) -> list[np.ndarray]:
     """Sets ``S`` with ``x(δ(S)) < 2`` whose size cannot be a union of routes."""
-    import networkx as nx
-
     g = nx.Graph()
     g.add_nodes_from(range(n))
     sup = x > 1e-9
@@ -160,8 +160,6 @@ def _lp_cuts(x: np.ndarray, iu, ju, n: int, feasible: np.ndarray, seen: set) -> 
 
 
 def _cycles(succ_edges: list[tuple[int, int]], nodes) -> list[list[int]]:
-    import networkx as nx
-
     g = nx.Graph()
     g.add_nodes_from(nodes)
     g.add_edges_from(succ_edges)
@@ -169,8 +167,6 @@ def _cycles(succ_edges: list[tuple[int, int]], nodes) -> list[list[int]]:
 
 
 def _route_order(nodes: list[int], edges: list[tuple[int, int]]) -> list[int]:
-    import networkx as nx
-
     g = nx.Graph()
     g.add_edges_from(edges)
     start = nodes[0]
@@ -184,6 +180,26 @@ def _route_order(nodes: list[int], edges: list[tuple[int, int]]) -> list[int]:
     return order
 
 
+def _reduced_costs(d: np.ndarray, res, M: np.ndarray | None) -> tuple[np.ndarray, float]:
+    """The reduced cost of every pair under the LP solution ``res``'s duals (``M``: the cut
+    sets' membership, ``None`` before the first cut; the diagonal ``inf``), and the Lagrangian
+    bound they give."""
+    n = d.shape[0]
+    u = np.asarray(res.eqlin.marginals)
+    w = -np.asarray(res.ineqlin.marginals) if M is not None else np.zeros(0)
+    w = np.maximum(w, 0.0)
+    # reduced costs of every pair: d_ij − u_i − u_j − (α_i + α_j − 2 G_ij), α = Mᵀw, G = Mᵀ diag(w) M
+    rc = d - u[:, None] - u[None, :]
+    if M is not None:
+        Mf = M.astype(np.float64)
+        alpha = Mf.T @ w
+        rc -= alpha[:, None] + alpha[None, :] - 2.0 * (Mf.T * w) @ Mf
+    np.fill_diagonal(rc, np.inf)
+    neg = np.triu(rc, 1)
+    lag = 2.0 * u.sum() + 2.0 * w.sum() + float(np.minimum(neg[np.triu_indices(n, 1)], 0.0).sum())
+    return rc, lag
+
+
 def _sparse_lp_bound(d, feasible, time_limit, t0, max_rounds, out, k=10):
     """The same LP over a growing edge set (``k`` nearest neighbours first, then columns priced in).
 
@@ -191,8 +207,6 @@ def _sparse_lp_bound(d, feasible, time_limit, t0, max_rounds, out, k=10):
     ``2 Σ u + 2 Σ w + Σ_e min(0, c_e − u_i − u_j − Σ_{S ∋ e} w_S)`` over *all* pairs, so stopping
     early (time, rounds) still gives a bound; once no column prices out it is the LP optimum.
     """
-    from scipy.optimize import linprog
-
     n = d.shape[0]
     key = _knn_keys(d, k)
     sets: list[np.ndarray] = []  # cut membership (bool, n)
@@ -219,18 +233,7 @@ def _sparse_lp_bound(d, feasible, time_limit, t0, max_rounds, out, k=10):
             continue
         if res.status != 0:
             raise RuntimeError(f"LP bound failed: {res.message}")
-        u = np.asarray(res.eqlin.marginals)
-        w = -np.asarray(res.ineqlin.marginals) if sets else np.zeros(0)
-        w = np.maximum(w, 0.0)
-        # reduced costs of every pair: d_ij − u_i − u_j − (α_i + α_j − 2 G_ij), α = Mᵀw, G = Mᵀ diag(w) M
-        rc = d - u[:, None] - u[None, :]
-        if sets:
-            Mf = M.astype(np.float64)
-            alpha = Mf.T @ w
-            rc -= alpha[:, None] + alpha[None, :] - 2.0 * (Mf.T * w) @ Mf
-        np.fill_diagonal(rc, np.inf)
-        neg = np.triu(rc, 1)
-        lag = 2.0 * u.sum() + 2.0 * w.sum() + float(np.minimum(neg[np.triu_indices(n, 1)], 0.0).sum())
+        rc, lag = _reduced_costs(d, res, M if sets else None)
         best = max(best, lag)
         x = res.x
         ri, rj = np.nonzero(np.triu(rc < -1e-7, 1))
@@ -255,6 +258,202 @@ def _sparse_lp_bound(d, feasible, time_limit, t0, max_rounds, out, k=10):
         if time_limit is not None and time.perf_counter() - t0 > time_limit:
             break
     return best, len(sets), rounds
+
+
+def _dense_lp(c, deg, n, feasible, iu, ju, time_limit, t0, max_rounds, out):
+    """The LP over every pair with cutting planes: ``(value, cut rows, rounds)``; a bound in its
+    own right, and the warm set of cuts for the MIP."""
+    seen: set = set()
+    cuts: list[np.ndarray] = []
+    value, rounds = -np.inf, 0
+    for rounds in range(1, max_rounds + 1):
+        _stop.check()
+        A_ub = sp.vstack([sp.csr_matrix(-np.array(cuts))]) if cuts else None
+        res = linprog(
+            c,
+            A_ub=A_ub,
+            b_ub=-2.0 * np.ones(len(cuts)) if cuts else None,
+            A_eq=deg,
+            b_eq=2.0 * np.ones(n),
+            bounds=(0.0, 1.0),
+            method="highs",
+        )
+        if res.status != 0:
+            raise RuntimeError(f"LP bound failed: {res.message}")
+        value = float(res.fun)
+        new = _lp_cuts(res.x, iu, ju, n, feasible, seen)
+        out(f"LP round {rounds}: {value:.4f}, {len(new)} new cuts")
+        if not new or (time_limit is not None and time.perf_counter() - t0 > time_limit):
+            break
+        cuts.extend(_cut_row(S, iu, ju, n) for S in new)
+    return value, cuts, rounds
+
+
+@dataclasses.dataclass
+class _Rows:
+    """A growing sparse constraint matrix ``lo ≤ A v ≤ hi`` in triplet form."""
+
+    rows: list[int] = dataclasses.field(default_factory=list)
+    cols: list[int] = dataclasses.field(default_factory=list)
+    vals: list[float] = dataclasses.field(default_factory=list)
+    lo: list[float] = dataclasses.field(default_factory=list)
+    hi: list[float] = dataclasses.field(default_factory=list)
+
+    def add(self, coef: dict[int, float], lo: float, hi: float) -> None:
+        """Append the row ``lo ≤ Σ coef[j] v_j ≤ hi``."""
+        r = len(self.lo)
+        for j, v in coef.items():
+            self.rows.append(r)
+            self.cols.append(j)
+            self.vals.append(v)
+        self.lo.append(lo)
+        self.hi.append(hi)
+
+    def matrix(self, n_vars: int) -> sp.csr_matrix:
+        """The rows as a ``(rows, n_vars)`` sparse matrix."""
+        return sp.csr_matrix((self.vals, (self.rows, self.cols)), shape=(len(self.lo), n_vars))
+
+
+@dataclasses.dataclass(frozen=True)
+class _Model:
+    """The exact model's variables: ``x`` (the ``ne`` pairs ``(iu, ju)``), then ``y`` (the robot of
+    each target, ``n × m``, row-major)."""
+
+    n: int
+    m: int
+    iu: np.ndarray
+    ju: np.ndarray
+
+    @property
+    def ne(self) -> int:
+        """Number of edge variables."""
+        return len(self.iu)
+
+    @property
+    def ny(self) -> int:
+        """Number of assignment variables."""
+        return self.n * self.m
+
+    def yv(self, i: int, k: int) -> int:
+        """Column of ``y_ik``: target ``i`` on robot ``k``."""
+        return self.ne + i * self.m + k
+
+
+def _assignment_rows(model: _Model, lo: np.ndarray, hi: np.ndarray) -> _Rows:
+    """Each target on one robot, the robots' size bounds, route edges only inside one robot, and
+    (robots with the same bounds) symmetry breaking: target ``i`` on one of the first ``i + 1``."""
+    n, m, yv = model.n, model.m, model.yv
+    rows = _Rows()
+    for i in range(n):  # each target on one robot
+        rows.add({yv(i, k): 1.0 for k in range(m)}, 1.0, 1.0)
+    for k in range(m):  # size bounds
+        rows.add({yv(i, k): 1.0 for i in range(n)}, float(lo[k]), float(hi[k]))
+    for e in range(model.ne):  # x_e = 1 ⇒ both ends on the same robot
+        i, j = int(model.iu[e]), int(model.ju[e])
+        for k in range(m):
+            rows.add({e: 1.0, yv(i, k): 1.0, yv(j, k): -1.0}, -np.inf, 1.0)
+            rows.add({e: 1.0, yv(i, k): -1.0, yv(j, k): 1.0}, -np.inf, 1.0)
+    if bool(np.all(lo == lo[0]) and np.all(hi == hi[0])):  # interchangeable robots
+        for i in range(min(n, m - 1)):
+            rows.add({yv(i, k): 1.0 for k in range(i + 1, m)}, 0.0, 0.0)
+    return rows
+
+
+def _subtour_cuts(
+    model: _Model, x: np.ndarray, robot: np.ndarray, feasible: np.ndarray
+) -> tuple[list[list[int]], list[np.ndarray], list[float]]:
+    """The MIP solution's routes when every robot's edges close one cycle, and the lazy cuts
+    ``(rows, lower bounds)`` for every extra cycle: ``x(δ(C)) ≥ 2`` when ``|C|`` cannot be a union
+    of routes, else ``x(δ(C)) − 2 y_ik − 2 y_jk ≥ −2`` for one target ``j`` of robot ``k``
+    outside ``C``."""
+    iu, ju, n, ny, yv = model.iu, model.ju, model.n, model.ny, model.yv
+    chosen = [(int(iu[e]), int(ju[e])) for e in np.flatnonzero(x)]
+    routes: list[list[int]] = []
+    rows: list[np.ndarray] = []
+    los: list[float] = []
+    for k in range(model.m):
+        members = [int(i) for i in np.flatnonzero(robot == k)]
+        ek = [(i, j) for i, j in chosen if robot[i] == k]
+        cyc = _cycles(ek, members)
+        if len(cyc) == 1:
+            routes.append(_route_order(members, ek))
+            continue
+        for C in cyc:
+            row = np.concatenate([_cut_row(np.array(C), iu, ju, n), np.zeros(ny)])
+            if not feasible[len(C)]:
+                rows.append(row)
+                los.append(2.0)
+                continue
+            i = C[0]
+            for j in members:
+                if j not in C:  # x(δ(C)) − 2 y_ik − 2 y_jk ≥ −2
+                    r = row.copy()
+                    r[yv(i, k)] -= 2.0
+                    r[yv(j, k)] -= 2.0
+                    rows.append(r)
+                    los.append(-2.0)
+                    break
+    return routes, rows, los
+
+
+def _mip(cost, fixed, base_hi, lazy, lazy_lo, n: int, time_limit, t0: float):
+    """One MIP solve (HiGHS, binary variables) over the fixed rows ``fixed = (rows, lower
+    bounds)`` (the assignment rows, whose upper bounds are ``base_hi``, then the ``n`` degree
+    rows) and the lazy cuts so far, in what is left of the call's time budget."""
+    rows, lo_fixed = fixed
+    mats = [rows] + ([sp.csr_matrix(np.array(lazy))] if lazy else [])
+    A = sp.vstack(mats).tocsr()
+    lo_all = np.concatenate([lo_fixed, np.array(lazy_lo)])
+    hi_all = np.concatenate([base_hi, 2.0 * np.ones(n), np.full(len(lazy), np.inf)])
+    opts: dict[str, object] = {"disp": False}
+    if time_limit is not None:  # what is left of the call's budget
+        opts["time_limit"] = max(1.0, time_limit - (time.perf_counter() - t0))
+    return milp(
+        cost,
+        constraints=LinearConstraint(A, lo_all, hi_all),
+        integrality=np.ones(len(cost)),
+        bounds=Bounds(0.0, 1.0),
+        options=opts,
+    )
+
+
+def _exact(model, c, deg, cuts, lo, hi, feasible, targets, value, rounds, time_limit, t0, max_rounds, out):
+    """The mixed-integer model solved with lazy subtour cuts, warm-started with the LP's cuts."""
+    n, ne, ny = model.n, model.ne, model.ny
+    nv = ne + ny
+    fixed = _assignment_rows(model, lo, hi)
+    base, base_lo, base_hi = fixed.matrix(nv), np.array(fixed.lo), np.array(fixed.hi)
+    deg_full = sp.hstack([deg, sp.csr_matrix((n, ny))]).tocsr()
+    cost = np.concatenate([c, np.zeros(ny)])
+    lazy: list[np.ndarray] = [np.concatenate([r, np.zeros(ny)]) for r in cuts]
+    lazy_lo: list[float] = [2.0] * len(cuts)
+    best = value
+    for r2 in range(1, max_rounds + 1):
+        _stop.check()
+        rounds += 1
+        fixed = (sp.vstack([base, deg_full]), np.concatenate([base_lo, 2.0 * np.ones(n)]))
+        res = _mip(cost, fixed, base_hi, lazy, lazy_lo, n, time_limit, t0)
+        if res.x is None:
+            out(f"MIP round {r2}: {res.message}")
+            break
+        # solved: the relaxation's optimum; stopped early: its dual bound (never the incumbent)
+        dual = getattr(res, "mip_dual_bound", None)
+        bound_now = float(res.fun) if res.status == 0 else (float(dual) if dual is not None else best)
+        best = max(best, bound_now)
+        x = np.round(res.x[:ne]).astype(int)
+        robot = np.round(res.x[ne:]).reshape(n, model.m).astype(int).argmax(axis=1)
+        routes, rows, los = _subtour_cuts(model, x, robot, feasible)
+        lazy.extend(rows)
+        lazy_lo.extend(los)
+        out(f"MIP round {r2}: {res.fun:.4f} ({res.message.strip()}), {len(rows)} new cuts")
+        if res.status != 0:
+            break
+        if not rows:
+            sol = [targets[np.array(rt)] for rt in routes]
+            return Bound(float(res.fun), True, sol, len(lazy), rounds, time.perf_counter() - t0)
+        if time_limit is not None and time.perf_counter() - t0 > time_limit:
+            break
+    return Bound(best, False, None, len(lazy), rounds, time.perf_counter() - t0)
 
 
 def lower_bound(
@@ -285,8 +484,6 @@ def lower_bound(
     Raises:
       ValueError: naming the field at fault (depots, min_targets, n_targets).
     """
-    from scipy.optimize import Bounds, LinearConstraint, linprog, milp
-
     targets, lo, hi = _check(problem)
     n, m = len(targets), problem.n_robots
     limit = MAX_LP_TARGETS if exact else MAX_SPARSE_TARGETS
@@ -305,135 +502,11 @@ def lower_bound(
         return Bound(value, False, None, n_cuts, rounds, time.perf_counter() - t0)
     iu, ju = np.triu_indices(n, 1)
     c = d[iu, ju]
-    ne = len(c)
     deg = _degree_matrix(iu, ju, n)
-    seen: set = set()
-    cuts: list[np.ndarray] = []
-
-    # LP with cutting planes: a bound in its own right, and the warm set of cuts for the MIP.
-    value, rounds = -np.inf, 0
-    for rounds in range(1, max_rounds + 1):
-        _stop.check()
-        A_ub = sp.vstack([sp.csr_matrix(-np.array(cuts))]) if cuts else None
-        res = linprog(
-            c,
-            A_ub=A_ub,
-            b_ub=-2.0 * np.ones(len(cuts)) if cuts else None,
-            A_eq=deg,
-            b_eq=2.0 * np.ones(n),
-            bounds=(0.0, 1.0),
-            method="highs",
-        )
-        if res.status != 0:
-            raise RuntimeError(f"LP bound failed: {res.message}")
-        value = float(res.fun)
-        new = _lp_cuts(res.x, iu, ju, n, feasible, seen)
-        out(f"LP round {rounds}: {value:.4f}, {len(new)} new cuts")
-        if not new or (time_limit is not None and time.perf_counter() - t0 > time_limit):
-            break
-        cuts.extend(_cut_row(S, iu, ju, n) for S in new)
+    value, cuts, rounds = _dense_lp(c, deg, n, feasible, iu, ju, time_limit, t0, max_rounds, out)
     if not exact:
         return Bound(value, False, None, len(cuts), rounds, time.perf_counter() - t0)
-
-    # The exact model: x (edges), y (robot of each target, n × m); edges only inside one robot.
-    ny = n * m
-    nv = ne + ny
-
-    def yv(i, k):
-        return ne + i * m + k
-
-    rows, cols_, vals, lb_, ub_ = [], [], [], [], []
-
-    def add(coef: dict, lo_, hi_) -> None:
-        r = len(lb_)
-        for j, v in coef.items():
-            rows.append(r)
-            cols_.append(j)
-            vals.append(v)
-        lb_.append(lo_)
-        ub_.append(hi_)
-
-    for i in range(n):  # each target on one robot
-        add({yv(i, k): 1.0 for k in range(m)}, 1.0, 1.0)
-    for k in range(m):  # size bounds
-        add({yv(i, k): 1.0 for i in range(n)}, float(lo[k]), float(hi[k]))
-    for e in range(ne):  # x_e = 1 ⇒ both ends on the same robot
-        i, j = int(iu[e]), int(ju[e])
-        for k in range(m):
-            add({e: 1.0, yv(i, k): 1.0, yv(j, k): -1.0}, -np.inf, 1.0)
-            add({e: 1.0, yv(i, k): -1.0, yv(j, k): 1.0}, -np.inf, 1.0)
-    same = bool(np.all(lo == lo[0]) and np.all(hi == hi[0]))
-    if same:  # interchangeable robots: target i goes to one of the first i + 1 robots
-        for i in range(min(n, m - 1)):
-            add({yv(i, k): 1.0 for k in range(i + 1, m)}, 0.0, 0.0)
-    base = sp.csr_matrix((vals, (rows, cols_)), shape=(len(lb_), nv))
-    base_lo, base_hi = np.array(lb_), np.array(ub_)
-    deg_full = sp.hstack([deg, sp.csr_matrix((n, ny))]).tocsr()
-    cost = np.concatenate([c, np.zeros(ny)])
-    integrality = np.ones(nv)
-    lazy: list[np.ndarray] = [np.concatenate([r, np.zeros(ny)]) for r in cuts]
-    lazy_lo: list[float] = [2.0] * len(cuts)
-    best = value
-    for r2 in range(1, max_rounds + 1):
-        _stop.check()
-        rounds += 1
-        mats = [base, deg_full] + ([sp.csr_matrix(np.array(lazy))] if lazy else [])
-        A = sp.vstack(mats).tocsr()
-        lo_all = np.concatenate([base_lo, 2.0 * np.ones(n), np.array(lazy_lo)])
-        hi_all = np.concatenate([base_hi, 2.0 * np.ones(n), np.full(len(lazy), np.inf)])
-        opts = {"disp": False}
-        if time_limit is not None:  # what is left of the call's budget
-            opts["time_limit"] = max(1.0, time_limit - (time.perf_counter() - t0))
-        res = milp(
-            cost,
-            constraints=LinearConstraint(A, lo_all, hi_all),
-            integrality=integrality,
-            bounds=Bounds(0.0, 1.0),
-            options=opts,
-        )
-        if res.x is None:
-            out(f"MIP round {r2}: {res.message}")
-            break
-        # solved: the relaxation's optimum; stopped early: its dual bound (never the incumbent)
-        dual = getattr(res, "mip_dual_bound", None)
-        bound_now = float(res.fun) if res.status == 0 else (float(dual) if dual is not None else best)
-        best = max(best, bound_now)
-        x = np.round(res.x[:ne]).astype(int)
-        y = np.round(res.x[ne:]).reshape(n, m).astype(int)
-        robot = y.argmax(axis=1)
-        chosen = [(int(iu[e]), int(ju[e])) for e in np.flatnonzero(x)]
-        new = 0
-        routes = []
-        for k in range(m):
-            members = [int(i) for i in np.flatnonzero(robot == k)]
-            ek = [(i, j) for i, j in chosen if robot[i] == k]
-            cyc = _cycles(ek, members)
-            if len(cyc) == 1:
-                routes.append(_route_order(members, ek))
-                continue
-            for C in cyc:
-                row = np.concatenate([_cut_row(np.array(C), iu, ju, n), np.zeros(ny)])
-                if not feasible[len(C)]:
-                    lazy.append(row)
-                    lazy_lo.append(2.0)
-                    new += 1
-                    continue
-                i = C[0]
-                for j in members:
-                    if j not in C:  # x(δ(C)) − 2 y_ik − 2 y_jk ≥ −2
-                        r = row.copy()
-                        r[yv(i, k)] -= 2.0
-                        r[yv(j, k)] -= 2.0
-                        lazy.append(r)
-                        lazy_lo.append(-2.0)
-                        new += 1
-                        break
-        out(f"MIP round {r2}: {res.fun:.4f} ({res.message.strip()}), {new} new cuts")
-        if res.status != 0:
-            break
-        if new == 0:
-            sol = [targets[np.array(rt)] for rt in routes]
-            return Bound(float(res.fun), True, sol, len(lazy), rounds, time.perf_counter() - t0)
-        if time_limit is not None and time.perf_counter() - t0 > time_limit:
-            break
-    return Bound(best, False, None, len(lazy), rounds, time.perf_counter() - t0)
+    model = _Model(n, m, iu, ju)
+    return _exact(
+        model, c, deg, cuts, lo, hi, feasible, targets, value, rounds, time_limit, t0, max_rounds, out
+    )
