@@ -22,6 +22,7 @@ nanoseconds (:mod:`sine_jax._xla_flags`). :func:`small_loops` picks the form at 
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 
 import jax
@@ -196,6 +197,237 @@ def _first_unvisited(e: jax.Array, seen: jax.Array) -> tuple[jax.Array, jax.Arra
     return j, jnp.take_along_axis(e, jnp.minimum(j, e.shape[-1] - 1)[..., None], -1)[..., 0]
 
 
+@dataclasses.dataclass(frozen=True)
+class _Cand:
+    """A candidate construction's tables, flattened for plain row gathers.
+
+    Attributes:
+      cand_f: ``(m·W, K)`` candidate slots (row ``robot·W + slot``).
+      wt_f: ``(C·m·W, K)`` their race weights (row ``block·W + slot``; Gumbel-max in race form,
+        the module docstring).
+      ext_f: ``(m·W, K2)`` the longer distance-sorted lists (``K2 ≥ K``).
+      eta_f: ``(m·W, W)`` log η rows for the nearest slot (dense layout); ``None`` in the
+        sparse layout, which reads the distances.
+      F, G: stuck rows looked up in the sorted lists per step, and rows per dense trip.
+    """
+
+    cand_f: jax.Array
+    wt_f: jax.Array
+    ext_f: jax.Array
+    eta_f: jax.Array | None
+    F: int
+    G: int
+
+
+@dataclasses.dataclass(frozen=True)
+class _Build:
+    """One construction's trace-time values, shared by its steps: ``R = C·n_ants·m`` flat rows,
+    row ``r`` being robot ``r % m`` of colony ``r // (n_ants·m)``.
+
+    Attributes:
+      cfg, arrays: the construction's config and problem arrays.
+      seed: ``(C, 2)`` the colonies' noise streams; greedy_seed: their greedy-rule streams.
+      q0: ``(R,)`` each row's greedy probability.
+      rows, robot, block: ``(R,)`` row ids, their robots, and their index into the per-colony
+        ``(C·m)`` blocks.
+      n_todo: ``(R,)`` the steps that move.
+      width: entries per row drawn each step (``K`` candidates, or ``W`` slots dense).
+      bulk: noise drawn for every step at once (else inside each step).
+      kernel: the kernel form (:func:`_kernel_form`).
+      tables: the candidate tables (:class:`_Cand`), or dense the ``(C·m·W, W)`` logit rows.
+    """
+
+    cfg: ColonyConfig
+    arrays: ProblemArrays
+    seed: jax.Array
+    greedy_seed: jax.Array
+    q0: jax.Array
+    rows: jax.Array
+    robot: jax.Array
+    block: jax.Array
+    n_todo: jax.Array
+    width: int
+    bulk: bool
+    kernel: bool
+    tables: _Cand | jax.Array
+
+    @property
+    def R(self) -> int:
+        """Rows of the construction."""
+        return self.rows.shape[0]
+
+    @property
+    def B(self) -> int:
+        """Rows per colony (``n_ants·m``)."""
+        return self.cfg.n_ants * self.cfg.n_robots
+
+
+def _tables(logit, arrays: ProblemArrays, cfg: ColonyConfig, C: int, R: int) -> _Cand | jax.Array:
+    """:class:`_Build`'s per-construction tables: with candidates :class:`_Cand`; dense, the
+    flattened logits."""
+    m, W = cfg.n_robots, cfg.width
+    if cfg.n_cand == 0:
+        return logit.reshape(C * m * W, W)
+    K = cfg.n_cand
+    cand = arrays.cand[..., :K]
+    cand_f = cand.reshape(m * W, K)
+    eta_f = None
+    if cfg.sparse:  # the logits are already the candidate entries'
+        cl_f = logit.reshape(C * m * W, K)
+    else:
+        cl_f = jnp.take_along_axis(logit, cand[None], axis=3).reshape(C * m * W, K)
+        eta_f = arrays.log_eta.reshape(m * W, W)
+    return _Cand(
+        cand_f=cand_f,
+        eta_f=eta_f,
+        wt_f=rng.race_weights(cl_f),
+        ext_f=arrays.cand.reshape(m * W, -1),
+        F=min(R, max(FALLBACK_ROWS, R // FALLBACK_PER)),
+        G=min(R, max(DENSE_ROWS, R // DENSE_PER)),
+    )
+
+
+def _noise(b: _Build, t) -> jax.Array:
+    """Gumbel noise of step(s) ``t``: the colony's stream at step ``t``, positions (row in
+    colony, entry), as ``(*t.shape, R, width)``; exponential noise ``E`` with candidates."""
+    draw = rng.exponential if b.cfg.n_cand > 0 else rng.gumbel
+    g = jax.vmap(lambda s: draw(s, t, (b.B, b.width)))(b.seed)  # (C, [S,] B, width)
+    return jnp.moveaxis(g, 0, -3).reshape((*jnp.shape(t), b.R, b.width))
+
+
+def _nearness(b: _Build, tabs: _Cand, r, c) -> jax.Array:
+    """Rows ``r`` at slots ``c``: larger is nearer (log η, or −d from the distance rows or the
+    coordinates in the sparse layout)."""
+    if tabs.eta_f is None:
+        return -metric.rows(b.arrays.dist, b.robot[r], c)
+    return tabs.eta_f[b.robot[r] * b.cfg.width + c]
+
+
+def _nearest_dense(b: _Build, tabs: _Cand, r, c, seen) -> jax.Array:
+    """Rows ``r`` at slots ``c``, their visited flags ``seen``: the nearest unvisited slot (log η
+    is monotone in d; duplicates at d = 0 first)."""
+    return argmax_last(jnp.where(seen, NEG, _nearness(b, tabs, r, c)))
+
+
+def _choose(b: _Build, tabs: _Cand, cur, visited, t, g, ug):
+    """Each row's draw among its unvisited candidates: ``(sid, pick, stuck)``, ``sid`` the rows'
+    candidate-table rows and ``stuck`` the rows with none left."""
+    W = b.cfg.width
+    sid = b.robot * W + cur
+    c = tabs.cand_f[sid]  # (R, K)
+    vc = _bits_at(visited, c) if b.kernel else jnp.take_along_axis(visited, c, axis=1)
+    wc = jnp.where(vc, -1.0, tabs.wt_f[b.block * W + cur])  # g: exponential noise E
+    j = argmax_last(wc / g)
+    if b.cfg.greedy:
+        j = jnp.where(ug < b.q0, argmax_last(wc), j)
+    pick = jnp.take_along_axis(c, j[:, None], 1)[:, 0]
+    return sid, pick, jnp.all(vc, axis=-1) & (t < b.n_todo)
+
+
+def _kernel_step(b: _Build, tabs: _Cand, cur, visited, t, g, ug, moves):
+    """The kernel form's step (one kernel per loop, ``sine_jax._xla_flags``): no scatter, rows
+    settled one by one. A stuck row (every candidate visited) takes the nearest unvisited slot:
+    the first unvisited entry of its distance-sorted list ``arrays.cand`` (K2 ≥ K), else a dense
+    pass over its block row; then the row's pick is marked visited (a bit of a word)."""
+    W = b.cfg.width
+    sid, pick, stuck = _choose(b, tabs, cur, visited, t, g, ug)
+
+    def settle(r, c):
+        nxt, visited = c
+        s_r, c_r, n_r = sid[r], cur[r], nxt[r]  # scalars: the branches take no row arrays
+
+        def nearest(vis):
+            e = tabs.ext_f[s_r]  # (K2,)
+            j, first = _first_unvisited(e, _bits_at(vis[r], e))
+            return jax.lax.cond(
+                j < e.shape[0],
+                lambda _: first,
+                lambda _: _nearest_dense(b, tabs, r, c_r, _unpack_row(vis[r], W)),
+                None,
+            )
+
+        v = jax.lax.cond(stuck[r], nearest, lambda vis: n_r, visited)
+        nxt = jax.lax.dynamic_update_slice(nxt, v[None], (r,))
+        word = visited[r, v >> 5] | (jnp.uint32(1) << (v & 31).astype(jnp.uint32))
+        return nxt, jax.lax.dynamic_update_slice(visited, word.reshape(1, 1), (r, v >> 5))
+
+    nxt, visited = jax.lax.fori_loop(0, b.R, settle, (jnp.where(moves, pick, cur), visited))
+    return (nxt, visited), jnp.where(moves, nxt, -1)
+
+
+def _vector_candidate_next(b: _Build, tabs: _Cand, cur, visited, t, g, ug) -> jax.Array:
+    """The vector form's candidate step: each row's next slot.
+
+    Every candidate visited: take the nearest unvisited slot (the issue's rule; ACOTSP also
+    leaves its candidate list only when it is exhausted). Only steps with such a row enter the
+    fallback (a ``cond``: two steps in three on pr1002 with 50 ants). There up to F stuck rows
+    look it up in the longer distance-sorted list ``arrays.cand`` (K2 ≥ K entries: F × K2
+    gathers). The rows that leaves unresolved (stuck beyond the first F, or all K2 nearest
+    visited) get a dense O(W) pass over their own block row, G rows per trip of a while loop
+    that makes no trip on most steps. Every row gets the same slot whichever path serves it (the
+    sorted list is the dense pass's order).
+    """
+    R, F, G = b.R, tabs.F, tabs.G
+    sid, pick, stuck = _choose(b, tabs, cur, visited, t, g, ug)
+
+    def dense_some(c):  # the dense pass for up to G of the rows still without a slot
+        nxt, rem = c
+        idx = _first_rows(rem, G)
+        ii = jnp.minimum(idx, R - 1)
+        nxt = nxt.at[idx].set(_nearest_dense(b, tabs, ii, cur[ii], visited[ii]), mode="drop")
+        return nxt, rem.at[idx].set(False, mode="drop")
+
+    def fallback(pick):
+        idx = _first_rows(stuck, F)
+        ii = jnp.minimum(idx, R - 1)
+        e = tabs.ext_f[sid[ii]]  # (F, K2)
+        j, first = _first_unvisited(e, visited[ii[:, None], e])  # j = K2: all K2 nearest visited
+        # -1: all K2 visited; rows stuck beyond the first F keep their (visited) pick
+        nxt = pick.at[idx].set(jnp.where(j < e.shape[1], first, -1), mode="drop")
+        todo = (nxt < 0) | (stuck & (jnp.cumsum(stuck.astype(jnp.int32)) > F))
+        return jax.lax.cond(
+            jnp.any(todo),
+            lambda a: jax.lax.while_loop(lambda c: jnp.any(c[1]), dense_some, a)[0],
+            lambda a: a[0],
+            (nxt, todo),
+        )
+
+    return jax.lax.cond(jnp.any(stuck), fallback, lambda p: p, pick)
+
+
+def _dense_next(b: _Build, logit_f: jax.Array, cur, visited, g, ug) -> jax.Array:
+    """Dense construction's step: each row's Gumbel-max draw over its unvisited slots
+    (``logit_f``: the ``(C·m·W, W)`` logit rows)."""
+    row = jnp.where(visited, NEG, logit_f[b.block * b.cfg.width + cur])  # (R, W)
+    nxt = argmax_last(row + g)
+    if b.cfg.greedy:
+        nxt = jnp.where(ug < b.q0, argmax_last(row), nxt)
+    return nxt
+
+
+def _step(b: _Build, carry, x):
+    """One construction step for every row: ``((cur, visited), x = (t, noise)) → ((next,
+    visited), next or -1 where the row no longer moves)``."""
+    cur, visited = carry
+    t, g = x
+    if not b.bulk:
+        g = _noise(b, t)
+    ug = None
+    if b.cfg.greedy:
+        ug = jax.vmap(lambda s: rng.uniform(s, t, (b.B,)))(b.greedy_seed).reshape(b.R)
+    moves = t < b.n_todo
+    tabs = b.tables
+    if isinstance(tabs, _Cand) and b.kernel:
+        return _kernel_step(b, tabs, cur, visited, t, g, ug, moves)
+    if isinstance(tabs, _Cand):
+        nxt = _vector_candidate_next(b, tabs, cur, visited, t, g, ug)
+    else:
+        nxt = _dense_next(b, tabs, cur, visited, g, ug)
+    nxt = jnp.where(moves, nxt, cur)
+    visited = visited.at[b.rows, nxt].set(True)
+    return (nxt, visited), jnp.where(moves, nxt, -1)
+
+
 def _rows(seed, start, logit, q0, arrays: ProblemArrays, cfg: ColonyConfig) -> jax.Array:
     """The construction proper for ``C`` colonies at once: ``R = C·n_ants·m`` flat rows; row
     ``r`` is robot ``r % m`` of colony ``r // (n_ants·m)``."""
@@ -220,147 +452,31 @@ def _rows(seed, start, logit, q0, arrays: ProblemArrays, cfg: ColonyConfig) -> j
     visited = visited.at[rows, cur0].set(True)
     n_todo = arrays.size[robot] - (0 if cfg.has_depot else 1)  # steps that move
     q0 = jnp.repeat(q0, B)
-
-    use_cand = cfg.n_cand > 0
-    if use_cand:
-        K = cfg.n_cand
-        # Per-iteration tables, flattened so each step does plain row gathers: candidate slots
-        # (shared, row id robot·W + slot) and their log-desirabilities (per colony, block·W + slot).
-        cand = arrays.cand[..., :K]
-        cand_f = cand.reshape(m * W, K)
-        if cfg.sparse:  # the logits are already the candidate entries'
-            cl_f = logit.reshape(C * m * W, K)
-
-            def nearness(r, c):  # rows r at slots c; nearest = largest −d (distance rows, or
-                return -metric.rows(arrays.dist, robot[r], c)  # computed from coordinates)
-        else:
-            cl_f = jnp.take_along_axis(logit, cand[None], axis=3).reshape(C * m * W, K)
-            eta_f = arrays.log_eta.reshape(m * W, W)
-
-            def nearness(r, c):
-                return eta_f[robot[r] * W + c]
-
-        wt_f = rng.race_weights(cl_f)  # Gumbel-max in race form (module docstring)
-        ext_f = arrays.cand.reshape(m * W, -1)
-        F = min(R, max(FALLBACK_ROWS, R // FALLBACK_PER))
-        G = min(R, max(DENSE_ROWS, R // DENSE_PER))
-        width = K
-    else:
-        logit_f = logit.reshape(C * m * W, W)
-        width = W
-
-    # Gumbel noise of step t: the colony's stream at step t, positions (row in colony, entry).
-    # Drawn for all steps in one fused kernel (cheaper on the CPU) unless the buffer would be
-    # large (dense construction on big blocks); the numbers are the same either way.
-    draw = rng.exponential if use_cand else rng.gumbel
-
-    def noise(t):
-        g = jax.vmap(lambda s: draw(s, t, (B, width)))(seed)  # (C, [S,] B, width)
-        return jnp.moveaxis(g, 0, -3).reshape((*jnp.shape(t), R, width))
-
-    bulk = cfg.n_steps * R * width <= BULK_NOISE_MAX
+    tables = _tables(logit, arrays, cfg, C, R)
+    width = cfg.n_cand if cfg.n_cand > 0 else W  # entries drawn per row and step
+    # Noise drawn for all steps in one fused kernel (cheaper on the CPU) unless the buffer
+    # would be large (dense construction on big blocks); the numbers are the same either way.
+    b = _Build(
+        cfg=cfg,
+        arrays=arrays,
+        seed=seed,
+        greedy_seed=seed,  # replaced below, after the bulk noise (the trace's order)
+        q0=q0,
+        rows=rows,
+        robot=robot,
+        block=block,
+        n_todo=n_todo,
+        width=width,
+        bulk=cfg.n_steps * R * width <= BULK_NOISE_MAX,
+        kernel=_kernel_form(cfg),
+        tables=tables,
+    )
     steps = jnp.arange(cfg.n_steps)
-    xs = (steps, noise(steps) if bulk else jnp.zeros((cfg.n_steps, 0)))
-    greedy_seed = rng.substream(seed, 0)
-
-    kernel = _kernel_form(cfg)
-    if kernel:  # visited flags as bits: 1/8 of the memory (a 32-seed batch's fit in cache)
+    xs = (steps, _noise(b, steps) if b.bulk else jnp.zeros((cfg.n_steps, 0)))
+    b = dataclasses.replace(b, greedy_seed=rng.substream(seed, 0))
+    if b.kernel:  # visited flags as bits: 1/8 of the memory (a 32-seed batch's fit in cache)
         visited = _pack_bits(visited)
-
-    def choose(cur, visited, t, g, ug):
-        """Each row's draw among its unvisited candidates; ``stuck``: rows with none left."""
-        sid = robot * W + cur
-        c = cand_f[sid]  # (R, K)
-        vc = _bits_at(visited, c) if kernel else jnp.take_along_axis(visited, c, axis=1)
-        wc = jnp.where(vc, -1.0, wt_f[block * W + cur])  # g: exponential noise E
-        j = argmax_last(wc / g)
-        if cfg.greedy:
-            j = jnp.where(ug < q0, argmax_last(wc), j)
-        pick = jnp.take_along_axis(c, j[:, None], 1)[:, 0]
-        return sid, pick, jnp.all(vc, axis=-1) & (t < n_todo)
-
-    def nearest_dense(r, c, seen):  # rows r at slots c, their visited flags (log η is monotone in
-        return argmax_last(jnp.where(seen, NEG, nearness(r, c)))  # d; duplicates at d = 0 first)
-
-    def step(carry, x):
-        cur, visited = carry
-        t, g = x
-        if not bulk:
-            g = noise(t)
-        ug = jax.vmap(lambda s: rng.uniform(s, t, (B,)))(greedy_seed).reshape(R) if cfg.greedy else None
-        moves = t < n_todo
-        if kernel:
-            # One kernel per loop (``sine_jax._xla_flags``): no scatter, rows settled one by one.
-            # A stuck row (every candidate visited) takes the nearest unvisited slot: the first
-            # unvisited entry of its distance-sorted list ``arrays.cand`` (K2 ≥ K), else a dense
-            # pass over its block row; then the row's pick is marked visited (a bit of a word).
-            sid, pick, stuck = choose(cur, visited, t, g, ug)
-
-            def settle(r, c):
-                nxt, visited = c
-                s_r, c_r, n_r = sid[r], cur[r], nxt[r]  # scalars: the branches take no row arrays
-
-                def nearest(vis):
-                    e = ext_f[s_r]  # (K2,)
-                    j, first = _first_unvisited(e, _bits_at(vis[r], e))
-                    return jax.lax.cond(
-                        j < e.shape[0],
-                        lambda _: first,
-                        lambda _: nearest_dense(r, c_r, _unpack_row(vis[r], W)),
-                        None,
-                    )
-
-                v = jax.lax.cond(stuck[r], nearest, lambda vis: n_r, visited)
-                nxt = jax.lax.dynamic_update_slice(nxt, v[None], (r,))
-                word = visited[r, v >> 5] | (jnp.uint32(1) << (v & 31).astype(jnp.uint32))
-                return nxt, jax.lax.dynamic_update_slice(visited, word.reshape(1, 1), (r, v >> 5))
-
-            nxt, visited = jax.lax.fori_loop(0, R, settle, (jnp.where(moves, pick, cur), visited))
-            return (nxt, visited), jnp.where(moves, nxt, -1)
-        if use_cand:
-            sid, pick, stuck = choose(cur, visited, t, g, ug)
-
-            # Every candidate visited: take the nearest unvisited slot (the issue's rule; ACOTSP
-            # also leaves its candidate list only when it is exhausted). Only steps with such a
-            # row enter the fallback (a ``cond``: two steps in three on pr1002 with 50 ants).
-            # There up to F stuck rows look it up in the longer distance-sorted list
-            # ``arrays.cand`` (K2 ≥ K entries: F × K2 gathers). The rows that leaves unresolved
-            # (stuck beyond the first F, or all K2 nearest visited) get a dense O(W) pass over
-            # their own block row, G rows per trip of a while loop that makes no trip on most
-            # steps. Every row gets the same slot whichever path serves it (the sorted list is
-            # the dense pass's order).
-            def dense_some(c):  # the dense pass for up to G of the rows still without a slot
-                nxt, rem = c
-                idx = _first_rows(rem, G)
-                ii = jnp.minimum(idx, R - 1)
-                nxt = nxt.at[idx].set(nearest_dense(ii, cur[ii], visited[ii]), mode="drop")
-                return nxt, rem.at[idx].set(False, mode="drop")
-
-            def fallback(pick):
-                idx = _first_rows(stuck, F)
-                ii = jnp.minimum(idx, R - 1)
-                e = ext_f[sid[ii]]  # (F, K2)
-                j, first = _first_unvisited(e, visited[ii[:, None], e])  # j = K2: all K2 nearest visited
-                # -1: all K2 visited; rows stuck beyond the first F keep their (visited) pick
-                nxt = pick.at[idx].set(jnp.where(j < e.shape[1], first, -1), mode="drop")
-                todo = (nxt < 0) | (stuck & (jnp.cumsum(stuck.astype(jnp.int32)) > F))
-                return jax.lax.cond(
-                    jnp.any(todo),
-                    lambda a: jax.lax.while_loop(lambda c: jnp.any(c[1]), dense_some, a)[0],
-                    lambda a: a[0],
-                    (nxt, todo),
-                )
-
-            nxt = jax.lax.cond(jnp.any(stuck), fallback, lambda p: p, pick)
-        else:
-            row = jnp.where(visited, NEG, logit_f[block * W + cur])  # (R, W)
-            nxt = argmax_last(row + g)
-            if cfg.greedy:
-                nxt = jnp.where(ug < q0, argmax_last(row), nxt)
-        nxt = jnp.where(moves, nxt, cur)
-        visited = visited.at[rows, nxt].set(True)
-        return (nxt, visited), jnp.where(moves, nxt, -1)
-
-    (_, _), seq = jax.lax.scan(step, (cur0, visited), xs, unroll=1 if kernel else SCAN_UNROLL)
+    step = functools.partial(_step, b)
+    (_, _), seq = jax.lax.scan(step, (cur0, visited), xs, unroll=1 if b.kernel else SCAN_UNROLL)
     tours = jnp.concatenate([cur0[None], seq], axis=0).T  # (R, W)
     return tours.reshape(C, B, W)

@@ -36,39 +36,74 @@ from .sampling import NEG, argmax_last
 from .types import ColonyConfig, ProblemArrays
 
 
+def _starts(k_start, cfg: ColonyConfig, arrays: ProblemArrays, ant):
+    """``(start, count, visited, n_steps, n_moves)``: each row's start slot and targets taken,
+    the ants' visited flags (``ant``: each row's ant), the construction's steps and the moves it
+    makes.
+
+    Slots ``0..n_t-1`` hold the targets; the slots between them and the depot slot are padding
+    (a bucketed width, :func:`sine_jax.layout.bucket`): visited from the start, never proposed.
+    Free cycles: robot ``k`` starts at a uniformly random target of its seed piece (the ``k``-th
+    stretch of the Christofides tour): distinct, and spread over the instance like the pieces.
+    """
+    A, m, W = cfg.n_ants, cfg.n_robots, cfg.width
+    B = A * m
+    S = W - int(cfg.has_depot)  # target slots 0..S-1
+    n_t = arrays.size[0]
+    pad = jnp.broadcast_to(~arrays.valid[0], (A, W))
+    if cfg.has_depot:
+        start = jnp.full((B,), W - 1, jnp.int32)
+        count = jnp.zeros((B,), jnp.int32)
+        return start, count, pad.at[:, W - 1].set(True), S, n_t
+    piece = arrays.seed_tours  # (m, W) slots of each piece, -1 padding
+    size = jnp.maximum((piece >= 0).sum(1), 1)
+    u = jax.random.uniform(k_start, (A, m))
+    pick = jnp.minimum((u * size).astype(jnp.int32), size - 1)
+    start = piece[jnp.arange(m)[None, :], pick].reshape(B).astype(jnp.int32)
+    count = jnp.ones((B,), jnp.int32)
+    return start, count, pad.at[ant, start].set(True), S - m, n_t - m
+
+
+def _propose(cfg: ColonyConfig, logit, cand, cl, cur, visited, ant, robot, g, greedy):
+    """Each row's proposed next target (Gumbel-max over its unvisited targets, among its
+    candidates with candidate lists) and whether it can bid (a candidate left)."""
+    B = ant.shape[0]
+    if cfg.n_cand > 0:
+        c = cand[robot, cur]  # (B, K)
+        vc = visited[ant[:, None], c]
+        lc = jnp.where(vc, NEG, cl[robot, cur])
+        j = argmax_last(lc + g)
+        if cfg.greedy:
+            j = jnp.where(greedy(), argmax_last(lc), j)
+        prop = jnp.take_along_axis(c, j[:, None], 1)[:, 0]
+        return prop, ~jnp.all(vc, axis=-1)
+    row = jnp.where(visited[ant], NEG, logit[robot, cur])
+    prop = argmax_last(row + g)
+    if cfg.greedy:
+        prop = jnp.where(greedy(), argmax_last(row), prop)
+    return prop, jnp.ones((B,), bool)
+
+
+def _eligible(cfg: ColonyConfig, count, lo_r, hi_r, remaining, ant):
+    """Rows that may take a target under the size bounds: below ``hi``, and below ``lo`` once
+    the remaining targets only just cover the robots still below theirs (per ant)."""
+    A, m = cfg.n_ants, cfg.n_robots
+    deficit = jnp.maximum(lo_r - count, 0).reshape(A, m).sum(1)[ant]
+    return (count < hi_r) & ((remaining > deficit) | (count < lo_r))
+
+
 def construct_joint(key, logit, cfg: ColonyConfig, arrays: ProblemArrays, greedy_q0=0.0, lam=1.0):
     """Build ``n_ants`` joint solutions: ``(n_ants, m, W)`` int32 local tours (slot 0 = start,
     ``-1`` padding), every target in exactly one robot's tour."""
     A, m, W = cfg.n_ants, cfg.n_robots, cfg.width
     B = A * m
-    S = W - int(cfg.has_depot)  # target slots 0..S-1
     rows = jnp.arange(B)
     ant = rows // m
     robot = rows % m
     k_start, k_steps = jax.random.split(key)
     lo, hi = arrays.lo, arrays.hi
     D = arrays.dist  # (m, W, W)
-
-    # Slots 0..n_t-1 hold the targets; the slots between them and the depot slot are padding
-    # (a bucketed width, sine_jax.layout.bucket): visited from the start, never proposed.
-    n_t = arrays.size[0]
-    pad = jnp.broadcast_to(~arrays.valid[0], (A, W))
-    if cfg.has_depot:
-        start = jnp.full((B,), W - 1, jnp.int32)
-        count = jnp.zeros((B,), jnp.int32)
-        visited = pad.at[:, W - 1].set(True)
-        n_steps, n_moves = S, n_t
-    else:
-        # robot k starts at a uniformly random target of its seed piece (the k-th stretch of
-        # the Christofides tour): distinct, and spread over the instance like the pieces
-        piece = arrays.seed_tours  # (m, W) slots of each piece, -1 padding
-        size = jnp.maximum((piece >= 0).sum(1), 1)
-        u = jax.random.uniform(k_start, (A, m))
-        pick = jnp.minimum((u * size).astype(jnp.int32), size - 1)
-        start = piece[jnp.arange(m)[None, :], pick].reshape(B).astype(jnp.int32)
-        count = jnp.ones((B,), jnp.int32)
-        visited = pad.at[ant, start].set(True)
-        n_steps, n_moves = S - m, n_t - m
+    start, count, visited, n_steps, n_moves = _starts(k_start, cfg, arrays, ant)
     # position buffer: slot 0 = start
     tours = jnp.full((B, W), -1, jnp.int32).at[:, 0].set(start)
     length = jnp.zeros((B,), jnp.float32)  # closed length of the tour so far
@@ -76,6 +111,7 @@ def construct_joint(key, logit, cfg: ColonyConfig, arrays: ProblemArrays, greedy
 
     use_cand = cfg.n_cand > 0
     K = cfg.n_cand if use_cand else W
+    cand = cl = None
     if use_cand:
         cand = arrays.cand[..., :K]  # (m, W, K)
         cl = jnp.take_along_axis(logit, cand, axis=2)  # (m, W, K)
@@ -86,26 +122,19 @@ def construct_joint(key, logit, cfg: ColonyConfig, arrays: ProblemArrays, greedy
     def step(carry, t):
         cur, count, length, visited, tours = carry
         g = rng.gumbel(seed, t, (B, K))
-        if use_cand:
-            c = cand[robot, cur]  # (B, K)
-            vc = visited[ant[:, None], c]
-            lc = jnp.where(vc, NEG, cl[robot, cur])
-            j = argmax_last(lc + g)
-            if cfg.greedy:
-                j = jnp.where(rng.uniform(q_seed, t, (B,)) < greedy_q0, argmax_last(lc), j)
-            prop = jnp.take_along_axis(c, j[:, None], 1)[:, 0]
-            can = ~jnp.all(vc, axis=-1)
-        else:
-            row = jnp.where(visited[ant], NEG, logit[robot, cur])
-            prop = argmax_last(row + g)
-            if cfg.greedy:
-                prop = jnp.where(rng.uniform(q_seed, t, (B,)) < greedy_q0, argmax_last(row), prop)
-            can = jnp.ones((B,), bool)
-        # eligibility under the size bounds (per ant)
-        remaining = n_moves - t
-        deficit = jnp.maximum(lo_r - count, 0).reshape(A, m).sum(1)[ant]
-        eligible = (count < hi_r) & ((remaining > deficit) | (count < lo_r))
-
+        prop, can = _propose(
+            cfg,
+            logit,
+            cand,
+            cl,
+            cur,
+            visited,
+            ant,
+            robot,
+            g,
+            lambda: rng.uniform(q_seed, t, (B,)) < greedy_q0,
+        )
+        eligible = _eligible(cfg, count, lo_r, hi_r, n_moves - t, ant)
         if use_cand:
             # an ant none of whose eligible robots can bid: nearest unvisited for all of them
             none = ~jnp.any((eligible & can).reshape(A, m), axis=1)[ant]
