@@ -285,7 +285,7 @@ def test_lazy_legs_equal_kept_legs_and_pickle(monkeypatch):
     t = _wall_with_gap()
     pts = [[0.5, 0.5], [4.5, 0.5], [1.5, 3.5], [3.2, 2.7]]
     kept = t.instance(pts, cache=False)
-    monkeypatch.setattr(T, "PRED_BYTES", 0)  # predecessors too large to keep: recomputed per leg
+    monkeypatch.setattr(T.legs, "PRED_BYTES", 0)  # predecessors too large to keep: recomputed per leg
     lazy = t.instance(pts, cache=False)
     assert lazy.legs._pred is None and kept.legs._pred is not None
     assert np.array_equal(lazy.weights, kept.weights)
@@ -305,7 +305,7 @@ def test_cached_metric(tmp_path, monkeypatch):
     first = t.instance(pts)
     assert len(list((tmp_path / "priors").glob("terrain-*.bin"))) == 1
     calls = []
-    monkeypatch.setattr(T, "_shortest_paths", lambda *a: calls.append(a))
+    monkeypatch.setattr(T, "shortest_paths", lambda *a: calls.append(a))
     hit = t.instance(pts)  # from the cache: no Dijkstra for the distances
     assert not calls and np.array_equal(hit.weights, first.weights)
     assert np.array_equal(hit.leg_path(0, 1), first.leg_path(0, 1))  # paths on demand

@@ -30,30 +30,28 @@ partitions work on them unchanged.
 (``indices=``) on the sparse grid graph of the traversable cells; the predecessors give the
 paths (kept while small, else recomputed per leg on demand). The distance matrix is cached
 on disk like the priors (:mod:`sine_jax._cache`, keyed by the raster, extent and
-points). scipy is imported when a metric is built, never by ``import sine_jax``.
+points; :mod:`sine_jax.terrain.legs`).
 """
 
 from __future__ import annotations
 
 import hashlib
 import math
-from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
 
-from . import _cache, _deps, _stop
-from .problem.instance import EARTH_RADIUS_M, MAX_COORD, Instance, pair_distances
+from .. import _cache, _deps
+from ..problem.instance import EARTH_RADIUS_M, MAX_COORD, Instance, pair_distances
+from ._points import _check_labels, _check_points, _check_snap, _lies, _listing, _PointNames
+from .legs import TerrainLegs, shortest_paths
 
 #: Largest raster :meth:`Terrain.land` / :meth:`Terrain.sea` build (cells).
 MAX_CELLS = 50_000_000
-#: Bytes of shortest-path predecessors an instance keeps for its legs; above this they are
-#: recomputed per source on demand.
-PRED_BYTES = 256 * 2**20
-#: Bytes of distance rows one Dijkstra batch holds.
-BATCH_BYTES = 128 * 2**20
 #: Default ``snap`` of :meth:`Terrain.instance`: a point in an impassable cell is joined to the
 #: nearest traversable cell centre at most this many cells away (rows and columns).
 SNAP_CELLS = 2
@@ -159,7 +157,7 @@ class Terrain:
             raise ValueError(
                 f"resolution_km: {res:g} km gives {rows}×{cols} cells over {box!r}, above {MAX_CELLS}"
             )
-        try:
+        try:  # optional (the geo extra): Terrain.land / Terrain.sea only
             from global_land_mask import globe
         except ImportError:
             raise _deps.missing("global_land_mask") from None
@@ -181,7 +179,7 @@ class Terrain:
           ImportError: rasterio is not installed.
           ValueError: naming the file: unreadable, rotated, or costs below 1.
         """
-        try:
+        try:  # optional (the geotiff extra, a large wheel with GDAL): from_geotiff only
             import rasterio
         except ImportError:
             raise _deps.missing("rasterio") from None
@@ -300,8 +298,6 @@ class Terrain:
         """``(csr, node)``: the symmetric sparse grid graph over the traversable cells
         (``scipy.sparse.csr_matrix``, weights = step length × mean cost) and the ``(rows,
         cols)`` int64 map from cells to graph nodes (``-1``: impassable)."""
-        from scipy.sparse import csr_matrix
-
         nr, nc = self.shape
         ok = self.passable
         cost = self.cost
@@ -343,8 +339,6 @@ class Terrain:
     def components(self) -> np.ndarray:
         """``(rows, cols)`` int64 label of each cell's connected region of the grid graph
         (``0`` the largest, ``1`` the next, …; ``-1`` impassable): targets must share one."""
-        from scipy.sparse.csgraph import connected_components
-
         g, node = self.graph()
         _, lab = connected_components(g, directed=False)
         rank = np.argsort(np.argsort(-np.bincount(lab), kind="stable"), kind="stable")
@@ -432,31 +426,33 @@ class Terrain:
             region and :meth:`largest_region` drops the others.
         """
         snap = _check_snap(snap)
-        p = np.asarray(points, dtype=np.float64)
-        if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] < 1:
-            raise ValueError(f"points: expected an (n, 2) array with n >= 1, got shape {p.shape}")
-        if not np.all(np.isfinite(p)):
-            bad = int(np.argwhere(~np.isfinite(p))[0, 0])
-            raise ValueError(f"points: point {bad} has a non-finite coordinate {p[bad].tolist()}")
-        p = self._wrap(p)
-        n = p.shape[0]
-        if labels is not None:
-            labels = [str(v) for v in labels]
-            if len(labels) != n:
-                raise ValueError(f"labels: {len(labels)} labels for {n} points")
+        p = self._wrap(_check_points(points))
+        names = _PointNames(p, _check_labels(labels, p.shape[0]))
+        r, c, moved = self._cells_of(p, snap, names)
+        legs: TerrainLegs | None = None
 
-        def who(i: int) -> str:
-            return f"point {i}" + (f" ({labels[i]!r})" if labels is not None else "")
+        def compute() -> dict[str, np.ndarray]:
+            nonlocal legs
+            d, legs = shortest_paths(self, p, r, c, names.who)
+            return {"weights": d}
 
-        def where(i: int) -> str:
-            return f"{who(i)} at {p[i].tolist()}"
+        weights = _cache.arrays(self._cache_key(p, r, c), compute, use=cache)["weights"]
+        legs = legs or TerrainLegs(self, p, r, c)
+        meta = self._meta(names.labels, legs, r, c, moved)
+        return Instance(name=name, coords=p, metric="explicit", weights=weights, meta=meta, legs=legs)
 
+    def _cells_of(self, p: np.ndarray, snap: int, names: _PointNames):
+        """``(rows, cols, moved)`` of the points' cells, snapped (:meth:`_snap`) where impassable.
+
+        Raises:
+          ValueError: points outside the extent, or impassable with no traversable cell within
+            ``snap`` cells, naming them.
+        """
         r0, c0, inside = self.cells(p)
         if not inside.all():
             out = np.flatnonzero(~inside)
-            raise ValueError(
-                f"points: {_listing(out, where)} {_lies(out)} outside the terrain's extent {self.extent}"
-            )
+            listing = _listing(out, names.where)
+            raise ValueError(f"points: {listing} {_lies(out)} outside the terrain's extent {self.extent}")
         r, c, moved = self._snap(p, r0, c0, inside, snap)
         if (r < 0).any():
             lost = np.flatnonzero(r < 0)
@@ -466,23 +462,21 @@ class Terrain:
                 else " (snap=0)"
             )
             raise ValueError(
-                f"points: {_listing(lost, lambda i: f'{where(i)} (row {r0[i]}, column {c0[i]})')} "
+                f"points: {_listing(lost, lambda i: f'{names.where(i)} (row {r0[i]}, column {c0[i]})')} "
                 f"{_lies(lost)} in {'an impassable cell' if len(lost) == 1 else 'impassable cells'}{within}"
             )
+        return r, c, moved
+
+    def _cache_key(self, p: np.ndarray, r: np.ndarray, c: np.ndarray) -> str:
+        """The on-disk cache key of the distances between points ``p`` in cells ``(r, c)``."""
         h = hashlib.sha256(np.ascontiguousarray(p).tobytes())
         h.update(np.ascontiguousarray(np.stack([r, c])).tobytes())
-        key = _cache.make_key(
-            "terrain", self.content_hash(), points=h.hexdigest()[:16], n=n, v=_CACHE_VERSION
+        return _cache.make_key(
+            "terrain", self.content_hash(), points=h.hexdigest()[:16], n=p.shape[0], v=_CACHE_VERSION
         )
-        kept: dict[str, Any] = {}
 
-        def compute() -> dict[str, np.ndarray]:
-            d, legs = _shortest_paths(self, p, r, c, who)
-            kept["legs"] = legs
-            return {"weights": d}
-
-        weights = _cache.arrays(key, compute, use=cache)["weights"]
-        legs = kept.get("legs") or TerrainLegs(self, p, r, c)
+    def _meta(self, labels, legs: TerrainLegs, r, c, moved) -> dict[str, Any]:
+        """The instance's ``meta``: the terrain, labels, lat/lon units and the snapped points."""
         meta: dict[str, Any] = {"terrain": repr(self)}
         if labels is not None:
             meta["labels"] = labels
@@ -499,166 +493,4 @@ class Terrain:
                 }
                 for i in np.flatnonzero(moved)
             ]
-        return Instance(name=name, coords=p, metric="explicit", weights=weights, meta=meta, legs=legs)
-
-
-#: Points an error message names before "and k more".
-_SHOW = 8
-
-
-def _check_snap(snap) -> int:
-    if isinstance(snap, (bool, np.bool_)) or not isinstance(snap, (int, np.integer)) or snap < 0:
-        raise ValueError(f"snap: expected a whole number of cells >= 0, got {snap!r}")
-    return int(snap)
-
-
-def _lies(idx) -> str:
-    return "lies" if len(idx) == 1 else "lie"
-
-
-def _listing(idx, name) -> str:
-    """``point 3 (…)`` / ``points 3 (…), 7 (…) and 2 more``: ``name(i)`` starts with "point "."""
-    idx = [int(i) for i in idx]
-    shown = [name(i) for i in idx[:_SHOW]]
-    if len(idx) == 1:
-        return shown[0]
-    more = f" and {len(idx) - _SHOW} more" if len(idx) > _SHOW else ""
-    return "points " + ", ".join(x.removeprefix("point ") for x in shown) + more
-
-
-def _shortest_paths(terrain: Terrain, p, r, c, who) -> tuple[np.ndarray, TerrainLegs]:
-    """The ``(n, n)`` point distances and their legs (Dijkstra from each distinct cell)."""
-    from scipy.sparse.csgraph import dijkstra
-
-    legs = TerrainLegs(terrain, p, r, c)
-    g, nodes = legs.g, legs.node  # graph node of each point
-    src, inv = np.unique(nodes, return_inverse=True)
-    n_g = g.shape[0]
-    keep_pred = len(src) * n_g <= PRED_BYTES
-    pred = np.empty((len(src), n_g), dtype=np.uint8) if keep_pred else None
-    cell_d = np.empty((len(src), len(src)))
-    batch = max(1, BATCH_BYTES // max(12 * n_g, 1))
-    for s in range(0, len(src), batch):
-        _stop.check()
-        d, pr = dijkstra(g, directed=True, indices=src[s : s + batch], return_predecessors=True)
-        cell_d[s : s + batch] = d[:, src]
-        if pred is not None:
-            pred[s : s + batch] = legs.codes(pr)
-    d = legs.offset[:, None] + cell_d[inv][:, inv] + legs.offset[None, :]
-    same = inv[:, None] == inv[None, :]
-    if same.any():  # two points in one cell: the straight segment
-        si, sj = np.nonzero(same)
-        d[si, sj] = terrain._step(legs.points[si], legs.points[sj]) * legs.cell_cost[si]
-    if not np.isfinite(d).all():
-        # reachability is an equivalence: group the points by the first point each reaches
-        group = np.argmax(np.isfinite(d), axis=1)
-        first, size = np.unique(group, return_counts=True)
-        main = int(first[np.argmax(size)])  # the largest group (ties: the earliest point's)
-        cut = np.flatnonzero(group != main)
-        k = len(first) - 1
-        raise ValueError(
-            f"points: {_listing(cut, who)} cannot be reached from {who(main)}: no path through "
-            f"traversable cells joins {'it' if len(cut) == 1 else 'them'} to the "
-            f"{int(size.max())} point{'s' if size.max() > 1 else ''} of the largest connected group "
-            f"({k} other region{'s' if k > 1 else ''}, e.g. an island; Terrain.point_regions() "
-            f"labels each point's region, Terrain.largest_region() keeps only the largest)"
-        )
-    d = np.minimum(d, d.T)  # the graph is symmetric; this removes rounding differences
-    np.fill_diagonal(d, 0.0)
-    if pred is not None:
-        legs.keep(src, pred)
-    return d, legs
-
-
-class TerrainLegs:
-    """The shortest path of every leg of a terrain instance (its :attr:`Instance.legs`).
-
-    ``legs(i, j)`` is the ``(p, 2)`` polyline from point ``i`` to point ``j``: the point, the
-    centres of the cells the path passes, the other point (two points in one cell: the
-    straight segment). Paths come from Dijkstra predecessors, one byte per cell and source
-    (the direction to the predecessor) — those of the metric's own run while they fit
-    :data:`PRED_BYTES`, else one single-source run per start point on demand (the most recent
-    kept) — so the object stays small and picklable.
-    """
-
-    def __init__(self, terrain: Terrain, points: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> None:
-        self.terrain = terrain
-        self.g, cell_node = terrain.graph()
-        self.points = np.asarray(points, dtype=np.float64)
-        self.node = cell_node[rows, cols]
-        rr, cc = np.nonzero(terrain.passable)  # graph node -> row, column
-        self.centre = terrain.centres(rr, cc)  # (graph nodes, 2)
-        # Cells numbered row by row in a grid one cell wider on each side, so that the 8
-        # neighbour offsets (±1, ±w, ±w ± 1) are distinct and never wrap round a row.
-        nr, nc = terrain.shape
-        w = nc + 2
-        self._flat = (rr + 1) * w + cc + 1  # graph node -> padded cell
-        self._cell = np.full((nr + 2) * w, -1, dtype=np.int64)  # padded cell -> graph node
-        self._cell[self._flat] = np.arange(len(rr))
-        self._step_of = [(code // 3 - 1) * w + code % 3 - 1 for code in range(9)]
-        self._code_of = np.full(2 * w + 3, 4, dtype=np.uint8)  # padded offset + w + 1 -> code
-        self._code_of[np.asarray(self._step_of) + w + 1] = np.arange(9)
-        self.cell_cost = terrain.cost[rows, cols]
-        self.offset = terrain._step(self.points, self.centre[self.node]) * self.cell_cost
-        self._src: dict[int, int] = {}
-        self._pred: np.ndarray | None = None
-        self._lazy: OrderedDict[int, np.ndarray] = OrderedDict()
-        self._lazy_max = max(1, PRED_BYTES // max(self.g.shape[0], 1))
-
-    def codes(self, pred: np.ndarray) -> np.ndarray:
-        """Dijkstra predecessors (graph nodes, negative: none) as uint8 directions
-        ``3·(dr + 1) + (dc + 1)`` from each cell to its predecessor (4: none)."""
-        pred = np.atleast_2d(pred)
-        w1 = (len(self._code_of) - 1) // 2  # w + 1
-        to = self._flat[np.maximum(pred, 0)] - self._flat[None, :] + w1
-        out = self._code_of[np.clip(to, 0, 2 * w1)]
-        out[pred < 0] = 4
-        return out
-
-    def keep(self, sources: np.ndarray, codes: np.ndarray) -> None:
-        """Keep the predecessor directions ``codes`` (:meth:`codes`) of graph nodes ``sources``."""
-        self._src = {int(s): k for k, s in enumerate(sources)}
-        self._pred = codes
-
-    def _tree(self, s: int) -> np.ndarray:
-        if self._pred is not None and s in self._src:
-            return self._pred[self._src[s]]
-        if s in self._lazy:
-            self._lazy.move_to_end(s)
-            return self._lazy[s]
-        from scipy.sparse.csgraph import dijkstra
-
-        _, pr = dijkstra(self.g, directed=True, indices=s, return_predecessors=True)
-        tree = self._lazy[s] = self.codes(pr)[0]
-        if len(self._lazy) > self._lazy_max:
-            self._lazy.popitem(last=False)
-        return tree
-
-    def cells(self, i: int, j: int) -> np.ndarray:
-        """Graph nodes (cells) of the path from point ``i``'s cell to point ``j``'s, in order."""
-        a, b = int(self.node[i]), int(self.node[j])
-        tree, cell, step = self._tree(a).data, self._cell.data, self._step_of  # memoryviews: fast scalars
-        v, g = b, int(self._flat[b])
-        path = [b]
-        while v != a:
-            code = tree[v]
-            if code == 4:
-                raise ValueError(f"legs: no path from point {i} to point {j}")
-            g += step[code]
-            v = cell[g]
-            path.append(v)
-        return np.asarray(path[::-1], dtype=np.int64)
-
-    def __call__(self, i: int, j: int) -> np.ndarray:
-        p = self.points
-        if self.node[i] == self.node[j]:
-            return p[[i, j]].copy()
-        mid = self.centre[self.cells(i, j)]
-        head = p[i : i + 1] if not np.array_equal(p[i], mid[0]) else p[:0]  # a point at its centre: once
-        tail = p[j : j + 1] if not np.array_equal(p[j], mid[-1]) else p[:0]
-        return np.concatenate([head, mid, tail])
-
-    def __getstate__(self) -> dict:
-        state = dict(self.__dict__)
-        state["_lazy"] = OrderedDict()  # a cache, rebuilt on demand
-        return state
+        return meta
