@@ -291,7 +291,7 @@ def arrays(key: str, compute: Callable[[], dict[str, Any]], use: bool = True) ->
 def _configure_jax(folder: Path) -> None:
     """Point JAX's persistent compilation cache at ``folder`` (through :class:`_JaxStore`),
     unless JAX was given a cache folder of its own."""
-    import jax
+    import jax  # deferred: jax (0.35 s); the host modules (priors, terrain) cache without it
 
     own = getattr(jax.config, "jax_compilation_cache_dir", None) or os.environ.get(
         "JAX_COMPILATION_CACHE_DIR"
@@ -308,7 +308,7 @@ def _configure_jax(folder: Path) -> None:
 def _install_jax_store() -> bool:
     """Make :class:`_JaxStore` JAX's cache (before its first compilation, which would set up
     JAX's own); ``False`` where JAX's interface differs or its cache was set up already."""
-    try:
+    try:  # deferred, like jax above; JAX's private cache interface (absent: another JAX)
         from jax._src import compilation_cache as cc
         from jax._src.compilation_cache_interface import CacheInterface
     except ImportError:

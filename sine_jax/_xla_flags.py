@@ -35,7 +35,7 @@ _OPTION = "--xla_backend_extra_options"
 
 def _initialized() -> bool:
     """Whether JAX's backends have started (``XLA_FLAGS`` is read then, and only then)."""
-    try:
+    try:  # deferred: jax (0.35 s), off sine_jax.configure's import; private (absent: another JAX)
         from jax._src import xla_bridge
 
         return bool(xla_bridge.backends_are_initialized())

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from . import _stop
-from .stats import text_table
+from ._text import text_table
 
 PROG = "sine-jax"
 EXIT_USAGE = 2
@@ -674,7 +674,7 @@ def terrain_instance(inst, spec: dict) -> Any:
     land mask's cells of about ``r`` km over ``box`` (default: the points' bounding box, 10 %
     wider) or the GeoTIFF's raster. The spec (box filled in) is kept in
     ``meta["terrain_spec"]``, so a saved solution rebuilds the same instance."""
-    from .plotting.geo import latlon_bbox
+    from .display import latlon_bbox
     from .problem import Problem
     from .problem.instance import is_latlon
     from .terrain import SNAP_CELLS, Terrain

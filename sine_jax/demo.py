@@ -15,7 +15,18 @@ import sys
 import time
 from pathlib import Path
 
+import matplotlib
+import matplotlib.pyplot as plt
 import numpy as np
+
+from . import plotting, priors
+from ._configure import configure
+from ._text import text_table
+from .algorithms import ALGORITHMS
+from .pareto import non_dominated, pareto
+from .problem import Instance, Problem, generators
+from .problem.instance import require_coords
+from .solver import solve
 
 N_TARGETS = 200
 N_ROBOTS = 4
@@ -27,11 +38,9 @@ PARTITIONS = ("angle", "kmeans", "mst")
 def demo_problem(n_targets: int = N_TARGETS, n_robots: int = N_ROBOTS, seed: int = SEED):
     """The demo's problem: ``clustered-{n}`` targets (seeded) and one shared depot at the centre
     of the square (node 0), every robot with ``⌊n/m⌋..⌈n/m⌉`` targets."""
-    from .problem import Instance, Problem, generators
-
     base = generators.clustered(n_targets, seed=seed)
     scale = float(base.meta.get("scale", 1000.0))
-    xy = np.vstack([[scale / 2, scale / 2], base.coords])
+    xy = np.vstack([[scale / 2, scale / 2], require_coords(base, "(a generated instance has them)")])
     inst = Instance.from_coords(
         xy, name=f"demo-clustered-{n_targets}", generator="clustered", seed=seed, depot=0
     )
@@ -41,17 +50,10 @@ def demo_problem(n_targets: int = N_TARGETS, n_robots: int = N_ROBOTS, seed: int
 def run(
     out: str | Path = "out", n_iters: int = 100, n_ants: int = 20, front_iters: int = 40, quiet: bool = False
 ) -> dict:
-    """Run the demo; return ``{"results": {name: Result}, "front": [Point], "files": [Path]}``."""
-    import matplotlib
+    """Run the demo; return ``{"results": {name: Result}, "front": [Point], "files": [Path]}``.
 
-    if "matplotlib.pyplot" not in sys.modules:
-        matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from . import plotting, priors
-    from .algorithms import ALGORITHMS
-    from .pareto import non_dominated, pareto
-    from .solver import solve
+    Draws with matplotlib's current backend (:func:`main`, the command, picks ``Agg``).
+    """
 
     def say(*a):
         if not quiet:
@@ -71,8 +73,6 @@ def run(
         [a, f"{r.total:.1f}", f"{r.max:.1f}", f"{r.objective:.1f}", f"{r.runtime:.1f}"]
         for a, r in results.items()
     ]
-    from .stats import text_table
-
     say(text_table(rows, ["algorithm", "total", "max", "J(0.5)", "time(s)"]))
 
     tree = priors.mst(problem)
@@ -122,8 +122,7 @@ def main(argv=None) -> int:
     p.add_argument("--front-iters", type=int, default=40, help="iterations of the λ-sweep (default 40)")
     p.add_argument("--no-cache", action="store_true", help="keep nothing on disk (compiled programs, priors)")
     a = p.parse_args(argv)
-    from ._configure import configure
-
+    matplotlib.use("Agg")  # files only, no window
     configure(cache=not a.no_cache)
     t = time.perf_counter()
     run(a.out, n_iters=a.iters, n_ants=a.ants, front_iters=a.front_iters)

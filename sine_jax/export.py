@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from . import _deps
+from .display import display_transform, route_colors, route_path
 from .objectives import validate
-from .plotting.routes import display_transform, route_colors, route_path
 from .problem.instance import is_latlon, latlon_degrees, length_unit
 from .problem.problem import Problem
 from .solution_io import atomic_write_text
@@ -145,7 +145,7 @@ def _prepare(problem: Problem, routes_or_result, need_coords: bool = True) -> _E
 
 
 def _colours(m: int) -> list[str]:
-    from matplotlib.colors import to_hex
+    from matplotlib.colors import to_hex  # deferred: matplotlib (0.15 s), off `import sine_jax.front`
 
     return [to_hex(c) for c in route_colors(m)]
 
@@ -274,7 +274,7 @@ def _legend(ex: _Export, title: str, colours: list[str], style: str) -> str:
 
 
 def _leaflet_page(ex: _Export, title: str, assets: dict[str, str | None] | None) -> str:
-    try:
+    try:  # optional (the geo extra): only lat/lon maps need it
         import folium
     except ImportError:
         raise _deps.missing("folium") from None

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import jax
 import numpy as np
+from jax.experimental import multihost_utils
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 
@@ -67,7 +68,5 @@ def put_replicated(tree, enabled: bool = True):
 def to_host(x) -> np.ndarray:
     """A device array as numpy, whole: gathered from every process when it spans several."""
     if isinstance(x, jax.Array) and not x.is_fully_addressable:
-        from jax.experimental import multihost_utils
-
         return np.asarray(multihost_utils.process_allgather(x, tiled=True))
     return np.asarray(x)

@@ -29,6 +29,9 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy import stats as _st
+
+from ._text import text_table as text_table  # re-exported; its home has no scipy (the CLI)
 
 ALPHA = 0.05
 MARKERS = {"better": "▲", "equal": "◆", "worse": "▼", "": ""}
@@ -72,8 +75,6 @@ def wilcoxon_p(x, y) -> float:
       the p-value; ``1.0`` when there is nothing to test (no pair, all differences zero, or
       constant samples), never NaN.
     """
-    from scipy import stats as _st  # here: text_table's users need no scipy
-
     a, b, paired = _paired(x, y)
     if not paired:
         if a.size == 0 or b.size == 0 or (np.ptp(np.concatenate([a, b])) == 0):
@@ -221,8 +222,6 @@ def friedman(matrix, names: Sequence[str]) -> FriedmanResult:
     Returns:
       a :class:`FriedmanResult` (its ``posthoc`` filled by :func:`friedman_posthoc`).
     """
-    from scipy import stats as _st  # here: text_table's users need no scipy
-
     x = np.asarray(matrix, dtype=float)
     if x.ndim != 2 or x.shape[1] != len(names):
         raise ValueError(f"matrix: expected shape (N, {len(names)}), got {x.shape}")
@@ -267,8 +266,6 @@ def friedman_posthoc(
     usual "Friedman + Holm" of García & Herrera 2008) or, with ``all_pairs``, every pair; the
     family is corrected with :func:`holm`. Stores the list in ``res.posthoc`` and returns it.
     """
-    from scipy import stats as _st  # here: text_table's users need no scipy
-
     k, n = len(res.names), res.n_blocks
     if k < 2 or n < 1 or not np.all(np.isfinite(res.avg_ranks)):
         res.posthoc = []
@@ -509,13 +506,3 @@ def comparison_table(
     if counts:
         t.add_row([Cell(text="▲/▼/◆")] + [Cell(text=marker_counts(tally[c])) for c in columns])
     return t
-
-
-def text_table(rows: list[list[str]], header: list[str], left: tuple[int, ...] = (0,)) -> str:
-    """A plain-text table; columns in ``left`` are left-aligned, the others right-aligned."""
-    w = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(header)]
-
-    def fmt(cells):
-        return "  ".join(c.ljust(w[i]) if i in left else c.rjust(w[i]) for i, c in enumerate(cells)).rstrip()
-
-    return "\n".join([fmt(header), "  ".join("-" * x for x in w)] + [fmt(r) for r in rows])

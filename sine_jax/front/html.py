@@ -20,8 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from ..display import display_transform, route_path
 from ..export import _SVG_CSS, _colours, _Export, _prepare, _svg_page
-from ..plotting.routes import display_transform, route_path
 from ..problem.instance import is_latlon, length_unit
 from ..problem.problem import Problem
 from ..solution_io import atomic_write_text
@@ -53,7 +53,7 @@ def _num(x: float | None) -> str:
 
 def _leaflet_links(assets: dict[str, str] | None) -> tuple[str, str]:
     """Leaflet's script and stylesheet URLs: folium's pinned CDN links, or ``assets``' own."""
-    try:
+    try:  # optional (the geo extra): only lat/lon pages need it
         import folium
     except ImportError:
         raise ImportError(
@@ -99,7 +99,7 @@ def _span(v: np.ndarray) -> tuple[float, float]:
 def _scatter(x: np.ndarray, y: np.ndarray, tips: list[str], unit: str) -> str:
     """An SVG scatter of ``(x, y)`` = (total, max) in the display unit, joined in order, one
     ``<circle class="pt" data-i=…>`` per point (``tips``: their ``<title>`` text, escaped here)."""
-    from matplotlib.ticker import MaxNLocator
+    from matplotlib.ticker import MaxNLocator  # deferred: matplotlib (0.15 s), off the CLI's start-up
 
     (x0, x1), (y0, y1) = _span(x), _span(y)
     w, h = _W - _LEFT - _RIGHT, _H - _TOP - _BOTTOM

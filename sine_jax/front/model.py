@@ -33,6 +33,7 @@ from ..solution_io import (
     front_point,
     read_json,
 )
+from .html import display_unit, point_label, write_front_html
 
 
 @dataclass(frozen=True, eq=False)
@@ -159,8 +160,6 @@ class Front:
         self, path: str | os.PathLike, problem: Any = None, title: str | None = None, **kw
     ) -> Path:
         """:func:`sine_jax.front.html.write_front_html`: the front explorer page."""
-        from .html import write_front_html
-
         return write_front_html(path, self, problem, title, **kw)
 
     def plot(
@@ -180,8 +179,7 @@ class Front:
         Returns:
           the ``Axes``.
         """
-        from ..plotting.pareto import plot_pareto
-        from .html import display_unit, point_label
+        from ..plotting.pareto import plot_pareto  # deferred: pyplot (0.6 s), off `import sine_jax.front`
 
         unit, scale = display_unit(self.problem)
         xy = [(p.total / scale, p.max / scale) for p in self.points]

@@ -2,11 +2,15 @@
 
 Every function draws on an optional matplotlib ``ax`` (a new figure when ``None``) and returns
 the ``Axes``; nothing calls ``plt.show()``, so the module works under the ``Agg`` backend.
-matplotlib is imported lazily.
 """
 
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+
+from ..display import latlon_bbox
 from .convergence import plot_convergence
-from .geo import land_mask, latlon_bbox, plot_map_background
+from .geo import land_mask, plot_map_background
 from .pareto import plot_pareto
 from .partition import plot_partition
 from .routes import display_coords, display_transform, plot_routes, route_colors, route_path
@@ -29,10 +33,6 @@ __all__ = [
 
 def savefig(ax, path, dpi: int = 110) -> None:
     """Save the figure holding ``ax`` to ``path`` (parent folders created) and close it."""
-    from pathlib import Path
-
-    import matplotlib.pyplot as plt
-
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     fig = ax.figure

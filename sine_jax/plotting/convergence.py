@@ -3,7 +3,10 @@ phases (sine+: colony, then ILS), with the phase boundaries marked."""
 
 from __future__ import annotations
 
+import matplotlib.pyplot as plt
 import numpy as np
+
+from ..display import route_colors
 
 
 def _runs(obj) -> list[tuple[str, dict]]:
@@ -62,11 +65,7 @@ def plot_convergence(
         raise ValueError(f"x: must be one of {', '.join(X_AXES)}, got {x!r}")
     runs = _runs(result_or_results)
     if ax is None:
-        import matplotlib.pyplot as plt
-
         _, ax = plt.subplots(figsize=(6, 4))
-    from .routes import route_colors
-
     cols = route_colors(max(len(runs), 1))
     for (label, h), c in zip(runs, cols):
         best = np.asarray(h["best"], dtype=np.float64)

@@ -8,31 +8,17 @@ from __future__ import annotations
 
 import warnings
 
+import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.colors import ListedColormap
 
 _warned = False
-
-
-def latlon_bbox(problem, pad: float = 0.1) -> tuple[float, float, float, float]:
-    """``(lat_min, lat_max, lon_min, lon_max)`` around a lat/lon problem's nodes, padded by
-    ``pad`` × the span on each side (longitudes unwrapped as in :func:`display_coords`)."""
-    from ..problem.instance import is_latlon
-    from .routes import display_coords
-
-    inst = getattr(problem, "instance", problem)
-    if not is_latlon(inst):
-        raise ValueError(f"problem: {inst.name} is not a lat/lon instance (metric {inst.metric!r})")
-    xy, _ = display_coords(inst)
-    lo0, la0 = xy.min(0)
-    lo1, la1 = xy.max(0)
-    dla, dlo = max(la1 - la0, 1e-3) * pad, max(lo1 - lo0, 1e-3) * pad
-    return float(max(la0 - dla, -90.0)), float(min(la1 + dla, 90.0)), float(lo0 - dlo), float(lo1 + dlo)
 
 
 def land_mask(latlon_bbox, resolution: int = 300) -> np.ndarray | None:
     """``(resolution, resolution)`` bool grid, ``True`` on land (row 0 = southern edge), or
     ``None`` when ``global-land-mask`` is not installed."""
-    try:
+    try:  # optional (the geo extra): without it, no mask
         from global_land_mask import globe
     except ImportError:
         return None
@@ -71,8 +57,6 @@ def plot_map_background(ax, latlon_bbox, *, resolution: int = 300, land="#d9cfb8
     global _warned
     la0, la1, lo0, lo1 = _check_bbox(latlon_bbox)
     if ax is None:
-        import matplotlib.pyplot as plt
-
         _, ax = plt.subplots(figsize=(6, 6))
     mask = land_mask((la0, la1, lo0, lo1), resolution)
     if mask is None:
@@ -84,8 +68,6 @@ def plot_map_background(ax, latlon_bbox, *, resolution: int = 300, land="#d9cfb8
             )
             _warned = True
         return ax
-    from matplotlib.colors import ListedColormap
-
     ax.imshow(
         mask.astype(float),
         extent=(lo0, lo1, la0, la1),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import matplotlib.pyplot as plt
 import numpy as np
 
 
@@ -57,8 +58,6 @@ def plot_pareto(
       the ``Axes``.
     """
     if ax is None:
-        import matplotlib.pyplot as plt
-
         _, ax = plt.subplots(figsize=(6, 4.5))
     t, m, lams = _xy(front)
     order = np.argsort(t, kind="stable")

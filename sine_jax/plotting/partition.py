@@ -1,7 +1,9 @@
-"""Plot a partition of the targets (matplotlib imported lazily)."""
+"""Plot a partition of the targets."""
 
 from __future__ import annotations
 
+import matplotlib as mpl
+import matplotlib.pyplot as plt
 import numpy as np
 
 from ..priors._geometry import planar_coords
@@ -27,11 +29,7 @@ def plot_partition(problem, labels, ax=None, *, tours=None, title: str | None = 
     if lab.shape != (problem.n,):
         raise ValueError(f"labels: expected shape ({problem.n},), got {lab.shape}")
     if ax is None:
-        import matplotlib.pyplot as plt
-
         _, ax = plt.subplots(figsize=(6, 6))
-    import matplotlib as mpl
-
     cmap = mpl.colormaps["tab10" if problem.n_robots <= 10 else "tab20"]
     for k in range(problem.n_robots):
         pts = xy[lab == k]

@@ -10,11 +10,12 @@ MSTs and Christofides tours are kept in the on-disk cache once :func:`sine_jax.c
 it on (:mod:`sine_jax._cache`). Plots: :func:`sine_jax.plotting.plot_partition`.
 """
 
+from .assignment import balanced_assignment
 from .backbone import DENSE_MST_MAX, SpanningTree, mst
 from .bias import backbone_log_bias, restricted_backbone, shortcut_tour, tour_edges
 from .initial_tour import AUTO_EXACT_MAX_ODD, ChristofidesTour, christofides, cycle_length, greedy_matching
 from .neighbors import candidates
-from .partitions import balanced_assignment, balanced_sizes, partition, partition_info
+from .partitions import balanced_sizes, partition, partition_info
 
 __all__ = [
     "AUTO_EXACT_MAX_ODD",

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _stop
-from ..problem.instance import Instance, _tsplib_geo_radians
+from ..problem.instance import Instance, _tsplib_geo_radians, require_coords
 from ..problem.problem import Problem
 
 #: Metrics that are non-decreasing functions of the planar Euclidean distance of the coords.
@@ -34,7 +34,7 @@ def as_problem(obj) -> Problem:
 
 def sphere_vectors(inst: Instance) -> np.ndarray:
     """``(n, 3)`` unit vectors of a ``geo`` / ``haversine`` instance (chord order = arc order)."""
-    c = inst.coords
+    c = require_coords(inst, f"for its {inst.metric} metric")
     if inst.metric == "geo":
         lat, lon = _tsplib_geo_radians(c[:, 0]), _tsplib_geo_radians(c[:, 1])
     else:
@@ -109,7 +109,7 @@ def knn(inst: Instance, nodes: np.ndarray, k: int, query: np.ndarray | None = No
     else:
         pts = np.asarray(inst.coords, dtype=np.float64)
         p = {"manhattan": 1.0, "max": np.inf}.get(inst.metric, 2.0)
-    from scipy.spatial import cKDTree  # here: a solve that needs no k-d tree skips its import
+    from scipy.spatial import cKDTree  # deferred: scipy.spatial; a solve that needs no k-d tree skips it
 
     tree = cKDTree(pts[nodes])
     kk = min(k + 1, N)

@@ -23,6 +23,7 @@ real distances of the chosen edges.
 from __future__ import annotations
 
 import functools
+import hashlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -100,7 +101,7 @@ class SpanningTree:
 
     def to_networkx(self, instance=None):
         """A ``networkx.Graph`` of the tree (edge ``weight`` from ``instance`` when given)."""
-        import networkx as nx
+        import networkx as nx  # deferred: networkx (0.15 s), off the solve's import path
 
         g = nx.Graph()
         g.add_nodes_from(self.nodes.tolist())
@@ -143,8 +144,6 @@ def mst(problem, *, nodes=None, method: str = "auto", cache: bool = True) -> Spa
 
     params = {"method": method}
     if nodes is not None:
-        import hashlib
-
         params["nodes"] = hashlib.sha256(sub.tobytes()).hexdigest()[:16]
     # Small trees are cheaper to recompute than to read.
     use = cache and sub.size >= 200
@@ -254,7 +253,7 @@ def _candidate_graph(metric: str, pts: np.ndarray):
             e2 = np.cross(c, e1)
             proj = np.stack([pts @ e1, pts @ e2], axis=1) / (1.0 + dots)[:, None]
             return _planar_graph(proj, lambda: _knn_edges("sphere", pts), True)
-        from scipy.spatial import ConvexHull, QhullError  # large instances only
+        from scipy.spatial import ConvexHull, QhullError  # deferred: scipy.spatial, large instances only
 
         try:
             hull = ConvexHull(pts)
@@ -273,7 +272,7 @@ def _planar_graph(pts: np.ndarray, knn_edges, exact_metric: bool):
     Qhull precision trouble (points it drops) or a non-Euclidean metric add nearest-neighbour
     edges and mark the result inexact.
     """
-    from scipy.spatial import Delaunay, QhullError  # large instances only (dense MST below)
+    from scipy.spatial import Delaunay, QhullError  # deferred: scipy.spatial, large instances only
 
     try:
         tri = Delaunay(pts)
@@ -301,7 +300,7 @@ def _simplex_edges(simplices: np.ndarray) -> np.ndarray:
 
 def _knn_edges(metric: str, pts: np.ndarray, k: int = 16) -> np.ndarray:
     """Sorted unique ``(i, j)``, ``i < j``, pairs joining each point to its ``k`` nearest."""
-    from scipy.spatial import cKDTree
+    from scipy.spatial import cKDTree  # deferred: scipy.spatial, large instances only
 
     p = {"manhattan": 1.0, "max": np.inf}.get(metric, 2.0)
     kk = min(k + 1, len(pts))

@@ -17,6 +17,7 @@ are matched the same way among themselves, round after round, until none is left
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -113,14 +114,12 @@ def cycle_length(problem, tour) -> float:
 
 
 def _edges_digest(edges: np.ndarray) -> str:
-    import hashlib
-
     return hashlib.sha256(np.ascontiguousarray(edges, dtype=np.int64).tobytes()).hexdigest()[:16]
 
 
 def _exact_matching(inst, odd: np.ndarray) -> np.ndarray:
     """Minimum-weight perfect matching on the complete graph of ``odd`` (networkx blossom)."""
-    import networkx as nx
+    import networkx as nx  # deferred: networkx (0.15 s), small odd sets only, off the import path
 
     k = odd.size
     if k == 0:
@@ -196,7 +195,7 @@ def _shortcut_euler(tree: SpanningTree, pairs: np.ndarray) -> np.ndarray:
     used = [False] * E
     start = int(nodes[0])
     stack = [start]
-    circuit = []
+    circuit: list[int] = []
     while stack:
         if len(circuit) % 65536 == 0:
             _stop.check()

@@ -48,13 +48,20 @@ of the robot's size), so robot ``k``'s targets lie near its depot.
 from __future__ import annotations
 
 import itertools
+from collections import deque
+from collections.abc import Sequence
 
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import depth_first_order
+from scipy.sparse.linalg import eigsh
 
 from .. import _stop
 from ..problem.problem import Problem
 from ._geometry import planar_coords
+from .assignment import balanced_assignment
 from .backbone import mst
+from .initial_tour import christofides
 
 METHODS = ("angle", "kmeans", "mst", "split", "split-max")
 #: Lloyd rounds of the balanced k-means.
@@ -171,7 +178,7 @@ def _angle(problem: Problem, targets: np.ndarray, s: np.ndarray) -> np.ndarray:
             "display coordinates (use method='kmeans' or 'mst')"
         )
     pts = xy[targets]
-    centre = xy[int(problem.depots)] if problem.mode == "shared" else pts.mean(0)
+    centre = xy[problem.depot_list(problem.depots)[0]] if problem.mode == "shared" else pts.mean(0)
     rel = pts - centre
     theta = np.mod(np.arctan2(rel[:, 1], rel[:, 0]), 2 * np.pi)
     radius = np.hypot(rel[:, 0], rel[:, 1])
@@ -206,8 +213,6 @@ def _embedding(problem: Problem, targets: np.ndarray) -> np.ndarray:
     j = np.eye(N) - 1.0 / N
     b = -0.5 * j @ (d**2) @ j
     if N > 300:
-        from scipy.sparse.linalg import eigsh
-
         w, v = eigsh(b, k=2, which="LA", v0=np.ones(N))
     else:
         w, v = np.linalg.eigh(b)
@@ -234,155 +239,6 @@ def _kmeanspp(x: np.ndarray, m: int, rng: np.random.Generator) -> np.ndarray:
     return x[centres].astype(np.float64)
 
 
-def _regret_greedy(cost: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """Feasible start: rows keep their cheapest column while it has room; in over-full columns
-    the rows with the largest regret (second-best minus best cost) stay, the others then pick,
-    by decreasing regret, their cheapest column with room left."""
-    _N, m = cost.shape
-    srt = np.sort(cost, axis=1)
-    regret = srt[:, 1] - srt[:, 0]
-    lab = np.argmin(cost, axis=1)
-    cap = s.astype(np.int64).copy()
-    free = []
-    for k in range(m):
-        rows = np.flatnonzero(lab == k)
-        if rows.size > cap[k]:
-            order = rows[np.lexsort((rows, -regret[rows]))]
-            free.append(order[cap[k] :])
-            rows = order[: cap[k]]
-        cap[k] -= rows.size
-    if free:
-        rest = np.concatenate(free)
-        rest = rest[np.lexsort((rest, -regret[rest]))]
-        pref = np.argsort(cost[rest], axis=1, kind="stable")
-        for i, row in zip(rest.tolist(), pref.tolist()):
-            for k in row:
-                if cap[k] > 0:
-                    cap[k] -= 1
-                    lab[i] = k
-                    break
-    return lab.astype(np.int64)
-
-
-def balanced_assignment(cost: np.ndarray, sizes, max_iter: int = 1_000_000) -> np.ndarray:
-    """Exact capacitated assignment: ``min Σ_i cost[i, lab_i]`` with ``sizes[k]`` rows per column.
-
-    Column prices (a few dual ascent rounds) and a regret-greedy start on the priced costs, then
-    negative-cycle cancelling on the ``m``-node exchange graph
-    ``W[k, l] = min_{i in k} cost[i, l] - cost[i, k]`` (Bellman–Ford): the assignment is optimal
-    exactly when ``W`` has no negative cycle.
-
-    Args:
-      cost: ``(N, m)`` float costs.
-      sizes: ``(m,)`` positive column capacities summing to ``N``.
-      max_iter: safety cap on cancelled cycles.
-    Returns:
-      ``(N,)`` int64 column of each row.
-    """
-    cost = np.asarray(cost, dtype=np.float64)
-    s = np.asarray(sizes, dtype=np.int64)
-    N, m = cost.shape
-    if s.shape != (m,) or s.sum() != N or np.any(s < 0):
-        raise ValueError(f"sizes: expected {m} non-negative capacities summing to {N}, got {s.tolist()}")
-    if m == 1:
-        return np.zeros(N, dtype=np.int64)
-    # Prices change no optimal assignment (column sums are fixed) but make the start good.
-    cost = cost - _column_prices(cost, s)[None, :]
-    lab = _regret_greedy(cost, s)
-    tol = 1e-12 * max(1.0, float(np.abs(cost).max()))
-    w = np.full((m, m), np.inf)
-    arg = np.zeros((m, m), dtype=np.int64)
-
-    def refresh(k):
-        idx = np.flatnonzero(lab == k)
-        if idx.size == 0:
-            w[k] = np.inf
-            return
-        sub = cost[idx] - cost[idx, k][:, None]
-        a = np.argmin(sub, axis=0)
-        w[k] = sub[a, np.arange(m)]
-        w[k, k] = np.inf
-        arg[k] = idx[a]
-
-    for k in range(m):
-        refresh(k)
-    for _ in range(max_iter):
-        _stop.check()
-        cyc = _negative_cycle(w, tol)
-        if cyc is None:
-            break
-        moves = [(arg[cyc[t], cyc[(t + 1) % len(cyc)]], cyc[(t + 1) % len(cyc)]) for t in range(len(cyc))]
-        for i, l in moves:
-            lab[i] = l
-        for k in cyc:
-            refresh(k)
-    return lab
-
-
-def _column_prices(cost: np.ndarray, s: np.ndarray, rounds: int | None = None) -> np.ndarray:
-    """Dual prices ``p`` so that ``argmin_k cost[i, k] - p[k]`` (nearly) fills each column.
-
-    Repeatedly lowers the price of the most over-full column just enough for its surplus rows
-    (smallest margins to their second choice) to leave. A heuristic start, not needed for
-    optimality.
-    """
-    _N, m = cost.shape
-    p = np.zeros(m)
-    scale = 1e-9 * max(1.0, float(np.abs(cost).max()))
-    red = cost.copy()
-    lab = np.argmin(red, axis=1)
-    cnt = np.bincount(lab, minlength=m)
-    for _ in range(rounds if rounds is not None else 20 * m):
-        over = np.flatnonzero(cnt > s)
-        if over.size == 0:
-            break
-        k = int(over[np.argmax(cnt[over] - s[over])])
-        rows = np.flatnonzero(lab == k)
-        r2 = red[rows]
-        own = r2[:, k].copy()
-        r2[:, k] = np.inf
-        second = r2.argmin(1)
-        margin = r2[np.arange(rows.size), second] - own
-        excess = int(cnt[k] - s[k])
-        step = np.partition(margin, excess - 1)[excess - 1] + scale
-        p[k] -= step
-        red[:, k] += step
-        leave = margin < step
-        lab[rows[leave]] = second[leave]
-        cnt = np.bincount(lab, minlength=m)
-    return p
-
-
-def _negative_cycle(w: np.ndarray, tol: float):
-    """A negative cycle (list of nodes) of the dense weight matrix ``w``, or None (Bellman–Ford)."""
-    m = len(w)
-    dist = np.zeros(m)
-    pred = np.full(m, -1, dtype=np.int64)
-    last = -1
-    for _ in range(m):
-        cand = dist[:, None] + w  # cand[k, l]: reach l via k
-        best = np.argmin(cand, axis=0)
-        val = cand[best, np.arange(m)]
-        upd = val < dist - tol
-        if not upd.any():
-            return None
-        dist[upd] = val[upd]
-        pred[upd] = best[upd]
-        last = int(np.flatnonzero(upd)[0])
-    # Still relaxing after m rounds: walk back m steps to land on the cycle, then collect it.
-    v = last
-    for _ in range(m):
-        v = int(pred[v])
-    cyc = [v]
-    u = int(pred[v])
-    while u != v:
-        cyc.append(u)
-        u = int(pred[u])
-    cyc.reverse()  # pred points backwards; reverse to follow edges k -> l
-    total = sum(w[cyc[t], cyc[(t + 1) % len(cyc)]] for t in range(len(cyc)))
-    return cyc if total < -tol else None
-
-
 def _kmeans(problem: Problem, targets: np.ndarray, s: np.ndarray, seed: int) -> np.ndarray:
     x = _embedding(problem, targets)
     m = len(s)
@@ -390,12 +246,12 @@ def _kmeans(problem: Problem, targets: np.ndarray, s: np.ndarray, seed: int) -> 
         return np.zeros(len(targets), dtype=np.int64)
     rng = np.random.default_rng(seed)
     centres = _kmeanspp(x, m, rng)
-    lab = None
+    lab = np.full(x.shape[0], -1, dtype=np.int64)  # no subset yet: the first round differs
     for _ in range(KMEANS_ROUNDS):
         _stop.check()
         cost = ((x[:, None, :] - centres[None, :, :]) ** 2).sum(-1)
         new = balanced_assignment(cost, s)
-        if lab is not None and np.array_equal(new, lab):
+        if np.array_equal(new, lab):
             break
         lab = new
         for k in range(m):
@@ -411,7 +267,7 @@ def _mst_cut(problem: Problem, targets: np.ndarray, s: np.ndarray) -> np.ndarray
     pos = np.full(inst.n, -1, dtype=np.int64)
     pos[targets] = np.arange(N)
     e = pos[tree.edges]  # local ids
-    nbrs = [[] for _ in range(N)]
+    nbrs: list[list[int]] = [[] for _ in range(N)]
     for a, b in e.tolist():
         nbrs[a].append(b)
         nbrs[b].append(a)
@@ -532,9 +388,6 @@ def _branch_transfer(edges, lab, s) -> bool:
     both parts staying connected. The largest one not exceeding ``min(surplus_p, deficit_q)``
     moves (so the total excess strictly decreases). Returns whether anything moved.
     """
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import depth_first_order
-
     m, n = len(s), len(lab)
     cnt = np.bincount(lab, minlength=m)
     a, b = edges[:, 0], edges[:, 1]
@@ -589,7 +442,7 @@ def _nearest_distance(inst, src: np.ndarray, dest: np.ndarray) -> np.ndarray:
     """Distance from each ``src`` node to its nearest ``dest`` node (planar proxy if any)."""
     xy = planar_coords(inst)
     if xy is not None:
-        from scipy.spatial import cKDTree
+        from scipy.spatial import cKDTree  # deferred: scipy.spatial, off the solve's import path
 
         return cKDTree(xy[dest]).query(xy[src], k=1)[0]
     out = np.empty(src.size)
@@ -625,8 +478,6 @@ def _leaf_moves(edges, lab, m):
 
 def _part_path(moves, sources, sinks, m):
     """Shortest path of parts from an over-full to an under-full one over the move graph (BFS)."""
-    from collections import deque
-
     out = {p: [] for p in range(m)}
     for p, q in sorted(moves):
         out[p].append(q)
@@ -649,7 +500,7 @@ def _part_path(moves, sources, sinks, m):
 # ------------------------------------------------------------------------------- per-robot depots
 def _match_depots(problem: Problem, targets: np.ndarray, local: np.ndarray, s: np.ndarray) -> np.ndarray:
     inst = problem.instance
-    dep = problem.robot_depots
+    dep = np.asarray(problem.depot_list(problem.depots), dtype=np.int64)  # one per robot
     m = len(s)
     part_size = np.bincount(local, minlength=m)
     cost = np.empty((m, m))  # cost[part, robot]
@@ -658,7 +509,9 @@ def _match_depots(problem: Problem, targets: np.ndarray, local: np.ndarray, s: n
         cost[p] = inst.pair(dep[:, None], mem[None, :]).mean(1)
     big = 1.0 + 2.0 * float(np.abs(cost).max()) * m
     cost = cost + big * (part_size[:, None] != s[None, :])
-    from scipy.optimize import linear_sum_assignment  # per-robot depots only
+    from scipy.optimize import (
+        linear_sum_assignment,
+    )  # deferred: scipy.optimize (0.2 s), per-robot depots only
 
     rows, cols = linear_sum_assignment(cost)
     robot_of = np.empty(m, dtype=np.int64)
@@ -683,8 +536,6 @@ def _stretch_cost(i, j, pre, order, d, to_dep):
 def _split(problem: Problem, targets: np.ndarray, sizes, minmax: bool = False) -> np.ndarray:
     """Labels (over ``targets``) of the min-sum (``minmax``: min-max) split of the Christofides
     tour (see the module docstring)."""
-    from .initial_tour import christofides
-
     if problem.mode == "per_robot":
         raise ValueError(
             "method: 'split' / 'split-max' need free cycles or one shared depot, got per-robot depots"
@@ -698,8 +549,8 @@ def _split(problem: Problem, targets: np.ndarray, sizes, minmax: bool = False) -
     tour = christofides(problem).tour
     d = problem.instance.distance_matrix()
     if problem.mode == "shared":  # one order: the tour read from the depot on
-        dep = int(problem.depots)
-        shifts = [int(np.flatnonzero(tour == dep)[0])]
+        dep = problem.depot_list(problem.depots)[0]
+        shifts: Sequence[int] = [int(np.flatnonzero(tour == dep)[0])]
     else:  # every rotation, thinned when the DP over all of them would cost too much
         w = int((hi - lo).max()) + 1
         shifts = range(0, tour.size, max(1, int(np.ceil(tour.size**2 * m * w / SPLIT_WORK))))
@@ -729,11 +580,11 @@ def _split(problem: Problem, targets: np.ndarray, sizes, minmax: bool = False) -
             args.append(a)
         if f[n] < best:
             best, cut = f[n], []
-            j = n
+            end = n
             for k in range(m - 1, -1, -1):
-                size = int(args[k][j])
-                cut.append((k, order[j - size : j]))
-                j -= size
+                size = int(args[k][end])
+                cut.append((k, order[end - size : end]))
+                end -= size
             best_cut = cut
     if best_cut is None:
         raise ValueError(f"sizes: no split of the tour fits bounds {lo.tolist()}..{hi.tolist()}")

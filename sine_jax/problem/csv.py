@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from .instance import Instance
+from .instance import Instance, length_unit
 
 #: Values of ``format`` in :func:`read_csv`.
 FORMATS = ("auto", "xy", "latlon", "matrix")
@@ -170,15 +170,15 @@ def _pick(t: _Table, names, what: str, ignore_columns: bool) -> tuple[int, int, 
         if width == 3:
             return 1, 2, 0
         raise t.fail("columns", f"expected 2 ({what}) or 3 (label, {what}) columns, got {width}")
-    idx = [next((j for j, h in enumerate(header) if h in options), None) for options in names]
-    if None not in idx:
-        a, b = idx
-        rest = [j for j in range(width) if j not in idx]
+    ia, ib = (next((j for j, h in enumerate(header) if h in options), None) for options in names)
+    if ia is not None and ib is not None:
+        a, b = ia, ib
+        rest = [j for j in range(width) if j not in (a, b)]
         lab = next((j for j in rest if header[j] in _LABEL_COLUMNS), None)
         if lab is None:  # else a column of text (station names...) holds the labels
             lab = next((j for j in rest if any(not _is_number(row[j]) for row in t.rows)), None)
     else:
-        for c in t.raw_header:
+        for c in t.raw_header or ():
             if _is_number(c):
                 raise t.fail(
                     f"line {t.header_line}",
@@ -191,7 +191,7 @@ def _pick(t: _Table, names, what: str, ignore_columns: bool) -> tuple[int, int, 
                 "header", f"expected columns {names[0][0]!r} and {names[1][0]!r} ({what}), got {header}"
             )
         a, b = value_cols
-        if idx[1] == a or idx[0] == b:  # the one recognised name keeps its meaning
+        if ib == a or ia == b:  # the one recognised name keeps its meaning
             a, b = b, a
         lab = next((j for j in range(width) if j not in value_cols), None)
     unused = [header[j] for j in range(width) if j not in (a, b, lab)]
@@ -321,13 +321,10 @@ def _is_square(t: _Table) -> bool:
     return all(_is_number(c) for row in t.rows for c in row[lab:])
 
 
-def _matrix_instance(t: _Table, name, hint: str = "") -> Instance:
+def _matrix_values(t: _Table, lab: int, fail) -> np.ndarray:
+    """The table's ``(n, n)`` distances after its ``lab`` label columns: square, numeric, finite,
+    non-negative, with a zero diagonal (``fail(line, what)``: the error naming the line)."""
     n = len(t.rows)
-    lab = _matrix_label_column(t)
-
-    def fail(line: int, what: str) -> ValueError:
-        return t.fail(f"line {line}", what + hint)
-
     for row, line in zip(t.rows, t.lines):
         if len(row) - lab != n:
             raise fail(line, f"matrix row has {len(row) - lab} values, expected {n} (square)")
@@ -346,6 +343,36 @@ def _matrix_instance(t: _Table, name, hint: str = "") -> Instance:
             raise fail(
                 line, f"d[{i + 1}][{i + 1}] = {row[lab + i]}, expected 0 (a distance matrix's diagonal)"
             )
+    return w
+
+
+def _matrix_labels(t: _Table, lab: int, n: int) -> list[str] | None:
+    """The nodes' names: the label column's, else the header's (which must then name the ``n``
+    columns in the rows' order), else ``None``."""
+    labels = [row[0] for row in t.rows] if lab else None
+    if t.raw_header is None:
+        return labels
+    names = t.raw_header[-n:]
+    if len(t.raw_header) not in (n, n + 1):
+        raise t.fail(f"line {t.header_line}", f"header has {len(t.raw_header)} names for {n} matrix columns")
+    if labels is None:
+        return names
+    if labels != names and sorted(labels) == sorted(names):
+        raise t.fail(
+            f"line {t.header_line}",
+            "the column names are the row labels in another order; write the columns in the rows' order",
+        )
+    return labels
+
+
+def _matrix_instance(t: _Table, name, hint: str = "") -> Instance:
+    n = len(t.rows)
+    lab = _matrix_label_column(t)
+
+    def fail(line: int, what: str) -> ValueError:
+        return t.fail(f"line {line}", what + hint)
+
+    w = _matrix_values(t, lab, fail)
     asym = np.abs(w - w.T) > _SYM_RTOL * np.maximum(1.0, np.abs(w))
     if asym.any():
         i, j = (int(v) for v in np.argwhere(asym)[0])
@@ -354,20 +381,7 @@ def _matrix_instance(t: _Table, name, hint: str = "") -> Instance:
             f"d[{i + 1}][{j + 1}] = {t.rows[i][lab + j]} but d[{j + 1}][{i + 1}] = {t.rows[j][lab + i]} "
             "(1-based row, column): the matrix is asymmetric; a distance matrix is symmetric",
         )
-    labels = [row[0] for row in t.rows] if lab else None
-    if t.raw_header is not None:
-        names = t.raw_header[-n:]
-        if len(t.raw_header) not in (n, n + 1):
-            raise t.fail(
-                f"line {t.header_line}", f"header has {len(t.raw_header)} names for {n} matrix columns"
-            )
-        if labels is None:
-            labels = names
-        elif labels != names and sorted(labels) == sorted(names):
-            raise t.fail(
-                f"line {t.header_line}",
-                "the column names are the row labels in another order; write the columns in the rows' order",
-            )
+    labels = _matrix_labels(t, lab, n)
     meta: dict[str, Any] = {"source": str(t.path)}
     if labels is not None:
         meta["labels"] = labels
@@ -448,8 +462,6 @@ def read_fleet_csv(path: str | os.PathLike, instance: Instance) -> dict[str, Any
     Raises:
       ValueError: naming the file, the line and the column at fault.
     """
-    from .instance import length_unit
-
     p = Path(path)
     rows, lines = _load(p)
     if not rows:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import re
+from collections.abc import Callable
 
 import numpy as np
 
@@ -149,7 +150,11 @@ def geographic(
     return Instance.from_latlon(ll, name=_name("geographic", n, seed), generator="geographic", seed=seed)
 
 
-GENERATORS = {"uniform": uniform, "clustered": clustered, "geographic": geographic}
+GENERATORS: dict[str, Callable[..., Instance]] = {
+    "uniform": uniform,
+    "clustered": clustered,
+    "geographic": geographic,
+}
 
 
 def parse_spec(spec: str) -> tuple[str, dict] | None:

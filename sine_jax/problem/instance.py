@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import hashlib
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -51,6 +52,17 @@ def _tsplib_geo_radians(x: np.ndarray) -> np.ndarray:
 #: shown: (display unit, divisor from the instance's unit). Haversine instances are in metres,
 #: TSPLIB GEO ones in kilometres.
 LENGTH_UNITS = {"m": ("km", 1000.0), "km": ("km", 1.0)}
+
+
+def require_coords(inst: Instance, purpose: str) -> np.ndarray:
+    """The instance's ``(n, 2)`` coordinates.
+
+    Raises:
+      ValueError: it has none (explicit weights without display data), naming ``purpose``.
+    """
+    if inst.coords is None:
+        raise ValueError(f"problem: {inst.name} has no coordinates {purpose}")
+    return inst.coords
 
 
 def is_latlon(inst) -> bool:
@@ -284,14 +296,16 @@ class Instance:
         """Number of nodes."""
         if self.weights is not None:
             return int(self.weights.shape[0])
+        assert self.coords is not None  # weights or coords: checked at construction
         return int(self.coords.shape[0])
 
     def pair(self, i, j) -> np.ndarray:
         """Distances between node index arrays ``i`` and ``j`` (broadcast), no dense matrix."""
         i = np.asarray(i)
         j = np.asarray(j)
-        if self.metric == "explicit":
+        if self.weights is not None:  # the explicit metric (weights set: checked at construction)
             return self.weights[i, j]
+        assert self.coords is not None  # weights or coords: checked at construction
         return pair_distances(self.coords, i, j, self.metric, self.rounding)
 
     def distance_matrix(self, max_nodes: int | None = None) -> np.ndarray:
@@ -329,8 +343,6 @@ class Instance:
 
     def content_hash(self) -> str:
         """A stable hash of the geometry (coords/weights, metric, rounding) for caches."""
-        import hashlib
-
         h = hashlib.sha256()
         h.update(f"{self.metric}|{self.rounding}|{self.n}".encode())
         if self.metric == "explicit":

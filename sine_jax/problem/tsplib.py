@@ -524,7 +524,7 @@ def format_tsplib(inst: Instance, comment: str | None = None) -> str:
         lines.append(f"COMMENT : {comment}")
     lines += [f"DIMENSION : {inst.n}", f"EDGE_WEIGHT_TYPE : {METRIC_TO_TSPLIB[inst.metric]}"]
     ids = np.arange(1, inst.n + 1)
-    if inst.metric == "explicit":
+    if inst.weights is not None:  # the explicit metric
         lines.append("EDGE_WEIGHT_FORMAT : FULL_MATRIX")
         if inst.coords is not None:
             lines.append("DISPLAY_DATA_TYPE : TWOD_DISPLAY")
