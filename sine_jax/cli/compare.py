@@ -9,10 +9,10 @@ import sys
 import numpy as np
 
 from .. import plotting
+from .._text import text_table
 from ..algorithms import ALGORITHMS
 from ..solution_io import COMPARE_FORMAT, problem_fields
 from ..solver import solve, solve_batch
-from ..stats import text_table
 from .base import EXIT_INTERRUPTED, UsageError, int_list
 from .figures import save_routes_row, use_agg
 from .options import check_algorithm_settings, for_algorithm, run_kwargs

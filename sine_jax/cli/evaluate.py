@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
+from .._text import text_table
 from ..objectives import check_lam_mu, evaluate
 from ..problem.instance import length_unit
 from ..solution_io import EVALUATION_FORMAT, _jsonable, problem_fields
-from ..stats import text_table
 from .outputs import fmt, route_text, write_json
 from .problems import check_outputs
 from .saved import load_saved, recorded, solutions

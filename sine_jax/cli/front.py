@@ -7,10 +7,10 @@ import math
 import sys
 
 from .. import _stop, plotting
+from .._text import text_table
 from ..algorithms import get
 from ..front import front
 from ..problem.instance import length_unit
-from ..stats import text_table
 from .base import UsageError, int_list
 from .figures import use_agg
 from .outputs import fmt, write_json

@@ -9,12 +9,12 @@ from typing import Any
 import numpy as np
 
 from .. import _stop, priors
+from .._text import text_table
 from ..algorithms import ALGORITHMS
 from ..bounds import lower_bound
 from ..problem import Instance, Problem, resolve_instance
 from ..problem.instance import is_latlon
 from ..solution_io import INFO_FORMAT, _jsonable
-from ..stats import text_table
 from .base import UsageError
 from .outputs import fmt, short, write_json
 from .problems import check_outputs, make_problem, setup

@@ -7,9 +7,9 @@ import sys
 import numpy as np
 
 from .. import plotting
+from .._text import text_table
 from ..pareto import non_dominated, pareto
 from ..solution_io import front_dict
-from ..stats import text_table
 from .base import UsageError, int_list
 from .figures import use_agg
 from .options import check_algorithm_settings, run_kwargs

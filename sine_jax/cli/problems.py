@@ -13,7 +13,7 @@ from typing import Any
 
 from .. import _deps, _stop
 from .._configure import configure
-from ..plotting.geo import latlon_bbox
+from ..display import latlon_bbox
 from ..problem import Instance, Problem, read_fleet_csv, resolve_instance
 from ..problem.instance import is_latlon, length_unit
 from ..terrain import SNAP_CELLS, Terrain

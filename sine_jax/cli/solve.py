@@ -6,10 +6,10 @@ from __future__ import annotations
 import sys
 
 from .. import _stop
+from .._text import text_table
 from ..problem.instance import length_unit
 from ..solution_io import write_tours
 from ..solver import solve
-from ..stats import text_table
 from .options import check_algorithm_settings, run_kwargs
 from .outputs import fmt, result_record, route_outputs, route_text, write_json, write_route_outputs
 from .problems import check_needs, check_outputs, make_problem, read_instance, setup

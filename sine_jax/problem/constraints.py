@@ -134,7 +134,7 @@ def skill_sets(value, count: int, field: str, what: str) -> tuple[frozenset, ...
     if value is None:
         return None
     if isinstance(value, Mapping):
-        out = [frozenset()] * count
+        out: list[frozenset] = [frozenset()] * count
         for i, v in value.items():
             if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not 0 <= i < count:
                 raise ValueError(f"{field}: key {i!r} is no {what} index in [0, {count})")

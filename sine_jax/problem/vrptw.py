@@ -141,7 +141,7 @@ def parse_vrptw(text: str, source: str = "<string>", vehicles: int | None = None
         depot,
         service=s if s.any() else None,
         windows=None if windows is None else windows * scale,
-        demands=None if demand is None else np.where(np.arange(n) == depot, 0.0, demand[:, 0]),
+        demands=None if demand is None else _node_demands(demand, depot),
         capacity=None if demand is None else capacity,
     )
 
@@ -153,3 +153,8 @@ def load_vrptw(path: str | os.PathLike, vehicles: int | None = None) -> Problem:
     if not p.is_file():
         raise FileNotFoundError(f"{os.fspath(path)!r}: no such file")
     return parse_vrptw(_read_text(p), str(p), vehicles)
+
+
+def _node_demands(demand: np.ndarray, depot: int) -> tuple[float, ...]:
+    """Each node's demand (the file's first column; the depot's is 0)."""
+    return tuple(np.where(np.arange(demand.shape[0]) == depot, 0.0, demand[:, 0]).tolist())
