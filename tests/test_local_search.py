@@ -275,7 +275,7 @@ def test_ils_record_to_record_travel(lam):
     R, c = (jnp.asarray(x) for x in to_ls(prob, _random_solution(prob, rng)))
     ex, sc = rank(route_lengths(A.D, R, c), A, lam)
     for acc in (0.0, 0.05):
-        st = ILSState(R, c, R, c, sc, ex, jnp.int32(0), jax.random.key(0), jnp.float32(1.0))
+        st = ILSState(R, c, R, c, sc, ex, jnp.int32(0), jax.random.key(0), jnp.float32(1.0), jnp.float32(1.0))
         opt = ILSOptions(moves=200, accept=acc)
         chunk = jax.jit(lambda s, opt=opt: ils_chunk(s, A, lam, jnp.int32(10**6), True, opt, 1)[0])
         best, apart = float(sc), 0

@@ -233,3 +233,20 @@ def test_history_is_one_record_of_the_whole_run(u30):
     assert np.all(np.diff(h["best"]) <= 1e-4 * h["best"][0])
     assert np.all(np.diff(h["time"]) >= 0) and h["time"][0] > 0 and h["time"][-1] <= r.runtime
     assert h["best"][-1] == pytest.approx(r.objective, rel=1e-5)
+
+
+def test_soft_range_keeps_each_run_within_its_eps_and_is_deterministic():
+    """``soft_range=True``: the ILS's LS may run past ε inside a round (at an adaptive price,
+    then a lexicographic repair), but only solutions within ε are kept, and a seed gives the
+    same routes again."""
+    prob = sj.Problem(sj.generators.uniform(30, seed=3), 3, depots=0)
+    least_max = sj.solve(prob, "sine+", lam=0.0, n_ants=8, n_iters=3, ils_steps=20).max
+    eps = 1.05 * least_max
+    kw = dict(lam=1.0, eps=eps, n_ants=8, n_iters=3, ils_steps=20, soft_range=True)
+    runs = sj.solve_batch(prob, "sine+", seeds=[0, 1], **kw)
+    again = sj.solve_batch(prob, "sine+", seeds=[0, 1], **kw)
+    for r, s in zip(runs, again):
+        assert r.max <= eps * (1 + 1e-6)
+        assert all(np.array_equal(a, b) for a, b in zip(r.routes, s.routes))
+    with pytest.raises(ValueError, match="soft_range"):
+        sj.solve(prob, "sine+", soft_range=1)

@@ -52,11 +52,23 @@ class PlusOptions(NamedTuple):
     # the ILS keeps each run's routes within its Params.eps (the front's ε-constraint; None:
     # where some run of the batch has a finite eps)
     eps_bound: bool | None = None
+    # the ILS's LS may run past the range limits (a robot's range, or its ε) at an adaptive
+    # price and then repairs (HGS's penalised duration); off unless asked for: not measured
+    # on the development cells yet, and on one ad-hoc smoke (60 uniform points, 4 robots,
+    # λ = 1, ε = 1.05 × the least max, 60 rounds, 3 seeds) it ended 0.6–1.2 % above the
+    # lexicographic limits
+    soft_range: bool | None = None
 
 
 #: The searches after the colony (``PlusOptions.search``).
 SEARCHES = ("ils", "hgs")
-_SWITCHES = ("soft", "sweep", "or3", "eps_bound")  # the options that are True, False or None (automatic)
+_SWITCHES = (
+    "soft",
+    "sweep",
+    "or3",
+    "eps_bound",
+    "soft_range",
+)  # the options that are True, False or None (automatic)
 #: The options that are fractions: (lower test, upper test, the interval in words).
 _SHARES = {
     "accept": (lambda v: v >= 0, lambda v: v < 1, "[0, 1)"),
@@ -186,7 +198,8 @@ def ils_options(
     sweep = (not soft) if opt.sweep is None else opt.sweep
     accept = (RECORD_DEVIATION if soft else 0.0) if opt.accept is None else opt.accept
     or3 = (not soft and active == 0 and not timed) if opt.or3 is None else opt.or3
-    return ILSOptions(opt.ils_moves, opt.kick, opt.kick_cross, soft, active, sweep, accept, or3)
+    soft_range = bool(opt.soft_range)
+    return ILSOptions(opt.ils_moves, opt.kick, opt.kick_cross, soft, active, sweep, accept, or3, soft_range)
 
 
 def route_width(problem: Problem, soft: bool = False) -> int:

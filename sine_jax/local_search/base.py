@@ -32,6 +32,10 @@ class LSArrays(NamedTuple):
     # target over ``hi`` adds this weight (in score units) to the score, and only the route
     # width bounds the sizes (HGS's penalised capacity; :func:`size_excess` reports the rest).
     size_weight: jax.Array | None = None  # () float32
+    # None: range limits are lexicographic (a move past them is never made). Else they are
+    # soft: each unit of time over a robot's limit adds this weight (in score units) to the
+    # score (PyVRP's and HGS's penalised duration); :func:`excess` reports what is left over.
+    range_weight: jax.Array | None = None  # () float32
 
 
 class LSState(NamedTuple):
@@ -165,7 +169,10 @@ def score_changes(lengths, arrays: LSArrays, lam, n_t=None):
             dex = dex + jnp.where(
                 same, 0.0, jnp.maximum(t2 - lim[r2], 0.0) - jnp.maximum(T[r2] - lim[r2], 0.0)
             )
-            gain = jnp.where(dex > tol, jnp.inf, jnp.where(dex < -tol, dex * EXCESS_SCALE, gain))
+            if arrays.range_weight is None:
+                gain = jnp.where(dex > tol, jnp.inf, jnp.where(dex < -tol, dex * EXCESS_SCALE, gain))
+            else:
+                gain = gain + arrays.range_weight * jnp.where(jnp.abs(dex) > tol, dex, 0.0)
         if arrays.size_weight is not None and s1 is not None:
             gain = gain + jnp.where(same, 0.0, size_pen(r1, s1) + size_pen(r2, s2))
         return gain

@@ -20,6 +20,7 @@ import jax
 import jax.numpy as jnp
 
 from .core import (
+    EXCESS_SCALE,
     LSArrays,
     best_objective,
     changed_nodes,
@@ -44,6 +45,7 @@ class ILSOptions(NamedTuple):
     sweep: bool = True  # with ``active``: end each LS with a sweep through every node
     accept: float = 0.0  # record-to-record travel: rounds kick results up to this share above the best
     or3: bool = False  # the LS also makes 3-opt moves inside a route at its local optima (core.or3_move)
+    soft_range: bool = False  # soft range limits in the LS (penalised time over them), then a repair
 
 
 #: Soft bounds: the share of rounds whose LS should end within the bounds (the penalty weight
@@ -52,6 +54,11 @@ class ILSOptions(NamedTuple):
 FEASIBLE_SHARE = 0.45
 WEIGHT_STEP = 0.1
 REPAIR_FACTOR = 10.0
+#: Soft range limits: the first weight per unit of time over a limit (in score units: at λ = 1
+#: one unit over costs as much as one unit more in total, PyVRP's starting duration penalty);
+#: it adapts as the size weight does, and the repair pass is lexicographic (weight
+#: :data:`~.core.EXCESS_SCALE`).
+RANGE_WEIGHT = 1.0
 
 
 def to_flat(tours: jax.Array, W: int):
@@ -86,6 +93,7 @@ class ILSState(NamedTuple):
     step: jax.Array  # () int32
     key: jax.Array
     weight: jax.Array  # () float32 penalty per target over a bound (soft bounds; else unused)
+    range_w: jax.Array  # () float32 penalty per unit of time over a limit (soft range; else unused)
 
 
 def ils_init(key, tours, ls: LSArrays, lam, width: int, route_width: int | None = None) -> ILSState:
@@ -107,7 +115,8 @@ def ils_start(key, routes, cnt, ls: LSArrays, lam) -> ILSState:
     w = near.sum() / jnp.maximum(ls.is_target.sum(), 1)
     if ls.inv_speed is not None:
         w = w * ls.inv_speed.mean()
-    return ILSState(r, c, r, c, sc, ex, jnp.int32(0), key, jnp.maximum(w, 1e-6).astype(jnp.float32))
+    w = jnp.maximum(w, 1e-6).astype(jnp.float32)
+    return ILSState(r, c, r, c, sc, ex, jnp.int32(0), key, w, jnp.float32(RANGE_WEIGHT))
 
 
 def ils_chunk(st: ILSState, ls: LSArrays, lam, n_steps, has_depot: bool, opt: ILSOptions, length: int):
@@ -122,7 +131,6 @@ def ils_chunk(st: ILSState, ls: LSArrays, lam, n_steps, has_depot: bool, opt: IL
             r, c = kick(k, r, st.cnt, ls, has_depot, opt.kick)
             if opt.kick_cross > 0:
                 r = cross_kick(jax.random.fold_in(k, 2), r, c, ls, opt.kick_cross)
-            weight = st.weight
             N = ls.cand.shape[0]
             # the kick's changes: the first LS trips scan only their ends (full scans need none)
             dirty = None
@@ -134,33 +142,12 @@ def ils_chunk(st: ILSState, ls: LSArrays, lam, n_steps, has_depot: bool, opt: IL
                     r, c, arrays, lam, has_depot, True, opt.moves, opt.active, dirty, opt.sweep, opt.or3
                 )
 
-            def overfull(r, c):  # the targets of the routes over their bounds
-                rid = topology(r, c, N)[3]
-                return (c - int(has_depot) > ls.hi)[jnp.maximum(rid, 0)] & (rid >= 0)
-
-            if opt.soft:
-                # HGS's penalised capacity: the LS may overfill routes at a price; an overfull
-                # result is repaired by a second pass at a higher price (the same program, in
-                # a loop of two), and the price adapts so that about FEASIBLE_SHARE of the
-                # rounds end within the bounds by themselves.
-                def soft_pass(i, carry):
-                    r, c, over = carry
-                    arrays = ls._replace(size_weight=st.weight * jnp.where(i == 0, 1.0, REPAIR_FACTOR))
-                    marks = None
-                    if dirty is not None:
-                        go = (i == 0) | over
-                        marks = jnp.where(i == 0, dirty, overfull(r, c)) & go
-                    s = search(r, c, arrays, marks)
-                    return s.routes, s.cnt, jnp.where(i == 0, size_excess(s.cnt, ls, has_depot) > 0, over)
-
-                r, c, over = jax.lax.fori_loop(0, 2, soft_pass, (r, c, jnp.bool_(False)))
-                step = WEIGHT_STEP * (over.astype(jnp.float32) - (1.0 - FEASIBLE_SHARE))
-                weight = st.weight * jnp.exp(step)
-                feasible = size_excess(c, ls, has_depot) == 0
+            if opt.soft or opt.soft_range:
+                r, c, weight, range_w, feasible = _soft_search(st, r, c, ls, has_depot, opt, dirty, search)
             else:
                 s = search(r, c, ls, dirty)
                 r, c = s.routes, s.cnt
-                feasible = True
+                weight, range_w, feasible = st.weight, st.range_w, True
             ex, sc = rank(route_lengths(ls.D, r, c), ls, lam)
             take = feasible & lex_less((ex, sc), (st.best_excess, st.best_score))
             move = take  # accept = 0: only a new best moves on, so the current solution is the best
@@ -179,6 +166,7 @@ def ils_chunk(st: ILSState, ls: LSArrays, lam, n_steps, has_depot: bool, opt: IL
                 st.step + 1,
                 st.key,
                 weight,
+                range_w,
             )
 
         def skip(st):
@@ -188,3 +176,57 @@ def ils_chunk(st: ILSState, ls: LSArrays, lam, n_steps, has_depot: bool, opt: IL
         return out, best_objective(out.best_routes, out.best_cnt, ls, lam)
 
     return jax.lax.scan(body, st, None, length=length)
+
+
+def _over(r, c, ls: LSArrays, has_depot: bool, opt: ILSOptions):
+    """``(m,)`` the routes over their soft size bounds and ``(m,)`` those over their soft range."""
+    over_size = (c - int(has_depot) > ls.hi) if opt.soft else jnp.zeros(c.shape, bool)
+    over_range = jnp.zeros(c.shape, bool)
+    if opt.soft_range and ls.limit is not None:
+        t = route_lengths(ls.D, r, c)
+        t = t if ls.inv_speed is None else t * ls.inv_speed
+        over_range = t > ls.limit * (1.0 + 1e-6)
+    return over_size, over_range
+
+
+def _violating(r, c, ls: LSArrays, has_depot: bool, opt: ILSOptions):
+    """``(N,)`` the nodes of the routes over a soft bound (sizes or range)."""
+    rid = topology(r, c, ls.cand.shape[0])[3]
+    over_size, over_range = _over(r, c, ls, has_depot, opt)
+    return (over_size | over_range)[jnp.maximum(rid, 0)] & (rid >= 0)
+
+
+def _soft_search(st: ILSState, r, c, ls: LSArrays, has_depot: bool, opt: ILSOptions, dirty, search):
+    """The round's LS with soft bounds (sizes, range or both): HGS's penalised constraints —
+    the LS may overfill routes or run past their limits at a price; an infeasible result is
+    repaired by a second pass at a higher price (sizes: :data:`REPAIR_FACTOR` times; range:
+    lexicographic), the same program in a loop of two; each price adapts so that about
+    :data:`FEASIBLE_SHARE` of the rounds end feasible by themselves.
+
+    Returns ``(routes, cnt, size weight, range weight, feasible sizes)``."""
+
+    def soft_pass(i, carry):
+        r, c, over_s, over_r = carry
+        arrays = ls
+        if opt.soft:
+            arrays = arrays._replace(size_weight=st.weight * jnp.where(i == 0, 1.0, REPAIR_FACTOR))
+        if opt.soft_range and ls.limit is not None:
+            arrays = arrays._replace(range_weight=jnp.where(i == 0, st.range_w, EXCESS_SCALE))
+        marks = None
+        if dirty is not None:
+            go = (i == 0) | over_s | over_r
+            marks = jnp.where(i == 0, dirty, _violating(r, c, ls, has_depot, opt)) & go
+        s = search(r, c, arrays, marks)
+        now_s, now_r = (x.any() for x in _over(s.routes, s.cnt, ls, has_depot, opt))
+        return s.routes, s.cnt, jnp.where(i == 0, now_s, over_s), jnp.where(i == 0, now_r, over_r)
+
+    no = jnp.bool_(False)
+    r, c, over_s, over_r = jax.lax.fori_loop(0, 2, soft_pass, (r, c, no, no))
+
+    def adapt(w, over):
+        return w * jnp.exp(WEIGHT_STEP * (over.astype(jnp.float32) - (1.0 - FEASIBLE_SHARE)))
+
+    weight = adapt(st.weight, over_s) if opt.soft else st.weight
+    range_w = adapt(st.range_w, over_r) if opt.soft_range else st.range_w
+    feasible = size_excess(c, ls, has_depot) == 0 if opt.soft else jnp.bool_(True)
+    return r, c, weight, range_w, feasible
