@@ -53,10 +53,10 @@ class PlusOptions(NamedTuple):
     # where some run of the batch has a finite eps)
     eps_bound: bool | None = None
     # the ILS's LS may run past the range limits (a robot's range, or its ε) at an adaptive
-    # price and then repairs (HGS's penalised duration); off unless asked for: not measured
-    # on the development cells yet, and on one ad-hoc smoke (60 uniform points, 4 robots,
-    # λ = 1, ε = 1.05 × the least max, 60 rounds, 3 seeds) it ended 0.6–1.2 % above the
-    # lexicographic limits
+    # price and then repairs (HGS's penalised duration); off unless asked for. Measured once
+    # (sj.front(soft_range=True), T = the stored peer wall time, K = 8, seed 0, against the
+    # stored peer front of benchmarks/front.jsonl.gz, idle machine, 2026-12-25): HV ours/peer
+    # lin318-5s-b 0.8994 -> 1.0526, pr1002-10s 0.9386 -> 0.8340 — mixed, so not a default
     soft_range: bool | None = None
 
 
