@@ -142,7 +142,8 @@ def ils_chunk(st: ILSState, ls: LSArrays, lam, n_steps, has_depot: bool, opt: IL
                     r, c, arrays, lam, has_depot, True, opt.moves, opt.active, dirty, opt.sweep, opt.or3
                 )
 
-            if opt.soft or opt.soft_range:
+            # (without range limits, soft_range has nothing to price: no second pass)
+            if opt.soft or (opt.soft_range and ls.limit is not None):
                 r, c, weight, range_w, feasible = _soft_search(st, r, c, ls, has_depot, opt, dirty, search)
             else:
                 s = search(r, c, ls, dirty)
