@@ -63,7 +63,8 @@ Store: gzip-compressed JSONL (one gzip member per row, appended as each run fini
 interrupted panel keeps what it finished). Rows: ``peer_run`` (every peer run, routes included,
 with status ok / infeasible / failed / unavailable / not applicable), ``ours`` (sj.front's
 points, routes included) and ``summary`` (the scores above). A rerun skips each (cell, seed, T,
-K, peer) that has a summary, so a panel can run in parts; a (cell, seed) cut off before its
+K, peer) that has a summary (``--again``: a summary from this commit), so a panel can run in
+parts; the table takes each (cell, seed)'s latest summary; a (cell, seed) cut off before its
 summary is run again whole (its earlier rows stay, with another ``attempt``).
 """
 
@@ -400,7 +401,7 @@ def panel(args) -> int:
     done = {
         (r["cell"], r["seed"], r["time"], r["points"], r["peer"])
         for r in load(store)
-        if r.get("kind") == "summary"
+        if r.get("kind") == "summary" and (not args.again or r.get("commit") == stamp["commit"])
     }
     print(
         f"# front: T = {args.time:g} s, K = {args.points}, seeds {seeds}, {len(cells)} cells; LKH-3 "
@@ -422,21 +423,28 @@ def ends(args) -> int:
     """Both ends of each stored front against single sine+ solves given the same per-point
     time: ``sj.solve(λ = 0)`` and ``sj.solve(λ = 1)`` with ``time_limit = W / K`` (``W`` the
     front's time limit), the same seed, re-scored by ``sj.evaluate``. Rows of kind ``ends``
-    in the same store (a rerun skips what is stored); the table gives our front's least max /
+    in the same store, for each (cell, seed, T, K)'s latest summary (a rerun skips what is
+    stored); the table gives our front's least max /
     the λ = 0 solve's max and our least total / the λ = 1 solve's total (target ≤ 1.005)."""
     import sine_jax as sj
 
     store = Path(args.store or DEFAULT_STORE)
     rows = load(store)
-    have = {(r["cell"], r["seed"], r["time"], r["points"]) for r in rows if r.get("kind") == "ends"}
+    latest = {  # each (cell, seed, T, K)'s latest summary, as the table reads them
+        (r["cell"], r["seed"], r["time"], r["points"]): r for r in rows if r.get("kind") == "summary"
+    }
+    attempts = {r["attempt"] for r in latest.values()}
+    have = {r["attempt"] for r in rows if r.get("kind") == "ends"}  # runs whose ends are measured
     by_name = {c[0]: c for c in CELLS}
-    for r in [r for r in rows if r.get("kind") == "summary" and r["status"] == "ok"]:
-        key = (r["cell"], r["seed"], r["time"], r["points"])
-        if key in have or r["cell"] not in by_name or (args.cells and r["cell"] not in args.cells.split(",")):
+    wanted = set(args.cells.split(",")) if args.cells else None
+    for r in latest.values():
+        if r["status"] != "ok" or r["attempt"] in have or r["cell"] not in by_name:
+            continue
+        if wanted is not None and r["cell"] not in wanted:
             continue
         prob = cell_problem(*by_name[r["cell"]][1:5])
         per_point = float(r["time_limit_ours"]) / int(r["points"])
-        out = {"kind": "ends", **{k: r[k] for k in ("cell", "seed", "time", "points", "split")}}
+        out = {"kind": "ends", **{k: r[k] for k in ("cell", "seed", "time", "points", "split", "attempt")}}
         out.update(per_point=per_point, commit=commit(), machine=machine())
         for lam, what in ((0.0, "max"), (1.0, "total")):
             res = sj.solve(prob, "sine+", seed=int(r["seed"]), lam=lam, time_limit=per_point)
@@ -453,7 +461,7 @@ def ends(args) -> int:
             f"{out['ratio_max']:.4f}; least total front/single {out['ratio_total']:.4f}",
             flush=True,
         )
-    done = [r for r in rows if r.get("kind") == "ends"]
+    done = [r for r in rows if r.get("kind") == "ends" and r.get("attempt") in attempts]
     print("\n| cell | split | seeds | least max: front / λ=0 solve | least total: front / λ=1 solve |")
     print("|---|---|---|---|---|")
     for cell in sorted({r["cell"] for r in done}):
@@ -590,6 +598,11 @@ def main(argv=None) -> int:
         action=argparse.BooleanOptionalAction,
         default=True,
         help="run: an untimed 1-s sj.front first, so the timed one finds its programs compiled",
+    )
+    ap.add_argument(
+        "--again",
+        action="store_true",
+        help="run: rerun (peers and ours) every (cell, seed) without a summary from this commit",
     )
     ap.add_argument("--figure", default=None, help="table: draw one cell's two fronts (PNG)")
     ap.add_argument("--figure-cell", default=None)

@@ -108,21 +108,26 @@ def test_sigint_twice_at_random_moments_of_a_cold_run(tmp_path):
     caches): preparation, compilation, search, writing. Every time the process exits within
     2 s of the first signal with status 130; where the run had a solution (search, writing) its
     JSON is there, whole and valid, else nothing is written and stderr is one line. The stages'
-    times come from an uninterrupted cold run first (its stdout and its compile time)."""
+    times come from an uninterrupted cold run first (its stdout and its compile time); the search
+    stage starts after that run's first solution."""
     seed = int(os.environ.get("SINE_JAX_FAULT_SEED", random.randrange(2**31)))
     rng = random.Random(seed)
     ref = _Child([*SOLVE, "--progress", "--json", str(tmp_path / "ref.json")], tmp_path / "c-ref")
     start, loop = ref.when(r"^Problem\("), ref.when(r"\b0it\b")
     assert ref.wait() == 0, ref.text()
     end = ref.when(r"^wrote ")
+    solution = ref.when(r"best=")  # the bar's first best: the first chunk ended, a solution exists
     compile_time = _check_record(tmp_path / "ref.json")["compile_time"]
     prep = loop - compile_time  # the preparation ends about here; the compilation follows
     assert prep - start > 0.5 and compile_time > 2, (start, loop, compile_time)
     windows = {
         "preparation": (start + 0.1, start + 0.6 * (prep - start)),
         "compilation": (prep + 0.2 * compile_time, loop - 0.2 * compile_time),
-        "search": (loop + 0.5, end - 1.0),
+        # from 1 s after the reference run's first solution (the signalled run is another cold
+        # process: its first chunk can end a little later), to 1 s before its end
+        "search": (max(loop + 0.5, solution + 1.0), end - 1.0),
     }
+    assert windows["search"][0] < windows["search"][1], (solution, end)
     for stage in (*windows, "writing"):
         where = f"seed {seed}, {stage}"
         out = tmp_path / stage / "run.json"
