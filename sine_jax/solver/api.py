@@ -32,6 +32,7 @@ from ..search.spec import Spec
 from . import loop
 from . import stop as stops
 from .result import Result, check_range, result_from_routes
+from .warm import check_initial, initial_partition, warm_phases
 
 
 # ------------------------------------------------------------------------------ parameters
@@ -237,6 +238,7 @@ def solve(
     prepared: Prepared | None = None,
     local_search: bool | int | dict | None = None,
     stop: stops.Criterion | None = None,
+    initial: Sequence | None = None,
     **params: Any,
 ) -> Result:
     """Solve ``problem`` with a registered algorithm.
@@ -269,6 +271,9 @@ def solve(
         ``sj.MaxIterations(n)``, ``sj.MaxRuntime(seconds)``, ``sj.NoImprovement(n)`` or any
         ``|`` of them (:mod:`sine_jax.solver.stop`); the iteration budget is its least
         ``MaxIterations``, else :data:`DEFAULT_N_ITERS`.
+      initial: a solution to start from (``m`` routes; sine+ with ``search="ils"`` only): its
+        iterated local search starts there, the colony skipped (``Result.n_iters``: its
+        rounds; ``partition=None``: the routes' allocation). :func:`sine_jax.replan` uses it.
     Returns:
       a :class:`Result`.
     """
@@ -294,6 +299,7 @@ def solve(
         shard=False,
         local_search=local_search,
         stop=stop,
+        initial=initial,
         **params,
     )[0]
 
@@ -312,7 +318,8 @@ def _results(
     (``mean``, ``iter_best``) and each later phase's own history under its key."""
     assert out.answer is not None, "the loop returns only with an answer"
     ph, snap = out.answer
-    H = out.history[0] if out.phases else None
+    # the first phase's (B, T, 3) columns; a warm start's first phase is the ILS (its own key)
+    H = out.history[0] if out.phases and out.phases[0].history == "best" else None
     results = []
     for b, (seed, p) in enumerate(zip(seeds, plist)):
         h = H[b] if H is not None else np.zeros((0, 3))
@@ -330,8 +337,8 @@ def _results(
             out.compile_time,
             prepare_time,
         )
-        for phn, hn in zip(out.phases[1:], out.history[1:]):
-            if hn is not None:
+        for phn, hn in zip(out.phases, out.history):
+            if hn is not None and phn.history != "best":
                 res.history[phn.history] = hn[b]
         if out.signal is not None:
             res.extra["signal"] = out.signal
@@ -357,6 +364,7 @@ def solve_batch(
     shard: bool = True,
     local_search: bool | int | dict | None = None,
     stop: stops.Criterion | None = None,
+    initial: Sequence | None = None,
     **params: Any,
 ) -> list[Result]:
     """Many runs in one compiled, ``vmap``-ed call: the grid seeds × lams × (any Params field
@@ -365,7 +373,8 @@ def solve_batch(
     Each run equals ``solve(problem, algorithm, seed=s, lam=l, …)`` with the same settings.
     With several devices (``jax.devices()``) the batch axis is sharded over them (``shard``),
     with results identical to one device. ``patience`` (``NoImprovement``) stops once every
-    run stalled; ``stop`` as in :func:`solve`.
+    run stalled; ``stop`` and ``initial`` (every run starts from the same routes) as in
+    :func:`solve`.
     Changing parameter values does not recompile; the partition is shared (computed with
     ``partition_seed``, never with a run seed, so a run does not depend on its batch).
     """
@@ -378,11 +387,15 @@ def solve_batch(
     crit = stops.from_arguments(n_iters, time_limit, patience, stop)
     grid = {"lam": list(lams)} if lams is not None else {}
     check_settings(algorithm, n_ants, partition, local_search, **grid, **params)
-    if partition is None:
-        partition = _default_partition(spec, problem, _lams(spec, params, lams))
-    chunk = default_chunk(spec, problem, n_ants) if chunk is None else chunk
     params = dict(params)
     opt = _options(spec, params, local_search)
+    if initial is not None:
+        initial = check_initial(spec, opt, problem if prepared is None else prepared.problem, initial)
+    if partition is None and initial is not None and prepared is None:
+        partition = initial_partition(problem, initial)
+    elif partition is None:
+        partition = _default_partition(spec, problem, _lams(spec, params, lams))
+    chunk = default_chunk(spec, problem, n_ants) if chunk is None else chunk
     grid_names, grid_vals = [], []
     if lams is not None:
         grid_names.append("lam")
@@ -404,13 +417,14 @@ def solve_batch(
             ls_opt,
         )  # fmt: skip
         prepare_time = time.perf_counter() - tp
-        out = _run_batch(spec, prep, combos, plist, opt, crit, t0, progress, shard)
+        out = _run_batch(spec, prep, combos, plist, opt, crit, t0, progress, shard, initial)
     return _results(prep, spec, [c[0] for c in combos], plist, out, time.perf_counter() - t0, prepare_time)
 
 
-def _run_batch(spec, prep, combos, plist, opt, crit: stops.Criterion, t0, progress, shard):
+def _run_batch(spec, prep, combos, plist, opt, crit: stops.Criterion, t0, progress, shard, initial=None):
     """The batch's device arrays, its phases (compiled through :func:`sine_jax._stop.call`)
-    and the loop over them until ``crit`` holds."""
+    and the loop over them until ``crit`` holds (from ``initial``: sine+'s ILS alone,
+    :mod:`.warm`)."""
     n_iters, time_limit = stops.iterations(crit), stops.runtime(crit)
     pipe = spec.pipeline
     espec = spec.engine if pipe is None else pipe.engine(opt)
@@ -426,6 +440,11 @@ def _run_batch(spec, prep, combos, plist, opt, crit: stops.Criterion, t0, progre
     pj, keys = sharding.put_batched((pj, keys), enabled=shard)
     arrays = sharding.put_replicated(arrays, enabled=shard)
     n_j = np.int32(n_iters)
+    desc = spec.name if len(combos) == 1 else f"{spec.name} ×{len(combos)}"
+    if initial is not None:
+        prep_b = replace(prep, arrays=arrays)
+        phases, states, tc = warm_phases(prep_b, pj, keys, opt, time_limit, initial, len(plist_p))
+        return loop.run(phases, states, t0=t0, stop=crit, progress=progress, desc=desc, compile_time=tc)
 
     def run(states):
         states, h = _chunk_batch(states, arrays, pj, n_j, cfg, espec)
@@ -446,6 +465,6 @@ def _run_batch(spec, prep, combos, plist, opt, crit: stops.Criterion, t0, progre
         t0=t0,
         stop=crit,
         progress=progress,
-        desc=spec.name if len(combos) == 1 else f"{spec.name} ×{len(combos)}",
+        desc=desc,
         compile_time=time.perf_counter() - tc,
     )
