@@ -73,6 +73,7 @@ _EXPORTS = {
     ),
     **dict.fromkeys(("InfeasibleError", "Result", "solve", "solve_batch"), ".solver"),
     **dict.fromkeys(("MaxIterations", "MaxRuntime", "NoImprovement"), ".solver.stop"),
+    **dict.fromkeys(("ReplanBatch", "ReplanResult", "replan", "replan_batch"), ".solver.replan"),
     "Terrain": ".terrain",
 }
 
@@ -89,6 +90,8 @@ __all__ = [
     "MaxRuntime",
     "NoImprovement",
     "Problem",
+    "ReplanBatch",
+    "ReplanResult",
     "Result",
     "Terrain",
     "__version__",
@@ -109,6 +112,8 @@ __all__ = [
     "read_front_json",
     "read_json",
     "read_solution_json",
+    "replan",
+    "replan_batch",
     "resolve_instance",
     "routes_geojson",
     "solve",
@@ -173,6 +178,7 @@ if TYPE_CHECKING:  # what the names are, for type checkers and editors
     )
     from .solution_io import read_json, read_solution_json, write_solution_json, write_tours
     from .solver import InfeasibleError, Result, solve, solve_batch
+    from .solver.replan import ReplanBatch, ReplanResult, replan, replan_batch
     from .solver.stop import MaxIterations, MaxRuntime, NoImprovement
     from .terrain import Terrain
 

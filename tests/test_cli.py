@@ -473,7 +473,7 @@ def test_every_command_has_its_module():
     assert (
         list(COMMANDS)
         == list(sub.choices)
-        == ["solve", "evaluate", "plot", "front", "pareto", "compare", "info"]
+        == ["solve", "evaluate", "replan", "plot", "front", "pareto", "compare", "info"]
     )
     for name, module in COMMANDS.items():
         assert callable(importlib.import_module(module).run), name

@@ -267,6 +267,11 @@ EXAMPLES = {
         "sine-jax evaluate out/compare.json --json -",
         "sine-jax evaluate out/front.json",
     ],
+    "replan": [
+        "sine-jax replan out/eil51.json --state state.json --time-limit 2 --json out/replan.json",
+        "sine-jax replan out/eil51.json --state state.json --routes   # state.json: "
+        '{"done": [5, 9], "failed": [1], "positions": [9, null, [30.5, 41.0]]}',
+    ],
     "plot": [
         "sine-jax plot out/eil51.json --plot out/eil51.png",
         "sine-jax plot out/field.json --html out/field.html --geojson out/field.geojson --csv out/stops.csv",
@@ -398,6 +403,39 @@ def _add_evaluate(sub) -> None:
     _add_quiet(p)
 
 
+def _add_replan(sub) -> None:
+    """``replan``: re-solve a saved solution after robots failed or targets changed."""
+    p = _command(
+        sub,
+        "replan",
+        help="re-solve a saved solution after targets were visited, robots failed, targets changed",
+        description="Read a JSON file written by solve and a state (JSON: positions, done, failed, added, "
+        "removed), build the problem that is left (each surviving robot from where it is to where it "
+        "ends) and solve it warm from the saved routes; print each robot's new route length and change.",
+    )
+    _add_saved_args(p)
+    p.add_argument(
+        "--state",
+        required=True,
+        metavar="STATE.json",
+        help='the state: {"positions": [...], "done": [...], "failed": [...], "added": [...], '
+        '"removed": [...]} (every field optional; node ids 0-based, a point as [x, y])',
+    )
+    p.add_argument(
+        "--time-limit",
+        type=float,
+        default=None,
+        metavar="SEC",
+        help="wall seconds of the search, compilation included (default: sine+'s default ILS rounds)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
+    p.add_argument("--routes", action="store_true", help="print every robot's new visiting order")
+    p.add_argument(
+        "--json", metavar="OUT", help="write the replanned routes as JSON (sine_jax.replan/1; '-': stdout)"
+    )
+    _add_quiet(p)
+
+
 def _add_plot(sub) -> None:
     """``plot``: draw or export a saved solution."""
     p = _command(
@@ -521,6 +559,7 @@ def _add_info(sub) -> None:
 SUBPARSERS: dict[str, Callable[[argparse._SubParsersAction], None]] = {
     "solve": _add_solve,
     "evaluate": _add_evaluate,
+    "replan": _add_replan,
     "plot": _add_plot,
     "front": _add_front,
     "pareto": _add_pareto,
