@@ -12,7 +12,7 @@ from conftest import max_traces, unbatched
 
 import sine_jax as sj
 from sine_jax import algorithms
-from sine_jax.algorithms import ALGORITHMS
+from sine_jax.algorithms import ALGORITHMS, AlgorithmSpec
 from sine_jax.colony.types import as_params
 from sine_jax.layout import prepare
 from sine_jax.solver import solve, solve_batch
@@ -47,7 +47,7 @@ PER_ROBOT = sj.Problem(sj.Instance.from_coords(_XY, name="u18"), 3, depots=(0, 5
 def _compiled_loop(name):
     """Skip entries that run several phases (``sine+``: tested in test_plus.py) in the tests
     that look inside the single-run compiled chunk."""
-    if ALGORITHMS[name].pipeline is not None:
+    if type(ALGORITHMS[name]).phases is not AlgorithmSpec.phases:  # phases after the colony
         pytest.skip(f"{name} runs several phases as a batch, not one compiled loop")
 
 
@@ -117,9 +117,9 @@ def test_compile_once(name):
     """Other Params values, λ and seeds reuse the compiled chunk (no retrace)."""
     _compiled_loop(name)
     prep = prepare(CIRCLES, greedy=ALGORITHMS[name].greedy, **KW)
-    fields = set(ALGORITHMS[name].params._fields)
+    fields = set(ALGORITHMS[name].config._fields)
 
-    def only(**kw):  # the knobs this algorithm's family has
+    def only(**kw):  # the knobs this algorithm reads
         return {k: v for k, v in kw.items() if k in fields}
 
     with max_traces(1):

@@ -2,7 +2,8 @@
 
 :data:`ALGORITHMS` is built here from the spec values of :mod:`.colonies` (SINE, the paper's
 baselines, GA, SA) and :mod:`.sine_plus`; nothing registers itself on import. Tests, the CLI
-and the experiments loop over it.
+and the experiments loop over it. Each value is one algorithm object
+(:class:`~.spec.AlgorithmSpec`) with its own config type (:mod:`.config`).
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ from __future__ import annotations
 from types import MappingProxyType
 
 from . import colonies, sine_plus
+from .config import AlgorithmConfig
 from .spec import AlgorithmSpec, Phase
 
 
@@ -34,4 +36,4 @@ def get(name: str) -> AlgorithmSpec:
         raise ValueError(f"algorithm: unknown algorithm {name!r}; known: {', '.join(ALGORITHMS)}") from None
 
 
-__all__ = ["ALGORITHMS", "AlgorithmSpec", "Phase", "get"]
+__all__ = ["ALGORITHMS", "AlgorithmConfig", "AlgorithmSpec", "Phase", "get"]

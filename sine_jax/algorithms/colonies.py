@@ -28,6 +28,12 @@ from .spec import AlgorithmSpec
 #: The ``local_search=`` option's device functions, handed to every colony's engine spec.
 LOCAL_SEARCH = LocalSearch(improve=hook.improve_ants, polish=hook.polish_best)
 
+#: The Params fields every colony with the shared construction reads (each algorithm's
+#: ``uses`` adds its rule's own): the objective (λ, μ, the front's ε), construction's
+#: exponents and backbone factor (α, β, γ, ω), evaporation ρ, deposit Q and τ0's scale.
+#: tests/test_protocol.py checks each ``uses`` against the fields its compiled chunk reads.
+COLONY_USES = ("lam", "mu", "eps", "alpha", "beta", "gamma", "omega", "rho", "Q", "tau0")
+
 
 def _spec(
     *,
@@ -51,6 +57,7 @@ def _spec(
 
 SINE = _spec(
     name="sine",
+    uses=(*COLONY_USES, "kappa", "seed_weight"),
     rule=chain(R.evaporate(), R.deposit_all(backbone_boost=True)),
     defaults={},
     seed_best=True,
@@ -66,6 +73,7 @@ SINE = _spec(
 
 ACO = _spec(
     name="aco",
+    uses=COLONY_USES,
     rule=chain(R.evaporate(), R.deposit_all(backbone_boost=False)),
     defaults={"gamma": 0.0, "kappa": 0.0},
     doc=(
@@ -101,6 +109,7 @@ _tau_init_dl = B.make_tau_init_dl(n_colonies=2)
 
 AR_ACO = _spec(
     name="ar-aco",
+    uses=(*COLONY_USES, "n_rank"),
     rule=chain(R.evaporate(), B.rank_deposit()),
     defaults={**NO_PRIOR, "n_rank": 6.0},
     faithful="substitute",
@@ -114,6 +123,7 @@ AR_ACO = _spec(
 )
 DL_ACO = _spec(
     name="dl-aco",
+    uses=(*COLONY_USES, "elite", "migrate", "p_best"),
     rule=B.dl_aco(),
     defaults={**NO_PRIOR, "elite": 25.0, "migrate": 20.0},
     construct=_construct_dl,
@@ -129,8 +139,16 @@ DL_ACO = _spec(
         "tour improved by 2-opt. τ carries a leading colony axis (2, m, W, W)."
     ),
 )
+#: IE-ACO's own fields: its schedules (α, β, the ε-greedy share, entropy-controlled ρ), its
+#: τ0 boost on k-nearest-neighbour edges and MMAS clipping. Its greedy share q0_t comes from
+#: the ε schedule, so ``q0`` is not one of them.
+IE_ACO_USES = (
+    "alpha_end", "beta_end", "eps_start", "eps_end", "rho_min", "rho_max", "knn_boost", "p_best",
+)  # fmt: skip
+
 IE_ACO = _spec(
     name="ie-aco",
+    uses=(*COLONY_USES, *IE_ACO_USES),
     rule=chain(R.evaporate(), B.ieaco_update()),
     defaults={
         **NO_PRIOR,
@@ -159,6 +177,7 @@ IE_ACO = _spec(
 )
 SMOOTH_ACO = _spec(
     name="smooth-aco",
+    uses=(*COLONY_USES, "delta", "p_best", "stall"),
     rule=chain(R.evaporate(), R.deposit_all(backbone_boost=False), B.smooth_bounds()),
     defaults={**NO_PRIOR, "stall": 50.0, "delta": 0.5},
     faithful="substitute",
@@ -171,6 +190,7 @@ SMOOTH_ACO = _spec(
 )
 MMAS = _spec(
     name="mmas",
+    uses=(*COLONY_USES, "p_best", "stall"),
     rule=chain(R.evaporate(), B.mmas()),
     defaults={**NO_PRIOR, "p_best": 0.05, "stall": 250.0},
     tau_init=B.tau_init_mmas,
@@ -184,6 +204,7 @@ MMAS = _spec(
 )
 ACS = _spec(
     name="acs",
+    uses=("lam", "mu", "eps", "alpha", "beta", "rho", "Q", "tau0", "q0", "xi"),
     rule=B.acs_global(),
     defaults={**NO_PRIOR, "q0": 0.9, "xi": 0.1},
     construct=make_construct_acs(B.acs_tau0),

@@ -35,7 +35,7 @@ import jax
 import jax.numpy as jnp
 
 from ..colony.types import Params
-from ..layout import Prepared, check_memory, nearest_slots, point_distances, prepare, use_points
+from ..layout import Prepared, check_memory, ls_options, nearest_slots, point_distances, prepare, use_points
 from ..local_search.core import local_search
 from ..local_search.form import flat_ends, flat_targets, slot_ls_arrays
 from ..local_search.ils import to_flat, to_local
@@ -43,9 +43,10 @@ from ..metric import PointDistances
 from ..objectives import device_objective, tour_lengths
 from ..pheromone import rules as R
 from ..pheromone.base import chain
+from ..problem.constraints import refuse_unsupported
 from ..problem.problem import Problem
 from ..search.spec import Spec
-from .colonies import LOCAL_SEARCH
+from .colonies import COLONY_USES, LOCAL_SEARCH
 
 # The options and the phases live in their own modules; their names stay sine+'s.
 from .plus_options import ACTIVE as ACTIVE
@@ -183,21 +184,37 @@ def choose_partition(problem: Problem, lams) -> str:
     return "split" if all(lam >= edge for lam in lams) else "kmeans"
 
 
-@dataclass(frozen=True)
-class PlusPipeline:
-    """sine+ as one :class:`~sine_jax.algorithms.spec.Pipeline`: :class:`PlusOptions`
-    (:func:`parse_options`), :func:`prepare_plus`, :func:`engine_for`, :func:`phases` (the
-    ILS or HGS phase) and :func:`colony_share`."""
+@dataclass(frozen=True, eq=False)
+class PlusAlgorithm(AlgorithmSpec):
+    """sine+ as one algorithm object: the registry's :class:`AlgorithmSpec` with its own
+    options (:class:`PlusOptions`, :func:`parse_options`), preparation (:func:`prepare_plus`),
+    engine spec (:func:`engine_for`), later phases (:func:`phases`: the ILS or HGS phase) and
+    time split (:func:`colony_share`)."""
 
-    options: type = PlusOptions
+    @property
+    def options(self) -> type[PlusOptions]:
+        """:class:`PlusOptions`."""
+        return PlusOptions
 
-    def parse(self, opts: dict) -> PlusOptions:
-        return parse_options(opts)
+    def parse_options(self, kw: dict, local_search=None) -> PlusOptions:
+        """:class:`PlusOptions` from ``kw``; the ``local_search`` option maps onto its
+        per-iteration LS (``n_ls``, ``ls_moves``; the ILS always moves between robots)."""
+        ls = ls_options(local_search)
+        if ls is not None:
+            kw = {"n_ls": ls["ants"], "ls_moves": ls["moves"], **kw}
+        return parse_options(kw)
 
-    def prepare(self, problem, n_ants, partition, candidates, *, seed, chunk) -> Prepared:
-        return prepare_plus(problem, n_ants, partition, candidates, seed=seed, chunk=chunk)
+    def prepare(
+        self, problem, n_ants, partition, candidates, *, seed, chunk, local_search=None, prepared=None
+    ) -> Prepared:
+        """``prepared`` (which must be :func:`prepare_plus`'s), or :func:`prepare_plus`'s arrays
+        (the ``local_search`` option is one of :class:`PlusOptions`: :meth:`parse_options`)."""
+        refuse_unsupported(problem if prepared is None else prepared.problem, self.name)
+        if prepared is not None and prepared.arrays.ls is None:
+            raise ValueError(f"prepared: {self.name!r} needs its own preparation (sine_plus.prepare_plus)")
+        return prepared or prepare_plus(problem, n_ants, partition, candidates, seed=seed, chunk=chunk)
 
-    def engine(self, opt: PlusOptions) -> Spec:
+    def engine_for(self, opt: PlusOptions) -> Spec:
         return engine_for(opt)
 
     def phases(self, prep, params, keys, opt: PlusOptions, time_limit: float | None) -> list[Phase]:
@@ -207,15 +224,15 @@ class PlusPipeline:
         return colony_share(problem, opt)
 
 
-SPEC = AlgorithmSpec(
+SPEC = PlusAlgorithm(
     name="sine+",
     engine=_ENGINE,
     params=Params,
     defaults={"elite": 5.0},
+    uses=(*COLONY_USES, "kappa", "seed_weight", "elite"),
     faithful="ours",
     partition=choose_partition,
     chunk=25,
-    pipeline=PlusPipeline(),
     doc=(
         "sine+ (ours): SINE's ψ/κ backbone prior and Christofides seed on a partition chosen "
         "from the problem (the Christofides tour cut for least total where the total dominates J "

@@ -21,7 +21,7 @@ def run_kwargs(args) -> dict[str, Any]:
     """The keywords of :func:`sine_jax.solve` from the run arguments: the run settings and
     every ``--param`` (known to some registered algorithm), ``--lam`` and ``--mu``."""
     params = param_pairs(args.param)
-    known = sorted({f for spec in ALGORITHMS.values() for f in spec.params._fields})
+    known = sorted({f for spec in ALGORITHMS.values() for f in spec.config._fields})
     unknown = sorted(set(params) - set(known))
     if unknown:
         raise UsageError(f"param: unknown parameter {unknown[0]!r}; known: {', '.join(known)}")
@@ -57,9 +57,9 @@ def run_kwargs(args) -> dict[str, Any]:
 
 
 def for_algorithm(name: str, kw: dict) -> dict:
-    """``kw`` with only the Params fields that ``name``'s family has (``--param`` values given
-    to a ``compare`` apply to the algorithms that know them)."""
-    fields = set(ALGORITHMS[name].params._fields) | {"lam", "mu"}
+    """``kw`` with only the config fields of ``name`` (``--param`` values given to a
+    ``compare`` apply to the algorithms that read them)."""
+    fields = set(ALGORITHMS[name].config._fields) | {"lam", "mu"}
     opts = ALGORITHMS[name].options
     keep = fields | RUN_KEYS | (set(opts._fields) if opts is not None else set())
     return {k: v for k, v in kw.items() if k in keep}

@@ -22,10 +22,10 @@ import numpy as np
 
 from .. import _device, _stop, sharding
 from .. import algorithms as _alg
+from ..algorithms.config import AlgorithmConfig
 from ..algorithms.spec import AlgorithmSpec, Phase
 from ..colony.types import as_params
-from ..layout import Prepared, check_int, ls_options, prepare, with_local_search
-from ..problem.constraints import refuse_unsupported
+from ..layout import Prepared
 from ..problem.problem import Problem
 from ..search import colony as colony_driver
 from ..search.spec import Spec
@@ -36,120 +36,75 @@ from .result import Result, check_range, result_from_routes
 
 # ------------------------------------------------------------------------------ parameters
 def params_for(spec: AlgorithmSpec, overrides: dict):
-    """The run's Params (``spec``'s family, its defaults, then ``overrides``), every field
-    validated by the family's own ranges (``checked``: ``ValueError`` naming the field and
-    value)."""
-    cls = spec.params
-    for k in overrides:
-        if k not in cls._fields:
-            raise ValueError(
-                f"params: unknown parameter {k!r} for {spec.name!r}; known: {', '.join(cls._fields)}"
-            )
-    return cls(**{**spec.defaults, **overrides}).checked()
+    """The device Params of one run: ``spec``'s config (:attr:`AlgorithmSpec.config`) from
+    ``overrides``, validated once as it is built (``ValueError`` naming the field and value,
+    or a field the algorithm does not read and the algorithm), as its family's pytree."""
+    return spec.config.from_kwargs(overrides).params()
+
+
+def _is_list(v) -> bool:
+    return isinstance(v, (list, tuple, np.ndarray))
+
+
+def _configs(spec: AlgorithmSpec, config: AlgorithmConfig | None, params: dict) -> list[AlgorithmConfig]:
+    """One config per combination of the values in ``params`` (a list: each value; the
+    last keyword varying fastest), from ``config`` (or the algorithm's defaults); each is
+    validated once, as it is built."""
+    cls = spec.config
+    if config is not None and type(config) is not cls:
+        raise ValueError(f"config: a {type(config).__name__}, not {spec.name!r}'s {cls.__name__}")
+    cls.check_names(params)
+    names, values = list(params), []
+    for k, v in params.items():
+        v = list(v) if _is_list(v) else [v]
+        if not v:
+            raise ValueError(f"{k}: need at least one value, got an empty list")
+        values.append(v)
+    if config is not None and not names:
+        return [config]
+    make = cls if config is None else config.replace
+    return [make(**dict(zip(names, c))) for c in itertools.product(*values)]
+
+
+def _settings(spec: AlgorithmSpec, n_ants, partition, local_search, config, params: dict, lams=None):
+    """The checked settings of a run: ``(n_ants, options, configs)`` — the algorithm's
+    options value (sine+'s; ``None`` for the others) and one config per combination of the
+    list-valued Params keywords (``lams`` first)."""
+    n_ants = spec.check_run(n_ants, partition, local_search)
+    params = dict(params)
+    names = spec.options._fields if spec.options is not None else ()
+    opt = spec.parse_options({k: params.pop(k) for k in list(params) if k in names}, local_search)
+    if lams is not None:
+        if "lam" in params:
+            raise ValueError("lams: give the λ values as lams= or as lam=, not both")
+        params = {"lam": list(lams), **params}
+    return n_ants, opt, _configs(spec, config, params)
+
+
+def check_settings(
+    algorithm: str,
+    n_ants: int = 50,
+    partition=None,
+    local_search=None,
+    config: AlgorithmConfig | None = None,
+    **params: Any,
+) -> None:
+    """Every check of a run's settings that needs no prior or device work: the algorithm,
+    its config (each value of the Params keywords, scalars or lists), its options,
+    ``n_ants`` and joint allocation. ``solve_batch`` makes the same checks once, as it
+    builds the run's configs; a command that runs several algorithms calls this for each
+    before the first solve."""
+    _settings(_alg.get(algorithm), n_ants, partition, local_search, config, params)
 
 
 def _prepared_for(
     spec: AlgorithmSpec, prepared, problem, n_ants, partition, candidates, seed, chunk, local_search
-):
-    """``prepared``, or a fresh preparation for ``spec``; with the ``local_search`` option
-    attached for the one-phase algorithms; refuses joint allocation where ``spec`` cannot
-    build through the shared construction (:func:`sine_jax.colony.construct.construct`) and
-    refuses the fleet's constraints ``spec`` cannot search under (``refuse_unsupported``)."""
-    refuse_unsupported(problem if prepared is None else prepared.problem, spec.name)
-    if spec.pipeline is not None:
-        if prepared is not None and prepared.arrays.ls is None:
-            raise ValueError(f"prepared: {spec.name!r} needs its own preparation (sine_plus.prepare_plus)")
-        return prepared or spec.pipeline.prepare(
-            problem, n_ants, partition, candidates, seed=seed, chunk=chunk
-        )
-    sparse_ok = spec.kind == "colony" and colony_driver.supports_sparse(spec.engine)
-    if prepared is not None and prepared.cfg.sparse and not sparse_ok:
-        raise ValueError(
-            f"prepared: built with the sparse layout, which {spec.name!r} cannot run (its update "
-            f"reads the dense pheromone); use prepare(..., sparse=False)"
-        )
-    prep = prepared or prepare(
-        problem,
-        n_ants,
-        partition,
-        candidates,
-        seed=seed,
-        chunk=chunk,
-        greedy=spec.greedy,
-        sparse="auto" if sparse_ok else False,
-    )
-    if prep.cfg.joint:
-        _check_joint(spec)
-    return with_local_search(prep, ls_options(local_search))
-
-
-def _default_partition(spec: AlgorithmSpec, problem: Problem, lams: Sequence[float]) -> str:
-    """The algorithm's default partition — a fixed method, or chosen from the problem and the
-    run's λ values (sine+) — or k-means where it needs coordinates the instance does not have
-    (explicit weights: the angle partition is undefined there)."""
-    method = spec.partition(problem, lams) if callable(spec.partition) else spec.partition
-    if method == "angle" and problem.instance.coords is None:
-        return "kmeans"
-    return method
-
-
-def _lams(spec: AlgorithmSpec, params: dict, lams: Sequence[float] | None = None) -> list[float]:
-    """The λ values a run will use: ``lams``, else ``params["lam"]`` (a value or a list), else
-    the family's default."""
-    if lams is not None:
-        return [float(v) for v in lams]
-    lam = params.get("lam", spec.params(**spec.defaults).lam)
-    return [float(v) for v in np.atleast_1d(np.asarray(lam, dtype=np.float64))]
-
-
-def _check_joint(spec: AlgorithmSpec) -> None:
-    if not spec.joint:
-        raise ValueError(
-            f"partition: 'joint' is not supported by {spec.name!r} (its own construction "
-            f"or population search assumes a fixed split); use a partition method"
-        )
-
-
-def check_settings(
-    algorithm: str, n_ants: int = 50, partition=None, local_search=None, **params: Any
-) -> None:
-    """Every check of a run's settings that needs no prior or device work: the algorithm,
-    its Params (scalars or lists: each value), its options, ``n_ants`` and joint allocation.
-    ``solve`` and ``solve_batch`` call it first; a command that runs several algorithms calls
-    it for each before the first solve."""
-    spec = _alg.get(algorithm)
-    n_ants = check_int("n_ants", n_ants)
-    lo, mult = spec.ants
-    if n_ants < lo or n_ants % mult:
-        extra = f" and a multiple of {mult}" if mult > 1 else ""
-        raise ValueError(f"n_ants: {spec.name!r} needs at least {lo} ants{extra}, got {n_ants}")
-    if isinstance(partition, str) and partition == "joint":
-        _check_joint(spec)
-    params = dict(params)
-    _options(spec, params, local_search)
-    if spec.pipeline is None:
-        ls_options(local_search)
-    lists = {k: list(v) for k, v in params.items() if isinstance(v, (list, tuple, np.ndarray))}
-    for k, v in lists.items():
-        if not v:
-            raise ValueError(f"{k}: need at least one value, got an empty list")
-    first = {k: (lists[k][0] if k in lists else v) for k, v in params.items()}
-    params_for(spec, first)
-    for k, v in lists.items():
-        for x in v[1:]:
-            params_for(spec, {**first, k: x})
-
-
-def _options(spec: AlgorithmSpec, params: dict, local_search):
-    """Pop ``spec``'s pipeline options (sine+'s) out of ``params``; the ``local_search``
-    option maps onto them (sine+'s per-iteration LS; its ILS always moves between robots)."""
-    if spec.pipeline is None:
-        return None
-    opts = {k: params.pop(k) for k in list(params) if k in spec.pipeline.options._fields}
-    ls = ls_options(local_search)
-    if ls is not None:
-        opts = {"n_ls": ls["ants"], "ls_moves": ls["moves"], **opts}
-    return spec.pipeline.parse(opts)
+) -> Prepared:
+    """``spec.prepare``: ``prepared``, or the algorithm's fresh preparation of ``problem``."""
+    return spec.prepare(
+        problem, n_ants, partition, candidates, seed=seed, chunk=chunk, local_search=local_search,
+        prepared=prepared,
+    )  # fmt: skip
 
 
 # ------------------------------------------------------------------------------ compiled pieces
@@ -237,6 +192,7 @@ def solve(
     prepared: Prepared | None = None,
     local_search: bool | int | dict | None = None,
     stop: stops.Criterion | None = None,
+    config: AlgorithmConfig | None = None,
     **params: Any,
 ) -> Result:
     """Solve ``problem`` with a registered algorithm.
@@ -263,8 +219,11 @@ def solve(
         solutions, or ``{"ants": 2, "moves": 100, "inter": ...}`` (see
         :func:`sine_jax.layout.ls_options`). Works with every registered algorithm; moves
         between robots need ``partition="joint"``. Off by default (the paper's methods have none).
-      **params: any field of the algorithm's Params (``lam``, ``alpha``, ``kappa`` …), and
-        sine+'s options (``ils_steps`` …).
+      config: the algorithm's config (``sj.ALGORITHMS[algorithm].config(rho=0.3)``: frozen,
+        validated when it was built); ``**params`` then change its fields.
+      **params: any field of the algorithm's config (``spec.config._fields``: ``lam``,
+        ``alpha``, ``kappa`` … — only those it reads; another is a ``ValueError`` naming it),
+        and sine+'s options (``ils_steps`` …).
       stop: a stopping criterion instead of ``n_iters`` / ``time_limit`` / ``patience``:
         ``sj.MaxIterations(n)``, ``sj.MaxRuntime(seconds)``, ``sj.NoImprovement(n)`` or any
         ``|`` of them (:mod:`sine_jax.solver.stop`); the iteration budget is its least
@@ -275,7 +234,7 @@ def solve(
     seed = check_seed("seed", seed)
     spec = _alg.get(algorithm)
     for k, v in params.items():
-        if k in spec.params._fields and isinstance(v, (list, tuple, np.ndarray)):
+        if k in spec.config._fields and _is_list(v):
             raise ValueError(f"{k}: solve takes one value, got {v!r} (solve_batch runs a list)")
     return solve_batch(
         problem,
@@ -294,6 +253,7 @@ def solve(
         shard=False,
         local_search=local_search,
         stop=stop,
+        config=config,
         **params,
     )[0]
 
@@ -357,6 +317,7 @@ def solve_batch(
     shard: bool = True,
     local_search: bool | int | dict | None = None,
     stop: stops.Criterion | None = None,
+    config: AlgorithmConfig | None = None,
     **params: Any,
 ) -> list[Result]:
     """Many runs in one compiled, ``vmap``-ed call: the grid seeds × lams × (any Params field
@@ -376,49 +337,33 @@ def solve_batch(
         raise ValueError("seeds: need at least one seed")
     partition_seed = check_seed("partition_seed", partition_seed)
     crit = stops.from_arguments(n_iters, time_limit, patience, stop)
-    grid = {"lam": list(lams)} if lams is not None else {}
-    check_settings(algorithm, n_ants, partition, local_search, **grid, **params)
+    n_ants, opt, configs = _settings(spec, n_ants, partition, local_search, config, params, lams)
     if partition is None:
-        partition = _default_partition(spec, problem, _lams(spec, params, lams))
+        partition = spec.default_partition(problem, [c.lam for c in configs])
     chunk = default_chunk(spec, problem, n_ants) if chunk is None else chunk
-    params = dict(params)
-    opt = _options(spec, params, local_search)
-    grid_names, grid_vals = [], []
-    if lams is not None:
-        grid_names.append("lam")
-        grid_vals.append(list(lams))
-    scalars = {}
-    for k, v in params.items():
-        if isinstance(v, (list, tuple, np.ndarray)):
-            grid_names.append(k)
-            grid_vals.append(list(v))
-        else:
-            scalars[k] = v
-    combos = list(itertools.product(seeds, *grid_vals))
-    plist = [params_for(spec, {**scalars, **dict(zip(grid_names, c[1:]))}) for c in combos]
-    ls_opt = None if opt is not None else local_search
+    run_seeds = [s for s in seeds for _ in configs]
+    plist = [c.params() for _ in seeds for c in configs]  # the device pytrees, not checked again
     with _stop.handling():
         tp = time.perf_counter()
         prep = _stop.call(
             _prepared_for, spec, prepared, problem, n_ants, partition, candidates, partition_seed, chunk,
-            ls_opt,
+            local_search,
         )  # fmt: skip
         prepare_time = time.perf_counter() - tp
-        out = _run_batch(spec, prep, combos, plist, opt, crit, t0, progress, shard)
-    return _results(prep, spec, [c[0] for c in combos], plist, out, time.perf_counter() - t0, prepare_time)
+        out = _run_batch(spec, prep, run_seeds, plist, opt, crit, t0, progress, shard)
+    return _results(prep, spec, run_seeds, plist, out, time.perf_counter() - t0, prepare_time)
 
 
-def _run_batch(spec, prep, combos, plist, opt, crit: stops.Criterion, t0, progress, shard):
-    """The batch's device arrays, its phases (compiled through :func:`sine_jax._stop.call`)
-    and the loop over them until ``crit`` holds."""
+def _run_batch(spec: AlgorithmSpec, prep, seeds, plist, opt, crit: stops.Criterion, t0, progress, shard):
+    """The batch's device arrays, the algorithm's phases (compiled through
+    :func:`sine_jax._stop.call`) and the loop over them until ``crit`` holds."""
     n_iters, time_limit = stops.iterations(crit), stops.runtime(crit)
-    pipe = spec.pipeline
-    espec = spec.engine if pipe is None else pipe.engine(opt)
+    espec = spec.engine_for(opt)
     cfg, arrays = replace(prep.cfg, lockstep=True), prep.arrays
     # Pad the batch to a multiple of the device count and shard it (one device: unchanged).
-    n_pad = sharding.padded_size(len(combos)) - len(combos) if shard else 0
+    n_pad = sharding.padded_size(len(seeds)) - len(seeds) if shard else 0
     plist_p = plist + [plist[-1]] * n_pad
-    seeds_p = [int(c[0]) for c in combos] + [int(combos[-1][0])] * n_pad
+    seeds_p = [int(s) for s in seeds] + [int(seeds[-1])] * n_pad
     pj = jax.tree.map(
         lambda *xs: _device.put(np.array(xs, dtype=np.float32)), *[as_params(p) for p in plist_p]
     )
@@ -431,12 +376,8 @@ def _run_batch(spec, prep, combos, plist, opt, crit: stops.Criterion, t0, progre
         states, h = _chunk_batch(states, arrays, pj, n_j, cfg, espec)
         return states, np.stack([sharding.to_host(x) for x in h], axis=-1)  # (B, chunk, 3)
 
-    more = (
-        []
-        if pipe is None
-        else _stop.call(pipe.phases, replace(prep, arrays=arrays), pj, keys, opt, time_limit)
-    )
-    share = pipe.colony_share(prep.problem, opt) if pipe is not None and more else 1.0
+    more = _stop.call(spec.phases, replace(prep, arrays=arrays), pj, keys, opt, time_limit)
+    share = spec.colony_share(prep.problem, opt) if more else 1.0
     phases = [_colony_phase(prep, spec.kind, run, n_iters, share), *more]
     tc = time.perf_counter()
     states = _stop.call(_init_batch, keys, arrays, pj, cfg, espec)  # its first call compiles (counted)
@@ -446,6 +387,6 @@ def _run_batch(spec, prep, combos, plist, opt, crit: stops.Criterion, t0, progre
         t0=t0,
         stop=crit,
         progress=progress,
-        desc=spec.name if len(combos) == 1 else f"{spec.name} ×{len(combos)}",
+        desc=spec.name if len(seeds) == 1 else f"{spec.name} ×{len(seeds)}",
         compile_time=time.perf_counter() - tc,
     )
