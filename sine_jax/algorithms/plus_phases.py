@@ -109,17 +109,11 @@ def _pop_b(st, ls, params, n_steps, has_depot, opt, n_targets, length, batched=T
 
 
 def pop_options(iopt: ILSOptions, opt: PlusOptions) -> PopOptions:
-    """The population search's static options: its size from ``opt``, its education's scan
-    (full or don't-look bits) and its first population's kicks as the ILS's."""
-    return PopOptions(
-        size=opt.pop_size,
-        children=opt.children,
-        moves=opt.ils_moves,
-        active=iopt.active,
-        sweep=iopt.sweep,
-        kick=opt.kick,
-        kick_cross=opt.kick_cross,
-    )
+    """The population search's static options: its size from ``opt``; its education's move
+    cap and scan (full or don't-look bits) and its first population's kicks those of the ILS
+    (``iopt``, :func:`~.plus_options.ils_options` of ``opt``)."""
+    as_ils = {f: getattr(iopt, f) for f in ("moves", "active", "sweep", "kick", "kick_cross")}
+    return PopOptions(size=opt.pop_size, children=opt.children, **as_ils)
 
 
 def _best_routes(st) -> tuple[np.ndarray, np.ndarray]:
