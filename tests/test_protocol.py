@@ -191,6 +191,9 @@ def test_each_distinct_config_is_checked_once(monkeypatch):
     calls.clear()
     sj.solve(PROB, "sine", n_ants=8, n_iters=2, config=cfg)
     assert calls == []
+    sj.solve_batch(PROB, "sine", n_ants=8, n_iters=2, config=cfg, kappa=[0.5, 2.0])  # a config swept
+    assert calls == [(0.3, 0.5), (0.3, 2.0)]
+    calls.clear()
     api.check_settings("sine", 8, lam=[0.1, 0.2])
     assert calls == [(0.1, 1.0), (0.2, 1.0)]
 

@@ -326,7 +326,8 @@ def solve_batch(
     Each run equals ``solve(problem, algorithm, seed=s, lam=l, …)`` with the same settings.
     With several devices (``jax.devices()``) the batch axis is sharded over them (``shard``),
     with results identical to one device. ``patience`` (``NoImprovement``) stops once every
-    run stalled; ``stop`` as in :func:`solve`.
+    run stalled; ``stop`` and ``config`` as in :func:`solve` (keywords and ``lams`` given as
+    lists sweep the config's fields).
     Changing parameter values does not recompile; the partition is shared (computed with
     ``partition_seed``, never with a run seed, so a run does not depend on its batch).
     """
