@@ -28,10 +28,11 @@ def check_initial(spec: AlgorithmSpec, opt, problem: Problem, initial: Sequence)
       ValueError: naming ``initial`` where ``spec`` cannot start from routes (only sine+ with
         ``search="ils"`` can), or the route at fault (:func:`sine_jax.validate`).
     """
-    if spec.pipeline is None or getattr(opt, "search", None) != "ils":
+    plus = isinstance(spec, sine_plus.PlusAlgorithm)
+    if not plus or getattr(opt, "search", None) != "ils":
         raise ValueError(
             f"initial: only 'sine+' with search='ils' starts from given routes, not {spec.name!r}"
-            + ("" if spec.pipeline is None else f" with search={opt.search!r}")
+            + ("" if not plus else f" with search={opt.search!r}")
         )
     try:
         return validate(problem, initial, check_range=False)
