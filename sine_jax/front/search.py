@@ -9,7 +9,8 @@ fills the front with ε-constraint searches, all seeds × ``points`` searches in
    batch, and at ``λ = 1`` from the Christofides tour cut into the routes of least total where
    sine+ alone would cut it (:func:`~sine_jax.algorithms.sine_plus.choose_partition`; else in
    the same batch).
-2. **ε rounds** (the rest, :data:`ROUNDS` rounds): the ILS alone, batched over every seed ×
+2. **ε rounds** (the rest, :data:`ROUNDS` rounds): the ILS alone (its LS on don't-look bits,
+   :data:`EPS_ROUND_OPTIONS`), batched over every seed ×
    ``points`` members: the two ends continue (``λ = 0`` and ``λ = 1`` from the archive's best
    solution for each; the archive also holds the Christofides tour cut for least total and
    for least max, :func:`seed_points`), one ε search probes below the least max found
@@ -23,7 +24,7 @@ Every solution any member ends with joins the archive; the :class:`~.model.Front
 archive's non-dominated points, each re-scored on the host in float64. ``method="lambda"`` is
 the plain weighted-sum sweep (:func:`lambda_grid`, any algorithm) for the whole time. The
 shares and counts here were chosen on the development cells of ``benchmarks/front.py``
-(docs/benchmarks/front.md gives the measurements).
+(docs/front.md gives the measurements).
 """
 
 from __future__ import annotations
@@ -61,6 +62,13 @@ ROUNDS = 3
 PROBE_STEP = 0.03
 PROBE_GROW = 1.5
 PROBE_SHRINK = 0.5
+#: The ε rounds' sine+ options where the caller gives none: don't-look bits (each round's LS
+#: scans the nodes the kick changed, :data:`~sine_jax.algorithms.sine_plus.ACTIVE` per trip,
+#: then sweeps every node; more ILS rounds per second than full scans). The ends' first searches
+#: keep sine+'s own defaults. Chosen on the development cells of benchmarks/front.py
+#: (docs/front.md, "How these shares and counts were chosen"); soft range limits
+#: (``soft_range=True``) were tried there too and lost on lin318-5s-b.
+EPS_ROUND_OPTIONS: dict[str, Any] = {"active": sine_plus.ACTIVE}
 #: ``FrontPoint.source`` of an ε round's members: the two ends, the probe, the gap searches.
 _SOURCES = ("lambda", "lambda", "probe", "epsilon")
 
@@ -319,8 +327,8 @@ def _eps_rounds(prep, archive: list, seed_list, points: int, t0: float, time_lim
     final solution joins ``archive`` (in place). Returns the rounds run."""
     problem = prep.problem
     spec = _alg.get("sine+")
-    opt = sine_plus.parse_options({k: v for k, v in kw.items() if k in sine_plus.PlusOptions._fields})
-    opt = opt._replace(eps_bound=True)
+    given = {k: v for k, v in kw.items() if k in sine_plus.PlusOptions._fields}
+    opt = sine_plus.parse_options({**EPS_ROUND_OPTIONS, **given})._replace(eps_bound=True)
     base = params_for(spec, {k: v for k, v in kw.items() if k in Params._fields})
     B = len(seed_list) * points
     keys = seed_keys([s for s in seed_list for _ in range(points)])
