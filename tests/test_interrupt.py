@@ -116,7 +116,7 @@ def test_sigint_twice_at_random_moments_of_a_cold_run(tmp_path):
     start, loop = ref.when(r"^Problem\("), ref.when(r"\b0it\b")
     assert ref.wait() == 0, ref.text()
     end = ref.when(r"^wrote ")
-    solution = ref.when(r"best=")  # the bar's first best: the first chunk ended, a solution exists
+    solution = ref.when(r"\b[1-9][0-9]*it\b")  # the bar past 0 iterations: a chunk ended, a solution exists
     compile_time = _check_record(tmp_path / "ref.json")["compile_time"]
     prep = loop - compile_time  # the preparation ends about here; the compilation follows
     assert prep - start > 0.5 and compile_time > 2, (start, loop, compile_time)

@@ -203,36 +203,31 @@ def solve(
       problem: the :class:`~sine_jax.Problem`.
       algorithm: a name in :data:`sine_jax.ALGORITHMS` (default ``"sine+"``, the strongest;
         the paper's method is ``"sine"``).
-      seed: run seed (``seed → key`` happens here, once).
-      n_ants: ants per iteration. n_iters: iteration budget (``MaxIterations(n_iters)``).
-      time_limit: wall seconds; checked between chunks of ``chunk`` iterations
-        (``MaxRuntime(time_limit)``).
-      patience: stop after this many iterations without improvement (checked per chunk;
-        ``NoImprovement(patience)``).
+      seed: run seed (``seed → key`` happens here, once). n_ants: ants per iteration.
+        n_iters: iteration budget (``MaxIterations``).
+      time_limit: wall seconds, checked between chunks (``MaxRuntime``). patience: stop after
+        this many iterations without improvement, checked per chunk (``NoImprovement``).
       partition, candidates: see :func:`sine_jax.layout.prepare`; ``partition=None`` takes the
         algorithm's default (``"angle"`` for the paper's methods, ``"kmeans"`` for ``sine+``).
-      partition_seed: seed of a randomised partition (k-means' start); separate from ``seed``
-        so that a run gives the same result alone and in any batch.
+      partition_seed: seed of a randomised partition (k-means' start), not ``seed``: a run
+        gives the same result alone and in any batch.
       chunk: iterations per compiled chunk (``None``: the algorithm's default, 50; sine+ 25).
-      progress: show a progress bar (default off).
-      prepared: reuse a :func:`sine_jax.layout.prepare` result (skips the host priors).
+        progress: a progress bar (default off). prepared: a :func:`~sine_jax.layout.prepare`
+        result to reuse (skips the host priors).
       local_search: improve the iteration's best solutions and the best-so-far by local search
         under J(λ) every iteration (:mod:`sine_jax.local_search.hook`): ``True``, a number of
-        solutions, or ``{"ants": 2, "moves": 100, "inter": ...}`` (see
-        :func:`sine_jax.layout.ls_options`). Works with every registered algorithm; moves
-        between robots need ``partition="joint"``. Off by default (the paper's methods have none).
-      config: the algorithm's config (``sj.ALGORITHMS[algorithm].config(rho=0.3)``: frozen,
-        validated when it was built); ``**params`` then change its fields.
+        solutions, or ``{"ants": 2, "moves": 100, "inter": ...}`` (:func:`~sine_jax.layout.ls_options`);
+        any algorithm; moves between robots need ``partition="joint"``. Off by default.
+      config: the algorithm's frozen, validated config
+        (``sj.ALGORITHMS[algorithm].config(rho=0.3)``); ``**params`` change its fields.
       **params: any field of the algorithm's config (``spec.config._fields``: ``lam``,
         ``alpha``, ``kappa`` … — only those it reads; another is a ``ValueError`` naming it),
         and sine+'s options (``ils_steps`` …).
       stop: a stopping criterion instead of ``n_iters`` / ``time_limit`` / ``patience``:
         ``sj.MaxIterations(n)``, ``sj.MaxRuntime(seconds)``, ``sj.NoImprovement(n)`` or any
-        ``|`` of them (:mod:`sine_jax.solver.stop`); the iteration budget is its least
-        ``MaxIterations``, else :data:`DEFAULT_N_ITERS`.
-      initial: a solution to start from (``m`` routes; sine+ with ``search="ils"`` only): its
-        iterated local search starts there, the colony skipped (``Result.n_iters``: its
-        rounds; ``partition=None``: the routes' allocation). :func:`sine_jax.replan` uses it.
+        ``|`` of them (:mod:`sine_jax.solver.stop`; the budget: its least ``MaxIterations``).
+      initial: ``m`` routes to start from (sine+ with ``search="ils"``): its ILS starts there,
+        no colony (``n_iters``: its rounds); :func:`sine_jax.replan` uses it.
     Returns:
       a :class:`Result`.
     """
