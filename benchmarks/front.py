@@ -461,14 +461,34 @@ def ends(args) -> int:
             f"{out['ratio_max']:.4f}; least total front/single {out['ratio_total']:.4f}",
             flush=True,
         )
+    ends_table(rows, attempts)
+    return 0
+
+
+def ends_table(rows: list[dict], attempts: set) -> None:
+    """The ``ends`` rows of the given summaries' attempts, a line per cell (worst seed)."""
     done = [r for r in rows if r.get("kind") == "ends" and r.get("attempt") in attempts]
-    print("\n| cell | split | seeds | least max: front / λ=0 solve | least total: front / λ=1 solve |")
-    print("|---|---|---|---|---|")
-    for cell in sorted({r["cell"] for r in done}):
+    if not done:
+        return
+    order = {c[0]: i for i, c in enumerate(CELLS)}
+    print(
+        "\n| cell | split | seeds | per point s | least max: front / λ=0 solve | "
+        "least total: front / λ=1 solve |"
+    )
+    print("|---|---|---|---|---|---|")
+    for cell in sorted({r["cell"] for r in done}, key=lambda c: order.get(c, 99)):
         rs = [r for r in done if r["cell"] == cell]
         worst = (max(r["ratio_max"] for r in rs), max(r["ratio_total"] for r in rs))
-        print(f"| {cell} | {rs[0]['split']} | {len(rs)} | {worst[0]:.4f} (worst) | {worst[1]:.4f} (worst) |")
-    return 0
+        pp = np.mean([r["per_point"] for r in rs])
+        print(
+            f"| {cell} | {rs[0]['split']} | {len(rs)} | {pp:.2f} | {worst[0]:.4f} (worst) | "
+            f"{worst[1]:.4f} (worst) |"
+        )
+    ratios = [max(r["ratio_max"], r["ratio_total"]) for r in done]
+    print(
+        f"\nends: worst of both ends front/single {max(ratios):.4f} over {len(done)} (cell, seed) runs "
+        "(target ≤ 1.005)"
+    )
 
 
 # ------------------------------------------------------------------------------ table
@@ -547,6 +567,7 @@ def table(args, store: Path | None = None) -> int:
             r["dominated_ours_reported"] > 0 or r["dominated_ours_rescored"] > 0 for r in best.values()
         )
         print(f"dominated points in our reported fronts: {dom_total} of {len(best)} (cell, seed) runs")
+        ends_table(load(store), {r["attempt"] for r in best.values()})
     if args.figure:
         figure(args, list(best.values()))
     return 0

@@ -223,7 +223,7 @@ PANELS = [
         "",
         BENCH / "front.jsonl.gz",
         _front_bench,
-        lambda t: _line(t, "all cells", "held-out", "dev") or t.splitlines()[-1].strip(),
+        lambda t: _line(t, "held-out:") or _line(t, "all:") or t.splitlines()[-1].strip(),
         _jsonl,
     ),
 ]
