@@ -9,7 +9,8 @@ import pytest
 
 import sine_jax as sj
 from sine_jax.front import FrontPoint
-from sine_jax.front.search import lambda_grid, place_eps
+from sine_jax.front.search import chain, eps_split, eps_splits_apply, lambda_grid, place_eps
+from sine_jax.priors.split import cut_order
 
 
 def _pts(pairs):
@@ -78,6 +79,60 @@ def test_ils_keeps_each_run_within_its_eps():
     # the bound is what changes the answer: without it the total is at most as large
     by_eps = {float(r.params["eps"]): r for r in runs if r.seed == 0}
     assert by_eps[np.inf].total <= by_eps[min(by_eps)].total + 1e-6
+
+
+def _brute_cut(d, order, dep, lo, hi, eps):
+    """Every cut of ``order`` into len(lo) stretches: the least total within ``eps``."""
+    n, m, best = order.size, len(lo), None
+    for cuts in itertools.combinations(range(1, n), m - 1):
+        parts = np.split(order, cuts)
+        if any(not lo[k] <= len(q) <= hi[k] for k, q in enumerate(parts)):
+            continue
+        lens = [d[dep, q[0]] + d[q[:-1], q[1:]].sum() + d[q[-1], dep] for q in parts]
+        if max(lens) <= eps and (best is None or sum(lens) < best[0] - 1e-9):
+            best = (sum(lens), parts)
+    return best
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_cut_order_is_the_least_total_cut_within_eps(seed):
+    rng = np.random.default_rng(seed)
+    n, m = int(rng.integers(4, 10)), int(rng.integers(2, 4))
+    xy = rng.random((n + 1, 2))
+    d = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
+    order = rng.permutation(np.arange(1, n + 1))
+    lo = np.ones(m, dtype=np.int64)
+    hi = np.full(m, int(rng.integers(max(1, -(-n // m)), n)), dtype=np.int64)
+    free = _brute_cut(d, order, 0, lo, hi, np.inf)
+    if free is None:
+        assert cut_order(d, order, 0, lo, hi) is None
+        return
+    lens = [d[0, q[0]] + d[q[:-1], q[1:]].sum() + d[q[-1], 0] for q in free[1]]
+    for eps in (np.inf, 1.001 * max(lens), 0.9 * max(lens), 0.6 * max(lens)):  # off the ties
+        want, got = _brute_cut(d, order, 0, lo, hi, eps), cut_order(d, order, 0, lo, hi, eps=eps)
+        assert (want is None) == (got is None)
+        if want is not None:
+            assert got[0] == pytest.approx(want[0])
+            assert np.array_equal(np.concatenate(got[1]), order)  # consecutive stretches, in order
+            assert all(lo[k] <= len(q) <= hi[k] for k, q in enumerate(got[1]))
+
+
+def test_eps_split_routes_are_within_eps_and_chain_visits_every_target():
+    p = sj.Problem(sj.resolve_instance("uniform-40"), n_robots=3, depots=0, min_targets=1, max_targets=20)
+    assert eps_splits_apply(p)
+    d = p.instance.distance_matrix()
+    routes = np.array_split(p.targets, 3)
+    order = chain(p, d, routes)
+    assert sorted(order.tolist()) == sorted(p.targets.tolist())
+    free = eps_split(p, d, order, np.inf, 0)
+    assert free is not None and free.source == "split"
+    for eps in (free.max, 0.9 * free.max):
+        q = eps_split(p, d, order, eps, 0)
+        if q is not None:
+            ev = sj.evaluate(p, list(q.routes))
+            assert ev.max <= eps * (1 + 1e-9) and ev.total >= free.total - 1e-6
+    assert eps_split(p, d, order, 1e-3, 0) is None  # no route is that short
+    assert not eps_splits_apply(sj.Problem(sj.resolve_instance("uniform-40"), n_robots=3, depots=[0, 1, 2]))
 
 
 @pytest.fixture(scope="module")

@@ -17,8 +17,12 @@ fills the front with ε-constraint searches, all seeds × ``points`` searches in
    (:data:`PROBE_STEP`), and ``points − 3`` ε-constraint searches (``λ = 1``, each route at
    most ``ε``) are placed in the largest gaps of the current front (:func:`place_eps`, gaps
    measured in the normalised objective plane), each warm-started from its neighbour — the
-   archive's least-total solution within its ``ε``. The ILS program is compiled once; each
-   round only hands it new ``λ``, ``ε`` and starting solutions.
+   archive's least-total solution within its ``ε``. Before each round, with one shared depot
+   (:func:`eps_splits_apply`), giant tours (the Christofides tour, the archive's least-total
+   solution and each ε's start, :func:`chain` ed) are cut at each ``ε`` into the least-total
+   routes within it (:func:`eps_split`, as HGS's Split), and the cuts join the archive. The
+   ILS program is compiled once; each round only hands it new ``λ``, ``ε`` and starting
+   solutions.
 
 Every solution any member ends with joins the archive; the :class:`~.model.Front` is the
 archive's non-dominated points, each re-scored on the host in float64. ``method="lambda"`` is
@@ -44,6 +48,7 @@ from ..colony.types import Params
 from ..objectives import evaluate
 from ..priors import partition
 from ..priors.initial_tour import christofides
+from ..priors.split import cut_order
 from ..problem.problem import Problem
 from ..solver import loop, solve, solve_batch
 from ..solver import stop as stops
@@ -69,6 +74,11 @@ PROBE_SHRINK = 0.5
 #: (docs/front.md, "How these shares and counts were chosen"); soft range limits
 #: (``soft_range=True``) were tried there too and lost on lin318-5s-b.
 EPS_ROUND_OPTIONS: dict[str, Any] = {"active": sine_plus.ACTIVE}
+#: Before each ε round, cut giant tours at each ε (:func:`eps_split`) into the archive, so each
+#: ε search may start from a cut of the best tour within its ε (where :func:`eps_splits_apply`).
+EPS_SPLITS = True
+#: … up to this many targets (the cuts read the whole distance matrix).
+EPS_SPLIT_MAX_TARGETS = 2000
 #: ``FrontPoint.source`` of an ε round's members: the two ends, the probe, the gap searches.
 _SOURCES = ("lambda", "lambda", "probe", "epsilon")
 
@@ -140,10 +150,7 @@ def seed_points(problem: Problem) -> list[FrontPoint]:
     targets (none otherwise)."""
     if problem.mode == "per_robot" or problem.n_targets > sine_plus.SPLIT_MAX_TARGETS:
         return []
-    tour = christofides(problem).tour
-    if problem.mode == "shared":
-        at = int(np.flatnonzero(tour == Problem.depot_list(problem.depots)[0])[0])
-        tour = np.roll(tour, -at)[1:]
+    tour = _tour_order(problem)
     out = []
     for method in ("split", "split-max"):
         labels = partition(problem, method)  # (n,): each target's robot, -1 on the depot
@@ -152,11 +159,82 @@ def seed_points(problem: Problem) -> list[FrontPoint]:
     return out
 
 
+def _tour_order(problem: Problem) -> np.ndarray:
+    """The Christofides tour; with one shared depot read from it on, the depot left out."""
+    tour = christofides(problem).tour
+    if problem.mode == "shared":
+        at = int(np.flatnonzero(tour == Problem.depot_list(problem.depots)[0])[0])
+        tour = np.roll(tour, -at)[1:]
+    return tour
+
+
+def chain(problem: Problem, d: np.ndarray, routes) -> np.ndarray:
+    """A shared-depot solution's routes chained into one visiting order: from the depot on,
+    each next route (either way round) the one whose first target lies nearest (in ``d``, the
+    distance matrix) the end of the last."""
+    left = [np.asarray(r, dtype=np.int64) for r in routes if len(r)]
+    at, out = Problem.depot_list(problem.depots)[0], []
+    while left:
+        i, flip = min(
+            ((i, f) for i in range(len(left)) for f in (False, True)),
+            key=lambda t: d[at, left[t[0]][-1 if t[1] else 0]],
+        )
+        r = left.pop(i)
+        r = r[::-1] if flip else r
+        out.append(r)
+        at = int(r[-1])
+    return np.concatenate(out) if out else np.zeros(0, dtype=np.int64)
+
+
+def eps_splits_apply(problem: Problem) -> bool:
+    """Whether :func:`eps_split` cuts are exact solutions here: one shared depot, closed routes,
+    one speed, no range limits or other constraints."""
+    sp = problem.speed
+    return (
+        problem.mode == "shared"
+        and problem.closed
+        and bool(np.all(sp == sp[0]))
+        and not np.isfinite(problem.length_limit).any()
+        and not problem.constraints
+        and problem.n_targets <= EPS_SPLIT_MAX_TARGETS
+    )
+
+
+def eps_split(problem: Problem, d: np.ndarray, order: np.ndarray, eps: float, seed: int) -> FrontPoint | None:
+    """The least-total cut of the visiting ``order`` into the robots' routes, each at most
+    ``eps`` long and within the size bounds (:func:`~sine_jax.priors.split.cut_order`,
+    ``d`` the distance matrix): the ε-constraint's answer among the cuts of one giant tour, as
+    HGS's Split reads a giant tour; ``None`` where no cut fits. Needs :func:`eps_splits_apply`."""
+    lo, hi = problem.bounds
+    lo, hi = np.maximum(lo, 1).astype(np.int64), hi.astype(np.int64)
+    dep = Problem.depot_list(problem.depots)[0]
+    got = cut_order(d, order, dep, lo, hi, eps=eps * float(problem.speed[0]) * (1 - 1e-9))
+    return None if got is None else _point(problem, got[1], 1.0, eps, seed, "split")
+
+
 def _start_for(archive: list, eps: float) -> FrontPoint:
     """The warm start of an ε search: the archive's least-total solution within ``eps``
     (else the one of least max)."""
     ok = [p for p in archive if p.max <= eps]
     return min(ok, key=lambda p: (p.total, p.max)) if ok else min(archive, key=lambda p: (p.max, p.total))
+
+
+def _splits_for(problem: Problem, d, archive: list, eps: Sequence[float], tours: list, seed: int) -> list:
+    """:func:`eps_split` of each finite ε over the given giant tours, the archive's least-total
+    solution chained and the ε's own warm start chained (:func:`chain`)."""
+    out: list[FrontPoint] = []
+    best_tot = chain(problem, d, min(archive, key=lambda p: (p.total, p.max)).routes)
+    for e in sorted({float(e) for e in eps if np.isfinite(e)}):
+        orders = [*tours, best_tot, chain(problem, d, _start_for(archive, e).routes)]
+        seen: set[bytes] = set()
+        for o in orders:
+            if o.tobytes() in seen:
+                continue
+            seen.add(o.tobytes())
+            pt = eps_split(problem, d, o, e, seed)
+            if pt is not None:
+                out.append(pt)
+    return out
 
 
 def _point(problem: Problem, routes, lam, eps, seed: int, source: str) -> FrontPoint:
@@ -334,6 +412,8 @@ def _eps_rounds(prep, archive: list, seed_list, points: int, t0: float, time_lim
     keys = seed_keys([s for s in seed_list for _ in range(points)])
     prog = None
     done, step = 0, PROBE_STEP
+    splits = [_tour_order(problem)] if EPS_SPLITS and eps_splits_apply(problem) else []
+    dist = problem.instance.distance_matrix() if splits else None
     for r in range(ROUNDS):
         left = time_limit - (time.perf_counter() - t0)
         if left <= 0 and r > 0:  # the first round runs (at least one ILS round) however late
@@ -349,6 +429,8 @@ def _eps_rounds(prep, archive: list, seed_list, points: int, t0: float, time_lim
         pj = _batch_params(base, lam_row * len(seed_list), eps_row * len(seed_list))
         if prog is None:
             prog = _stop.call(sine_plus.ils_program, prep, pj, keys, opt, time_limit)
+        if splits:  # each ε's cuts of the giant tours join the archive: starts within ε
+            archive += _splits_for(problem, dist, archive, eps, splits, seed_list[0])
         starts = [best_max, best_tot, *([best_max] * len(probe)), *(_start_for(archive, e) for e in eps)]
         round_keys = jax.vmap(lambda k, r=r: jax.random.fold_in(k, 1000 + r))(prog.keys)
         state = _stop.call(

@@ -49,7 +49,6 @@ from __future__ import annotations
 
 import itertools
 from collections import deque
-from collections.abc import Sequence
 
 import numpy as np
 from scipy.sparse import csr_matrix
@@ -61,7 +60,7 @@ from ..problem.problem import Problem
 from ._geometry import planar_coords
 from .assignment import balanced_assignment
 from .backbone import mst
-from .initial_tour import christofides
+from .split import split_tour
 
 METHODS = ("angle", "kmeans", "mst", "split", "split-max")
 #: Lloyd rounds of the balanced k-means.
@@ -520,76 +519,9 @@ def _match_depots(problem: Problem, targets: np.ndarray, local: np.ndarray, s: n
 
 
 # ---------------------------------------------------------------------------------------- split
-#: free cycles try at most this many (rotation × DP) element operations before thinning rotations
-SPLIT_WORK = 5e7
-
-
-def _stretch_cost(i, j, pre, order, d, to_dep):
-    """Length of the stretches ``order[i..j-1]`` (arrays ``i``, ``j``) closed through the depot
-    (``to_dep`` = its distances to ``order``) or, without one, on themselves."""
-    path = pre[j - 1] - pre[i]
-    if to_dep is not None:
-        return to_dep[i] + path + to_dep[j - 1]
-    return path + d[order[j - 1], order[i]]
-
-
 def _split(problem: Problem, targets: np.ndarray, sizes, minmax: bool = False) -> np.ndarray:
     """Labels (over ``targets``) of the min-sum (``minmax``: min-max) split of the Christofides
-    tour (see the module docstring)."""
-    if problem.mode == "per_robot":
-        raise ValueError(
-            "method: 'split' / 'split-max' need free cycles or one shared depot, got per-robot depots"
-        )
-    m = problem.n_robots
-    if sizes is None:
-        lo, hi = problem.bounds
-    else:
-        lo = hi = np.asarray(sizes, dtype=np.int64)
-    lo, hi = np.maximum(lo, 1).astype(np.int64), hi.astype(np.int64)
-    tour = christofides(problem).tour
-    d = problem.instance.distance_matrix()
-    if problem.mode == "shared":  # one order: the tour read from the depot on
-        dep = problem.depot_list(problem.depots)[0]
-        shifts: Sequence[int] = [int(np.flatnonzero(tour == dep)[0])]
-    else:  # every rotation, thinned when the DP over all of them would cost too much
-        w = int((hi - lo).max()) + 1
-        shifts = range(0, tour.size, max(1, int(np.ceil(tour.size**2 * m * w / SPLIT_WORK))))
-    best, best_cut = np.inf, None
-    for r in shifts:
-        order = np.roll(tour, -r)[1:] if problem.mode == "shared" else np.roll(tour, -r)
-        n = order.size
-        pre = np.concatenate([[0.0], np.cumsum(d[order[:-1], order[1:]])])  # path length 0..j
-        to_dep = d[dep, order] if problem.mode == "shared" else None
-        f = np.full(n + 1, np.inf)
-        f[0] = 0.0
-        args = []
-        for k in range(m):
-            _stop.check()
-            g = np.full(n + 1, np.inf)
-            a = np.zeros(n + 1, dtype=np.int64)
-            for size in range(int(lo[k]), int(hi[k]) + 1):
-                if size > n:
-                    break
-                j = np.arange(size, n + 1)
-                c = _stretch_cost(j - size, j, pre, order, d, to_dep)
-                v = np.maximum(f[j - size], c) if minmax else f[j - size] + c
-                better = v < g[j]
-                g[j[better]] = v[better]
-                a[j[better]] = size
-            f = g
-            args.append(a)
-        if f[n] < best:
-            best, cut = f[n], []
-            end = n
-            for k in range(m - 1, -1, -1):
-                size = int(args[k][end])
-                cut.append((k, order[end - size : end]))
-                end -= size
-            best_cut = cut
-    if best_cut is None:
-        raise ValueError(f"sizes: no split of the tour fits bounds {lo.tolist()}..{hi.tolist()}")
-    local = np.empty(targets.size, dtype=np.int64)
-    for k, nodes in best_cut:  # every target lies in exactly one stretch
-        local[np.searchsorted(targets, nodes)] = k
-    _last_info.update({"split_max" if minmax else "split_total": float(best)})
+    tour (see the module docstring; :func:`~sine_jax.priors.split.split_tour`)."""
+    local, best = split_tour(problem, targets, sizes, minmax)
+    _last_info.update({"split_max" if minmax else "split_total": best})
     return local
