@@ -151,6 +151,8 @@ DEFERRED = frozenset(
         ("priors/initial_tour.py", "_exact_matching", "networkx"),
         ("priors/partitions.py", "_nearest_distance", "scipy.spatial"),
         ("priors/partitions.py", "_match_depots", "scipy.optimize"),
+        # scipy.optimize: the integer program of the sizes skills allow (requires only).
+        ("priors/skills.py", "skill_sizes", "scipy.optimize"),
         # jax: sine_jax.configure and the host modules' disk caches run without importing JAX.
         ("_cache.py", "_configure_jax", "jax"),
         ("_cache.py", "_install_jax_store", "jax._src"),

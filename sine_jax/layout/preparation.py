@@ -186,6 +186,8 @@ def _layout(problem: Problem, partition, tour: np.ndarray, seed: int, seed_tours
     the blocks' members in the order ``seed_tours`` asks for (``tour``: the Christofides tour
     of all nodes)."""
     if isinstance(partition, str) and partition == "joint":
+        if problem.requires is not None:
+            raise ValueError("partition: 'joint' does not keep the robots' skills (requires); use a method")
         if problem.mode == "free" and problem.n_targets < problem.n_robots:
             raise ValueError(
                 f"partition: 'joint' with free cycles needs at least one target per robot, "
@@ -234,6 +236,12 @@ def _check_labels(problem: Problem, labels: np.ndarray) -> None:
     if np.any((lab < 0) | (lab >= m)):
         bad = int(t[np.argmax((lab < 0) | (lab >= m))])
         raise ValueError(f"partition: target {bad} has label {labels[bad]}, expected 0..{m - 1}")
+    if problem.requires is not None and not problem.allowed[lab, t].all():
+        j = int(np.argmin(problem.allowed[lab, t]))
+        raise ValueError(
+            f"partition: target {int(t[j])} is given to robot {int(lab[j])}, which lacks its skills "
+            f"{sorted(problem.requires[int(t[j])])}"
+        )
     counts = np.bincount(lab, minlength=m)
     lo, hi = problem.bounds
     for k in range(m):

@@ -42,7 +42,7 @@ the bounds. All methods are deterministic for a given ``seed``.
 
 Per-robot depots: the parts are built as above and then matched to robots by
 ``linear_sum_assignment`` on the mean distance from each robot's depot to each part (among parts
-of the robot's size), so robot ``k``'s targets lie near its depot.
+of the robot's size), so robot ``k``'s targets lie near its depot. Skills: :mod:`.skills`.
 """
 
 from __future__ import annotations
@@ -62,6 +62,7 @@ from ._geometry import planar_coords
 from .assignment import balanced_assignment
 from .backbone import mst
 from .initial_tour import christofides
+from .skills import respect_skills
 
 METHODS = ("angle", "kmeans", "mst", "split", "split-max")
 #: Lloyd rounds of the balanced k-means.
@@ -164,6 +165,9 @@ def partition(problem: Problem, method: str = "angle", seed: int = 0, sizes=None
             local = _mst_cut(problem, targets, s)
         if problem.mode == "per_robot":
             local = _match_depots(problem, targets, local, s)
+    if problem.requires is not None:  # every target to a robot with its skills (priors/skills.py)
+        given = None if sizes is None else _check_sizes(problem, sizes)
+        local = respect_skills(problem, targets, local, _embedding(problem, targets), given)
     labels = np.full(problem.n, -1, dtype=np.int64)
     labels[targets] = local
     return labels

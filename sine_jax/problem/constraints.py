@@ -15,6 +15,7 @@ by :mod:`sine_jax.problem.problem`, so it does not import it back).
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -64,6 +65,8 @@ class ProblemView(Protocol):
     def robot_ends(self) -> np.ndarray | None: ...
     @property
     def speed(self) -> np.ndarray: ...
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]: ...
 
 
 # ---------------------------------------------------------------------------------- fields
@@ -181,6 +184,87 @@ def allowed(p: ProblemView) -> np.ndarray:
         return np.ones((m, n), dtype=bool)
     have = p.skills or (frozenset(),) * m
     return np.array([[need <= have[k] for need in p.requires] for k in range(m)], dtype=bool)
+
+
+def assignable(ok: np.ndarray, lo, hi, must=None) -> bool:
+    """Whether some assignment of targets to robots keeps eligibility (``ok``: ``(m, n_t)``
+    bool, robot ``k`` may visit target ``j``) and the size bounds ``lo ≤ s ≤ hi``, holding the
+    targets of ``must`` (``(n_t,)`` bool, default all; the others may be left out). A feasible
+    flow with lower bounds (source → groups of targets with one eligibility → robots → sink),
+    decided by one maximum flow (Edmonds–Karp over the groups: small; no scipy in this layer)."""
+    ok = np.asarray(ok, dtype=bool)
+    m, n_t = ok.shape
+    must = np.ones(n_t, dtype=bool) if must is None else np.asarray(must, dtype=bool)
+    keys, count = np.unique(np.vstack([ok, must[None, :]]).T, axis=0, return_counts=True)
+    G, big = len(keys), n_t + 1
+    src, snk, s2, t2 = 0, 1, G + m + 2, G + m + 3  # the flow's ends, then the lower bounds' ends
+    cap: dict[int, dict[int, int]] = {v: {} for v in range(G + m + 4)}
+    excess = np.zeros(G + m + 4, dtype=np.int64)
+
+    def edge(u: int, v: int, low: int, high: int) -> None:
+        cap[u][v] = cap[u].get(v, 0) + high - low
+        cap[v].setdefault(u, 0)
+        excess[v] += low
+        excess[u] -= low
+
+    for g in range(G):
+        edge(src, 2 + g, int(count[g]) if keys[g, m] else 0, int(count[g]))
+        for j in np.flatnonzero(keys[g, :m]).tolist():
+            edge(2 + g, 2 + G + j, 0, int(count[g]))
+    for k in range(m):
+        edge(2 + G + k, snk, int(lo[k]), int(hi[k]))
+    edge(snk, src, 0, big)
+    for v in np.flatnonzero(excess):
+        edge(s2, int(v), 0, int(excess[v])) if excess[v] > 0 else edge(int(v), t2, 0, int(-excess[v]))
+    return _max_flow(cap, s2, t2) == int(excess[excess > 0].sum())
+
+
+def _max_flow(cap: dict[int, dict[int, int]], s: int, t: int) -> int:
+    """The maximum flow from ``s`` to ``t`` of residual capacities ``cap`` (changed in place)."""
+    flow = 0
+    while True:
+        parent: dict[int, int] = {s: s}
+        queue = deque([s])
+        while queue and t not in parent:
+            u = queue.popleft()
+            for v, c in cap[u].items():
+                if c > 0 and v not in parent:
+                    parent[v] = u
+                    queue.append(v)
+        if t not in parent:
+            return flow
+        path, v = [], t
+        while v != s:
+            path.append((parent[v], v))
+            v = parent[v]
+        b = min(cap[u][v] for u, v in path)
+        for u, v in path:
+            cap[u][v] -= b
+            cap[v][u] += b
+        flow += b
+
+
+def check_assignment(p: ProblemView) -> None:
+    """With ``requires``: refuse a problem whose skills and size bounds leave no assignment of
+    the targets to robots that may visit them, each robot within its bounds (``ValueError``
+    naming ``requires`` and, where one robot alone is short of targets, the robot)."""
+    if p.requires is None:
+        return
+    lo, hi = p.bounds
+    ok = allowed(p)[:, p.targets]
+    few = ok.sum(axis=1) < lo
+    if few.any():
+        k = int(np.argmax(few))
+        have = sorted(p.skills[k]) if p.skills is not None else []
+        raise ValueError(
+            f"requires: robot {k} (skills {have}) may visit {int(ok[k].sum())} targets, fewer than its "
+            f"{int(lo[k])} min_targets"
+        )
+    if not assignable(ok, lo, hi, must=required_mask(p)[p.targets]):
+        raise ValueError(
+            f"requires: no assignment of the targets to robots with their skills keeps every robot "
+            f"within its size bounds (min_targets {lo.tolist()}, max_targets {hi.tolist()})"
+        )
 
 
 def windows_array(p: ProblemView) -> np.ndarray:
@@ -394,14 +478,20 @@ def schedule(p: ProblemView, k: int, route: np.ndarray, nodes: np.ndarray) -> Sc
 
 
 # ---------------------------------------------------------------------------------- solvers
-def unsupported(p: ProblemView, algorithm: str) -> dict[str, str]:
+#: The constraint fields an algorithm may search under by itself (``handles`` of
+#: :func:`unsupported`): sine+ keeps skills in its partition, moves and kicks.
+SKILL_FIELDS = ("requires", "skills")
+
+
+def unsupported(p: ProblemView, algorithm: str, handles: Sequence[str] = ()) -> dict[str, str]:
     """The constraint fields of ``p`` that ``algorithm``'s search cannot handle yet, each with
-    why. Dwell times are folded into the legs (:func:`~sine_jax.problem.problem.slot_distances`),
-    which every algorithm reads, exactly when every robot has one speed and no range (a range
+    why (but those it ``handles`` itself, e.g. :data:`SKILL_FIELDS`). Dwell times are folded
+    into the legs (:func:`~sine_jax.problem.problem.slot_distances`), which every algorithm
+    reads, exactly when every robot has one speed and no range (a range
     limits length, not time); demands when every target has the same one (then a capacity is a
     size bound, :meth:`~sine_jax.Problem.bounds`, which every algorithm keeps); the other fields
     are not searched under yet (the evaluation scores and checks them all)."""
-    out = {f: "" for f in in_use(p)}
+    out = {f: "" for f in in_use(p) if f not in handles}
     if "demands" in out and (count_limit(p) is not None or not demand_array(p).any()):
         del out["demands"], out["capacity"]  # one demand each (a size bound: Problem.bounds), or none
     if "service" in out:
@@ -414,10 +504,11 @@ def unsupported(p: ProblemView, algorithm: str) -> dict[str, str]:
     return out
 
 
-def refuse_unsupported(p: ProblemView, algorithm: str) -> None:
+def refuse_unsupported(p: ProblemView, algorithm: str, handles: Sequence[str] = ()) -> None:
     """``ValueError`` naming the first constraint field of ``p`` that ``algorithm`` cannot
-    search under yet (:func:`unsupported`), so that no solver ignores one silently."""
-    left = unsupported(p, algorithm)
+    search under yet (:func:`unsupported`; ``handles``: the fields it searches under itself),
+    so that no solver ignores one silently."""
+    left = unsupported(p, algorithm, handles)
     if left:
         field, why = next(iter(left.items()))
         raise ValueError(

@@ -194,6 +194,7 @@ class Problem:
         if hi_a.sum() < n_req:
             what = "targets" if n_req == n_t else "required targets"
             raise ValueError(f"max_targets: bounds sum to {int(hi_a.sum())}, fewer than the {n_req} {what}")
+        _con.check_assignment(self)
         if self.max_length is not None:
             self._check_reach()
 
