@@ -244,6 +244,11 @@ def _pop_phase(prep: Prepared, params, keys, iopt, opt: PlusOptions, steps, leng
     """The population search (``search="hgs"``) as the phase after the colony: ``steps``
     generations (or until the time limit), ``length`` per chunk."""
     ls, cfg = prep.arrays.ls, prep.cfg
+    if ls.allowed is not None:
+        raise ValueError(
+            "requires: not supported by algorithm 'sine+' with search='hgs' yet (its crossover and "
+            "Split ignore the skills); use search='ils', the default"
+        )
     popt = pop_options(iopt, opt)
     rw = max(cfg.width, prep.layout.rounded(route_width(prep.problem, False)))
     T, m = prep.problem.n_targets, prep.problem.n_robots

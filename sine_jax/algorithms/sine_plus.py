@@ -43,7 +43,7 @@ from ..metric import PointDistances
 from ..objectives import device_objective, tour_lengths
 from ..pheromone import rules as R
 from ..pheromone.base import chain
-from ..problem.constraints import refuse_unsupported
+from ..problem.constraints import SKILL_FIELDS, refuse_unsupported
 from ..problem.problem import Problem
 from ..search.spec import Spec
 from .colonies import COLONY_USES, LOCAL_SEARCH
@@ -209,7 +209,7 @@ class PlusAlgorithm(AlgorithmSpec):
     ) -> Prepared:
         """``prepared`` (which must be :func:`prepare_plus`'s), or :func:`prepare_plus`'s arrays
         (the ``local_search`` option is one of :class:`PlusOptions`: :meth:`parse_options`)."""
-        refuse_unsupported(problem if prepared is None else prepared.problem, self.name)
+        refuse_unsupported(problem if prepared is None else prepared.problem, self.name, SKILL_FIELDS)
         if prepared is not None and prepared.arrays.ls is None:
             raise ValueError(f"prepared: {self.name!r} needs its own preparation (sine_plus.prepare_plus)")
         return prepared or prepare_plus(problem, n_ants, partition, candidates, seed=seed, chunk=chunk)

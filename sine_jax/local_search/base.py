@@ -36,6 +36,10 @@ class LSArrays(NamedTuple):
     # soft: each unit of time over a robot's limit adds this weight (in score units) to the
     # score (PyVRP's and HGS's penalised duration); :func:`excess` reports what is left over.
     range_weight: jax.Array | None = None  # () float32
+    # None: every robot may hold every node. Else (m, N) bool: robot k may hold LS node v (its
+    # skills cover the target's: Problem.allowed; depot copies and padding: every robot); a
+    # move or kick that would put a node on a robot not allowed it is never made (skills).
+    allowed: jax.Array | None = None  # (m, N) bool
 
 
 class LSState(NamedTuple):
@@ -187,6 +191,31 @@ def take_bar(cur, r, r2, top_i, lam):
     at λ = 0, the tie-break on the total would count only for gains above EPS / TIE = 1 % of J."""
     touches = (r == top_i[0]) | (r2 == top_i[0])
     return -EPS * jnp.maximum(jnp.abs(cur), 1e-9) * jnp.where(touches, 1.0, jnp.minimum(lam + TIE, 1.0))
+
+
+def may_hold(arrays: LSArrays, robot, node) -> jax.Array | bool:
+    """Whether ``robot`` may hold ``node`` (broadcast arrays of robot indices ``≥ 0`` and LS
+    nodes; ``True`` without :attr:`LSArrays.allowed`)."""
+    if arrays.allowed is None:
+        return True
+    return arrays.allowed[robot, node]
+
+
+def suffix_barred(arrays: LSArrays, routes: jax.Array, cnt: jax.Array) -> jax.Array | None:
+    """``(m, N)`` int32: for each robot ``k`` and node ``v`` on a route, how many nodes after
+    ``v`` on its route robot ``k`` may not hold (what a 2-opt* that hands that tail to ``k``
+    would break; 0 off the routes); ``None`` without :attr:`LSArrays.allowed`. ``O(m² L)``."""
+    if arrays.allowed is None:
+        return None
+    N = arrays.cand.shape[0]
+    p = jnp.arange(routes.shape[1])[None, :]
+    valid = p < cnt[:, None]
+    node = jnp.where(valid, routes, 0)
+    barred = (~arrays.allowed[:, node] & valid[None]).astype(jnp.int32)  # (m, m_routes, L)
+    after = jnp.cumsum(barred[..., ::-1], axis=-1)[..., ::-1] - barred  # strictly after each slot
+    dest = jnp.where(valid, routes, N).ravel()
+    out = jnp.zeros((arrays.allowed.shape[0], N + 1), jnp.int32)
+    return out.at[:, dest].set(after.reshape(after.shape[0], -1), mode="drop")[:, :N]
 
 
 def changed_nodes(before, after) -> jax.Array:

@@ -7,7 +7,9 @@ that is not the longest still counts), are driven by candidate lists, respect pe
 bounds, and run in a fixed-shape ``lax.while_loop`` (best improvement, one move per trip,
 capped). Range limits are lexicographic: a move that takes the routes further past their
 limits is never made, one that brings them closer always beats one that does not, and among
-the rest ``J`` decides (so a search that starts within the limits stays there).
+the rest ``J`` decides (so a search that starts within the limits stays there). Skills are hard:
+with ``LSArrays.allowed`` no move puts a node on a robot not allowed to hold it (a relocate or
+Or-opt into its route, a swap, a 2-opt* handing it a tail: :func:`~.base.suffix_barred`).
 
 Two options serve large, tightly bounded problems (sine+'s ILS turns them on where an upper
 size bound binds): **soft upper bounds** (``LSArrays.size_weight``: a route may hold more

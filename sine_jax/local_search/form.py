@@ -62,7 +62,7 @@ def slot_ls_arrays(
             if t.size > 1 or (t.size == 1 and q.size > 1):
                 near = nearest(t, q, K)
                 cand[q, : near.shape[1]] = near
-        return _ls_arrays(problem, D_dev, cand, None, is_target, max_route)
+        return _ls_arrays(problem, D_dev, cand, None, is_target, max_route, nodes)
     D = slot_distances(problem, nodes, np.full(N, -1) if end_of is None else end_of)
     # Nearest targets of the same block, row chunk by row chunk (no (N, N) temporaries).
     cand = np.empty((N, K), dtype=np.int64)
@@ -76,13 +76,27 @@ def slot_ls_arrays(
         cand[rows] = np.where(np.isfinite(np.take_along_axis(Dm, c, 1)), c, rows[:, None])
     D32 = np.asarray(D, np.float32)
     legs = np.stack([np.take_along_axis(D32, cand, 1), D32[cand, np.arange(N)[:, None]]])
-    return _ls_arrays(problem, _device.put(D32), cand, legs, is_target, max_route)
+    return _ls_arrays(problem, _device.put(D32), cand, legs, is_target, max_route, nodes)
 
 
-def _ls_arrays(problem: Problem, D, cand: np.ndarray, legs, is_target: np.ndarray, max_route) -> LSArrays:
+def slot_allowed(problem: Problem, nodes: np.ndarray) -> np.ndarray | None:
+    """``(m, N)`` bool: robot ``k`` may hold the LS node standing for ``nodes[v]`` (its skills
+    cover the node's ``requires``; a padding slot ``-1`` and a depot: every robot), or ``None``
+    without ``requires`` (:attr:`LSArrays.allowed`)."""
+    if problem.requires is None:
+        return None
+    nodes = np.asarray(nodes, dtype=np.int64)
+    return np.where(nodes[None, :] >= 0, problem.allowed[:, np.maximum(nodes, 0)], True)
+
+
+def _ls_arrays(
+    problem: Problem, D, cand: np.ndarray, legs, is_target: np.ndarray, max_route, nodes: np.ndarray
+) -> LSArrays:
     """The :class:`LSArrays` of distances ``D`` (on device: a matrix or
     :class:`~sine_jax.metric.PointDistances`), candidates ``cand`` and their ``(2, N, K)``
-    legs out and back (``None``: read from ``D`` on device)."""
+    legs out and back (``None``: read from ``D`` on device), over LS nodes standing for
+    ``nodes`` (their skills: :func:`slot_allowed`)."""
+    ok = slot_allowed(problem, nodes)
     lo, hi = problem.bounds
     if max_route is not None:
         hi = np.minimum(hi, max_route)
@@ -101,6 +115,7 @@ def _ls_arrays(problem: Problem, D, cand: np.ndarray, legs, is_target: np.ndarra
         hi=_device.put(hi, np.int32),
         inv_speed=None if problem.speeds is None else _device.put(1.0 / problem.speed, np.float32),
         limit=None if problem.max_length is None else _device.put(device_limit(problem), np.float32),
+        allowed=None if ok is None else _device.put(ok),
     )
 
 

@@ -2,7 +2,7 @@
 neighbours, a cross-exchange of segments between robots, the double bridge.
 
 Each takes a key and returns new ``routes`` (and ``cnt``); all keep the per-robot size bounds
-and never move a depot copy (slot 0 with depots).
+and the robots' skills (``LSArrays.allowed``) and never move a depot copy (slot 0 with depots).
 """
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
+from .base import may_hold
 from .core import LSArrays, topology
 from .moves import apply_move
 
@@ -32,8 +33,10 @@ def kick(key, routes, cnt, ls: LSArrays, has_depot: bool, n_kick: int):
         # keep the sizes, so they still move the boundary when the bounds are tight).
         swap = jax.random.bernoulli(k3) & (r != r2) & ls.is_target[c]
         ok_rel = (c != v) & (c != pred[v]) & (r2 >= 0)
-        ok_rel = ok_rel & ((r == r2) | ((n_t[r] - 1 >= ls.lo[r]) & (n_t[r2] + 1 <= ls.hi[r2])))
-        ok = jnp.where(swap, r2 >= 0, ok_rel)
+        fits = may_hold(ls, jnp.maximum(r2, 0), v)  # skills: v may go to c's robot
+        room = (n_t[r] - 1 >= ls.lo[r]) & (n_t[r2] + 1 <= ls.hi[r2])
+        ok_rel = ok_rel & ((r == r2) | (room & fits))
+        ok = jnp.where(swap, (r2 >= 0) & fits & may_hold(ls, jnp.maximum(r, 0), c), ok_rel)
         kind = jnp.where(swap, 3, 2).astype(jnp.int32)
         nr, nc = apply_move(routes, cnt, kind, r, r2, pos[v], pos[c], v, c)
         return jnp.where(ok, nr, routes), jnp.where(ok, nc, cnt)
@@ -54,15 +57,20 @@ def cross_kick(key, routes, cnt, ls: LSArrays, seg_max: int):
     a = jax.random.choice(k1, N, p=w / w.sum())
     cands = ls.cand[a]
     other = (rid[cands] != rid[a]) & (rid[cands] >= 0) & ls.is_target[cands]
+    ra0, rcs = jnp.maximum(rid[a], 0), jnp.maximum(rid[cands], 0)
+    other = other & may_hold(ls, rcs, a) & may_hold(ls, ra0, cands)  # skills: a and c may trade
     c = cands[jnp.argmax(jnp.where(other, jax.random.uniform(k2, (K,)), -1.0))]
     ra, rc = jnp.maximum(rid[a], 0), jnp.maximum(rid[c], 0)
     i, j = pos[a], pos[c]
     seg = 1 + jax.random.randint(k3, (), 0, seg_max)
     seg = jnp.minimum(seg, jnp.minimum(cnt[ra] - i, cnt[rc] - j))  # no wrap past a route's end
     k = jnp.arange(seg_max)
-    valid = (k < seg) & other.any()
     A = routes[ra, jnp.minimum(i + k, L - 1)]
     C = routes[rc, jnp.minimum(j + k, L - 1)]
+    if ls.allowed is not None:  # skills: the segments end before the first node that may not trade
+        fine = ls.allowed[rc, jnp.maximum(A, 0)] & ls.allowed[ra, jnp.maximum(C, 0)]
+        seg = jnp.minimum(seg, jnp.where(fine.all(), seg_max, jnp.argmin(fine)))
+    valid = (k < seg) & other.any()
     ia = jnp.where(valid, i + k, L)
     jc = jnp.where(valid, j + k, L)
     return routes.at[ra, ia].set(C, mode="drop").at[rc, jc].set(A, mode="drop")

@@ -13,7 +13,7 @@ import jax.numpy as jnp
 
 from .. import reduce
 from ..metric import pairs
-from .base import LSArrays, route_legs, score_changes, take_bar, topology
+from .base import LSArrays, may_hold, route_legs, score_changes, suffix_barred, take_bar, topology
 from .moves import KIND, SEG_MAX, insertion_cost, removal_gain, replace_cost, two_opt_gain
 
 
@@ -123,10 +123,13 @@ def _two_opt_families(sc: _Scan, has_depot: bool) -> list:
     return [(g_succ, KIND["2-opt-succ"], None, 1, 0), (g_pred, KIND["2-opt-pred"], None, 1, 0)]
 
 
-def _shift_gain(sc: _Scan, anchor, ins, rm, inner, seg: int, inside, ok, inter: bool, arrays: LSArrays):
+def _shift_gain(
+    sc: _Scan, anchor, ins, rm, inner, seg: int, inside, ok, inter: bool, arrays: LSArrays, path: list
+):
     """The gains of moving the path of ``seg`` targets from ``a`` (removal gain ``rm``; its own
-    legs ``inner``, ``None`` for one target) to right after ``anchor`` (insertion cost ``ins``):
-    inside ``a``'s route or, with ``inter``, to ``anchor``'s within the size bounds; ``inf``
+    legs ``inner``, ``None`` for one target; its nodes ``path``) to right after ``anchor``
+    (insertion cost ``ins``): inside ``a``'s route or, with ``inter``, to ``anchor``'s within
+    the size bounds and where that robot may hold every node of the path (skills); ``inf``
     where not allowed (``ok``: the family's own conditions, ``inside``: the anchor is in the
     path or its predecessor)."""
     r_anc = sc.rid[anchor]
@@ -135,6 +138,8 @@ def _shift_gain(sc: _Scan, anchor, ins, rm, inner, seg: int, inside, ok, inter: 
     if inter:
         r_to = jnp.maximum(r_anc, 0)
         room = (sc.n_t[sc.ra] - seg >= arrays.lo[sc.ra]) & (sc.n_t[r_to] + seg <= sc.cap[r_to])
+        for x in path:
+            room = room & may_hold(arrays, r_to, x)
         ok = ok & (intra | room)
     else:
         ok = ok & intra
@@ -164,7 +169,7 @@ def _relocate_families(sc: _Scan, inter: bool, arrays: LSArrays) -> list:
         (sc.pc_, insertion_cost(d(sc.pc_, sc.a), sc.d_ac, sc.in_leg[sc.c])),
     ):
         inside = (anchor == sc.a) | (anchor == qa_)
-        g = _shift_gain(sc, anchor, ins, rm, None, 1, inside, ok, inter, arrays)
+        g = _shift_gain(sc, anchor, ins, rm, None, 1, inside, ok, inter, arrays, [sc.a])
         out.append((g, KIND["relocate"], anchor, 1, 0))
     return out
 
@@ -177,7 +182,9 @@ def _swap_family(sc: _Scan, arrays: LSArrays) -> tuple:
     d_a = replace_cost(d(qa_, sc.c), d(sc.c, sa_), _row(sc.in_leg[sc.a0]), _row(sc.out_leg[sc.a0]))
     d_c = replace_cost(d(sc.pc_, sc.a), d(sc.a, sc.succ[sc.c]), sc.in_leg[sc.c], sc.out_leg[sc.c])
     ok = sc.routed & (sc.ra != sc.rc) & sc.target_a & arrays.is_target[sc.c]
-    g = jnp.where(ok, sc.new_score(sc.ra, d_a, jnp.maximum(sc.rc, 0), d_c), jnp.float32(jnp.inf))
+    ra, rc = jnp.maximum(sc.ra, 0), jnp.maximum(sc.rc, 0)
+    ok = ok & may_hold(arrays, rc, sc.a) & may_hold(arrays, ra, sc.c)  # skills
+    g = jnp.where(ok, sc.new_score(sc.ra, d_a, rc, d_c), jnp.float32(jnp.inf))
     return g, KIND["swap"], None, 1, 0
 
 
@@ -206,6 +213,9 @@ def _two_opt_star_family(sc: _Scan, routes, cnt, legs, L, arrays: LSArrays) -> t
     lo, cap, n_t = arrays.lo, sc.cap, sc.n_t
     ok = sc.routed & (sc.ra != sc.rc) & arrays.is_target[c]
     ok = ok & (nt_a >= lo[rA]) & (nt_a <= cap[rA]) & (nt_c >= lo[rC]) & (nt_c <= cap[rC])
+    barred = suffix_barred(arrays, routes, cnt)
+    if barred is not None:  # skills: robot rC takes a's tail, robot rA takes c and its tail
+        ok = ok & (barred[rC, a] == 0) & (barred[rA, c] == 0) & may_hold(arrays, rA, c)
     g = sc.new_score(rA, new_a - L[rA], rC, new_c - L[rC], nt_a - n_t[rA], nt_c - n_t[rC])
     return jnp.where(ok, g, jnp.float32(jnp.inf)), KIND["2-opt*"], None, 1, 0
 
@@ -235,7 +245,8 @@ def _or_opt_families(sc: _Scan, cnt, inter: bool, arrays: LSArrays) -> list:
                 ins = insertion_cost(sc.d_ca, d(e, sc.succ[sc.c]), sc.out_leg[sc.c])
             else:
                 ins = insertion_cost(d(sc.pc_, e), sc.d_ac, sc.in_leg[sc.c])
-            g = _shift_gain(sc, anchor, ins, rm, _row(inner), seg, inside, ok, inter, arrays)
+            path = [_row(x) for x in nodes]
+            g = _shift_gain(sc, anchor, ins, rm, _row(inner), seg, inside, ok, inter, arrays, path)
             out.append((g, KIND["or-opt"], anchor, seg, rev))
     return out
 
