@@ -64,6 +64,7 @@ _EXPORTS = {
             "read_csv_latlon",
             "read_csv_matrix",
             "read_fleet_csv",
+            "read_targets_csv",
             "resolve_instance",
         ),
         ".problem",
@@ -112,6 +113,7 @@ __all__ = [
     "read_front_json",
     "read_json",
     "read_solution_json",
+    "read_targets_csv",
     "replan",
     "replan_batch",
     "resolve_instance",
@@ -174,6 +176,7 @@ if TYPE_CHECKING:  # what the names are, for type checkers and editors
         read_csv_latlon,
         read_csv_matrix,
         read_fleet_csv,
+        read_targets_csv,
         resolve_instance,
     )
     from .solution_io import read_json, read_solution_json, write_solution_json, write_tours

@@ -110,8 +110,17 @@ def _add_fleet_args(f) -> None:
     f.add_argument(
         "--fleet",
         metavar="FILE.csv",
-        help="one robot per row: start, end, speed, max_length (or max_length_km / _m) columns; "
-        "sets --robots, --depots, --ends, --speeds and --max-length",
+        help="one robot per row: start, end, speed, max_length (or max_length_km / _m), capacity, "
+        "skills (separated by ';' or spaces) columns; sets --robots, --depots, --ends, --speeds "
+        "and --max-length",
+    )
+    f.add_argument(
+        "--targets",
+        metavar="FILE.csv",
+        help="one row per target it sets: node (0-based id or label; required), service, early, "
+        "late, skills (those a robot needs: ';' or space separated), reward, demand, required "
+        "(true/false) columns; a column left out sets nothing, a node without a row takes the "
+        "defaults; times in the problem's time unit (length / speed)",
     )
 
 

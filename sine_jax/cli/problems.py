@@ -14,7 +14,7 @@ from typing import Any
 from .. import _deps, _stop
 from .._configure import configure
 from ..display import latlon_bbox
-from ..problem import Instance, Problem, read_fleet_csv, resolve_instance
+from ..problem import Instance, Problem, read_fleet_csv, read_targets_csv, resolve_instance
 from ..problem.instance import is_latlon, length_unit
 from ..terrain import SNAP_CELLS, Terrain
 from .base import UsageError, floats_per_robot, ints_per_robot, node
@@ -53,7 +53,7 @@ def make_problem(args, inst: Instance | None = None) -> Problem:
 
 
 def _problem(args, inst: Instance) -> Problem:
-    """The problem arguments' team, depots, bounds and fleet on ``inst``."""
+    """The problem arguments' team, depots, bounds, fleet and targets table on ``inst``."""
     # Any: Problem takes lists and labels too (its fields are annotated as what it stores)
     depots: Any = (
         node(args.depot, "depot")
@@ -77,7 +77,12 @@ def _problem(args, inst: Instance) -> Problem:
             raise UsageError("balanced: --balanced sets the bounds; drop --min-targets/--max-targets")
         base = Problem.balanced(inst, robots, depots)
         lo, hi = base.min_targets, base.max_targets
-    return Problem(inst, robots, depots, min_targets=lo, max_targets=hi, **fleet)
+    # a capacity waits for the targets' demands (Problem refuses one without the other)
+    later = {k: fleet.pop(k) for k in ("capacity",) if k in fleet}
+    if not getattr(args, "targets", None):
+        return Problem(inst, robots, depots, min_targets=lo, max_targets=hi, **fleet, **later)
+    base = Problem(inst, robots, depots, min_targets=lo, max_targets=hi, **fleet)
+    return base.replace(**read_targets_csv(args.targets, inst, fixed=base.fixed_nodes), **later)
 
 
 def _fleet(args, inst: Instance) -> dict[str, Any]:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import os
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -445,7 +446,9 @@ def read_csv(
 
 # ----------------------------------------------------------------------------- fleets
 #: Columns of a fleet table (:func:`read_fleet_csv`); ``max_length`` may carry a unit suffix.
-FLEET_COLUMNS = ("start", "end", "speed", "max_length", "max_length_km", "max_length_m", "robot")
+FLEET_COLUMNS = (
+    "start", "end", "speed", "max_length", "max_length_km", "max_length_m", "capacity", "skills", "robot"
+)  # fmt: skip
 
 
 def read_fleet_csv(path: str | os.PathLike, instance: Instance) -> dict[str, Any]:
@@ -454,11 +457,14 @@ def read_fleet_csv(path: str | os.PathLike, instance: Instance) -> dict[str, Any
     Columns: ``start`` (required: a node id or label), ``end`` (``start`` — the default —,
     ``open``, or a node), ``speed`` (default 1), ``max_length`` (in the unit lengths are shown
     in, km for lat/lon instances; ``max_length_km`` / ``max_length_m`` say it; empty or
-    ``inf``: none), and an optional ``robot`` name column that is not read.
+    ``inf``: none), ``capacity`` (the payload it carries, against the targets' demands; empty
+    or ``inf``: none), ``skills`` (its skills, separated by ``;`` or spaces: the targets'
+    ``requires``) and an optional ``robot`` name column that is not read.
 
     Returns:
       the :class:`~sine_jax.Problem` keywords ``n_robots``, ``depots``, ``ends``, ``speeds``
-      and ``max_length`` (in the instance's own length unit).
+      and ``max_length`` (in the instance's own length unit), and ``capacity`` / ``skills``
+      where their columns are given.
     Raises:
       ValueError: naming the file, the line and the column at fault.
     """
@@ -517,4 +523,30 @@ def read_fleet_csv(path: str | os.PathLike, instance: Instance) -> dict[str, Any
         "ends": tuple(ends),
         "speeds": tuple(speeds) if any(s != 1.0 for s in speeds) else None,
         "max_length": tuple(limits) if any(np.isfinite(limits)) else None,
+        **_payload_and_skills(t, col),
     }
+
+
+def _payload_and_skills(t: _Table, col: dict[str, int]) -> dict[str, tuple]:
+    """A fleet table's ``capacity`` (a number ``> 0``; empty or ``inf``: none) and ``skills``
+    (names separated by ``;`` or spaces) per robot, for the columns it has."""
+    out: dict[str, tuple] = {}
+    if "capacity" in col:
+        caps = []
+        for row, line in zip(t.rows, t.lines):
+            v = row[col["capacity"]].strip()
+            try:
+                x = np.inf if v == "" else float(v)
+            except ValueError:
+                raise t.fail(f"line {line}", f"capacity: non-numeric value {v[:40]!r}") from None
+            if not x > 0:
+                raise t.fail(
+                    f"line {line}", f"capacity: {v[:40]!r}; expected a number > 0 (empty or inf: none)"
+                )
+            caps.append(x)
+        out["capacity"] = tuple(caps)
+    if "skills" in col:
+        out["skills"] = tuple(
+            frozenset(re.split(r"[;\s]+", row[col["skills"]].strip())) - {""} for row in t.rows
+        )
+    return out
