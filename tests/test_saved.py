@@ -168,3 +168,25 @@ def test_one_iteration_default_for_api_and_cli():
     assert default == sj.solver.DEFAULT_N_ITERS
     assert run_kwargs(args)["n_iters"] == default
     assert inspect.signature(sj.solve_batch).parameters["n_iters"].default == default
+
+
+def test_solve_and_solve_batch_share_their_keywords(monkeypatch):
+    """``solve`` is ``solve_batch`` of one run with its own explicit signature: every keyword
+    but ``seed`` is one of ``solve_batch``'s (same default, annotation and order; the batch
+    adds ``seeds``, ``lams`` and ``shard``), and ``solve`` hands each one on unchanged."""
+    from sine_jax.solver import api
+
+    one = inspect.signature(sj.solve).parameters
+    many = inspect.signature(sj.solve_batch).parameters
+    shared = [k for k in one if k != "seed"]
+    assert set(many) - set(shared) == {"seeds", "lams", "shard"}
+    assert [k for k in many if k in one] == shared
+    for k in shared:
+        a, b = one[k], many[k]
+        assert (a.default, a.annotation, a.kind) == (b.default, b.annotation, b.kind), k
+    seen = {}
+    monkeypatch.setattr(api, "solve_batch", lambda *a, **kw: seen.update(kw, args=a) or ["result"])
+    given = {k: object() for k in shared if k not in ("problem", "algorithm", "params")}
+    assert sj.solve("P", "sine", seed=3, rho=0.2, **given) == "result"
+    assert seen.pop("args") == ("P", "sine")
+    assert seen == {**given, "seeds": [3], "shard": False, "rho": 0.2}

@@ -137,7 +137,7 @@ def prepare_plus(
     check_memory(
         problem,
         lay.width,
-        n_ants,
+        n_ants=n_ants,
         ls_nodes=flat.size,
         n_cand=prep.cfg.n_cand * prep.cfg.sparse,
         points=on_points,

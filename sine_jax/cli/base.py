@@ -29,15 +29,21 @@ def fail(message: str, code: int = EXIT_USAGE) -> NoReturn:
     raise SystemExit(code)
 
 
+def _values(text: str, what: str, kind: type, plural: str, one: str) -> list:
+    """``text``'s comma-separated values read by ``kind`` (``int`` or ``float``), at least one;
+    ``what`` names the option in the error, ``plural`` / ``one`` the values."""
+    try:
+        vals = [kind(v) for v in text.split(",") if v.strip() != ""]
+    except ValueError:
+        raise UsageError(f"{what}: expected comma-separated {plural}, got {text!r}") from None
+    if not vals:
+        raise UsageError(f"{what}: expected at least one {one}, got {text!r}")
+    return vals
+
+
 def int_list(text: str, what: str) -> list[int]:
     """``"1,2,3"`` → ``[1, 2, 3]``; ``what`` names the option in the error."""
-    try:
-        vals = [int(v) for v in text.split(",") if v.strip() != ""]
-    except ValueError:
-        raise UsageError(f"{what}: expected comma-separated integers, got {text!r}") from None
-    if not vals:
-        raise UsageError(f"{what}: expected at least one integer, got {text!r}")
-    return vals
+    return _values(text, what, int, "integers", "integer")
 
 
 def ints_per_robot(text: str | None, what: str) -> int | list[int] | None:
@@ -50,12 +56,7 @@ def ints_per_robot(text: str | None, what: str) -> int | list[int] | None:
 
 def floats_per_robot(text: str, what: str) -> float | list[float]:
     """One number for every robot or one per robot (``"1.5"`` → 1.5, ``"1,2"`` → [1.0, 2.0])."""
-    try:
-        vals = [float(v) for v in text.split(",") if v.strip() != ""]
-    except ValueError:
-        raise UsageError(f"{what}: expected comma-separated numbers, got {text!r}") from None
-    if not vals:
-        raise UsageError(f"{what}: expected at least one number, got {text!r}")
+    vals = _values(text, what, float, "numbers", "number")
     return vals[0] if len(vals) == 1 else vals
 
 

@@ -33,42 +33,33 @@ def _add_problem_args(p: argparse.ArgumentParser, robots_required: bool = True) 
         "(uniform-200, clustered-200-k5-s1, geographic-50)",
     )
     g = p.add_argument_group("problem")
-    _add_team_args(g, robots_required)
+    _add_team_args(
+        g,
+        robots="team size m" + (" (required unless --fleet gives it)" if robots_required else ""),
+        depot="one shared depot: node I (0-based) or the node labelled LABEL",
+        depots="one depot per robot (m node ids or labels; robots may share one)",
+        balanced="every robot gets ⌊n/m⌋ or ⌈n/m⌉ targets (the paper's TSPLIB setting)",
+        min_targets="per-robot minimum target count (one or m values)",
+        max_targets="per-robot maximum target count (one or m values)",
+    )
     _add_fleet_args(
         p.add_argument_group("fleet and terrain (--ends needs starts: --depot / --depots or --fleet)")
     )
     _add_reading_args(g)
 
 
-def _add_team_args(g, robots_required: bool) -> None:
-    """The team: its size, depots and per-robot target counts."""
-    g.add_argument(
-        "-m",
-        "--robots",
-        type=int,
-        metavar="M",
-        help="team size m" + (" (required unless --fleet gives it)" if robots_required else ""),
-    )
+def _add_team_args(
+    g, *, robots: str, depot: str, depots: str, balanced: str, min_targets: str, max_targets: str
+) -> None:
+    """The team: its size, depots and per-robot target counts (each option's help text given:
+    the solving commands' or ``info``'s)."""
+    g.add_argument("-m", "--robots", type=int, metavar="M", help=robots)
     dep = g.add_mutually_exclusive_group()
-    dep.add_argument(
-        "--depot", metavar="I|LABEL", help="one shared depot: node I (0-based) or the node labelled LABEL"
-    )
-    dep.add_argument(
-        "--depots",
-        metavar="I,J,..",
-        help="one depot per robot (m node ids or labels; robots may share one)",
-    )
-    g.add_argument(
-        "--balanced",
-        action="store_true",
-        help="every robot gets ⌊n/m⌋ or ⌈n/m⌉ targets (the paper's TSPLIB setting)",
-    )
-    g.add_argument(
-        "--min-targets", metavar="N[,N..]", help="per-robot minimum target count (one or m values)"
-    )
-    g.add_argument(
-        "--max-targets", metavar="N[,N..]", help="per-robot maximum target count (one or m values)"
-    )
+    dep.add_argument("--depot", metavar="I|LABEL", help=depot)
+    dep.add_argument("--depots", metavar="I,J,..", help=depots)
+    g.add_argument("--balanced", action="store_true", help=balanced)
+    g.add_argument("--min-targets", metavar="N[,N..]", help=min_targets)
+    g.add_argument("--max-targets", metavar="N[,N..]", help=max_targets)
 
 
 def _add_fleet_args(f) -> None:
@@ -117,25 +108,25 @@ def _add_fleet_args(f) -> None:
 
 def _add_reading_args(g) -> None:
     """How INSTANCE is read: distance rounding, the CSV layout, extra columns."""
-    g.add_argument(
-        "--rounding",
-        choices=("exact", "tsplib"),
-        default="exact",
-        help="distances: real-valued (default) or TSPLIB's integer rounding",
-    )
-    g.add_argument(
-        "--format",
-        choices=("auto", "xy", "latlon", "matrix"),
-        default="auto",
-        help="how a .csv INSTANCE is read: x,y / lat,lon points or a distance matrix (default auto: "
+    _add_rounding(g, "distances: real-valued (default) or TSPLIB's integer rounding")
+    _add_csv_args(
+        g,
+        "how a .csv INSTANCE is read: x,y / lat,lon points or a distance matrix (default auto: "
         "lat,lon or x,y by the header, a matrix when the table is square)",
-    )
-    g.add_argument(
-        "--ignore-columns",
-        action="store_true",
-        help="let a .csv INSTANCE have columns that are not read (demand, tw_start, ...); "
+        "let a .csv INSTANCE have columns that are not read (demand, tw_start, ...); "
         "by default they are an error",
     )
+
+
+def _add_rounding(g, help: str) -> None:
+    """``--rounding exact|tsplib`` (default exact)."""
+    g.add_argument("--rounding", choices=("exact", "tsplib"), default="exact", help=help)
+
+
+def _add_csv_args(g, format_help: str, ignore_help: str) -> None:
+    """``--format`` (how a .csv instance is read) and ``--ignore-columns``."""
+    g.add_argument("--format", choices=("auto", "xy", "latlon", "matrix"), default="auto", help=format_help)
+    g.add_argument("--ignore-columns", action="store_true", help=ignore_help)
 
 
 def _add_run_args(p: argparse.ArgumentParser, lam: bool = True) -> None:
@@ -157,9 +148,7 @@ def _add_run_args(p: argparse.ArgumentParser, lam: bool = True) -> None:
         help="iteration budget (default: the Python API's, sine_jax.solver.DEFAULT_N_ITERS)",
     )
     g.add_argument("--ants", type=int, default=50, metavar="K", help="ants per iteration (default 50)")
-    g.add_argument(
-        "--time-limit", type=float, default=None, metavar="SEC", help="wall-clock limit in seconds"
-    )
+    _add_time_limit(g, "wall-clock limit in seconds")
     g.add_argument(
         "--partition",
         choices=("angle", "kmeans", "mst", "split", "split-max", "joint"),
@@ -209,14 +198,18 @@ def _add_progress(g) -> None:
     prog.add_argument("--no-progress", dest="progress", action="store_false")
 
 
+def _add_html(o, help: str) -> None:
+    """``--html OUT``: an HTML page (``help`` says which)."""
+    o.add_argument("--html", metavar="OUT", help=help)
+
+
 def _add_route_outputs(o) -> None:
     """The route outputs of ``solve`` and ``plot``."""
     o.add_argument("--plot", metavar="PNG", help="draw the routes to an image file")
     o.add_argument("--backbone", action="store_true", help="overlay the MST backbone on --plot")
-    o.add_argument(
-        "--html",
-        metavar="OUT",
-        help="an HTML page of the routes: an interactive map (Leaflet, via folium) for lat/lon problems, "
+    _add_html(
+        o,
+        "an HTML page of the routes: an interactive map (Leaflet, via folium) for lat/lon problems, "
         "an SVG plot otherwise",
     )
     o.add_argument(
@@ -235,15 +228,60 @@ def _add_saved_args(p) -> None:
         metavar="INSTANCE",
         help="the instance, when the file's recorded source cannot be found (moved, renamed)",
     )
-    p.add_argument(
-        "--format",
-        choices=("auto", "xy", "latlon", "matrix"),
-        default="auto",
-        help="how a .csv instance is read (as for solve)",
-    )
-    p.add_argument("--ignore-columns", action="store_true", help="as for solve")
+    _add_csv_args(p, "how a .csv instance is read (as for solve)", "as for solve")
 
 
+def _add_saved_outputs(p, routes: str, json: str) -> None:
+    """The outputs of ``evaluate`` and ``replan``: ``--routes``, ``--json OUT``, ``--quiet``
+    (``routes`` and ``json`` their help)."""
+    p.add_argument("--routes", action="store_true", help=routes)
+    p.add_argument("--json", metavar="OUT", help=json)
+    _add_quiet(p)
+
+
+#: Each command's line in ``sine-jax --help`` and the description atop ``sine-jax COMMAND --help``.
+ABOUT = {
+    "solve": (
+        "solve one problem with one algorithm",
+        "Solve one multi-robot problem; print the routes' lengths and optionally write JSON, "
+        "TSPLIB tours and a plot.",
+    ),
+    "evaluate": (
+        "re-score a saved solution (any JSON of solve / compare / front / pareto --json)",
+        "Read a JSON file written by solve, compare, front or pareto, rebuild its problem from "
+        "the recorded instance source, team, depots and bounds, check every route set against it and print "
+        "the lengths, total, max and J(λ).",
+    ),
+    "replan": (
+        "re-solve a saved solution after targets were visited, robots failed, targets changed",
+        "Read a JSON file written by solve and a state (JSON: positions, done, failed, added, "
+        "removed), build the problem that is left (each surviving robot from where it is to where it "
+        "ends) and solve it warm from the saved routes; print each robot's new route length and change.",
+    ),
+    "plot": (
+        "draw or export a saved solution (PNG, HTML map, GeoJSON, CSV of stops)",
+        "Read a JSON file written by solve, compare, front or pareto and write its routes as an "
+        "image, an HTML page (an interactive map for lat/lon problems), GeoJSON or a CSV of stops.",
+    ),
+    "front": (
+        "the total-vs-max trade-off front in one time-limited search",
+        "Search the trade-off between total travel and the longest route (weighted sums "
+        "J(λ) and ε-constraints, batched) within a time limit; print the non-dominated points and write "
+        "them as JSON (sine_jax.front/2), an HTML explorer page and a plot.",
+    ),
+    "pareto": (
+        "λ-sweep: the total-vs-max trade-off front",
+        "Solve for several λ in one batched run and keep the non-dominated (total, max) points.",
+    ),
+    "compare": (
+        "run several algorithms on one problem",
+        "Run several algorithms on one problem (same budget, same seeds) and print total / max / J / time.",
+    ),
+    "info": (
+        "summarise an instance (n, metric, bbox, MST weight, Christofides length)",
+        "Print an instance summary; with --robots also the problem's targets, bounds and partition sizes.",
+    ),
+}
 EXIT_HELP = (
     "exit status: 0 done; 2 bad input or an output that cannot be written (one line on stderr); "
     "130 after Ctrl-C, 143 after SIGTERM (the best solution so far is printed and written)"
@@ -290,40 +328,53 @@ def _epilog(command: str) -> str:
     return "\n".join(lines)
 
 
-def _command(sub, name: str, **kw) -> argparse.ArgumentParser:
-    """A sub-command's parser, with its examples and the exit statuses as the epilog."""
+def _command(sub, name: str) -> argparse.ArgumentParser:
+    """A sub-command's parser: its help and description (:data:`ABOUT`), its examples and the
+    exit statuses as the epilog."""
+    help, description = ABOUT[name]
     return sub.add_parser(
-        name, epilog=_epilog(name), formatter_class=argparse.RawDescriptionHelpFormatter, **kw
+        name,
+        help=help,
+        description=description,
+        epilog=_epilog(name),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
 
 
-def _add_quiet(g) -> None:
+def _add_quiet(g, help: str = "print nothing on stdout (files are still written)") -> None:
     """``--quiet`` / ``-q``."""
-    g.add_argument(
-        "--quiet", "-q", action="store_true", help="print nothing on stdout (files are still written)"
-    )
+    g.add_argument("--quiet", "-q", action="store_true", help=help)
 
 
-def _add_front(sub) -> None:
+def _add_algorithm(p, help: str = "registered algorithm (default sine+)") -> None:
+    """``-a`` / ``--algorithm`` (default sine+)."""
+    p.add_argument("-a", "--algorithm", default="sine+", help=help)
+
+
+def _add_seed(p) -> None:
+    """``--seed`` (default 0)."""
+    p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
+
+
+def _add_time_limit(g, help: str, default: float | None = None) -> None:
+    """``--time-limit SEC``."""
+    g.add_argument("--time-limit", type=float, default=default, metavar="SEC", help=help)
+
+
+def _add_output(p, what: str, schema: str = "") -> argparse._ArgumentGroup:
+    """The "output" group, opening with ``--json OUT`` (``what`` it writes, in format ``schema``)."""
+    o = p.add_argument_group("output")
+    fmt = f"{schema}; " if schema else ""
+    o.add_argument("--json", metavar="OUT", help=f"write {what} as JSON ({fmt}'-': standard output)")
+    return o
+
+
+def _front(p) -> None:
     """``front``: the trade-off front in one time-limited search."""
-    p = _command(
-        sub,
-        "front",
-        help="the total-vs-max trade-off front in one time-limited search",
-        description="Search the trade-off between total travel and the longest route (weighted sums "
-        "J(λ) and ε-constraints, batched) within a time limit; print the non-dominated points and write "
-        "them as JSON (sine_jax.front/2), an HTML explorer page and a plot.",
-    )
     _add_problem_args(p)
-    p.add_argument("-a", "--algorithm", default="sine+", help="registered algorithm (default sine+)")
+    _add_algorithm(p)
     g = p.add_argument_group("search")
-    g.add_argument(
-        "--time-limit",
-        type=float,
-        default=60.0,
-        metavar="SEC",
-        help="wall seconds for the whole front, compilation included (default 60)",
-    )
+    _add_time_limit(g, "wall seconds for the whole front, compilation included (default 60)", 60.0)
     g.add_argument(
         "--points", type=int, default=8, metavar="K", help="searches side by side per seed (default 8)"
     )
@@ -335,84 +386,48 @@ def _add_front(sub) -> None:
     )
     g.add_argument("--seeds", default="0", metavar="S,S,..", help="seeds (default 0); all runs compete")
     _add_progress(g)
-    o = p.add_argument_group("output")
-    o.add_argument(
-        "--json", metavar="OUT", help="write the front as JSON (sine_jax.front/2; '-': standard output)"
-    )
-    o.add_argument(
-        "--html",
-        metavar="OUT",
-        help="an explorer page: the front as clickable points, the chosen point's routes (a Leaflet map "
+    o = _add_output(p, "the front", "sine_jax.front/2")
+    _add_html(
+        o,
+        "an explorer page: the front as clickable points, the chosen point's routes (a Leaflet map "
         "for lat/lon problems, an SVG drawing otherwise) and a table of all points",
     )
     o.add_argument("--plot", metavar="PNG", help="plot the front in the (total, max) plane")
     _add_quiet(o)
 
 
-def _add_solve(sub) -> None:
+def _solve(p) -> None:
     """``solve``: one problem, one algorithm."""
-    p = _command(
-        sub,
-        "solve",
-        help="solve one problem with one algorithm",
-        description="Solve one multi-robot problem; print the routes' lengths and optionally write JSON, "
-        "TSPLIB tours and a plot.",
-    )
     _add_problem_args(p)
-    p.add_argument(
-        "-a",
-        "--algorithm",
-        default="sine+",
-        help="registered algorithm (default sine+, the strongest; the paper's is 'sine'); "
+    _add_algorithm(
+        p,
+        "registered algorithm (default sine+, the strongest; the paper's is 'sine'); "
         "see 'sine-jax info --algorithms'",
     )
-    p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
+    _add_seed(p)
     p.add_argument(
         "--patience", type=int, default=None, metavar="N", help="stop after N iterations without improvement"
     )
     _add_run_args(p)
-    o = p.add_argument_group("output")
-    o.add_argument(
-        "--json", metavar="OUT", help="write the solution as JSON (sine_jax.solution/1; '-': standard output)"
-    )
+    o = _add_output(p, "the solution", "sine_jax.solution/1")
     o.add_argument("--tour-dir", metavar="DIR", help="write one TSPLIB .tour file per robot into DIR")
     _add_route_outputs(o)
-    o.add_argument("--quiet", "-q", action="store_true", help="print only the summary line")
+    _add_quiet(o, "print only the summary line")
     o.add_argument("--routes", action="store_true", help="print every robot's visiting order (node ids)")
 
 
-def _add_evaluate(sub) -> None:
+def _evaluate(p) -> None:
     """``evaluate``: re-score a saved solution."""
-    p = _command(
-        sub,
-        "evaluate",
-        help="re-score a saved solution (any JSON of solve / compare / front / pareto --json)",
-        description="Read a JSON file written by solve, compare, front or pareto, rebuild its problem from "
-        "the recorded instance source, team, depots and bounds, check every route set against it and print "
-        "the lengths, total, max and J(λ).",
-    )
     _add_saved_args(p)
-    p.add_argument(
-        "--lam", type=float, default=None, metavar="λ", help="score with this λ (default: the file's)"
+    p.add_argument("--lam", type=float, metavar="λ", help="score with this λ (default: the file's)")
+    p.add_argument("--mu", type=float, metavar="μ", help="score with this μ (default: the file's)")
+    _add_saved_outputs(
+        p, "print every robot's visiting order", "write the scores as JSON ('-': standard output)"
     )
-    p.add_argument(
-        "--mu", type=float, default=None, metavar="μ", help="score with this μ (default: the file's)"
-    )
-    p.add_argument("--routes", action="store_true", help="print every robot's visiting order")
-    p.add_argument("--json", metavar="OUT", help="write the scores as JSON ('-': standard output)")
-    _add_quiet(p)
 
 
-def _add_replan(sub) -> None:
+def _replan(p) -> None:
     """``replan``: re-solve a saved solution after robots failed or targets changed."""
-    p = _command(
-        sub,
-        "replan",
-        help="re-solve a saved solution after targets were visited, robots failed, targets changed",
-        description="Read a JSON file written by solve and a state (JSON: positions, done, failed, added, "
-        "removed), build the problem that is left (each surviving robot from where it is to where it "
-        "ends) and solve it warm from the saved routes; print each robot's new route length and change.",
-    )
     _add_saved_args(p)
     p.add_argument(
         "--state",
@@ -421,30 +436,19 @@ def _add_replan(sub) -> None:
         help='the state: {"positions": [...], "done": [...], "failed": [...], "added": [...], '
         '"removed": [...]} (every field optional; node ids 0-based, a point as [x, y])',
     )
-    p.add_argument(
-        "--time-limit",
-        type=float,
-        default=None,
-        metavar="SEC",
-        help="wall seconds of the search, compilation included (default: sine+'s default ILS rounds)",
+    _add_time_limit(
+        p, "wall seconds of the search, compilation included (default: sine+'s default ILS rounds)"
     )
-    p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
-    p.add_argument("--routes", action="store_true", help="print every robot's new visiting order")
-    p.add_argument(
-        "--json", metavar="OUT", help="write the replanned routes as JSON (sine_jax.replan/1; '-': stdout)"
+    _add_seed(p)
+    _add_saved_outputs(
+        p,
+        "print every robot's new visiting order",
+        "write the replanned routes as JSON (sine_jax.replan/1; '-': stdout)",
     )
-    _add_quiet(p)
 
 
-def _add_plot(sub) -> None:
+def _plot(p) -> None:
     """``plot``: draw or export a saved solution."""
-    p = _command(
-        sub,
-        "plot",
-        help="draw or export a saved solution (PNG, HTML map, GeoJSON, CSV of stops)",
-        description="Read a JSON file written by solve, compare, front or pareto and write its routes as an "
-        "image, an HTML page (an interactive map for lat/lon problems), GeoJSON or a CSV of stops.",
-    )
     _add_saved_args(p)
     p.add_argument(
         "--run",
@@ -459,41 +463,27 @@ def _add_plot(sub) -> None:
     _add_quiet(o)
 
 
-def _add_pareto(sub) -> None:
+def _pareto(p) -> None:
     """``pareto``: a λ-sweep."""
-    p = _command(
-        sub,
-        "pareto",
-        help="λ-sweep: the total-vs-max trade-off front",
-        description="Solve for several λ in one batched run and keep the non-dominated (total, max) points.",
-    )
     _add_problem_args(p)
-    p.add_argument("-a", "--algorithm", default="sine+", help="registered algorithm (default sine+)")
+    _add_algorithm(p)
     p.add_argument(
         "--lams",
         default="0,0.25,0.5,0.75,1",
         metavar="L,L,..|a:b:n",
         help="λ values (default 0,0.25,0.5,0.75,1)",
     )
-    p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
+    _add_seed(p)
     p.add_argument("--seeds", metavar="S,S,..", help="several seeds; all runs compete for the front")
     p.add_argument("--all", action="store_true", help="list every run, marking the non-dominated ones")
     _add_run_args(p, lam=False)
-    o = p.add_argument_group("output")
-    o.add_argument("--json", metavar="OUT", help="write the front as JSON ('-': standard output)")
+    o = _add_output(p, "the front")
     o.add_argument("--plot", metavar="PNG", help="plot the front to an image file")
     _add_quiet(o)
 
 
-def _add_compare(sub) -> None:
+def _compare(p) -> None:
     """``compare``: several algorithms on one problem."""
-    p = _command(
-        sub,
-        "compare",
-        help="run several algorithms on one problem",
-        description="Run several algorithms on one problem (same budget, same seeds) and print "
-        "total / max / J / time.",
-    )
     _add_problem_args(p)
     p.add_argument(
         "-a",
@@ -506,41 +496,31 @@ def _add_compare(sub) -> None:
         "--seeds", default="0", metavar="S,S,..", help="seeds (default 0); several give mean ± std"
     )
     _add_run_args(p)
-    o = p.add_argument_group("output")
-    o.add_argument("--json", metavar="OUT", help="write one record per run as JSON ('-': standard output)")
+    o = _add_output(p, "one record per run")
     _add_quiet(o)
     o.add_argument("--plot", metavar="PNG", help="plot the convergence curves to an image file")
     o.add_argument("--routes-plot", metavar="PNG", help="draw each algorithm's best routes side by side")
 
 
-def _add_info(sub) -> None:
+def _info(p) -> None:
     """``info``: an instance summary."""
-    p = _command(
-        sub,
-        "info",
-        help="summarise an instance (n, metric, bbox, MST weight, Christofides length)",
-        description="Print an instance summary; with --robots also the problem's targets, bounds and "
-        "partition sizes.",
-    )
     p.add_argument("instance", metavar="INSTANCE", nargs="?", help="as for solve (omit with --algorithms)")
-    p.add_argument(
-        "-m", "--robots", type=int, default=None, metavar="M", help="also summarise the m-robot problem"
+    _add_team_args(
+        p,
+        robots="also summarise the m-robot problem",
+        depot="shared depot (0-based node id or label)",
+        depots="per-robot depots (node ids or labels)",
+        balanced="⌊n/m⌋..⌈n/m⌉ bounds",
+        min_targets="per-robot minimum target count (--bound needs ≥ 3)",
+        max_targets="per-robot maximum target count",
     )
-    dep = p.add_mutually_exclusive_group()
-    dep.add_argument("--depot", metavar="I|LABEL", help="shared depot (0-based node id or label)")
-    dep.add_argument("--depots", metavar="I,J,..", help="per-robot depots (node ids or labels)")
-    p.add_argument("--balanced", action="store_true", help="⌊n/m⌋..⌈n/m⌉ bounds")
-    p.add_argument(
-        "--min-targets", metavar="N[,N..]", help="per-robot minimum target count (--bound needs ≥ 3)"
-    )
-    p.add_argument("--max-targets", metavar="N[,N..]", help="per-robot maximum target count")
     p.add_argument(
         "--partition",
         choices=("angle", "kmeans", "mst"),
         default="angle",
         help="partition to summarise with --robots",
     )
-    p.add_argument("--rounding", choices=("exact", "tsplib"), default="exact", help="distance rounding")
+    _add_rounding(p, "distance rounding")
     p.add_argument("--no-christofides", action="store_true", help="skip the Christofides tour")
     p.add_argument(
         "--bound",
@@ -554,17 +534,18 @@ def _add_info(sub) -> None:
     _add_quiet(p)
 
 
-#: Command → the function adding its sub-parser, in the order ``--help`` lists them. The
-#: command's own module, ``sine_jax.cli.<command>``, runs it (:data:`sine_jax.cli.COMMANDS`).
-SUBPARSERS: dict[str, Callable[[argparse._SubParsersAction], None]] = {
-    "solve": _add_solve,
-    "evaluate": _add_evaluate,
-    "replan": _add_replan,
-    "plot": _add_plot,
-    "front": _add_front,
-    "pareto": _add_pareto,
-    "compare": _add_compare,
-    "info": _add_info,
+#: Command → the function adding its options to its sub-parser (:func:`_command`), in the
+#: order ``--help`` lists them. The command's own module, ``sine_jax.cli.<command>``, runs it
+#: (:data:`sine_jax.cli.COMMANDS`).
+SUBPARSERS: dict[str, Callable[[argparse.ArgumentParser], None]] = {
+    "solve": _solve,
+    "evaluate": _evaluate,
+    "replan": _replan,
+    "plot": _plot,
+    "front": _front,
+    "pareto": _pareto,
+    "compare": _compare,
+    "info": _info,
 }
 
 
@@ -578,6 +559,6 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for add in SUBPARSERS.values():
-        add(sub)
+    for name, add in SUBPARSERS.items():
+        add(_command(sub, name))
     return parser

@@ -5,11 +5,15 @@ that does not fit (:func:`check_memory`)."""
 from __future__ import annotations
 
 import os
+from typing import TYPE_CHECKING, TypedDict
 
 import jax
 
 from .. import priors
 from ..problem.problem import Problem
+
+if TYPE_CHECKING:
+    from typing_extensions import Unpack
 
 #: Bytes per entry of the ``m × W × W`` block arrays: the host's float64 build (distances and
 #: their temporaries, log η) and the float32 device copies (distances, log η, backbone, τ, the
@@ -38,6 +42,17 @@ DEVICE_BYTES_PER_ANT_SLOT = 16
 #: chunks of :data:`~sine_jax.problem.problem.PAIR_CHUNK` entries, a constant on top).
 HOST_BYTES_PER_LS_ENTRY = 8
 DEVICE_BYTES_PER_LS_ENTRY = 4
+
+
+class LayoutSizes(TypedDict, total=False):
+    """The sizes :func:`check_memory` takes as keywords, as for :func:`memory_estimate`
+    (each 0 / ``False`` when not given)."""
+
+    n_ants: int
+    ls_nodes: int
+    n_cand: int
+    points: bool
+    ls_points: bool
 
 
 def memory_estimate(
@@ -113,20 +128,14 @@ def available_memory() -> dict[str, int | None]:
     return {"host": host, "device": device}
 
 
-def check_memory(
-    problem: Problem,
-    width: int,
-    n_ants: int = 0,
-    ls_nodes: int = 0,
-    n_cand: int = 0,
-    points: bool = False,
-    ls_points: bool = False,
-) -> None:
+def check_memory(problem: Problem, width: int, **sizes: Unpack[LayoutSizes]) -> None:
     """Refuse up front (``ValueError`` naming the size, the estimate and the way out) a layout
-    whose estimate does not fit the memory available now (``n_cand > 0``: the sparse one;
-    ``points`` / ``ls_points``: distances from coordinates, :func:`memory_estimate`)."""
+    of blocks of width ``width`` whose estimate (:func:`memory_estimate` of ``problem``'s robots
+    and nodes and ``sizes``: ``n_cand > 0`` the sparse layout, ``points`` / ``ls_points``
+    distances from coordinates) does not fit the memory available now."""
     m = problem.n_robots
-    est = memory_estimate(m, width, n_ants, ls_nodes, n_cand, problem.n, points, ls_points)
+    est = memory_estimate(m, width, n_nodes=problem.n, **sizes)
+    n_ants, ls_nodes, n_cand = sizes.get("n_ants", 0), sizes.get("ls_nodes", 0), sizes.get("n_cand", 0)
     avail = available_memory()
     need = peak_bytes(est, device_separate=avail["device"] is not None)
     host_need = need["host"]

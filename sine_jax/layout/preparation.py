@@ -101,13 +101,13 @@ def prepare(
     narrowest = block_width(fewest, problem.mode != "free", bucketed)
     k0, sparse0 = switches.cand(narrowest)
     check_memory(
-        problem, narrowest, n_ants, n_cand=k0 * sparse0, points=switches.on_points(narrowest, sparse0)
+        problem, narrowest, n_ants=n_ants, n_cand=k0 * sparse0, points=switches.on_points(narrowest, sparse0)
     )
     mst = priors.mst(problem)
     ch = priors.christofides(problem)
     labels, layout = _layout(problem, partition, ch.tour, seed, seed_tours, bucketed)
     n_cand, sparse, on_points = switches.resolve(layout.width)
-    check_memory(problem, layout.width, n_ants, n_cand=n_cand if sparse else 0, points=on_points)
+    check_memory(problem, layout.width, n_ants=n_ants, n_cand=n_cand if sparse else 0, points=on_points)
     arrays = build_arrays(problem, layout, mst.edges, n_cand, sparse=sparse, points=on_points)
     cfg = ColonyConfig(
         n_ants=n_ants,

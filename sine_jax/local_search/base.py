@@ -128,6 +128,18 @@ def lex_less(a: tuple, b: tuple) -> jax.Array:
     return (a[0] < b[0] - tol) | ((a[0] <= b[0] + tol) & (a[1] < b[1]))
 
 
+def keep_better(take, st, routes, cnt, score, excess) -> tuple[jax.Array, jax.Array, jax.Array, jax.Array]:
+    """A search state's best-so-far ``(best_routes, best_cnt, best_score, best_excess)`` after
+    a candidate ``(routes, cnt, score, excess)``: the candidate's where ``take`` (it is better,
+    :func:`lex_less`), else ``st``'s own."""
+    return (
+        jnp.where(take, routes, st.best_routes),
+        jnp.where(take, cnt, st.best_cnt),
+        jnp.where(take, score, st.best_score),
+        jnp.where(take, excess, st.best_excess),
+    )
+
+
 #: Gains of moves that reduce the range excess are that reduction times this: far below the
 #: gain of any move that leaves the excess as it is (lexicographic order in one float32).
 EXCESS_SCALE = 1e20

@@ -19,6 +19,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
+from .base import keep_better
 from .core import (
     EXCESS_SCALE,
     LSArrays,
@@ -160,10 +161,7 @@ def ils_chunk(st: ILSState, ls: LSArrays, lam, n_steps, has_depot: bool, opt: IL
             return ILSState(
                 jnp.where(move, r, st.routes),
                 jnp.where(move, c, st.cnt),
-                jnp.where(take, r, st.best_routes),
-                jnp.where(take, c, st.best_cnt),
-                jnp.where(take, sc, st.best_score),
-                jnp.where(take, ex, st.best_excess),
+                *keep_better(take, st, r, c, sc, ex),
                 st.step + 1,
                 st.key,
                 weight,

@@ -40,16 +40,17 @@ import jax
 import jax.numpy as jnp
 
 from ..metric import pairs
-from .core import (
+from .base import (
     LSArrays,
     best_objective,
     changed_nodes,
+    keep_better,
     lex_less,
-    local_search,
     rank,
     route_lengths,
     topology,
 )
+from .core import local_search
 from .perturb import cross_kick, double_bridge, kick
 
 
@@ -359,16 +360,7 @@ def pop_chunk(
         br, bc, bs, be = _best(cr, cc, cex, csc)
         take = lex_less((be, bs), (st.best_excess, st.best_score))
         return PopState(
-            R[keep],
-            C[keep],
-            sc[keep],
-            ex[keep],
-            jnp.where(take, br, st.best_routes),
-            jnp.where(take, bc, st.best_cnt),
-            jnp.where(take, bs, st.best_score),
-            jnp.where(take, be, st.best_excess),
-            st.step + 1,
-            st.key,
+            R[keep], C[keep], sc[keep], ex[keep], *keep_better(take, st, br, bc, bs, be), st.step + 1, st.key
         )
 
     def body(st, _):

@@ -67,16 +67,22 @@ class ProblemView(Protocol):
 
 
 # ---------------------------------------------------------------------------------- fields
+def _float64(value, expected: str) -> np.ndarray:
+    """``value`` as a float64 array; ``ValueError`` "``expected``, got VALUE" (at most 300
+    characters) where it is not one."""
+    try:
+        return np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{expected}, got {value!r}"[:300]) from None
+
+
 def node_values(value, n: int, fixed: Sequence[int], field: str) -> tuple[float, ...] | None:
     """``None``, or ``(n,)`` finite values ``>= 0`` from a number (every target's value; 0 on
     the fixed nodes) or one value per node (0 on each fixed node). ``ValueError`` naming
     ``field`` and the node otherwise."""
     if value is None:
         return None
-    try:
-        vals = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"{field}: expected a number or one number per node, got {value!r}"[:300]) from None
+    vals = _float64(value, f"{field}: expected a number or one number per node")
     if vals.ndim == 0:
         vals = np.full(n, float(vals))
         vals[list(fixed)] = 0.0
@@ -99,10 +105,7 @@ def node_windows(value, n: int) -> tuple[tuple[float, float], ...] | None:
     (``late`` may be ``inf``: no closing)."""
     if value is None:
         return None
-    try:
-        w = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"windows: expected one [early, late] pair per node, got {value!r}"[:300]) from None
+    w = _float64(value, "windows: expected one [early, late] pair per node")
     if w.shape != (n, 2):
         raise ValueError(f"windows: expected one [early, late] pair per node, shape ({n}, 2), got {w.shape}")
     bad = ~np.isfinite(w[:, 0]) | np.isnan(w[:, 1]) | (w[:, 1] < w[:, 0])
