@@ -273,3 +273,36 @@ def test_parse_size(text, size):
 def test_parse_size_refuses(text):
     with pytest.raises(ValueError, match="SINE_JAX_CACHE_MAX: expected a size"):
         _cache.parse_size(text)
+
+
+def test_a_second_solve_in_a_process_reuses_the_compiled_ils(monkeypatch):
+    """sine+'s ILS program is loaded (deserialized from the disk cache, or traced) once per
+    shape and settings in a process: a second solve of the same shapes reuses the compiled
+    program, with the result of a solve that kept nothing (``MEMORY_MAX = 0``)."""
+    from jax import export
+
+    import sine_jax as sj
+    from sine_jax import _exported
+
+    p = sj.Problem(sj.generators.uniform(14, seed=2), 2, depots=0)
+    kw = dict(n_ants=4, n_iters=2, ils_steps=3, lam=0.0)
+
+    def run():
+        r = sj.solve(p, "sine+", **kw)
+        return [x.tolist() for x in r.routes], r.objective
+
+    run()  # the program on disk now, where the caches are on
+    calls: list[str] = []
+    load, deserialize = _exported._load_or_compile, export.deserialize
+    monkeypatch.setattr(_exported, "_load_or_compile", lambda *a: calls.append("load") or load(*a))
+    monkeypatch.setattr(export, "deserialize", lambda *a: calls.append("deserialize") or deserialize(*a))
+    _exported.clear()
+    first, second = run(), run()
+    on_disk = _cache.EXPORTED.folder is not None
+    assert calls == (["load", "deserialize"] if on_disk else ["load"])
+    monkeypatch.setattr(_exported, "MEMORY_MAX", 0)  # keep nothing: every solve loads
+    _exported.clear()
+    calls.clear()
+    off = [run(), run()]
+    assert calls.count("load") == 2
+    assert first == second == off[0] == off[1]

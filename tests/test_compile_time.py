@@ -11,6 +11,7 @@ import pytest
 from jax import monitoring
 
 import sine_jax as sj
+from sine_jax import _exported
 
 #: The event JAX records around every backend compilation (or persistent-cache load).
 COMPILE_EVENT = "/jax/core/compile/backend_compile_duration"
@@ -72,6 +73,7 @@ def test_sine_plus_compile_time_covers_both_phases():
     all its programs — the colony's (initial state, chunk) and the ILS's (ahead-of-time);
     counting the colony's alone falls short, since the ILS's programs dominate."""
     jax.clear_caches()
+    _exported.clear()  # and the ILS programs this process keeps
     before = jax.config.jax_enable_compilation_cache
     jax.config.update("jax_enable_compilation_cache", False)  # compile, do not load
     try:
