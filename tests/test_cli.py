@@ -417,7 +417,7 @@ def test_json_to_a_full_device_is_one_line(tmp_path):
     assert len(p.stderr.strip().splitlines()) == 1 and "No space" in p.stderr
 
 
-def test_defaults_are_the_strongest_and_work_without_coordinates(tmp_path):
+def test_defaults_are_the_strongest_and_work_without_coordinates(tmp_path, capfd):
     """solve defaults to sine+; an explicit-weight instance (gr24-like: no coordinates) gets a
     partition that works (k-means) instead of 'angle needs coordinates'."""
     import inspect
@@ -428,11 +428,10 @@ def test_defaults_are_the_strongest_and_work_without_coordinates(tmp_path):
         "NAME : w\nTYPE : TSP\nDIMENSION : 5\nEDGE_WEIGHT_TYPE : EXPLICIT\nEDGE_WEIGHT_FORMAT : FULL_MATRIX\n"
         "EDGE_WEIGHT_SECTION\n0 1 2 3 4\n1 0 4 5 6\n2 4 0 6 7\n3 5 6 0 8\n4 6 7 8 0\nEOF\n"
     )
-    p = cli("solve", str(gr), "--robots", "2", "-a", "sine", "--iters", "2", "--ants", "4")
-    assert p.returncode == 0, p.stderr
-    p = cli("solve", *TINY, "--iters", "2", "--ants", "4", "--time-limit", "3")
-    assert p.returncode == 0, p.stderr
-    assert "algorithm=sine+" in p.stdout
+    assert main(["solve", str(gr), "--robots", "2", "-a", "sine", "--iters", "2", "--ants", "4"]) == 0
+    capfd.readouterr()
+    assert main(["solve", *TINY, "--iters", "2", "--ants", "4", "--time-limit", "3"]) == 0
+    assert "algorithm=sine+" in capfd.readouterr().out
 
 
 def test_help_and_bad_options_import_no_jax():
@@ -503,18 +502,20 @@ def test_routes_and_units(tmp_path):
     assert "length (km)" in p.stdout and " km max=" in p.stdout
 
 
-def test_json_to_stdout_and_quiet_everywhere(tmp_path):
+def test_json_to_stdout_and_quiet_everywhere(capfd):
     """--json - puts the JSON alone on stdout (the table goes to stderr) and parses; -q exists
-    on every subcommand and prints nothing on stdout for pareto / compare / info."""
-    p = _ok(cli("solve", *TINY, "-a", "sine", "--iters", "2", "--ants", "4", "--json", "-"))
-    rec = json.loads(p.stdout)
-    assert rec["format"] == "sine_jax.solution/1" and "robot" in p.stderr
-    p = _ok(cli("info", "uniform-12", "--json", "-"))
-    assert json.loads(p.stdout)["n"] == 12
+    on every subcommand and prints nothing on stdout for pareto / compare / info (in this
+    process: what reaches file descriptors 1 and 2)."""
+    assert main(["solve", *TINY, "-a", "sine", "--iters", "2", "--ants", "4", "--json", "-"]) == 0
+    out, err = capfd.readouterr()
+    rec = json.loads(out)
+    assert rec["format"] == "sine_jax.solution/1" and "robot" in err
+    assert main(["info", "uniform-12", "--json", "-"]) == 0
+    assert json.loads(capfd.readouterr().out)["n"] == 12
     for args in (
         ["pareto", *TINY, "-a", "sine", "--iters", "2", "--ants", "4", "--lams", "0,1"],
         ["compare", *TINY, "-a", "sine", "--iters", "2", "--ants", "4"],
         ["info", "uniform-12"],
     ):
-        p = _ok(cli(*args, "-q"))
-        assert p.stdout == ""
+        assert main([*args, "-q"]) == 0, args
+        assert capfd.readouterr().out == "", args
