@@ -93,7 +93,9 @@ class _Child:
         return "\n".join(x for _, x in self.out) + "\n--- stderr\n" + "\n".join(x for _, x in self.err)
 
 
-SOLVE = ["solve", "uniform-600", "--robots", "3", "--iters", "100000", "--time-limit", "14"]
+#: 20 s: a cold run on the loaded 2-core CI machine has spent up to ~14.5 s preparing and compiling
+#: before its first solution, which left no search stage at a 14-s limit
+SOLVE = ["solve", "uniform-600", "--robots", "3", "--iters", "100000", "--time-limit", "20"]
 
 
 def _check_record(path: Path) -> dict:
