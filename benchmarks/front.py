@@ -498,7 +498,8 @@ def _fmt(x, f="{:.4f}") -> str:
 
 def table(args, store: Path | None = None) -> int:
     store = store or Path(args.store or DEFAULT_STORE)
-    rows = [r for r in load(store) if r.get("kind") == "summary"]
+    every = load(store)
+    rows = [r for r in every if r.get("kind") == "summary"]
     if args.time is not None:
         rows = [r for r in rows if r["time"] == float(args.time)]
     if args.points is not None:
@@ -567,7 +568,7 @@ def table(args, store: Path | None = None) -> int:
             r["dominated_ours_reported"] > 0 or r["dominated_ours_rescored"] > 0 for r in best.values()
         )
         print(f"dominated points in our reported fronts: {dom_total} of {len(best)} (cell, seed) runs")
-        ends_table(load(store), {r["attempt"] for r in best.values()})
+        ends_table(every, {r["attempt"] for r in best.values()})
     if args.figure:
         figure(args, list(best.values()))
     return 0
