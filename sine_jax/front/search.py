@@ -48,7 +48,7 @@ from ..colony.types import Params
 from ..objectives import evaluate
 from ..priors import partition
 from ..priors.initial_tour import christofides
-from ..priors.split import cut_order
+from ..priors.split import cut_order, size_bounds
 from ..problem.problem import Problem
 from ..solver import loop, solve, solve_batch
 from ..solver import stop as stops
@@ -205,8 +205,7 @@ def eps_split(problem: Problem, d: np.ndarray, order: np.ndarray, eps: float, se
     ``eps`` long and within the size bounds (:func:`~sine_jax.priors.split.cut_order`,
     ``d`` the distance matrix): the ε-constraint's answer among the cuts of one giant tour, as
     HGS's Split reads a giant tour; ``None`` where no cut fits. Needs :func:`eps_splits_apply`."""
-    lo, hi = problem.bounds
-    lo, hi = np.maximum(lo, 1).astype(np.int64), hi.astype(np.int64)
+    lo, hi = size_bounds(problem)
     dep = Problem.depot_list(problem.depots)[0]
     got = cut_order(d, order, dep, lo, hi, eps=eps * float(problem.speed[0]) * (1 - 1e-9))
     return None if got is None else _point(problem, got[1], 1.0, eps, seed, "split")

@@ -109,6 +109,16 @@ def cut_order(
     return float(f[n]), cut[::-1]
 
 
+def size_bounds(problem: Problem, sizes=None) -> tuple[np.ndarray, np.ndarray]:
+    """``(lo, hi)`` int64 targets per robot for a cut: the problem's bounds (``sizes`` exactly
+    when given), at least one target each."""
+    if sizes is None:
+        lo, hi = problem.bounds
+    else:
+        lo = hi = np.asarray(sizes, dtype=np.int64)
+    return np.maximum(lo, 1).astype(np.int64), np.asarray(hi).astype(np.int64)
+
+
 def split_tour(
     problem: Problem, targets: np.ndarray, sizes, minmax: bool = False
 ) -> tuple[np.ndarray, float]:
@@ -119,11 +129,7 @@ def split_tour(
             "method: 'split' / 'split-max' need free cycles or one shared depot, got per-robot depots"
         )
     m = problem.n_robots
-    if sizes is None:
-        lo, hi = problem.bounds
-    else:
-        lo = hi = np.asarray(sizes, dtype=np.int64)
-    lo, hi = np.maximum(lo, 1).astype(np.int64), hi.astype(np.int64)
+    lo, hi = size_bounds(problem, sizes)
     tour = christofides(problem).tour
     d = problem.instance.distance_matrix()
     dep = problem.depot_list(problem.depots)[0] if problem.mode == "shared" else None
