@@ -7,10 +7,12 @@ milliseconds and changes nothing outside the package; a program that solves call
 
 from __future__ import annotations
 
+import ast
 import importlib
 import importlib.util
 import sys
 import types
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 #: Public functions named like the modules that define them (``sj.front`` in
@@ -31,103 +33,24 @@ class _Package(types.ModuleType):
 
 sys.modules[__name__].__class__ = _Package
 
-#: Public name → the module that defines it.
-_EXPORTS = {
-    "configure": "._configure",
-    "Configuration": "._configure",
-    "priors": ".priors",
-    "ALGORITHMS": ".algorithms",
-    "Bound": ".bounds",
-    "lower_bound": ".bounds",
-    "routes_geojson": ".export",
-    "write_geojson": ".export",
-    "write_html": ".export",
-    "write_stops_csv": ".export",
-    "Evaluation": ".objectives",
-    "evaluate": ".objectives",
-    "validate": ".objectives",
-    "Front": ".front",
-    "FrontPoint": ".front",
-    "front": ".front",
-    "read_front_json": ".front",
-    "write_front_html": ".front",
-    "pareto": ".pareto",
-    **dict.fromkeys(
-        (
-            "Instance",
-            "Problem",
-            "generators",
-            "load_tour",
-            "load_tsplib",
-            "load_vrptw",
-            "read_csv_coords",
-            "read_csv_latlon",
-            "read_csv_matrix",
-            "read_fleet_csv",
-            "read_targets_csv",
-            "resolve_instance",
-        ),
-        ".problem",
-    ),
-    **dict.fromkeys(
-        ("read_json", "read_solution_json", "write_solution_json", "write_tours"), ".solution_io"
-    ),
-    **dict.fromkeys(("InfeasibleError", "Result", "solve", "solve_batch"), ".solver"),
-    **dict.fromkeys(("MaxIterations", "MaxRuntime", "NoImprovement"), ".solver.stop"),
-    **dict.fromkeys(("ReplanBatch", "ReplanResult", "replan", "replan_batch"), ".solver.replan"),
-    "Terrain": ".terrain",
-}
 
-__all__ = [
-    "ALGORITHMS",
-    "Bound",
-    "Configuration",
-    "Evaluation",
-    "Front",
-    "FrontPoint",
-    "InfeasibleError",
-    "Instance",
-    "MaxIterations",
-    "MaxRuntime",
-    "NoImprovement",
-    "Problem",
-    "ReplanBatch",
-    "ReplanResult",
-    "Result",
-    "Terrain",
-    "__version__",
-    "configure",
-    "evaluate",
-    "front",
-    "generators",
-    "load_tour",
-    "load_tsplib",
-    "load_vrptw",
-    "lower_bound",
-    "pareto",
-    "priors",
-    "read_csv_coords",
-    "read_csv_latlon",
-    "read_csv_matrix",
-    "read_fleet_csv",
-    "read_front_json",
-    "read_json",
-    "read_solution_json",
-    "read_targets_csv",
-    "replan",
-    "replan_batch",
-    "resolve_instance",
-    "routes_geojson",
-    "solve",
-    "solve_batch",
-    "validate",
-    "write_front_html",
-    "write_geojson",
-    "write_html",
-    "write_solution_json",
-    "write_stops_csv",
-    "write_tours",
-]
+def _public_names() -> dict[str, str]:
+    """Public name → the module that defines it, read from the ``if TYPE_CHECKING:`` imports
+    at the end of this file: the one list of the public API, which type checkers and editors
+    read as it stands and which this reads with :mod:`ast` (about a millisecond), the way
+    ``lazy_loader.attach_stub`` reads a stub. ``from . import priors`` is the subpackage."""
+    tree = ast.parse(Path(__file__).read_text(encoding="utf-8"))
+    block = next(n for n in tree.body if isinstance(n, ast.If) and ast.unparse(n.test) == "TYPE_CHECKING")
+    out = {}
+    for node in block.body:
+        if isinstance(node, ast.ImportFrom):
+            for alias in node.names:
+                out[alias.asname or alias.name] = f".{node.module or alias.name}"
+    return out
+
+
+_EXPORTS = _public_names()
+__all__ = sorted([*_EXPORTS, "__version__"])
 
 
 def __getattr__(name: str) -> Any:
@@ -156,13 +79,25 @@ def __dir__() -> list[str]:
     return sorted({*globals(), *__all__})
 
 
-if TYPE_CHECKING:  # what the names are, for type checkers and editors
+if TYPE_CHECKING:  # the public API: what the names are, for type checkers and editors, and
+    # (read by _public_names) where __getattr__ imports them from; `name` re-exports
     from . import priors as priors
     from ._configure import Configuration, configure
     from .algorithms import ALGORITHMS
     from .bounds import Bound, lower_bound
-    from .export import routes_geojson, write_geojson, write_html, write_stops_csv
-    from .front import Front, FrontPoint, front, read_front_json, write_front_html
+    from .export import (
+        routes_geojson,
+        write_geojson,
+        write_html,
+        write_stops_csv,
+    )
+    from .front import (
+        Front,
+        FrontPoint,
+        front,
+        read_front_json,
+        write_front_html,
+    )
     from .objectives import Evaluation, evaluate, validate
     from .pareto import pareto
     from .problem import (
@@ -179,10 +114,29 @@ if TYPE_CHECKING:  # what the names are, for type checkers and editors
         read_targets_csv,
         resolve_instance,
     )
-    from .solution_io import read_json, read_solution_json, write_solution_json, write_tours
-    from .solver import InfeasibleError, Result, solve, solve_batch
-    from .solver.replan import ReplanBatch, ReplanResult, replan, replan_batch
-    from .solver.stop import MaxIterations, MaxRuntime, NoImprovement
+    from .solution_io import (
+        read_json,
+        read_solution_json,
+        write_solution_json,
+        write_tours,
+    )
+    from .solver import (
+        InfeasibleError,
+        Result,
+        solve,
+        solve_batch,
+    )
+    from .solver.replan import (
+        ReplanBatch,
+        ReplanResult,
+        replan,
+        replan_batch,
+    )
+    from .solver.stop import (
+        MaxIterations,
+        MaxRuntime,
+        NoImprovement,
+    )
     from .terrain import Terrain
 
     __version__: str

@@ -11,6 +11,9 @@ import ast
 import re
 from pathlib import Path
 
+import sine_jax
+from sine_jax.problem import Problem
+
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 MKDOCS = ROOT / "mkdocs.yml"
@@ -77,14 +80,21 @@ def test_nav_pages_exist():
 
 
 def test_api_reference_names_every_public_name():
-    tree = ast.parse((ROOT / "sine_jax" / "__init__.py").read_text(encoding="utf-8"))
-    names: list[str] = []
-    for node in ast.walk(tree):
-        if isinstance(node, (ast.Assign, ast.AugAssign)):
-            target = node.targets[0] if isinstance(node, ast.Assign) else node.target
-            if isinstance(target, ast.Name) and target.id == "__all__":
-                names += [ast.literal_eval(e) for e in node.value.elts]
+    names = list(sine_jax.__all__)  # read from the package's TYPE_CHECKING imports (_public_names)
     assert "solve" in names
     api = (DOCS / "api.md").read_text(encoding="utf-8")
     missing = [n for n in names if n != "__version__" and not re.search(rf"\b{re.escape(n)}\b", api)]
     assert not missing, f"docs/api.md does not document {missing} (names of sine_jax.__all__)"
+
+
+def test_public_names_come_from_the_type_checking_imports():
+    """``sine_jax.__all__`` is the names of the package's ``if TYPE_CHECKING:`` imports (its one
+    list of the public API) and ``__version__``; each resolves on first use to the object its
+    import names (a function named like its module stays the function)."""
+    tree = ast.parse((ROOT / "sine_jax" / "__init__.py").read_text(encoding="utf-8"))
+    block = next(n for n in tree.body if isinstance(n, ast.If) and ast.unparse(n.test) == "TYPE_CHECKING")
+    listed = {a.asname or a.name for n in block.body if isinstance(n, ast.ImportFrom) for a in n.names}
+    assert set(sine_jax.__all__) == listed | {"__version__"} and len(listed) > 40
+    assert callable(sine_jax.front) and callable(sine_jax.pareto)
+    assert sine_jax.priors.__name__ == "sine_jax.priors" and sine_jax.Problem is Problem
+    assert sine_jax.MaxRuntime.__module__ == "sine_jax.solver.stop"

@@ -128,6 +128,17 @@ class Problem:
     A target no robot may visit (skills), carry (a demand above every capacity) or reach in its
     window is refused with a ``ValueError`` naming the field, as is a reward when every target
     is required (:func:`sine_jax.problem.constraints.check`).
+
+    Attributes:
+      constraints: the constraint fields this problem sets, in
+        :data:`~sine_jax.problem.constraints.FIELDS` order (``()`` for a plain problem).
+      service_times: ``(n,)`` float64 dwell times (0 without ``service``).
+      time_windows: ``(n, 2)`` float64 ``[early, late]`` (``[0, inf]`` without ``windows``).
+      demand, capacities: ``(n,)`` float64 demands (0 without ``demands``) and ``(m,)``
+        capacities (``inf`` without ``capacity``).
+      allowed: ``(m, n)`` bool: robot ``k`` may visit node ``i`` (its skills cover ``requires[i]``).
+      prize, required_mask: ``(n,)`` float64 rewards (0 without ``prizes``) and ``(n,)`` bool,
+        the node must be visited (every node without ``required``).
     """
 
     instance: Instance
@@ -329,46 +340,15 @@ class Problem:
         """``(m,)`` float64 maximum route lengths (``inf`` when none are given)."""
         return np.asarray(self.max_length if self.max_length is not None else (np.inf,) * self.n_robots)
 
-    @property
-    def constraints(self) -> tuple[str, ...]:
-        """The constraint fields this problem sets (:data:`~sine_jax.problem.constraints.FIELDS`
-        order): ``()`` for a plain problem."""
-        return _con.in_use(self)
-
-    @property
-    def service_times(self) -> np.ndarray:
-        """``(n,)`` float64 dwell times (0 without ``service``)."""
-        return _con.service_array(self)
-
-    @property
-    def time_windows(self) -> np.ndarray:
-        """``(n, 2)`` float64 ``[early, late]`` (``[0, inf]`` without ``windows``)."""
-        return _con.windows_array(self)
-
-    @property
-    def demand(self) -> np.ndarray:
-        """``(n,)`` float64 demands (0 without ``demands``)."""
-        return _con.demand_array(self)
-
-    @property
-    def capacities(self) -> np.ndarray:
-        """``(m,)`` float64 capacities (``inf`` without ``capacity``)."""
-        return _con.capacity_array(self)
-
-    @property
-    def allowed(self) -> np.ndarray:
-        """``(m, n)`` bool: robot ``k`` may visit node ``i`` (its skills cover ``requires[i]``)."""
-        return _con.allowed(self)
-
-    @property
-    def prize(self) -> np.ndarray:
-        """``(n,)`` float64 rewards (0 without ``prizes``)."""
-        return _con.prize_array(self)
-
-    @property
-    def required_mask(self) -> np.ndarray:
-        """``(n,)`` bool: the node must be visited (every node without ``required``)."""
-        return _con.required_mask(self)
+    # The constraint fields as arrays (the class docstring's Attributes; problem/constraints.py).
+    constraints = property(_con.in_use)
+    service_times = property(_con.service_array)
+    time_windows = property(_con.windows_array)
+    demand = property(_con.demand_array)
+    capacities = property(_con.capacity_array)
+    allowed = property(_con.allowed)
+    prize = property(_con.prize_array)
+    required_mask = property(_con.required_mask)
 
     def route_nodes(self, k: int, route) -> np.ndarray:
         """Every node robot ``k`` passes along ``route`` (its targets), in order: start,
