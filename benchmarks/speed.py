@@ -146,6 +146,9 @@ def main() -> None:
         help="the colony's layout: auto (sparse wherever candidate lists are on) or dense",
     )
     args = ap.parse_args()
+    # XLA's CPU kernels as a solving program has them (before the backend starts); no disk
+    # cache, so that every compile time is a compilation
+    sj.configure(cache=False, cpu_kernels=True)
     sparse = "auto" if args.layout == "auto" else False
     sizes = [int(s) for s in args.sizes.split(",")]
     ants = [int(a) for a in args.ants.split(",")]
