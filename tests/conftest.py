@@ -16,25 +16,6 @@ os.environ.setdefault("JAX_PLATFORMS", "cpu")
 # (the suite's second run loads its compiled programs) and XLA's CPU kernels.
 sj.configure(cache=True, cpu_kernels=True)
 
-
-def _write_only_jax_cache() -> None:
-    """The test processes write compiled programs to JAX's disk cache (the command-line tests'
-    subprocesses and the next suite run load them) but never load one themselves. Twice in
-    about six clean-clone suite runs (2026-12-25) a pytest-xdist worker died of a segfault
-    inside XLA's executable deserialization (``jax._src.compilation_cache
-    .get_executable_and_time``, jax/jaxlib 0.10.2 on a CPU), loading sine+'s ILS program in a
-    long-lived worker; ~4 000 loads of the same entries in fresh or long-lived processes outside
-    pytest (alone, with a second thread executing or collecting programs) never crashed, and
-    the subprocess tests load from the cache as users do. The loads themselves are tested in
-    subprocesses (tests/test_cache.py)."""
-    from jax._src import compilation_cache as jcc  # the CacheInterface sj.configure installed
-
-    if getattr(jcc, "_cache", None) is not None:
-        jcc._cache.get = lambda key: None
-
-
-_write_only_jax_cache()
-
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:  # the checkout's experiments/ package, for the tests that use it
     sys.path.insert(0, str(ROOT))
