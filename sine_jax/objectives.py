@@ -230,7 +230,7 @@ def route_lengths(problem: Problem, routes: Sequence) -> np.ndarray:
 def overlap(problem: Problem, routes: Sequence) -> int:
     """``Σ_{k<l} S(P_k, P_l)``: undirected edges shared by pairs of routes (self-loops excluded)."""
     rs = as_routes(routes)
-    sets = []
+    sets: list[set[tuple[int, int]]] = []
     for k, r in enumerate(rs):
         if r.size == 0:
             sets.append(set())
@@ -281,7 +281,7 @@ def evaluate(
     lengths = route_lengths(problem, rs)
     times, waiting = route_times(problem, rs, lengths)
     ov = overlap(problem, rs)
-    prize, violations = 0.0, ()
+    prize, violations = 0.0, tuple[str, ...]()
     if problem.constraints:
         visited = np.zeros(problem.n, dtype=bool)
         for r in rs:

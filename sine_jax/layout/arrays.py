@@ -93,14 +93,18 @@ def build_arrays(
         succ = np.full(W, -1, dtype=np.int64)
         succ[seq] = np.roll(seq, -1)
         if points:
+            assert d_cand is not None  # points need candidate lists (sparse)
             cand[k], d_cand[k], leg, lo_k = _point_block(problem, layout, k, K, n_cand, succ)
         else:
+            assert dist is not None
             leg, lo_k = _matrix_block(problem, layout, k, succ, dist[k], cand[k], d_cand, n_cand)
         low = min(low, lo_k)
         seed_len[k] = leg[seq].sum() if len(seq) > 1 else 0.0
     tiny = (low if np.isfinite(low) else 1.0) * 1e-3
     cols = cand[..., :n_cand] if sparse else None
-    log_eta = _log_eta(valid, d_cand if sparse else dist, cols, tiny)
+    legs = d_cand if sparse else dist
+    assert legs is not None
+    log_eta = _log_eta(valid, legs, cols, tiny)
     del d_cand
     backbone = _backbone(layout, valid, mst_edges, cols, log_eta.shape)
     nn_len = _nn_lengths(problem, layout, seqs, dist, sparse, points)
@@ -129,9 +133,14 @@ def _seed_tours(layout: Layout) -> tuple[np.ndarray, list[np.ndarray]]:
     m, W = layout.members.shape
     seed = np.full((m, W), -1, dtype=np.int32)
     seqs = []
-    offsets = np.concatenate([[0], np.cumsum(layout.seed_sizes)]) if layout.joint else None
+    if layout.joint:  # robot k's consecutive piece of one seed tour
+        assert layout.seed_sizes is not None  # a joint layout has them (slots.build_joint_layout)
+        offsets = np.concatenate([[0], np.cumsum(layout.seed_sizes)])
+        spans = [range(offsets[k], offsets[k + 1]) for k in range(m)]
+    else:
+        spans = [range(layout.size[k]) for k in range(m)]
     for k in range(m):
-        own = range(offsets[k], offsets[k + 1]) if layout.joint else range(layout.size[k])
+        own = spans[k]
         seq = np.array(([W - 1] if layout.has_depot else []) + list(own), dtype=np.int64)
         seed[k, : len(seq)] = seq
         seqs.append(seq)

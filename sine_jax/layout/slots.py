@@ -164,8 +164,8 @@ def build_joint_layout(problem: Problem, order: np.ndarray | None = None, bucket
     W = block_width(S, has_depot, bucketed)
     members = np.full((m, W), -1, dtype=np.int64)
     members[:, :S] = g
-    if has_depot:
-        members[:, W - 1] = problem.robot_depots
+    if (dep := problem.robot_depots) is not None:
+        members[:, W - 1] = dep
     return Layout(
         members,
         np.full(m, S),
@@ -196,8 +196,8 @@ def build_layout(
     members = np.full((m, W), -1, dtype=np.int64)
     for k, g in enumerate(groups):
         members[k, : len(g)] = g
-        if has_depot:
-            members[k, W - 1] = problem.robot_depots[k]
+        if (dep := problem.robot_depots) is not None:
+            members[k, W - 1] = dep[k]
     return Layout(
         members=members,
         size=np.array([len(g) for g in groups]),

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -34,7 +35,7 @@ def _as_bounds(value, m: int, field: str) -> tuple[int, ...] | None:
     if np.isscalar(value):
         if not _whole(value):
             raise ValueError(f"{field}: must be an integer, got {value!r}")
-        return (int(value),) * m
+        return (int(cast(int, value)),) * m
     try:
         vals = tuple(value)
     except TypeError:
@@ -172,7 +173,7 @@ class Problem:
         dep = self.depots
         labels = self.instance.meta.get("labels")
         if dep is not None and not isinstance(dep, str) and np.ndim(dep) > 0:
-            dep = tuple(_as_node(d, "depots", labels) for d in dep)
+            dep = tuple(_as_node(d, "depots", labels) for d in cast(Sequence, dep))
             if len(dep) != m:
                 raise ValueError(f"depots: expected {m} depots (one per robot), got {len(dep)}: {list(dep)}")
         elif dep is not None:
@@ -260,10 +261,10 @@ class Problem:
         """Refuse a range no solution can meet: a target no robot reaches within its
         ``max_length`` (start → target [→ end], the shortest route through it)."""
         t = self.targets
-        starts = self.robot_depots
+        starts, ends = self.robot_depots, self.robot_ends
+        assert starts is not None and ends is not None, "max_length needs depots (checked before)"
         lim = np.asarray(self.max_length)
         out = self.instance.pair(starts[None, :], t[:, None])  # (n_t, m)
-        ends = self.robot_ends
         back = self.instance.pair(t[:, None], np.maximum(ends, 0)[None, :])
         need = out + np.where(ends[None, :] == OPEN, 0.0, back)
         ok = need <= lim[None, :] * (1 + 1e-9)
@@ -355,11 +356,11 @@ class Problem:
         targets and end (the start again on closed routes, nothing more on open paths); a
         free cycle repeats its first target."""
         r = np.asarray(route, dtype=np.int64).reshape(-1)
-        dep = self.robot_depots
-        if dep is None:
+        dep, ends = self.robot_depots, self.robot_ends
+        if dep is None or ends is None:
             return np.concatenate([r, r[:1]])
-        e = int(self.robot_ends[k])
-        return np.concatenate([[dep[k]], r] + ([] if e == OPEN else [[e]]))
+        e = int(ends[k])
+        return np.concatenate([np.array([dep[k]]), r, np.array([] if e == OPEN else [e], dtype=np.int64)])
 
     @property
     def n(self) -> int:
@@ -372,7 +373,7 @@ class Problem:
         if self.depots is None:
             return None
         if self.mode == "shared":
-            return np.full(self.n_robots, int(self.depots), dtype=np.int64)
+            return np.full(self.n_robots, int(cast(int, self.depots)), dtype=np.int64)
         return np.asarray(self.depots, dtype=np.int64)
 
     @property
@@ -416,9 +417,9 @@ class Problem:
         if self.ends != "start":
             extra += f", ends {self.ends if isinstance(self.ends, str) else list(self.ends)}"
         if self.speeds is not None:
-            extra += f", speeds {list(self.speeds)}"
+            extra += f", speeds {self.speed.tolist()}"
         if self.max_length is not None:
-            extra += f", max_length {list(self.max_length)}"
+            extra += f", max_length {self.length_limit.tolist()}"
         if self.constraints:
             extra += f", constraints {list(self.constraints)}"
         return f"Problem({self.instance.name}, n={self.n}, robots={self.n_robots}, {self.mode}{extra})"
@@ -458,15 +459,19 @@ def slot_distance_rows(problem: Problem, nodes, end_of, rows=None):
     rows = slice(0, N) if rows is None else rows
     ends = problem.robot_ends
     end_of = np.asarray(end_of, dtype=np.int64)
-    end_cols = np.flatnonzero(end_of >= 0) if ends is not None and not problem.closed else []
+    # (slot column, the node its robot ends at) of each end slot of open-ended or fixed-end routes
+    end_at = (
+        []
+        if ends is None or problem.closed
+        else [(j, int(ends[end_of[j]])) for j in np.flatnonzero(end_of >= 0)]
+    )
     padded = not valid.all()
     half = None if problem.service is None else problem.service_times[safe] * float(problem.speed[0]) / 2
     step = max(1, PAIR_CHUNK // max(N, 1))  # rows per chunk: no (N, N, 2) temporaries
     for s in range(rows.start, rows.stop, step):
         r = slice(s, min(s + step, rows.stop))
         D = np.asarray(problem.instance.pair(safe[r, None], safe[None, :]), dtype=np.float64)
-        for j in end_cols:
-            e = int(ends[end_of[j]])
+        for j, e in end_at:
             D[:, j] = 0.0 if e == OPEN else problem.instance.pair(safe[r], np.full(r.stop - r.start, e))
         if half is not None:  # dwell times folded into the legs (the slots' nodes; depots 0)
             D += half[r, None] + half[None, :]
