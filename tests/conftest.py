@@ -3,6 +3,7 @@
 import contextlib
 import functools
 import os
+import subprocess
 import sys
 from pathlib import Path
 
@@ -73,3 +74,37 @@ def unbatched():
         return driver(spec).run_chunk(state, arrays, params, n_iters, cfg, spec)
 
     return jax.jit(init, static_argnames=("cfg", "spec")), jax.jit(chunk, static_argnames=("cfg", "spec"))
+
+
+# ------------------------------------------------------------------ a worker's native crash
+# Twice in about seven clean-clone suite runs (2026-12-25) a pytest-xdist worker died of a
+# segfault inside XLA's executable deserialization (jax._src.compilation_cache
+# .get_executable_and_time, jax/jaxlib 0.10.2 on a CPU) while loading sine+'s ILS program from
+# the disk cache, in a different test each time; ~4 000 loads of the same entries outside
+# pytest (fresh processes, one long-lived process, a second thread executing) never crashed.
+# xdist's --dist loadfile cannot reschedule a crashed test, so the controller reruns each one
+# at the end, alone in a fresh process: a test that crashes or fails there fails the suite; one
+# that passes is reported as a worker crash on a line of its own, and is not a failure.
+_CRASHED: list[str] = []
+
+
+def pytest_handlecrashitem(crashitem, report, sched):
+    _CRASHED.append(crashitem)
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_sessionfinish(session, exitstatus):
+    if not _CRASHED or hasattr(session.config, "workerinput"):
+        return
+    crashed = list(dict.fromkeys(_CRASHED))
+    cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-n", "0", *crashed]
+    again = subprocess.run(cmd, cwd=session.config.rootpath, capture_output=True, text=True)
+    tail = (again.stdout.strip().splitlines() or ["(no output)"])[-1]
+    verdict = "passed" if again.returncode == 0 else f"failed (exit {again.returncode})"
+    tr = session.config.pluginmanager.get_plugin("terminalreporter")
+    tr.write("\n")
+    tr.write_line(f"worker crash: {len(crashed)} test(s) rerun alone, {verdict}: {' '.join(crashed)}")
+    tr.write_line(f"  the rerun: {tail}")
+    failures = session.testsfailed - len(_CRASHED)
+    if again.returncode == 0 and failures == 0 and exitstatus == pytest.ExitCode.TESTS_FAILED:
+        session.exitstatus = pytest.ExitCode.OK
