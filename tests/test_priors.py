@@ -449,8 +449,8 @@ def test_angle_cuts_fall_into_the_empty_directions():
 def test_mst_partition_connected_when_possible():
     """Points on a path: the MST cut gives contiguous (connected) blocks, no fallback moves."""
     inst = sj.Instance.from_coords(np.c_[np.arange(23.0), np.zeros(23)])
-    lab = priors.partition(sj.Problem(inst, 4), "mst")
-    assert priors.partition_info()["disconnected_moves"] == 0
+    lab, info = priors.partition(sj.Problem(inst, 4), "mst", info=True)
+    assert info == {"method": "mst", "disconnected_moves": 0}
     assert np.count_nonzero(np.diff(lab)) == 3
 
 
@@ -669,10 +669,11 @@ def test_split_hand_checked_two_spokes():
     # depot at the origin, 3 targets out on +x and 3 on -x: min-sum with 3 each serves one spoke per robot
     xy = [[0, 0], [10, 0], [11, 0], [12, 0], [-10, 0], [-11, 0], [-12, 0]]
     prob = sj.Problem(sj.Instance.from_coords(xy), 2, depots=0, min_targets=3, max_targets=3)
-    lab = priors.partition(prob, method="split")
+    lab, info = priors.partition(prob, method="split", info=True)
     assert lab[0] == -1
     assert len(set(lab[1:4])) == 1 and len(set(lab[4:7])) == 1 and lab[1] != lab[4]
-    assert priors.partitions.partition_info()["split_total"] == pytest.approx(48.0)
+    assert info["split_total"] == pytest.approx(48.0)
+    assert np.array_equal(priors.partition(prob, method="split"), lab)  # info changes nothing
 
 
 @pytest.mark.parametrize("seed", range(5))
@@ -680,10 +681,10 @@ def test_split_sizes_follow_bounds_and_beat_the_balanced_cut(seed):
     xy = np.random.default_rng(seed).uniform(0, 100, (31, 2))
     inst = sj.Instance.from_coords(xy)
     prob = sj.Problem(inst, 3, depots=0, min_targets=4, max_targets=20)
-    lab = priors.partition(prob, method="split")
+    lab, info = priors.partition(prob, method="split", info=True)
     counts = np.bincount(lab[lab >= 0], minlength=3)
     assert counts.sum() == 30 and counts.min() >= 4 and counts.max() <= 20
-    got = priors.partitions.partition_info()["split_total"]
+    got = info["split_total"]
     assert got == pytest.approx(_split_cost(prob, lab))
     # the balanced cut of the same tour (10 / 10 / 10 from the depot) is one of the DP's candidates
     tour = priors.christofides(prob).tour
@@ -695,9 +696,9 @@ def test_split_sizes_follow_bounds_and_beat_the_balanced_cut(seed):
     assert got <= _split_cost(prob, even) + 1e-9
     # free cycles with exact sizes, over the tour's rotations
     free = sj.Problem.balanced(inst, 3)
-    labf = priors.partition(free, method="split")
+    labf, info = priors.partition(free, method="split", info=True)
     assert sorted(np.bincount(labf, minlength=3).tolist()) == [10, 10, 11]
-    assert priors.partitions.partition_info()["split_total"] == pytest.approx(_split_cost(free, labf))
+    assert info["split_total"] == pytest.approx(_split_cost(free, labf))
 
 
 def test_split_max_minimises_the_longest_stretch():
@@ -705,9 +706,9 @@ def test_split_max_minimises_the_longest_stretch():
     # min-max gives each spoke its own robot, and its longest route is no longer than min-sum's
     xy = [[0, 0], [10, 0], [20, 0], [30, 0], [-10, 0]]
     prob = sj.Problem(sj.Instance.from_coords(xy), 2, depots=0, min_targets=1, max_targets=3)
-    lab = priors.partition(prob, method="split-max")
+    lab, info = priors.partition(prob, method="split-max", info=True)
     assert lab[1] == lab[2] == lab[3] != lab[4]
-    assert priors.partitions.partition_info()["split_max"] == pytest.approx(60.0)
+    assert info["split_max"] == pytest.approx(60.0)
     for seed in range(3):
         xy = np.random.default_rng(seed).uniform(0, 100, (25, 2))
         prob = sj.Problem(sj.Instance.from_coords(xy), 3, depots=0, min_targets=2, max_targets=20)
@@ -721,8 +722,8 @@ def test_split_max_minimises_the_longest_stretch():
                 out = max(out, sum(d[nodes[i], nodes[(i + 1) % len(nodes)]] for i in range(len(nodes))))
             return out
 
-        mm = priors.partition(prob, method="split-max")
-        assert priors.partitions.partition_info()["split_max"] == pytest.approx(longest(mm))
+        mm, info = priors.partition(prob, method="split-max", info=True)
+        assert info["split_max"] == pytest.approx(longest(mm))
         assert longest(mm) <= longest(priors.partition(prob, method="split")) + 1e-9
 
 

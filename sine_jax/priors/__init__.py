@@ -15,7 +15,7 @@ from .backbone import DENSE_MST_MAX, SpanningTree, mst
 from .bias import backbone_log_bias, restricted_backbone, shortcut_tour, tour_edges
 from .initial_tour import AUTO_EXACT_MAX_ODD, ChristofidesTour, christofides, cycle_length, greedy_matching
 from .neighbors import candidates
-from .partitions import balanced_sizes, partition, partition_info
+from .partitions import balanced_sizes, partition
 
 __all__ = [
     "AUTO_EXACT_MAX_ODD",
@@ -31,7 +31,6 @@ __all__ = [
     "greedy_matching",
     "mst",
     "partition",
-    "partition_info",
     "restricted_backbone",
     "shortcut_tour",
     "tour_edges",

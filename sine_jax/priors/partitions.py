@@ -29,7 +29,7 @@ the bounds. All methods are deterministic for a given ``seed``.
   of adjacent parts towards an under-full one (each hop moves a leaf of its part's subtree that
   touches the next part; connectivity kept); (3) otherwise move the leaf of an over-full part
   nearest to an under-full part into it directly: the giving part stays connected, the receiving
-  part may get an island next to it. ``partition_info()["disconnected_moves"]`` counts step 3
+  part may get an island next to it. ``partition(..., info=True)[1]["disconnected_moves"]`` counts step 3
   (e.g. 0–10 on the paper's instances with 2–4 robots, a few dozen at 8 robots).
 * ``split``: route first, cluster second — the Christofides tour over all nodes is cut into ``m``
   consecutive stretches by dynamic programming so that the *sum* of the resulting routes (each
@@ -66,13 +66,6 @@ from .split import split_tour
 METHODS = ("angle", "kmeans", "mst", "split", "split-max")
 #: Lloyd rounds of the balanced k-means.
 KMEANS_ROUNDS = 12
-
-_last_info: dict = {}
-
-
-def partition_info() -> dict:
-    """Diagnostics of the last :func:`partition` call (e.g. ``{"disconnected_moves": 0}``)."""
-    return dict(_last_info)
 
 
 def balanced_sizes(problem: Problem) -> np.ndarray:
@@ -130,7 +123,7 @@ def _check_sizes(problem: Problem, sizes) -> np.ndarray:
     return s
 
 
-def partition(problem: Problem, method: str = "angle", seed: int = 0, sizes=None) -> np.ndarray:
+def partition(problem: Problem, method: str = "angle", seed: int = 0, sizes=None, *, info: bool = False):
     """Split the targets into ``m`` subsets, one per robot.
 
     Args:
@@ -139,8 +132,12 @@ def partition(problem: Problem, method: str = "angle", seed: int = 0, sizes=None
         module docstring).
       seed: seed of the k-means++ initialisation (the other methods are seed-free).
       sizes: optional ``(m,)`` target counts per robot (default :func:`balanced_sizes`).
+      info: also return the call's diagnostics: ``{"method", "disconnected_moves"}`` (``mst``'s
+        step-3 moves, see the module docstring) and, for ``split`` / ``split-max``, the cut's
+        ``"split_total"`` / ``"split_max"`` (length units).
     Returns:
-      ``(n,)`` int64 labels: robot index of every target, ``-1`` on depots.
+      ``(n,)`` int64 labels: robot index of every target, ``-1`` on depots; with ``info``,
+      ``(labels, diagnostics)``.
     Raises:
       ValueError: bad method / sizes, or ``angle`` on an instance without coordinates.
     """
@@ -149,11 +146,10 @@ def partition(problem: Problem, method: str = "angle", seed: int = 0, sizes=None
     if method not in METHODS:
         raise ValueError(f"method: expected one of {METHODS}, got {method!r}")
     targets = problem.targets
-    _last_info.clear()
-    _last_info.update(method=method, disconnected_moves=0)
+    diag: dict = {"method": method, "disconnected_moves": 0}
     if method in ("split", "split-max"):  # sizes follow the objective unless given
         given = None if sizes is None else _check_sizes(problem, sizes)
-        local = _split(problem, targets, given, minmax=method == "split-max")
+        local = _split(problem, targets, given, diag, minmax=method == "split-max")
     else:
         s = _check_sizes(problem, sizes)
         if method == "angle":
@@ -161,7 +157,7 @@ def partition(problem: Problem, method: str = "angle", seed: int = 0, sizes=None
         elif method == "kmeans":
             local = _kmeans(problem, targets, s, seed)
         else:
-            local = _mst_cut(problem, targets, s)
+            local = _mst_cut(problem, targets, s, diag)
         if problem.mode == "per_robot":
             local = _match_depots(problem, targets, local, s)
     if problem.requires is not None:  # every target to a robot with its skills (priors/skills.py)
@@ -169,7 +165,7 @@ def partition(problem: Problem, method: str = "angle", seed: int = 0, sizes=None
         local = respect_skills(problem, targets, local, _embedding(problem, targets), given)
     labels = np.full(problem.n, -1, dtype=np.int64)
     labels[targets] = local
-    return labels
+    return (labels, diag) if info else labels
 
 
 # ---------------------------------------------------------------------------------------- angle
@@ -263,7 +259,7 @@ def _kmeans(problem: Problem, targets: np.ndarray, s: np.ndarray, seed: int) -> 
 
 
 # ------------------------------------------------------------------------------------------ mst
-def _mst_cut(problem: Problem, targets: np.ndarray, s: np.ndarray) -> np.ndarray:
+def _mst_cut(problem: Problem, targets: np.ndarray, s: np.ndarray, diag: dict) -> np.ndarray:
     inst = problem.instance
     N, m = len(targets), len(s)
     tree = mst(problem, nodes=targets)
@@ -310,7 +306,7 @@ def _mst_cut(problem: Problem, targets: np.ndarray, s: np.ndarray) -> np.ndarray
         lab[chosen] = k
         alive[chosen] = False
     lab[alive] = m - 1
-    return _rebalance(inst, targets, e, lab, s)
+    return _rebalance(inst, targets, e, lab, s, diag)
 
 
 def _preorder(nbrs, alive, root):
@@ -344,7 +340,7 @@ def _subtree(pre, parent, v):
     return out
 
 
-def _rebalance(inst, targets, edges, lab, s):
+def _rebalance(inst, targets, edges, lab, s, diag: dict):
     """Move single nodes between adjacent parts until every part has its wanted size."""
     m = len(s)
     lab = lab.copy()
@@ -379,8 +375,9 @@ def _rebalance(inst, targets, edges, lab, s):
                 cand = (float(d[i]), int(src[i]), q)
                 if best is None or cand < best:
                     best = cand
+        assert best is not None  # here some part is over-full (it has a leaf) and one under-full
         lab[best[1]] = best[2]
-        _last_info["disconnected_moves"] = _last_info.get("disconnected_moves", 0) + 1
+        diag["disconnected_moves"] += 1
 
 
 def _branch_transfer(edges, lab, s) -> bool:
@@ -523,9 +520,9 @@ def _match_depots(problem: Problem, targets: np.ndarray, local: np.ndarray, s: n
 
 
 # ---------------------------------------------------------------------------------------- split
-def _split(problem: Problem, targets: np.ndarray, sizes, minmax: bool = False) -> np.ndarray:
+def _split(problem: Problem, targets: np.ndarray, sizes, diag: dict, minmax: bool = False) -> np.ndarray:
     """Labels (over ``targets``) of the min-sum (``minmax``: min-max) split of the Christofides
     tour (see the module docstring; :func:`~sine_jax.priors.split.split_tour`)."""
     local, best = split_tour(problem, targets, sizes, minmax)
-    _last_info.update({"split_max" if minmax else "split_total": best})
+    diag["split_max" if minmax else "split_total"] = best
     return local
