@@ -308,6 +308,9 @@ def test_ctrl_c_stops_at_a_chunk_and_keeps_the_best():
 
     rng = np.random.default_rng(4)
     prob = sj.Problem(sj.Instance.from_coords(rng.uniform(0, 100, (12, 2)), name="u12"), 2)
+    # the same programs compiled first: a cold compile (a new cache key, a loaded machine) can
+    # outlast the signal's delay and grace, and a run stopped before its first chunk has no answer
+    sj.solve(prob, "sine", n_ants=4, n_iters=4, chunk=2)
     stop = threading.Event()
 
     def interrupt_once_the_loop_runs():
@@ -406,21 +409,11 @@ def test_sparse_layout_gives_the_dense_runs(depots):
         prepare(prob, 4, candidates=5, sparse="yes")
 
 
-def _both_forms(monkeypatch, fn, *args):
-    """``fn(*args)`` traced and run with the construction's vector form and its kernel form
-    (:func:`sine_jax.colony.construct.small_loops`), as numpy arrays."""
-    import importlib
-
-    cmod = importlib.import_module(
-        "sine_jax.colony.construct"
-    )  # the module (the package exports the function)
-    out = []
-    for kernel in (False, True):
-        monkeypatch.setattr(cmod, "small_loops", lambda kernel=kernel: kernel)
-        cmod._folded.cache_clear()
-        out.append(np.asarray(jax.jit(lambda *a: fn(*a))(*args)))  # a new function: a new trace
-    cmod._folded.cache_clear()
-    return out
+def _both_forms(fn, cfg, *args):
+    """``fn(cfg, *args)`` traced and run with the construction's vector form and its kernel form
+    (``ColonyConfig.kernel`` off and on), as numpy arrays."""
+    forms = [dataclasses.replace(cfg, kernel=k) for k in (False, True)]
+    return [np.asarray(jax.jit(lambda *a, c=c: fn(c, *a))(*args)) for c in forms]
 
 
 @pytest.mark.parametrize(
@@ -450,13 +443,13 @@ def test_kernel_form_gives_the_vector_tours(monkeypatch, robots, depots, sparse,
     tau = jax.random.uniform(jax.random.key(2), (3, robots, W, 2 if sparse else W)) + 0.5
     p = as_params(Params())
 
-    def one(k, t):
-        return _construct(k, _logits(t, prep.arrays, p), cfg, prep.arrays, greedy_q0=0.3)
+    def one(c, k, t):
+        return _construct(k, _logits(t, prep.arrays, p), c, prep.arrays, greedy_q0=0.3)
 
     keys = jax.random.split(jax.random.key(5), 3)
-    vec, ker = _both_forms(monkeypatch, jax.vmap(one), keys, tau)
+    vec, ker = _both_forms(lambda c, *a: jax.vmap(lambda k, t: one(c, k, t))(*a), cfg, keys, tau)
     np.testing.assert_array_equal(vec, ker)
-    solo = _both_forms(monkeypatch, one, keys[1], tau[1])
+    solo = _both_forms(one, cfg, keys[1], tau[1])
     np.testing.assert_array_equal(solo[0], vec[1])
     np.testing.assert_array_equal(solo[1], vec[1])
     for tours in ker.reshape(-1, robots, W):  # every robot visits each of its targets once

@@ -17,7 +17,8 @@ fallback and marks the visited slots with a scatter: it suits runtimes that disp
 by operation (a GPU; XLA's CPU thunks). The kernel form has no scatter and settles the rows one
 at a time in a loop (the fallback where a row is stuck, then its visited mark): XLA's CPU
 compiler then emits the whole step loop as one kernel, where those per-row operations cost a few
-nanoseconds (:mod:`sine_jax._xla_flags`). :func:`small_loops` picks the form at trace time.
+nanoseconds (:mod:`sine_jax._xla_flags`). ``ColonyConfig.kernel`` picks the form (``prepare``
+sets it from :func:`small_loops`), so the choice is part of the compiled configuration.
 """
 
 from __future__ import annotations
@@ -64,7 +65,8 @@ BULK_NOISE_MAX = 1 << 24
 
 
 def small_loops() -> bool:
-    """Whether this trace takes the kernel form of the candidate step: on a CPU backend where
+    """Whether this process's programs should take the kernel form of the candidate step (the
+    host's answer, which ``prepare`` puts in :attr:`ColonyConfig.kernel`): on a CPU backend where
     loops compile to one kernel (:mod:`sine_jax._xla_flags`). Elsewhere (a GPU, or the option not
     in effect) the vector form, whose scatters and batched fallback suit per-operation dispatch."""
     return _xla_flags.in_effect() and jax.default_backend() == "cpu"
@@ -72,8 +74,8 @@ def small_loops() -> bool:
 
 def _kernel_form(cfg: ColonyConfig) -> bool:
     """Whether this construction takes the kernel form: candidate lists, blocks of up to
-    ``KERNEL_MAX_WIDTH`` slots, and loops that compile to one kernel (:func:`small_loops`)."""
-    return cfg.n_cand > 0 and cfg.width <= KERNEL_MAX_WIDTH and small_loops()
+    ``KERNEL_MAX_WIDTH`` slots, and ``cfg.kernel`` (loops that compile to one kernel)."""
+    return cfg.n_cand > 0 and cfg.width <= KERNEL_MAX_WIDTH and cfg.kernel
 
 
 def logits(tau: jax.Array, arrays: ProblemArrays, params: Params) -> jax.Array:

@@ -49,6 +49,9 @@ class ColonyConfig:
         the stuck fallback reads the distances. Construction reads nothing else, so a sparse run
         gives exactly the tours of a dense one with the same candidates
         (:func:`sine_jax.layout.prepare`'s ``sparse``).
+      kernel: the construction's kernel form (rows settled one at a time, no scatter), for
+        loops XLA compiles into one CPU kernel: ``prepare`` sets it where they are
+        (:func:`sine_jax.colony.construct.small_loops`); the tours are those of the vector form.
     """
 
     n_ants: int
@@ -64,6 +67,7 @@ class ColonyConfig:
     ls_inter: bool = False  # moves between robots (joint allocation)
     lockstep: bool = False  # a vmap-ed batch whose runs advance together (search.masked_scan)
     sparse: bool = False  # τ, log η, backbone on the candidate entries only, (m, W, n_cand)
+    kernel: bool = False  # the kernel form of the candidate step (colony.construct.small_loops)
 
     @property
     def n_steps(self) -> int:

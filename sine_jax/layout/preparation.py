@@ -11,6 +11,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import _device, priors
+from ..colony.construct import small_loops
 from ..colony.types import ColonyConfig, ProblemArrays
 from ..local_search.form import build_colony_ls
 from ..metric import PointDistances
@@ -119,6 +120,7 @@ def prepare(
         greedy=greedy,
         joint=joint,
         sparse=sparse,
+        kernel=small_loops(),
     )
     _check_arrays(arrays, problem.n_robots, layout.width, cfg.n_cand if sparse else layout.width)
     return Prepared(problem, layout, arrays, cfg, {"mst": mst, "christofides": ch, "labels": labels})
