@@ -85,7 +85,7 @@ def union_sizes(n: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
 def _check(problem: Problem) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     if problem.mode != "free":
         raise ValueError(f"depots: lower_bound handles free cycles only, got mode {problem.mode!r}")
-    for field in ("speeds", "max_length", *problem.constraints):  # and a fleet's constraints (#36)
+    for field in ("speeds", "max_length", *problem.constraints):  # and a fleet's constraints
         if getattr(problem, field) is not None:
             raise ValueError(
                 f"{field}: lower_bound bounds the total length of identical robots; drop {field}"
