@@ -61,10 +61,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return EXIT_USAGE
-    command = importlib.import_module(COMMANDS[args.command]).run
     try:
         with _stop.handling():  # signals are recorded, and acted on where the work waits
             try:
+                # the command's modules (JAX, matplotlib: 1-2 s cold) load under the handling
+                # too: a signal meanwhile is acted on once they are in (one line, exit 130), not
+                # raised inside an import (a traceback, or an abort in a C extension's init)
+                command = importlib.import_module(COMMANDS[args.command]).run
+                _stop.check()
                 rc = _run(command, args)
             except KeyboardInterrupt as e:  # stopped before there was anything to keep
                 sig = getattr(e, "signal", None) or _stop.requested() or "SIGINT"
