@@ -77,11 +77,12 @@ def unbatched():
 
 
 # ------------------------------------------------------------------ a worker's native crash
-# Twice in about seven clean-clone suite runs (2026-12-25) a pytest-xdist worker died of a
+# Three times in about nine clean-clone suite runs (2026-12-25) a pytest-xdist worker died of a
 # segfault inside XLA's executable deserialization (jax._src.compilation_cache
-# .get_executable_and_time, jax/jaxlib 0.10.2 on a CPU) while loading sine+'s ILS program from
-# the disk cache, in a different test each time; ~4 000 loads of the same entries outside
-# pytest (fresh processes, one long-lived process, a second thread executing) never crashed.
+# .get_executable_and_time, jax/jaxlib 0.10.2 on a CPU) while loading a program from the disk
+# cache (sine+'s ILS program twice, a colony chunk once), in a different test each time; ~4 000
+# loads of the same entries outside pytest (fresh processes, one long-lived process, a second
+# thread executing) never crashed.
 # xdist's --dist loadfile cannot reschedule a crashed test, so the controller reruns each one
 # at the end, alone in a fresh process: a test that crashes or fails there fails the suite; one
 # that passes is reported as a worker crash on a line of its own, and is not a failure.
