@@ -2,7 +2,7 @@
 (compile cache filled), within 1 % of a cold 60 s solve of the same state.
 
     python benchmarks/replan.py [--targets 500] [--robots 8] [--fail 0] [--base-time 60]
-                                [--warm-time 2] [--cold-time 60] [--lam 0.5] [--json OUT]
+                                [--warm-time 1.8] [--cold-time 60] [--lam 0.5] [--json OUT]
 
 The plan: ``sj.solve`` of ``uniform-(targets+1)`` (seed 0; node 0 the shared depot) for
 ``--robots`` robots, ``--base-time`` seconds. The state: every robot has flown the first half of
@@ -54,7 +54,9 @@ def main(argv=None) -> int:
     ap.add_argument("--robots", type=int, default=8)
     ap.add_argument("--fail", type=int, default=0, help="the robot that drops out (default 0)")
     ap.add_argument("--base-time", type=float, default=60.0, help="seconds of the first plan")
-    ap.add_argument("--warm-time", type=float, default=2.0, help="time limit of the replan (s)")
+    # 1.8 s of search leaves the host work (the new problem, the warm start, the check) room
+    # inside the 2-s target: a limit of 2.0 itself ends at 2.02 s wall (bf3526c, 2-core CPU)
+    ap.add_argument("--warm-time", type=float, default=1.8, help="time limit of the replan (s)")
     ap.add_argument("--cold-time", type=float, default=60.0, help="seconds of the cold solve")
     ap.add_argument("--lam", type=float, default=0.5, help="λ of every run (default 0.5)")
     ap.add_argument("--json", metavar="OUT")
