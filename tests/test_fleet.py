@@ -93,6 +93,9 @@ def test_range_infeasible_up_front():
         sj.Problem(inst, 1, depots=0, ends="open", max_length=4.0)
     p = sj.Problem(inst, 1, depots=0, max_length=10.0)
     assert sj.evaluate(p, [[2, 1]]).total == pytest.approx(10.0)
+    # free cycles: a target alone is a cycle of length 0, so no range refuses one up front
+    free = sj.Problem(line(0, 5, 1, 7), 2, max_length=1.0)
+    assert free.length_limit.tolist() == [1.0, 1.0] and free.mode == "free"
 
 
 def test_range_that_binds():

@@ -262,7 +262,8 @@ class Problem:
         ``max_length`` (start → target [→ end], the shortest route through it)."""
         t = self.targets
         starts, ends = self.robot_depots, self.robot_ends
-        assert starts is not None and ends is not None, "max_length needs depots (checked before)"
+        if starts is None or ends is None:  # free cycles: a target alone is a cycle of length 0
+            return
         lim = np.asarray(self.max_length)
         out = self.instance.pair(starts[None, :], t[:, None])  # (n_t, m)
         back = self.instance.pair(t[:, None], np.maximum(ends, 0)[None, :])
