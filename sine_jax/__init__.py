@@ -79,25 +79,14 @@ def __dir__() -> list[str]:
     return sorted({*globals(), *__all__})
 
 
-if TYPE_CHECKING:  # the public API: what the names are, for type checkers and editors, and
-    # (read by _public_names) where __getattr__ imports them from; `name` re-exports
+if TYPE_CHECKING:  # the public API: what the names are for type checkers and editors, and where
+    # __getattr__ imports them from (_public_names reads these lines)
     from . import priors as priors
     from ._configure import Configuration, configure
     from .algorithms import ALGORITHMS
     from .bounds import Bound, lower_bound
-    from .export import (
-        routes_geojson,
-        write_geojson,
-        write_html,
-        write_stops_csv,
-    )
-    from .front import (
-        Front,
-        FrontPoint,
-        front,
-        read_front_json,
-        write_front_html,
-    )
+    from .export import routes_geojson, write_geojson, write_html, write_stops_csv
+    from .front import Front, FrontPoint, front, read_front_json, write_front_html
     from .objectives import Evaluation, evaluate, validate
     from .pareto import pareto
     from .problem import (
@@ -114,29 +103,10 @@ if TYPE_CHECKING:  # the public API: what the names are, for type checkers and e
         read_targets_csv,
         resolve_instance,
     )
-    from .solution_io import (
-        read_json,
-        read_solution_json,
-        write_solution_json,
-        write_tours,
-    )
-    from .solver import (
-        InfeasibleError,
-        Result,
-        solve,
-        solve_batch,
-    )
-    from .solver.replan import (
-        ReplanBatch,
-        ReplanResult,
-        replan,
-        replan_batch,
-    )
-    from .solver.stop import (
-        MaxIterations,
-        MaxRuntime,
-        NoImprovement,
-    )
+    from .solution_io import read_json, read_solution_json, write_solution_json, write_tours
+    from .solver import InfeasibleError, Result, solve, solve_batch
+    from .solver.replan import ReplanBatch, ReplanResult, replan, replan_batch
+    from .solver.stop import MaxIterations, MaxRuntime, NoImprovement
     from .terrain import Terrain
 
     __version__: str
