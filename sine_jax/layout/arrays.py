@@ -139,8 +139,7 @@ def _seed_tours(layout: Layout) -> tuple[np.ndarray, list[np.ndarray]]:
         spans = [range(offsets[k], offsets[k + 1]) for k in range(m)]
     else:
         spans = [range(layout.size[k]) for k in range(m)]
-    for k in range(m):
-        own = spans[k]
+    for k, own in enumerate(spans):
         seq = np.array(([W - 1] if layout.has_depot else []) + list(own), dtype=np.int64)
         seed[k, : len(seq)] = seq
         seqs.append(seq)

@@ -194,9 +194,10 @@ def build_layout(
     has_depot = problem.mode != "free"
     W = block_width(S, has_depot, bucketed)
     members = np.full((m, W), -1, dtype=np.int64)
+    dep = problem.robot_depots
     for k, g in enumerate(groups):
         members[k, : len(g)] = g
-        if (dep := problem.robot_depots) is not None:
+        if dep is not None:
             members[k, W - 1] = dep[k]
     return Layout(
         members=members,
