@@ -77,10 +77,10 @@ def unbatched():
 
 
 # ------------------------------------------------------------------ a worker's native crash
-# Three times in about nine clean-clone suite runs (2026-12-25) a pytest-xdist worker died of a
+# Four times in about ten clean-clone suite runs (2026-12-25) a pytest-xdist worker died of a
 # segfault inside XLA's executable deserialization (jax._src.compilation_cache
 # .get_executable_and_time, jax/jaxlib 0.10.2 on a CPU) while loading a program from the disk
-# cache (sine+'s ILS program twice, a colony chunk once), in a different test each time; ~4 000
+# cache (sine+'s ILS program twice, a colony chunk twice), in three different tests; ~4 000
 # loads of the same entries outside pytest (fresh processes, one long-lived process, a second
 # thread executing) never crashed.
 # xdist's --dist loadfile cannot reschedule a crashed test, so the controller reruns each one

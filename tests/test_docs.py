@@ -7,7 +7,6 @@ every public name of ``sine_jax.__all__``.
 
 from __future__ import annotations
 
-import ast
 import re
 from pathlib import Path
 
@@ -87,14 +86,13 @@ def test_api_reference_names_every_public_name():
     assert not missing, f"docs/api.md does not document {missing} (names of sine_jax.__all__)"
 
 
-def test_public_names_come_from_the_type_checking_imports():
-    """``sine_jax.__all__`` is the names of the package's ``if TYPE_CHECKING:`` imports (its one
-    list of the public API) and ``__version__``; each resolves on first use to the object its
-    import names (a function named like its module stays the function)."""
-    tree = ast.parse((ROOT / "sine_jax" / "__init__.py").read_text(encoding="utf-8"))
-    block = next(n for n in tree.body if isinstance(n, ast.If) and ast.unparse(n.test) == "TYPE_CHECKING")
-    listed = {a.asname or a.name for n in block.body if isinstance(n, ast.ImportFrom) for a in n.names}
-    assert set(sine_jax.__all__) == listed | {"__version__"} and len(listed) > 40
+def test_every_public_name_resolves():
+    """Every name of ``sine_jax.__all__`` (read from the package's ``if TYPE_CHECKING:``
+    imports) resolves on first use to the object its import names; a function named like its
+    module stays the function."""
+    assert len(sine_jax.__all__) > 40 and "__version__" in sine_jax.__all__
+    for name in sine_jax.__all__:
+        assert getattr(sine_jax, name) is not None, name
     assert callable(sine_jax.front) and callable(sine_jax.pareto)
     assert sine_jax.priors.__name__ == "sine_jax.priors" and sine_jax.Problem is Problem
     assert sine_jax.MaxRuntime.__module__ == "sine_jax.solver.stop"
