@@ -55,11 +55,11 @@ vehicles idle when that saves distance, so each target→target edge carries a *
 vehicle costs at most twice the longest edge in distance (serve one target alone from that
 vehicle's depot), so with ``B`` above that the least cost uses every vehicle and, among such
 solutions, has the least distance. ``duration`` is not otherwise constrained (no shift limit, no
-time windows), and ε is on ``max_distance``. Where the capacities already force every vehicle
-into use (``n_targets > (m − 1)·max_targets``: one vehicle fewer cannot carry them all) there is
-no bonus (zero durations, no duration cost): the bonus costs PyVRP about 3× its iterations per
-second (st70, 2 per-robot depots, capacity 34: 1 296 against 4 473 iterations in 4 s). The
-reported total and max are the float64 re-score.
+time windows), and ε is on ``max_distance``. Where the capacities already force every vehicle into
+use (``n_targets > (m − 1)·max_targets``, or demands above the fleet's capacity less its smallest:
+one vehicle fewer cannot carry them all) there is no bonus (zero durations, no duration cost): the
+bonus costs PyVRP about 3× its iterations per second (st70, 2 per-robot depots, capacity 34: 1 296
+against 4 473 iterations in 4 s). The reported total and max are the float64 re-score.
 """
 
 from __future__ import annotations
@@ -444,6 +444,8 @@ def pyvrp_eps(prob, eps: float | None, seconds: float, seed: int) -> PeerRun:
     except ImportError as e:
         run.status, run.error = "unavailable", f"pyvrp is not installed ({e}); pip install 'pyvrp>=0.14'"
         return run
+    from sine_jax.problem.constraints import general_payload
+
     inst = prob.instance
     n = inst.n
     dist = inst.dist
@@ -456,7 +458,13 @@ def pyvrp_eps(prob, eps: float | None, seconds: float, seed: int) -> PeerRun:
     dep_nodes = sorted(set(deps.tolist()))
     bounded = prob.has_bounds
     cap = int(prob.bounds[1].max()) if bounded else None
+    # payloads (demands that differ; whole numbers, as PyVRP's loads are): one load dimension
+    payload = general_payload(prob)
+    q = np.rint(prob.demand).astype(np.int64) if payload else None
+    caps = prob.capacities
     forced = cap is not None and prob.n_targets > (prob.n_robots - 1) * cap  # every vehicle used
+    if payload:  # … or the demands: the fleet less its smallest capacity cannot carry them
+        forced = forced or float(prob.demand[targets].sum()) > float(caps.sum() - caps.min())
     bonus = 0 if forced else int(2 * D.max() + 10)
     dur = np.where(is_t[:, None] & is_t[None, :], bonus, 0).astype(np.int64)
     np.fill_diagonal(dur, 0)
@@ -464,18 +472,24 @@ def pyvrp_eps(prob, eps: float | None, seconds: float, seed: int) -> PeerRun:
     model = Model()
     locs = [model.add_location(x=0, y=0) for _ in range(n)]
     depots = {d: model.add_depot(locs[d]) for d in dep_nodes}
+    types: list[list[int]] = []  # the robots of each vehicle type, in the order added
     for d in dep_nodes:
         kw = {} if max_d is None else {"max_distance": max_d}
-        model.add_vehicle_type(
-            num_available=int((deps == d).sum()),
-            capacity=[cap] if bounded else [],
-            start_depot=depots[d],
-            end_depot=depots[d],
-            unit_duration_cost=1 if bonus else 0,
-            **kw,
-        )
+        groups = sorted({float(caps[k]) for k in range(prob.n_robots) if deps[k] == d}) if payload else [None]
+        for c in groups:
+            robots = [k for k in range(prob.n_robots) if deps[k] == d and (c is None or float(caps[k]) == c)]
+            load = [int(c)] if payload and c is not None and np.isfinite(c) else [10**9] if payload else []
+            model.add_vehicle_type(
+                num_available=len(robots),
+                capacity=load + ([cap] if bounded else []),
+                start_depot=depots[d],
+                end_depot=depots[d],
+                unit_duration_cost=1 if bonus else 0,
+                **kw,
+            )
+            types.append(robots)
     for t in targets:
-        model.add_client(locs[t], delivery=[1] if bounded else [])
+        model.add_client(locs[t], delivery=([int(q[t])] if payload else []) + ([1] if bounded else []))
     data = model.data().replace(distance_matrices=[D], duration_matrices=[dur])
     limit = max(seconds - (time.perf_counter() - t0), 0.05)
     run.limit = limit
@@ -491,13 +505,10 @@ def pyvrp_eps(prob, eps: float | None, seconds: float, seed: int) -> PeerRun:
         warnings.showwarning(w.message, w.category, w.filename, w.lineno)
     best = res.best
     routes = [np.zeros(0, dtype=np.int64) for _ in range(prob.n_robots)]
-    free = {d: [k for k in range(prob.n_robots) if deps[k] == d] for d in dep_nodes}
     client_loc = [c.location for c in data.clients()]
-    depot_loc = [dp.location for dp in data.depots()]
     for r in best.routes():
-        d = depot_loc[r.start_depot()]
         visits = [client_loc[a.idx] for a in r if a.is_client()]
-        routes[free[d].pop(0)] = np.asarray(visits, dtype=np.int64)
+        routes[types[r.vehicle_type()].pop(0)] = np.asarray(visits, dtype=np.int64)
     run.wall = time.perf_counter() - t0
     run.routes = routes
     run.info = {

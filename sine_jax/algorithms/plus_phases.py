@@ -249,6 +249,11 @@ def _pop_phase(prep: Prepared, params, keys, iopt, opt: PlusOptions, steps, leng
             "requires: not supported by algorithm 'sine+' with search='hgs' yet (its crossover and "
             "Split ignore the skills); use search='ils', the default"
         )
+    if ls.load is not None:
+        raise ValueError(
+            "demands: not supported by algorithm 'sine+' with search='hgs' yet (its crossover and "
+            "Split ignore the capacities); use search='ils', the default"
+        )
     popt = pop_options(iopt, opt)
     rw = max(cfg.width, prep.layout.rounded(route_width(prep.problem, False)))
     T, m = prep.problem.n_targets, prep.problem.n_robots

@@ -43,7 +43,7 @@ from ..metric import PointDistances
 from ..objectives import device_objective, tour_lengths
 from ..pheromone import rules as R
 from ..pheromone.base import chain
-from ..problem.constraints import SKILL_FIELDS, refuse_unsupported
+from ..problem.constraints import PAYLOAD_FIELDS, SKILL_FIELDS, general_payload, refuse_unsupported
 from ..problem.problem import Problem
 from ..search.spec import Spec
 from .colonies import COLONY_USES, LOCAL_SEARCH
@@ -169,7 +169,7 @@ def choose_partition(problem: Problem, lams) -> str:
     parts better than from the cut — measured on lin318, m = 3, λ = 0, 60 s: k-means +0.55 %,
     split-max +2.45 % over LKH-3; benchmarks/RESULTS.md), or a λ sweep across the threshold.
     Measured at λ = 1, 30 s (bounds 1 … ⌈n/m⌉, shared depot, m = 4): lin318 split 50 645 vs
-    k-means 52 213; rat99 1 736.5 vs 1 750.5. Robot speeds or a range: k-means (its sizes
+    k-means 52 213; rat99 1 736.5 vs 1 750.5. Robot speeds, a range or demands that differ: k-means (its sizes
     follow the speeds: :func:`~sine_jax.priors.partitions.balanced_sizes`). Above
     :data:`SPLIT_MAX_TARGETS` targets: k-means.
     """
@@ -180,6 +180,8 @@ def choose_partition(problem: Problem, lams) -> str:
         return "kmeans"  # the cut's dense matrix and its O(m·n·w) dynamic program do not scale
     if problem.speeds is not None or problem.max_length is not None:
         return "kmeans"  # the cut prices routes by length alone: k-means' sizes follow the speeds
+    if general_payload(problem):
+        return "kmeans"  # the cut counts targets, not their demands (k-means' labels are repaired)
     edge = 1.0 / (problem.n_robots + 1)
     return "split" if all(lam >= edge for lam in lams) else "kmeans"
 
@@ -209,7 +211,8 @@ class PlusAlgorithm(AlgorithmSpec):
     ) -> Prepared:
         """``prepared`` (which must be :func:`prepare_plus`'s), or :func:`prepare_plus`'s arrays
         (the ``local_search`` option is one of :class:`PlusOptions`: :meth:`parse_options`)."""
-        refuse_unsupported(problem if prepared is None else prepared.problem, self.name, SKILL_FIELDS)
+        handles = (*SKILL_FIELDS, *PAYLOAD_FIELDS)
+        refuse_unsupported(problem if prepared is None else prepared.problem, self.name, handles)
         if prepared is not None and prepared.arrays.ls is None:
             raise ValueError(f"prepared: {self.name!r} needs its own preparation (sine_plus.prepare_plus)")
         return prepared or prepare_plus(problem, n_ants, partition, candidates, seed=seed, chunk=chunk)

@@ -15,6 +15,7 @@ from ..colony.construct import small_loops
 from ..colony.types import ColonyConfig, ProblemArrays
 from ..local_search.form import build_colony_ls
 from ..metric import PointDistances
+from ..problem.constraints import RTOL, general_payload
 from ..problem.problem import Problem
 from .arrays import build_arrays
 from .distances import use_points
@@ -190,6 +191,10 @@ def _layout(problem: Problem, partition, tour: np.ndarray, seed: int, seed_tours
     if isinstance(partition, str) and partition == "joint":
         if problem.requires is not None:
             raise ValueError("partition: 'joint' does not keep the robots' skills (requires); use a method")
+        if general_payload(problem):
+            raise ValueError(
+                "partition: 'joint' does not keep the robots' capacities (demands); use a method"
+            )
         if problem.mode == "free" and problem.n_targets < problem.n_robots:
             raise ValueError(
                 f"partition: 'joint' with free cycles needs at least one target per robot, "
@@ -244,6 +249,15 @@ def _check_labels(problem: Problem, labels: np.ndarray) -> None:
             f"partition: target {int(t[j])} is given to robot {int(lab[j])}, which lacks its skills "
             f"{sorted(problem.requires[int(t[j])])}"
         )
+    if general_payload(problem):
+        load = np.bincount(lab, weights=problem.demand[t], minlength=m)
+        cap = problem.capacities * (1 + RTOL)
+        if np.any(load > cap):
+            k = int(np.argmax(load > cap))
+            raise ValueError(
+                f"partition: robot {k} is given targets of demand {load[k]:.6g} in all, above its "
+                f"capacity {problem.capacities[k]:.6g}"
+            )
     counts = np.bincount(lab, minlength=m)
     lo, hi = problem.bounds
     for k in range(m):

@@ -40,6 +40,11 @@ class LSArrays(NamedTuple):
     # skills cover the target's: Problem.allowed; depot copies and padding: every robot); a
     # move or kick that would put a node on a robot not allowed it is never made (skills).
     allowed: jax.Array | None = None  # (m, N) bool
+    # None: no payload beyond the size bounds. Else (N,) float32 each LS node's demand (0 on
+    # depot copies and padding) and (m,) float32 each robot's capacity: a move or kick that
+    # would load a route past its capacity is never made (payloads: Problem.demands).
+    load: jax.Array | None = None  # (N,) float32
+    capacity: jax.Array | None = None  # (m,) float32
 
 
 class LSState(NamedTuple):
@@ -211,6 +216,36 @@ def may_hold(arrays: LSArrays, robot, node) -> jax.Array | bool:
     if arrays.allowed is None:
         return True
     return arrays.allowed[robot, node]
+
+
+def route_loads(arrays: LSArrays, routes: jax.Array, cnt: jax.Array) -> jax.Array | None:
+    """``(m,)`` each route's load (the demands of its nodes, summed); ``None`` without
+    :attr:`LSArrays.load`."""
+    if arrays.load is None:
+        return None
+    valid = jnp.arange(routes.shape[1])[None, :] < cnt[:, None]
+    return jnp.where(valid, arrays.load[jnp.maximum(routes, 0)], 0.0).sum(-1)
+
+
+def prefix_loads(arrays: LSArrays, routes: jax.Array, cnt: jax.Array) -> jax.Array | None:
+    """``(N,)`` for each node on a route, the load of its route from the start up to and
+    including it (0 off the routes; what a 2-opt* keeps of each route); ``None`` without
+    :attr:`LSArrays.load`."""
+    if arrays.load is None:
+        return None
+    N = arrays.cand.shape[0]
+    valid = jnp.arange(routes.shape[1])[None, :] < cnt[:, None]
+    q = jnp.cumsum(jnp.where(valid, arrays.load[jnp.maximum(routes, 0)], 0.0), axis=1)
+    dest = jnp.where(valid, routes, N).ravel()
+    return jnp.zeros(N + 1, q.dtype).at[dest].set(q.ravel(), mode="drop")[:N]
+
+
+def carries(arrays: LSArrays, robot, new_load) -> jax.Array | bool:
+    """Whether ``robot``'s route may carry ``new_load`` (broadcast; ``True`` without
+    :attr:`LSArrays.load`): at most its capacity (which holds the host's relative tolerance)."""
+    if arrays.load is None:
+        return True
+    return new_load <= arrays.capacity[robot]
 
 
 def suffix_barred(arrays: LSArrays, routes: jax.Array, cnt: jax.Array) -> jax.Array | None:

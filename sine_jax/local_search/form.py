@@ -7,6 +7,7 @@ import numpy as np
 
 from .. import _device, _stop
 from ..objectives import device_limit
+from ..problem.constraints import general_payload
 from ..problem.problem import PAIR_CHUNK, Problem, slot_distances
 from .core import LSArrays
 
@@ -89,6 +90,28 @@ def slot_allowed(problem: Problem, nodes: np.ndarray) -> np.ndarray | None:
     return np.where(nodes[None, :] >= 0, problem.allowed[:, np.maximum(nodes, 0)], True)
 
 
+#: Relative margin below a capacity that the device keeps where demands are not whole numbers.
+PAYLOAD_MARGIN = 1e-5
+
+
+def slot_loads(problem: Problem, nodes: np.ndarray, is_target: np.ndarray):
+    """``(load (N,), capacity (m,))`` float64 of LS nodes standing for ``nodes``: each target's
+    demand (0 on depot copies and padding) and each robot's capacity, widened by the relative
+    tolerance the evaluation allows (:data:`~sine_jax.problem.constraints.RTOL`, and float32's
+    rounding of the summed loads); ``(None, None)`` where the payload is no more than a size
+    bound (:func:`~sine_jax.problem.constraints.general_payload`: :attr:`LSArrays.load`)."""
+    if not general_payload(problem):
+        return None, None
+    nodes = np.asarray(nodes, dtype=np.int64)
+    q = problem.demand
+    load = np.where(is_target & (nodes >= 0), q[np.maximum(nodes, 0)], 0.0)
+    cap = problem.capacities
+    fin = np.isfinite(cap)
+    whole = np.all(load == np.round(load)) and np.all(cap[fin] == np.round(cap[fin]))
+    exact = whole and float(load.sum()) < 2**24
+    return load, np.where(fin, cap if exact else cap * (1 - PAYLOAD_MARGIN), np.inf)
+
+
 def _ls_arrays(
     problem: Problem, D, cand: np.ndarray, legs, is_target: np.ndarray, max_route, nodes: np.ndarray
 ) -> LSArrays:
@@ -97,6 +120,7 @@ def _ls_arrays(
     legs out and back (``None``: read from ``D`` on device), over LS nodes standing for
     ``nodes`` (their skills: :func:`slot_allowed`)."""
     ok = slot_allowed(problem, nodes)
+    load, cap = slot_loads(problem, nodes, is_target)
     lo, hi = problem.bounds
     if max_route is not None:
         hi = np.minimum(hi, max_route)
@@ -116,6 +140,8 @@ def _ls_arrays(
         inv_speed=None if problem.speeds is None else _device.put(1.0 / problem.speed, np.float32),
         limit=None if problem.max_length is None else _device.put(device_limit(problem), np.float32),
         allowed=None if ok is None else _device.put(ok),
+        load=None if load is None else _device.put(load, np.float32),
+        capacity=None if cap is None else _device.put(cap, np.float32),
     )
 
 

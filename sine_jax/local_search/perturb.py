@@ -1,8 +1,9 @@
 """ILS perturbations (kicks) on the LS form: random relocations / swaps with candidate
 neighbours, a cross-exchange of segments between robots, the double bridge.
 
-Each takes a key and returns new ``routes`` (and ``cnt``); all keep the per-robot size bounds
-and the robots' skills (``LSArrays.allowed``) and never move a depot copy (slot 0 with depots).
+Each takes a key and returns new ``routes`` (and ``cnt``); all keep the per-robot size bounds,
+the robots' skills (``LSArrays.allowed``) and capacities (``LSArrays.load``), and never move a
+depot copy (slot 0 with depots).
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from .base import may_hold
+from .base import carries, may_hold, route_loads
 from .core import LSArrays, topology
 from .moves import apply_move
 
@@ -36,7 +37,14 @@ def kick(key, routes, cnt, ls: LSArrays, has_depot: bool, n_kick: int):
         fits = may_hold(ls, jnp.maximum(r2, 0), v)  # skills: v may go to c's robot
         room = (n_t[r] - 1 >= ls.lo[r]) & (n_t[r2] + 1 <= ls.hi[r2])
         ok_rel = ok_rel & ((r == r2) | (room & fits))
-        ok = jnp.where(swap, (r2 >= 0) & fits & may_hold(ls, jnp.maximum(r, 0), c), ok_rel)
+        ok_swap = (r2 >= 0) & fits & may_hold(ls, jnp.maximum(r, 0), c)
+        q = route_loads(ls, routes, cnt)
+        if q is not None:  # payloads: the robot(s) receiving keep within capacity
+            r_, r2_ = jnp.maximum(r, 0), jnp.maximum(r2, 0)
+            dq = ls.load[c] - ls.load[v]
+            ok_rel = ok_rel & ((r == r2) | carries(ls, r2_, q[r2_] + ls.load[v]))
+            ok_swap = ok_swap & carries(ls, r_, q[r_] + dq) & carries(ls, r2_, q[r2_] - dq)
+        ok = jnp.where(swap, ok_swap, ok_rel)
         kind = jnp.where(swap, 3, 2).astype(jnp.int32)
         nr, nc = apply_move(routes, cnt, kind, r, r2, pos[v], pos[c], v, c)
         return jnp.where(ok, nr, routes), jnp.where(ok, nc, cnt)
@@ -71,6 +79,10 @@ def cross_kick(key, routes, cnt, ls: LSArrays, seg_max: int):
         fine = ls.allowed[rc, jnp.maximum(A, 0)] & ls.allowed[ra, jnp.maximum(C, 0)]
         seg = jnp.minimum(seg, jnp.where(fine.all(), seg_max, jnp.argmin(fine)))
     valid = (k < seg) & other.any()
+    q = route_loads(ls, routes, cnt)
+    if q is not None:  # payloads: both robots keep within capacity after the trade
+        dq = jnp.where(valid, ls.load[jnp.maximum(C, 0)] - ls.load[jnp.maximum(A, 0)], 0.0).sum()
+        valid = valid & carries(ls, ra, q[ra] + dq) & carries(ls, rc, q[rc] - dq)
     ia = jnp.where(valid, i + k, L)
     jc = jnp.where(valid, j + k, L)
     return routes.at[ra, ia].set(C, mode="drop").at[rc, jc].set(A, mode="drop")

@@ -13,7 +13,18 @@ import jax.numpy as jnp
 
 from .. import reduce
 from ..metric import pairs
-from .base import LSArrays, may_hold, route_legs, score_changes, suffix_barred, take_bar, topology
+from .base import (
+    LSArrays,
+    carries,
+    may_hold,
+    prefix_loads,
+    route_legs,
+    route_loads,
+    score_changes,
+    suffix_barred,
+    take_bar,
+    topology,
+)
 from .moves import KIND, SEG_MAX, insertion_cost, removal_gain, replace_cost, two_opt_gain
 
 
@@ -46,6 +57,7 @@ class _Scan(NamedTuple):
     target_a: jax.Array  # (R, 1) a is a target
     n_t: jax.Array  # (m,) targets per route
     cap: jax.Array  # (m,) a route's most targets: its bound, or (soft bounds) its row's room
+    load: jax.Array | None  # (m,) each route's load (payloads: LSArrays.load; else None)
     new_score: Callable  # :func:`score_changes`'s new_score
 
 
@@ -98,6 +110,7 @@ def _scan(routes, cnt, arrays: LSArrays, lam, has_depot: bool, rows, topo, L):
         target_a=_row(arrays.is_target[a0]),
         n_t=n_t,
         cap=cap,
+        load=route_loads(arrays, routes, cnt),
         new_score=new_score,
     )
     return sc, cur, top_i
@@ -140,6 +153,9 @@ def _shift_gain(
         room = (sc.n_t[sc.ra] - seg >= arrays.lo[sc.ra]) & (sc.n_t[r_to] + seg <= sc.cap[r_to])
         for x in path:
             room = room & may_hold(arrays, r_to, x)
+        if sc.load is not None:  # payloads: the path's demands fit in the robot it joins
+            w = sum(arrays.load[x] for x in path)
+            room = room & carries(arrays, r_to, sc.load[r_to] + w)
         ok = ok & (intra | room)
     else:
         ok = ok & intra
@@ -184,6 +200,9 @@ def _swap_family(sc: _Scan, arrays: LSArrays) -> tuple:
     ok = sc.routed & (sc.ra != sc.rc) & sc.target_a & arrays.is_target[sc.c]
     ra, rc = jnp.maximum(sc.ra, 0), jnp.maximum(sc.rc, 0)
     ok = ok & may_hold(arrays, rc, sc.a) & may_hold(arrays, ra, sc.c)  # skills
+    if sc.load is not None:  # payloads: each route's load after the exchange within its capacity
+        dq = arrays.load[sc.c] - arrays.load[sc.a]
+        ok = ok & carries(arrays, ra, sc.load[ra] + dq) & carries(arrays, rc, sc.load[rc] - dq)
     g = jnp.where(ok, sc.new_score(sc.ra, d_a, rc, d_c), jnp.float32(jnp.inf))
     return g, KIND["swap"], None, 1, 0
 
@@ -213,6 +232,10 @@ def _two_opt_star_family(sc: _Scan, routes, cnt, legs, L, arrays: LSArrays) -> t
     lo, cap, n_t = arrays.lo, sc.cap, sc.n_t
     ok = sc.routed & (sc.ra != sc.rc) & arrays.is_target[c]
     ok = ok & (nt_a >= lo[rA]) & (nt_a <= cap[rA]) & (nt_c >= lo[rC]) & (nt_c <= cap[rC])
+    Qn = prefix_loads(arrays, routes, cnt)
+    if Qn is not None and sc.load is not None:  # payloads: each route's kept part plus the tail it takes
+        ok = ok & carries(arrays, rA, Qn[a] + sc.load[rC] - Qn[pc_])
+        ok = ok & carries(arrays, rC, Qn[pc_] + sc.load[rA] - Qn[a])
     barred = suffix_barred(arrays, routes, cnt)
     if barred is not None:  # skills: robot rC takes a's tail, robot rA takes c and its tail
         ok = ok & (barred[rC, a] == 0) & (barred[rA, c] == 0) & may_hold(arrays, rA, c)

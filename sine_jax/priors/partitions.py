@@ -60,6 +60,7 @@ from ..problem.problem import Problem
 from ._geometry import planar_coords
 from .assignment import balanced_assignment
 from .backbone import mst
+from .payload import respect_capacity
 from .skills import respect_skills
 from .split import split_tour
 
@@ -163,6 +164,7 @@ def partition(problem: Problem, method: str = "angle", seed: int = 0, sizes=None
     if problem.requires is not None:  # every target to a robot with its skills (priors/skills.py)
         given = None if sizes is None else _check_sizes(problem, sizes)
         local = respect_skills(problem, targets, local, _embedding(problem, targets), given)
+    local = respect_capacity(problem, targets, local)  # payloads: each robot within its capacity
     labels = np.full(problem.n, -1, dtype=np.int64)
     labels[targets] = local
     return (labels, diag) if info else labels

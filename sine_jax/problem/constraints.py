@@ -321,6 +321,12 @@ def count_limit(p: ProblemView) -> np.ndarray | None:
     return np.where(np.isfinite(cap), np.floor(cap / q * (1 + RTOL)), n_t).astype(np.int64)
 
 
+def general_payload(p: ProblemView) -> bool:
+    """Whether ``p``'s payload is more than a size bound: demands that differ between targets
+    (one demand each is :func:`count_limit`'s size bound; no demand at all, no payload)."""
+    return p.demands is not None and count_limit(p) is None and bool(demand_array(p).any())
+
+
 def required_mask(p: ProblemView) -> np.ndarray:
     """``(n,)`` bool: the node must be visited (every target without ``required``)."""
     return np.ones(p.n, dtype=bool) if p.required is None else np.asarray(p.required, dtype=bool)
@@ -484,6 +490,8 @@ def schedule(p: ProblemView, k: int, route: np.ndarray, nodes: np.ndarray) -> Sc
 #: The constraint fields an algorithm may search under by itself (``handles`` of
 #: :func:`unsupported`): sine+ keeps skills in its partition, moves and kicks.
 SKILL_FIELDS = ("requires", "skills")
+#: … and payloads (demands and capacities) in its partition, moves and kicks.
+PAYLOAD_FIELDS = ("demands", "capacity")
 
 
 def unsupported(p: ProblemView, algorithm: str, handles: Sequence[str] = ()) -> dict[str, str]:
