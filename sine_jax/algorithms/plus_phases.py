@@ -254,6 +254,11 @@ def _pop_phase(prep: Prepared, params, keys, iopt, opt: PlusOptions, steps, leng
             "demands: not supported by algorithm 'sine+' with search='hgs' yet (its crossover and "
             "Split ignore the capacities); use search='ils', the default"
         )
+    if ls.optional is not None:
+        raise ValueError(
+            "required: optional targets are not supported by algorithm 'sine+' with search='hgs' yet "
+            "(its crossover and Split visit every target); use search='ils', the default"
+        )
     popt = pop_options(iopt, opt)
     rw = max(cfg.width, prep.layout.rounded(route_width(prep.problem, False)))
     T, m = prep.problem.n_targets, prep.problem.n_robots

@@ -43,7 +43,13 @@ from ..metric import PointDistances
 from ..objectives import device_objective, tour_lengths
 from ..pheromone import rules as R
 from ..pheromone.base import chain
-from ..problem.constraints import PAYLOAD_FIELDS, SKILL_FIELDS, general_payload, refuse_unsupported
+from ..problem.constraints import (
+    PAYLOAD_FIELDS,
+    PRIZE_FIELDS,
+    SKILL_FIELDS,
+    general_payload,
+    refuse_unsupported,
+)
 from ..problem.problem import Problem
 from ..search.spec import Spec
 from .colonies import COLONY_USES, LOCAL_SEARCH
@@ -211,7 +217,7 @@ class PlusAlgorithm(AlgorithmSpec):
     ) -> Prepared:
         """``prepared`` (which must be :func:`prepare_plus`'s), or :func:`prepare_plus`'s arrays
         (the ``local_search`` option is one of :class:`PlusOptions`: :meth:`parse_options`)."""
-        handles = (*SKILL_FIELDS, *PAYLOAD_FIELDS)
+        handles = (*SKILL_FIELDS, *PAYLOAD_FIELDS, *PRIZE_FIELDS)
         refuse_unsupported(problem if prepared is None else prepared.problem, self.name, handles)
         if prepared is not None and prepared.arrays.ls is None:
             raise ValueError(f"prepared: {self.name!r} needs its own preparation (sine_plus.prepare_plus)")

@@ -45,6 +45,12 @@ class LSArrays(NamedTuple):
     # would load a route past its capacity is never made (payloads: Problem.demands).
     load: jax.Array | None = None  # (N,) float32
     capacity: jax.Array | None = None  # (m,) float32
+    # None: every target is visited. Else (N,) bool the LS nodes that are optional targets and
+    # (N,) float32 their rewards (0 elsewhere): an optional target may sit on no route
+    # (``rid = -1``), the local search drops and inserts them (:data:`~.moves.KIND` ``drop`` /
+    # ``insert``), and the score counts the rewards of those on no route (:func:`unvisited`).
+    optional: jax.Array | None = None  # (N,) bool
+    prize: jax.Array | None = None  # (N,) float32
 
 
 class LSState(NamedTuple):
@@ -106,10 +112,12 @@ def score(times: jax.Array, lam) -> jax.Array:
 
 
 def best_objective(routes: jax.Array, cnt: jax.Array, arrays: LSArrays, lam) -> jax.Array:
-    """``J(λ)`` of LS-form routes (their :func:`score` without the tie-break): what a search
-    reports per round, comparable with the colony's objective."""
+    """``J(λ)`` of LS-form routes (their :func:`score` without the tie-break; plus the rewards
+    left, :func:`unvisited`): what a search reports per round, comparable with the colony's
+    objective (which visits every target)."""
     t = route_lengths(arrays.D, routes, cnt)
-    return j_lambda(t if arrays.inv_speed is None else t * arrays.inv_speed, lam)
+    t = t if arrays.inv_speed is None else t * arrays.inv_speed
+    return j_lambda(t, lam) + unvisited(arrays, routes, cnt)
 
 
 def excess(times: jax.Array, arrays: LSArrays) -> jax.Array:
@@ -120,9 +128,27 @@ def excess(times: jax.Array, arrays: LSArrays) -> jax.Array:
 
 
 def rank(lengths: jax.Array, arrays: LSArrays, lam) -> tuple[jax.Array, jax.Array]:
-    """``(excess, score)`` of route lengths: what the search minimises, in that order."""
+    """``(excess, score)`` of route lengths: what the search minimises, in that order (without
+    optional targets; with them :func:`rank_routes`)."""
     t = lengths if arrays.inv_speed is None else lengths * arrays.inv_speed
     return excess(t, arrays), score(t, lam)
+
+
+def unvisited(arrays: LSArrays, routes: jax.Array, cnt: jax.Array) -> jax.Array:
+    """The rewards of the optional targets on no route, summed (0 without
+    :attr:`LSArrays.optional`): what the score adds to ``J`` for them — ``J − Σ reward
+    visited`` up to the constant ``Σ reward``, the same units."""
+    if arrays.prize is None:
+        return jnp.float32(0.0)
+    valid = jnp.arange(routes.shape[1])[None, :] < cnt[:, None]
+    got = jnp.where(valid, arrays.prize[jnp.maximum(routes, 0)], 0.0).sum()
+    return arrays.prize.sum() - got
+
+
+def rank_routes(routes: jax.Array, cnt: jax.Array, arrays: LSArrays, lam) -> tuple[jax.Array, jax.Array]:
+    """:func:`rank` of LS-form routes, their score counting the rewards left (:func:`unvisited`)."""
+    ex, sc = rank(route_lengths(arrays.D, routes, cnt), arrays, lam)
+    return ex, sc + unvisited(arrays, routes, cnt)
 
 
 def size_excess(cnt: jax.Array, arrays: LSArrays, has_depot: bool) -> jax.Array:

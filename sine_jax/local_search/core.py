@@ -52,6 +52,7 @@ from .base import (
     excess,
     lex_less,
     rank,
+    rank_routes,
     route_legs,
     route_lengths,
     score,
@@ -61,7 +62,7 @@ from .base import (
     topology,
     topology_rows,
 )
-from .moves import apply_move
+from .moves import KIND, apply_move
 from .scan import best_move, or3_move
 
 __all__ = [
@@ -78,6 +79,7 @@ __all__ = [
     "local_search",
     "or3_move",
     "rank",
+    "rank_routes",
     "route_legs",
     "route_lengths",
     "score",
@@ -163,7 +165,12 @@ def _take_move(routes, cnt, mv, take, topo, N: int):
     two = jnp.stack([mv[1], mv[2]]).astype(jnp.int32)
     routes = routes.at[two].set(jnp.where(take, nr[two], routes[two]))
     cnt = jnp.where(take, nc, cnt)
-    return routes, cnt, two, topology_rows(topo, routes, cnt, two, N)
+    succ, pred, pos, rid = topology_rows(topo, routes, cnt, two, N)
+    # a dropped target is on no route now: its entries as topology() has such nodes
+    gone, v = take & (mv[0] == KIND["drop"]), mv[5]
+    succ, pred = succ.at[v].set(jnp.where(gone, v, succ[v])), pred.at[v].set(jnp.where(gone, v, pred[v]))
+    pos, rid = pos.at[v].set(jnp.where(gone, -1, pos[v])), rid.at[v].set(jnp.where(gone, -1, rid[v]))
+    return routes, cnt, two, (succ, pred, pos, rid)
 
 
 def _full_search(routes, cnt, arrays, lam, has_depot, inter, max_moves, moves0=0):

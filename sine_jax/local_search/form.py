@@ -112,6 +112,20 @@ def slot_loads(problem: Problem, nodes: np.ndarray, is_target: np.ndarray):
     return load, np.where(fin, cap if exact else cap * (1 - PAYLOAD_MARGIN), np.inf)
 
 
+def slot_prizes(problem: Problem, nodes: np.ndarray, is_target: np.ndarray):
+    """``(optional (N,) bool, prize (N,))`` of LS nodes standing for ``nodes``: the optional
+    targets (``required=False``) and their rewards (0 elsewhere); ``(None, None)`` where every
+    target is required (:attr:`LSArrays.optional`)."""
+    if problem.required is None:
+        return None, None
+    nodes = np.asarray(nodes, dtype=np.int64)
+    safe = np.maximum(nodes, 0)
+    optional = is_target & (nodes >= 0) & ~problem.required_mask[safe]
+    if not optional.any():
+        return None, None
+    return optional, np.where(optional, problem.prize[safe], 0.0)
+
+
 def _ls_arrays(
     problem: Problem, D, cand: np.ndarray, legs, is_target: np.ndarray, max_route, nodes: np.ndarray
 ) -> LSArrays:
@@ -121,6 +135,7 @@ def _ls_arrays(
     ``nodes`` (their skills: :func:`slot_allowed`)."""
     ok = slot_allowed(problem, nodes)
     load, cap = slot_loads(problem, nodes, is_target)
+    optional, prize = slot_prizes(problem, nodes, is_target)
     lo, hi = problem.bounds
     if max_route is not None:
         hi = np.minimum(hi, max_route)
@@ -142,6 +157,8 @@ def _ls_arrays(
         allowed=None if ok is None else _device.put(ok),
         load=None if load is None else _device.put(load, np.float32),
         capacity=None if cap is None else _device.put(cap, np.float32),
+        optional=None if optional is None else _device.put(optional),
+        prize=None if prize is None else _device.put(prize, np.float32),
     )
 
 

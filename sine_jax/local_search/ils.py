@@ -27,12 +27,12 @@ from .core import (
     changed_nodes,
     lex_less,
     local_search,
-    rank,
+    rank_routes,
     route_lengths,
     size_excess,
     topology,
 )
-from .perturb import cross_kick, double_bridge, kick
+from .perturb import cross_kick, double_bridge, kick, prize_kick
 
 
 class ILSOptions(NamedTuple):
@@ -109,7 +109,7 @@ def ils_start(key, routes, cnt, ls: LSArrays, lam) -> ILSState:
     """ILS state at a solution already in LS form (``routes (m, L)``, ``cnt (m,)``): a colony's
     (:func:`ils_init`) or any earlier solution (a warm start)."""
     r, c = routes, cnt
-    ex, sc = rank(route_lengths(ls.D, r, c), ls, lam)
+    ex, sc = rank_routes(r, c, ls, lam)
     # first soft-bound weight: the mean distance from a target to its nearest candidate (a
     # typical insertion detour), in time where robots have speeds
     near = jnp.where(ls.is_target, ls.D[jnp.arange(ls.D.shape[0]), ls.cand[:, 0]], 0.0)
@@ -132,6 +132,8 @@ def ils_chunk(st: ILSState, ls: LSArrays, lam, n_steps, has_depot: bool, opt: IL
             r, c = kick(k, r, st.cnt, ls, has_depot, opt.kick)
             if opt.kick_cross > 0:
                 r = cross_kick(jax.random.fold_in(k, 2), r, c, ls, opt.kick_cross)
+            if ls.optional is not None:  # optional targets: toggle a few in or out
+                r, c = prize_kick(jax.random.fold_in(k, 3), r, c, ls, has_depot, opt.kick)
             N = ls.cand.shape[0]
             # the kick's changes: the first LS trips scan only their ends (full scans need none)
             dirty = None
@@ -150,7 +152,7 @@ def ils_chunk(st: ILSState, ls: LSArrays, lam, n_steps, has_depot: bool, opt: IL
                 s = search(r, c, ls, dirty)
                 r, c = s.routes, s.cnt
                 weight, range_w, feasible = st.weight, st.range_w, True
-            ex, sc = rank(route_lengths(ls.D, r, c), ls, lam)
+            ex, sc = rank_routes(r, c, ls, lam)
             take = feasible & lex_less((ex, sc), (st.best_excess, st.best_score))
             move = take  # accept = 0: only a new best moves on, so the current solution is the best
             if opt.accept > 0:

@@ -145,6 +145,32 @@ def _or3(routes, cnt, r, r2, i, j, v, w, seg, rev):
     return routes.at[r].set(exchange_segments(routes[r], i, j, v, w)), cnt
 
 
+def _insert(routes, cnt, r, r2, i, j, v, w, seg, rev):
+    return insert_node(routes, cnt, r2, j, v)
+
+
+def _drop(routes, cnt, r, r2, i, j, v, w, seg, rev):
+    return drop_position(routes, cnt, r, i)
+
+
+def insert_node(routes, cnt, r, j, v):
+    """Put node ``v`` (on no route) into route ``r`` right after its position ``j``."""
+    L = routes.shape[1]
+    idx = jnp.arange(L)
+    row = routes[r]
+    out = jnp.where(idx <= j, row, jnp.where(idx == j + 1, v, row[jnp.maximum(idx - 1, 0)]))
+    return routes.at[r].set(jnp.where(idx < cnt[r] + 1, out, -1)), cnt.at[r].add(1)
+
+
+def drop_position(routes, cnt, r, i):
+    """Take position ``i`` out of route ``r`` (its node then sits on no route)."""
+    L = routes.shape[1]
+    idx = jnp.arange(L)
+    row = routes[r]
+    out = row[jnp.minimum(jnp.where(idx >= i, idx + 1, idx), L - 1)]
+    return routes.at[r].set(jnp.where(idx < cnt[r] - 1, out, -1)), cnt.at[r].add(-1)
+
+
 class Move(NamedTuple):
     """One entry of the move table: its name and its apply on route rows."""
 
@@ -162,6 +188,8 @@ MOVES: tuple[Move, ...] = (
     Move("or-opt", _or_opt),  # seg entries from position i of r to after j of r2 (rev: reversed)
     Move("2-opt*", _two_opt_star),  # r continues after i with r2's tail from j
     Move("or-3opt", _or3),  # route r's positions i+1..j and j+1..v trade places, variant w
+    Move("insert", _insert),  # v, an optional target on no route, to right after position j of r2
+    Move("drop", _drop),  # position i of r (an optional target) to no route
 )
 KIND = {mv.name: k for k, mv in enumerate(MOVES)}
 _APPLIES = tuple(dict.fromkeys(mv.apply for mv in MOVES))  # each apply once (one switch branch)
@@ -173,7 +201,9 @@ def apply_move(routes, cnt, kind, r, r2, i, j, v, w, seg=1, rev=0):
     4 Or-opt: ``seg`` consecutive entries from position ``i`` of ``r`` to after ``j`` of ``r2``
     (``j`` as before the removal), 5 2-opt*: ``r`` continues after position ``i`` with ``r2``'s
     tail from position ``j``, 6 or-3opt: route ``r``'s positions ``i+1..j`` and ``j+1..v`` trade
-    places, :func:`exchange_segments`). ``v`` / ``w``: the nodes a swap exchanges."""
+    places, :func:`exchange_segments`, 7 insert: node ``v`` (on no route) to right after position
+    ``j`` of ``r2``, 8 drop: position ``i`` of ``r`` to no route). ``v`` / ``w``: the nodes a swap
+    exchanges."""
     branch = jnp.asarray(_BRANCH, jnp.int32)[kind]
     return jax.lax.switch(branch, _APPLIES, routes, cnt, r, r2, i, j, v, w, seg, rev)
 

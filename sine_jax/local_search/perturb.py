@@ -13,7 +13,7 @@ import jax.numpy as jnp
 
 from .base import carries, may_hold, route_loads
 from .core import LSArrays, topology
-from .moves import apply_move
+from .moves import apply_move, drop_position, insert_node
 
 
 def kick(key, routes, cnt, ls: LSArrays, has_depot: bool, n_kick: int):
@@ -47,6 +47,39 @@ def kick(key, routes, cnt, ls: LSArrays, has_depot: bool, n_kick: int):
         ok = jnp.where(swap, ok_swap, ok_rel)
         kind = jnp.where(swap, 3, 2).astype(jnp.int32)
         nr, nc = apply_move(routes, cnt, kind, r, r2, pos[v], pos[c], v, c)
+        return jnp.where(ok, nr, routes), jnp.where(ok, nc, cnt)
+
+    return jax.lax.fori_loop(0, n_kick, one, (routes, cnt))
+
+
+def prize_kick(key, routes, cnt, ls: LSArrays, has_depot: bool, n_kick: int):
+    """``n_kick`` random toggles of optional targets (:attr:`LSArrays.optional`): one on a route
+    leaves it (its robot above its least size), one on no route joins the route of one of its
+    candidate neighbours right after it (within that robot's size bound, skills and capacity),
+    so that the search also explores which rewards to collect."""
+    N, K = ls.cand.shape
+    assert ls.optional is not None
+
+    def one(i, carry):
+        routes, cnt = carry
+        k1, k2 = jax.random.split(jax.random.fold_in(key, i))
+        _succ, _pred, pos, rid = topology(routes, cnt, N)
+        w = ls.optional.astype(jnp.float32)
+        v = jax.random.choice(k1, N, p=w / jnp.maximum(w.sum(), 1.0))
+        c = ls.cand[v, jax.random.randint(k2, (), 0, K)]
+        r, rc = jnp.maximum(rid[v], 0), jnp.maximum(rid[c], 0)
+        n_t = cnt - int(has_depot)
+        on = rid[v] >= 0
+        ok_drop = on & (n_t[r] - 1 >= ls.lo[r])
+        ok_ins = ~on & (rid[c] >= 0) & (n_t[rc] + 1 <= ls.hi[rc]) & may_hold(ls, rc, v)
+        q = route_loads(ls, routes, cnt)
+        if q is not None:
+            ok_ins = ok_ins & carries(ls, rc, q[rc] + ls.load[v])
+        dropped = drop_position(routes, cnt, r, pos[v])
+        inserted = insert_node(routes, cnt, rc, pos[c], v)
+        nr = jnp.where(on, dropped[0], inserted[0])
+        nc = jnp.where(on, dropped[1], inserted[1])
+        ok = ls.optional[v] & jnp.where(on, ok_drop, ok_ins)
         return jnp.where(ok, nr, routes), jnp.where(ok, nc, cnt)
 
     return jax.lax.fori_loop(0, n_kick, one, (routes, cnt))

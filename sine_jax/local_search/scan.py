@@ -274,6 +274,43 @@ def _or_opt_families(sc: _Scan, cnt, inter: bool, arrays: LSArrays) -> list:
     return out
 
 
+def _insert_family(sc: _Scan, arrays: LSArrays) -> list:
+    """Insert ``a``, an optional target on no route, right after ``c`` or right after ``pred c``
+    (``c``'s robot, within its size bound, skills and capacity): the route's score change less
+    ``a``'s reward (:attr:`LSArrays.optional`)."""
+    d, big = sc.d, jnp.float32(jnp.inf)
+    assert arrays.optional is not None and arrays.prize is not None
+    rc = jnp.maximum(sc.rc, 0)
+    off = _row(sc.rid[sc.a0] < 0)  # on no route (an unused row's stand-in node too: a real move)
+    ok = off & (sc.rc >= 0) & _row(arrays.optional[sc.a0]) & (sc.n_t[rc] + 1 <= arrays.hi[rc])
+    ok = ok & may_hold(arrays, rc, sc.a)
+    if sc.load is not None:
+        ok = ok & carries(arrays, rc, sc.load[rc] + arrays.load[sc.a])
+    reward = _row(arrays.prize[sc.a0])
+    out = []
+    for anchor, ins in (
+        (sc.c, insertion_cost(sc.d_ca, d(sc.a, sc.succ[sc.c]), sc.out_leg[sc.c])),
+        (sc.pc_, insertion_cost(d(sc.pc_, sc.a), sc.d_ac, sc.in_leg[sc.c])),
+    ):
+        g = sc.new_score(rc, ins, rc, 0.0 * ins) - reward
+        out.append((jnp.where(ok, g, big), KIND["insert"], anchor, 1, 0))
+    return out
+
+
+def _drop_family(sc: _Scan, arrays: LSArrays) -> tuple:
+    """Take ``a``, an optional target on a route, off it (its robot above its least size): the
+    route's score change plus ``a``'s reward. One entry per scanned row (its first candidate's
+    column)."""
+    assert arrays.optional is not None and arrays.prize is not None
+    d, a0 = sc.d, sc.a0
+    rm = removal_gain(sc.in_leg[a0], sc.out_leg[a0], d(sc.pred[a0], sc.succ[a0]))  # (R,)
+    ra = jnp.maximum(sc.ra[:, 0], 0)
+    ok = (sc.ra[:, 0] >= 0) & arrays.optional[a0] & (sc.n_t[ra] - 1 >= arrays.lo[ra])
+    g = jnp.where(ok, sc.new_score(ra, -rm, ra, 0.0 * rm) + arrays.prize[a0], jnp.float32(jnp.inf))
+    first = jnp.arange(sc.c.shape[1])[None, :] == 0
+    return jnp.where(first, _row(g), jnp.float32(jnp.inf)), KIND["drop"], None, 1, 0
+
+
 def _pick(fams: list, sc: _Scan):
     """The best of the families' gains ``(T, R, K)``: ``(gain, move, row_gain)``, the move as
     ``(kind, r, r2, i, j, v, w, seg, rev)`` and each scanned row's best gain."""
@@ -294,6 +331,9 @@ def _pick(fams: list, sc: _Scan):
     r = rid[av]
     two_opt, swap = kind <= KIND["2-opt-pred"], kind == KIND["swap"]
     r2 = jnp.where(swap, rid[cv], rid[anc])
+    # insert / drop change one route: an inserted node has none yet, a dropped one none after
+    r = jnp.where(kind == KIND["insert"], r2, r)
+    r2 = jnp.where(kind == KIND["drop"], r, r2)
     i = jnp.where(two_opt, jnp.minimum(pos[av], pos[cv]), pos[av])
     j = jnp.select([two_opt, swap], [jnp.maximum(pos[av], pos[cv]), pos[cv]], pos[anc])
     return gain, (kind, r, r2, i, j, av, cv, seg, rev), G.min(axis=(0, 2))
@@ -330,6 +370,9 @@ def best_move(
     if inter and has_depot:
         fams.append(_two_opt_star_family(sc, routes, cnt, legs, L, arrays))
     fams += _or_opt_families(sc, cnt, inter, arrays)
+    if arrays.optional is not None:  # optional targets: in and out of the routes
+        fams += _insert_family(sc, arrays)
+        fams.append(_drop_family(sc, arrays))
     gain, move, row_gain = _pick(fams, sc)
     return gain, cur, move, row_gain, take_bar(cur, move[1], move[2], top_i, lam)
 

@@ -492,6 +492,8 @@ def schedule(p: ProblemView, k: int, route: np.ndarray, nodes: np.ndarray) -> Sc
 SKILL_FIELDS = ("requires", "skills")
 #: … and payloads (demands and capacities) in its partition, moves and kicks.
 PAYLOAD_FIELDS = ("demands", "capacity")
+#: … and optional targets with rewards in its local search (drop and insert moves).
+PRIZE_FIELDS = ("prizes", "required")
 
 
 def unsupported(p: ProblemView, algorithm: str, handles: Sequence[str] = ()) -> dict[str, str]:
