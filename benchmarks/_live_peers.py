@@ -47,12 +47,13 @@ vehicles, one vehicle type per depot (``num_available`` = robots there, start = 
 depot); unit demands and capacity = ``max_targets`` when the problem has size bounds, no load
 dimension otherwise; ``max_distance = ⌊ε·s⌋`` with distances scaled by ``s`` so the longest edge is
 1e4 (PyVRP caps its penalty per unit of excess at 1e5; larger scales let a detour outweigh it,
-research/peers.md). ``PenaltyBoundWarning`` is left visible (and counted in the run's
-``info``). Every robot must visit at least one target (sine_jax's model) and PyVRP would leave
-vehicles idle when that saves distance, so each target→target edge carries a *duration* of
-``B = 2·1e4 + 10`` at ``unit_duration_cost = 1``: a route that serves ``c`` targets costs
-``B·(c − 1)``, i.e. every used vehicle earns ``B`` back. By the triangle inequality one more used
-vehicle costs at most twice the longest edge in distance (serve one target alone from that
+research/peers.md). ``PenaltyBoundWarning`` is left visible (and counted in the run's ``info``).
+Every robot must visit at least one target (sine_jax's model) and PyVRP would leave vehicles idle
+when that saves distance, so each target→target edge carries a *duration* of ``B = 2·1e4 + 10`` at
+``unit_duration_cost = 1``: a route that serves ``c`` targets costs ``B·(c − 1)``, i.e. every used
+vehicle earns ``B`` back (with optional targets every prize is raised by ``B``, so that a visited
+target's ``B`` is paid back and only the vehicle's remains). By the triangle inequality one more
+used vehicle costs at most twice the longest edge in distance (serve one target alone from that
 vehicle's depot), so with ``B`` above that the least cost uses every vehicle and, among such
 solutions, has the least distance. ``duration`` is not otherwise constrained (no shift limit, no
 time windows), and ε is on ``max_distance``. Where the capacities already force every vehicle into
@@ -465,6 +466,8 @@ def pyvrp_eps(prob, eps: float | None, seconds: float, seed: int) -> PeerRun:
     forced = cap is not None and prob.n_targets > (prob.n_robots - 1) * cap  # every vehicle used
     if payload:  # … or the demands: the fleet less its smallest capacity cannot carry them
         forced = forced or float(prob.demand[targets].sum()) > float(caps.sum() - caps.min())
+    optional = prob.required is not None  # optional clients: nothing forces a vehicle into use
+    forced = forced and not optional
     bonus = 0 if forced else int(2 * D.max() + 10)
     dur = np.where(is_t[:, None] & is_t[None, :], bonus, 0).astype(np.int64)
     np.fill_diagonal(dur, 0)
@@ -488,8 +491,14 @@ def pyvrp_eps(prob, eps: float | None, seconds: float, seed: int) -> PeerRun:
                 **kw,
             )
             types.append(robots)
+    # optional targets: PyVRP's optional clients, rewards in its distance unit, each plus the
+    # bonus (a visited client pays B on the edge it leaves by unless it ends a route: the bonus
+    # back on every prize leaves B per used vehicle, so every vehicle is still used)
     for t in targets:
-        model.add_client(locs[t], delivery=([int(q[t])] if payload else []) + ([1] if bounded else []))
+        extra = {"prize": round(prob.prize[t] * s) + bonus, "required": bool(prob.required_mask[t])}
+        extra = extra if optional else {}
+        load = ([int(q[t])] if payload else []) + ([1] if bounded else [])
+        model.add_client(locs[t], delivery=load, **extra)
     data = model.data().replace(distance_matrices=[D], duration_matrices=[dur])
     limit = max(seconds - (time.perf_counter() - t0), 0.05)
     run.limit = limit

@@ -157,6 +157,12 @@ def _front_bench(store: Path) -> str:
     return _captured(lambda: front.main(["table", "--store", str(store)]))
 
 
+def _payload_bench(store: Path) -> str:
+    from benchmarks import payload
+
+    return _captured(lambda: payload.main(["table", "--store", str(store)]))
+
+
 PANELS = [
     Panel(
         "Held-out cells: sine+ vs live LKH-3, HGS-CVRP and PyVRP ILS, same wall time",
@@ -217,6 +223,14 @@ PANELS = [
         lambda t: t.splitlines()[-1].strip(),
         _csv,
         "front_pr1002.png",
+    ),
+    Panel(
+        "Payloads: sine+ vs PyVRP ILS on capacitated VRPs, 20 s",
+        "payloads-sine-vs-pyvrp-ils-on-capacitated-vrps",
+        BENCH / "payload.jsonl.gz",
+        _payload_bench,
+        lambda t: _line(t, "geometric mean"),
+        _jsonl,
     ),
     Panel(
         "sj.front against a live peer front",
