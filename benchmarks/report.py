@@ -163,6 +163,12 @@ def _payload_bench(store: Path) -> str:
     return _captured(lambda: payload.main(["table", "--store", str(store)]))
 
 
+def _prize_bench(store: Path) -> str:
+    from benchmarks import payload
+
+    return _captured(lambda: payload.main(["table", "--prizes", "--store", str(store)]))
+
+
 PANELS = [
     Panel(
         "Held-out cells: sine+ vs live LKH-3, HGS-CVRP and PyVRP ILS, same wall time",
@@ -230,7 +236,15 @@ PANELS = [
         BENCH / "payload.jsonl.gz",
         _payload_bench,
         lambda t: _line(t, "geometric mean"),
-        _jsonl,
+        lambda p: [r for r in _jsonl(p) if not r.get("prizes")],
+    ),
+    Panel(
+        "Prize collecting: sine+ vs PyVRP ILS, optional customers, 20 s",
+        "prize-collecting-the-same-cells-with-every-customer-optional",
+        BENCH / "payload.jsonl.gz",
+        _prize_bench,
+        lambda t: _line(t, "geometric mean"),
+        lambda p: [r for r in _jsonl(p) if r.get("prizes")],
     ),
     Panel(
         "sj.front against a live peer front",

@@ -154,6 +154,26 @@ def test_optional_targets_with_skills_payloads_and_speeds():
         assert visits_required(p, r.routes) and sj.evaluate(p, r.routes, check=False).feasible
 
 
+def test_optional_targets_beyond_the_fleets_capacity_are_shed():
+    """Capacities that hold 60 % of the demand, every target optional with a reward above any
+    detour: the partition cannot fit them all, the search starts by shedding the ones of least
+    reward per unit of demand and ends within every capacity."""
+    rng = np.random.default_rng(9)
+    n, m = 24, 3
+    q = rng.integers(1, 6, n).astype(float)
+    q[0] = 0.0
+    cap = float(np.floor(q.sum() * 0.6 / m))
+    p = sj.Problem(
+        sj.Instance.from_coords(rng.uniform(0, 100, (n, 2))), m, 0,
+        demands=tuple(q), capacity=cap, prizes=[0.0] + [500.0] * (n - 1), required=[True] + [False] * (n - 1),
+    )  # fmt: skip
+    for lam in (1.0, 0.0):
+        r = sj.solve(p, lam=lam, seed=0, **QUICK)
+        ev = sj.evaluate(p, r.routes)
+        assert ev.feasible and all(q[x].sum() <= cap for x in r.routes)
+        assert q[np.concatenate(r.routes)].sum() > 0.5 * m * cap  # rewards that high fill the robots
+
+
 def test_same_seed_same_routes():
     p = random_problem(2, "shared")
     a = sj.solve(p, lam=0.5, seed=4, **QUICK)
@@ -222,3 +242,5 @@ def test_what_does_not_search_optional_targets_is_refused():
         sj.solve(p, "sine", n_iters=1, n_ants=4)
     with pytest.raises(ValueError, match=r"required: optional targets are not supported .* search='hgs'"):
         sj.solve(p, search="hgs", **QUICK)
+    with pytest.raises(ValueError, match=r"required: the front trades total travel .* by sj.front"):
+        sj.front(p, time_limit=1.0)

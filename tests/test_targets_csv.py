@@ -123,6 +123,29 @@ def test_solve_with_a_targets_table_keeps_the_skills(tmp_path, capsys):
     assert main(["evaluate", str(out)]) == 0  # the skills are in the file
 
 
+def test_solve_with_demands_and_rewards_from_the_tables(tmp_path, capsys):
+    """Demands and capacities from the two tables, every target optional with a small reward:
+    the saved solution keeps the capacities, leaves some target out, and `evaluate` scores it
+    from the file alone as the solve did."""
+    tsp = _tsp(tmp_path)
+    inst = sj.load_tsplib(tsp)
+    rows = "".join(f"{i},{1 + i % 3},2,false\n" for i in range(1, inst.n))
+    targets = tmp_path / "targets.csv"
+    targets.write_text("node,demand,reward,required\n" + rows)
+    fleet = tmp_path / "fleet.csv"
+    cap = int(np.ceil(sum(1 + i % 3 for i in range(1, inst.n)) / 2 * 0.8))
+    fleet.write_text(f"robot,start,capacity\na,0,{cap}\nb,0,{cap}\n")
+    out = tmp_path / "s.json"
+    args = ["solve", str(tsp), "--fleet", str(fleet), "--targets", str(targets), "--lam", "1", *BUDGET]
+    assert main([*args, "--json", str(out)]) == 0
+    rec = json.loads(out.read_text())
+    q = np.array([0] + [1 + i % 3 for i in range(1, inst.n)], dtype=float)
+    assert all(q[np.asarray(r, dtype=np.int64)].sum() <= cap for r in rec["routes"])
+    assert sum(len(r) for r in rec["routes"]) < inst.n - 1  # the capacities leave some out
+    capsys.readouterr()
+    assert main(["evaluate", str(out)]) == 0
+
+
 @pytest.mark.parametrize(
     "text, match",
     [

@@ -330,6 +330,12 @@ def front(
     """
     t0 = time.perf_counter()
     seed_list = _check(time_limit, points, method, seeds, algorithm)
+    if problem.required is not None and not problem.required_mask[problem.targets].all():
+        raise ValueError(
+            "required: the front trades total travel against the longest route; with optional "
+            "targets the reward collected is a third objective, not supported by sj.front yet "
+            "(sj.solve / solve_batch at several λ weigh all three)"
+        )
     crit = _stop_for(time_limit, stop, method, algorithm)
     time_limit = _seconds(crit)
     if method == "lambda" or (method == "auto" and algorithm != "sine+"):

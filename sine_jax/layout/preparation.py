@@ -249,13 +249,15 @@ def _check_labels(problem: Problem, labels: np.ndarray) -> None:
             f"partition: target {int(t[j])} is given to robot {int(lab[j])}, which lacks its skills "
             f"{sorted(problem.requires[int(t[j])])}"
         )
-    if general_payload(problem):
-        load = np.bincount(lab, weights=problem.demand[t], minlength=m)
+    if general_payload(problem):  # the required targets within capacity (the search sheds optional ones)
+        req = problem.required_mask[t]
+        load = np.bincount(lab[req], weights=problem.demand[t][req], minlength=m)
         cap = problem.capacities * (1 + RTOL)
         if np.any(load > cap):
             k = int(np.argmax(load > cap))
+            what = "required targets" if not req.all() else "targets"
             raise ValueError(
-                f"partition: robot {k} is given targets of demand {load[k]:.6g} in all, above its "
+                f"partition: robot {k} is given {what} of demand {load[k]:.6g} in all, above its "
                 f"capacity {problem.capacities[k]:.6g}"
             )
     counts = np.bincount(lab, minlength=m)

@@ -269,7 +269,7 @@ def prefix_loads(arrays: LSArrays, routes: jax.Array, cnt: jax.Array) -> jax.Arr
 def carries(arrays: LSArrays, robot, new_load) -> jax.Array | bool:
     """Whether ``robot``'s route may carry ``new_load`` (broadcast; ``True`` without
     :attr:`LSArrays.load`): at most its capacity (which holds the host's relative tolerance)."""
-    if arrays.load is None:
+    if arrays.load is None or arrays.capacity is None:
         return True
     return new_load <= arrays.capacity[robot]
 

@@ -32,6 +32,7 @@ from .core import (
     size_excess,
     topology,
 )
+from .moves import drop_position
 from .perturb import cross_kick, double_bridge, kick, prize_kick
 
 
@@ -105,10 +106,42 @@ def ils_init(key, tours, ls: LSArrays, lam, width: int, route_width: int | None 
     return ils_start(key, r, c, ls, lam)
 
 
+def shed(routes, cnt, ls: LSArrays):
+    """Routes past a capacity (a colony's, whose partition could not fit the optional targets
+    too) within it: while one is, drop from it the optional target of least reward per unit of
+    demand (its robot above its least size). As is without payloads or optional targets."""
+    if ls.load is None or ls.optional is None:
+        return routes, cnt
+    N = ls.cand.shape[0]
+    assert ls.capacity is not None and ls.prize is not None
+
+    def pick(r, c):
+        _s, _p, pos, rid = topology(r, c, N)
+        valid = jnp.arange(r.shape[1])[None, :] < c[:, None]
+        loads = jnp.where(valid, ls.load[jnp.maximum(r, 0)], 0.0).sum(-1)
+        n_t = jnp.where(valid, ls.is_target[jnp.maximum(r, 0)], False).sum(-1)
+        k = jnp.maximum(rid, 0)
+        may = ls.optional & (rid >= 0) & (loads[k] > ls.capacity[k]) & (n_t[k] - 1 >= ls.lo[k])
+        worth = jnp.where(may, ls.prize / jnp.maximum(ls.load, 1e-12), jnp.inf)
+        v = jnp.argmin(worth)
+        return may.any(), rid[v], pos[v]
+
+    def cond(carry):
+        return pick(*carry)[0]
+
+    def body(carry):
+        r, c = carry
+        _, k, i = pick(r, c)
+        return drop_position(r, c, k, i)
+
+    return jax.lax.while_loop(cond, body, (routes, cnt))
+
+
 def ils_start(key, routes, cnt, ls: LSArrays, lam) -> ILSState:
     """ILS state at a solution already in LS form (``routes (m, L)``, ``cnt (m,)``): a colony's
-    (:func:`ils_init`) or any earlier solution (a warm start)."""
-    r, c = routes, cnt
+    (:func:`ils_init`) or any earlier solution (a warm start); routes past a capacity first
+    shed optional targets (:func:`shed`)."""
+    r, c = shed(routes, cnt, ls)
     ex, sc = rank_routes(r, c, ls, lam)
     # first soft-bound weight: the mean distance from a target to its nearest candidate (a
     # typical insertion detour), in time where robots have speeds

@@ -113,7 +113,7 @@ def cross_kick(key, routes, cnt, ls: LSArrays, seg_max: int):
         seg = jnp.minimum(seg, jnp.where(fine.all(), seg_max, jnp.argmin(fine)))
     valid = (k < seg) & other.any()
     q = route_loads(ls, routes, cnt)
-    if q is not None:  # payloads: both robots keep within capacity after the trade
+    if q is not None and ls.load is not None:  # payloads: both robots within capacity after the trade
         dq = jnp.where(valid, ls.load[jnp.maximum(C, 0)] - ls.load[jnp.maximum(A, 0)], 0.0).sum()
         valid = valid & carries(ls, ra, q[ra] + dq) & carries(ls, rc, q[rc] - dq)
     ia = jnp.where(valid, i + k, L)

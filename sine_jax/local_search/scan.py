@@ -153,9 +153,11 @@ def _shift_gain(
         room = (sc.n_t[sc.ra] - seg >= arrays.lo[sc.ra]) & (sc.n_t[r_to] + seg <= sc.cap[r_to])
         for x in path:
             room = room & may_hold(arrays, r_to, x)
-        if sc.load is not None:  # payloads: the path's demands fit in the robot it joins
-            w = sum(arrays.load[x] for x in path)
-            room = room & carries(arrays, r_to, sc.load[r_to] + w)
+        if sc.load is not None and arrays.load is not None:  # payloads: the path fits its new robot
+            w = sc.load[r_to]
+            for x in path:
+                w = w + arrays.load[x]
+            room = room & carries(arrays, r_to, w)
         ok = ok & (intra | room)
     else:
         ok = ok & intra
@@ -200,7 +202,7 @@ def _swap_family(sc: _Scan, arrays: LSArrays) -> tuple:
     ok = sc.routed & (sc.ra != sc.rc) & sc.target_a & arrays.is_target[sc.c]
     ra, rc = jnp.maximum(sc.ra, 0), jnp.maximum(sc.rc, 0)
     ok = ok & may_hold(arrays, rc, sc.a) & may_hold(arrays, ra, sc.c)  # skills
-    if sc.load is not None:  # payloads: each route's load after the exchange within its capacity
+    if sc.load is not None and arrays.load is not None:  # payloads: both within capacity after
         dq = arrays.load[sc.c] - arrays.load[sc.a]
         ok = ok & carries(arrays, ra, sc.load[ra] + dq) & carries(arrays, rc, sc.load[rc] - dq)
     g = jnp.where(ok, sc.new_score(sc.ra, d_a, rc, d_c), jnp.float32(jnp.inf))
@@ -284,7 +286,7 @@ def _insert_family(sc: _Scan, arrays: LSArrays) -> list:
     off = _row(sc.rid[sc.a0] < 0)  # on no route (an unused row's stand-in node too: a real move)
     ok = off & (sc.rc >= 0) & _row(arrays.optional[sc.a0]) & (sc.n_t[rc] + 1 <= arrays.hi[rc])
     ok = ok & may_hold(arrays, rc, sc.a)
-    if sc.load is not None:
+    if sc.load is not None and arrays.load is not None:
         ok = ok & carries(arrays, rc, sc.load[rc] + arrays.load[sc.a])
     reward = _row(arrays.prize[sc.a0])
     out = []

@@ -7,8 +7,9 @@ some robot carries more than its capacity, hands one of its targets to another r
 size bound) that puts the target nearest the receiving robot's other targets (or its start)
 compared with its own robot's, as a sweep repair of a capacitated clustering does. Where no
 single move is left, the targets are packed afresh by first-fit decreasing (heaviest first,
-each to the nearest robot with room). Labels that already keep the capacities, and problems
-whose payload is no more than a size bound
+each to the nearest robot with room); where the fleet cannot carry the optional targets too,
+those that fit nowhere go past a capacity, for the search to drop. Labels that already keep
+the capacities, and problems whose payload is no more than a size bound
 (:func:`~sine_jax.problem.constraints.general_payload`), are returned as they are.
 """
 
@@ -43,6 +44,9 @@ def respect_capacity(problem: Problem, targets: np.ndarray, local: np.ndarray) -
     got = _repair(problem, q, cap, d, ok, local)
     if got is None:
         got = _first_fit(problem, q, cap, d, ok)
+    optional = ~problem.required_mask[targets]
+    if got is None and optional.any():  # the fleet cannot carry every optional target too
+        got = _first_fit(problem, q, cap, d, ok, overflow=optional)
     if got is None:
         raise ValueError(
             f"demands: found no assignment of the {len(targets)} targets to the {m} robots within their "
@@ -109,18 +113,24 @@ def _repair(problem: Problem, q, cap, d, ok, local) -> np.ndarray | None:
     return None
 
 
-def _first_fit(problem: Problem, q, cap, d, ok) -> np.ndarray | None:
+def _first_fit(problem: Problem, q, cap, d, ok, overflow=None) -> np.ndarray | None:
     """First-fit decreasing: heaviest target first, each to the robot with room (capacity, size
     bound, skills) whose targets so far (or start) lie nearest; ``None`` where one fits nowhere
-    or a robot ends below its least size."""
+    or a robot ends below its least size. ``overflow``: ``(n_t,)`` bool, targets (the optional
+    ones) placed after all the others, each where it fits or else past a capacity, on the
+    nearest robot below its size bound — the search drops what does not fit
+    (:func:`sine_jax.local_search.ils.shed`)."""
     m = problem.n_robots
     lo, hi = problem.bounds
     n_t = q.size
     local = np.full(n_t, -1, dtype=np.int64)
     load, count = np.zeros(m), np.zeros(m, dtype=np.int64)
     near = d[:, n_t:].copy()
-    for j in np.argsort(-q, kind="stable"):
+    late = np.zeros(n_t, dtype=bool) if overflow is None else np.asarray(overflow, dtype=bool)
+    for j in np.lexsort((-q, late)):  # the others first, heaviest first within each
         room = ok[:, j] & (count < hi) & (load + q[j] <= cap)
+        if not room.any() and late[j]:
+            room = ok[:, j] & (count < hi)
         if not room.any():
             return None
         r = int(np.argmin(np.where(room, np.where(np.isfinite(near[j]), near[j], 0.0), np.inf)))
