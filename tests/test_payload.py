@@ -5,12 +5,11 @@ ends of λ, the front, determinism, and the refusals."""
 
 from __future__ import annotations
 
-import itertools
-
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from fleet_cases import brute_force
 
 import sine_jax as sj
 from sine_jax.local_search.core import local_search
@@ -63,26 +62,6 @@ def test_a_capacity_forces_a_target_to_the_other_robot():
         assert sj.evaluate(p, r.routes, check=False).feasible
 
 
-def _length(p: sj.Problem, k: int, order) -> float:
-    nodes = p.route_nodes(k, list(order))
-    return float(p.instance.pair(nodes[:-1], nodes[1:]).sum())
-
-
-def _brute(p: sj.Problem, lam: float) -> float:
-    """The least ``J(λ)`` over every assignment within the capacities and the bounds, each route
-    in its best order (tiny problems only)."""
-    t, m = p.targets.tolist(), p.n_robots
-    lo, hi = p.bounds
-    best = np.inf
-    for lab in itertools.product(range(m), repeat=len(t)):
-        parts = [[i for i, k in zip(t, lab) if k == j] for j in range(m)]
-        if any(not lo[k] <= len(parts[k]) <= hi[k] for k in range(m)) or not within(p, parts):
-            continue
-        lengths = [min(_length(p, k, o) for o in itertools.permutations(parts[k])) for k in range(m)]
-        best = min(best, lam * sum(lengths) + (1 - lam) * max(lengths))
-    return best
-
-
 @pytest.mark.parametrize("lam", [1.0, 0.0])
 def test_tiny_problem_reaches_the_brute_force_optimum(lam):
     rng = np.random.default_rng(5)
@@ -90,7 +69,7 @@ def test_tiny_problem_reaches_the_brute_force_optimum(lam):
     p = sj.Problem(inst, 2, 0, demands=(0, 5, 1, 2, 4, 3, 1, 2), capacity=[10, 9])
     r = sj.solve(p, lam=lam, seed=0, n_iters=20, n_ants=8, ils_steps=80)
     assert within(p, r.routes)
-    assert r.objective == pytest.approx(_brute(p, lam), rel=1e-9)
+    assert r.objective == pytest.approx(brute_force(p, lam, lambda parts: within(p, parts)), rel=1e-9)
 
 
 # ------------------------------------------------------------------ invariants

@@ -5,11 +5,10 @@ everything), invariants over many seeds, determinism, the moves themselves, and 
 
 from __future__ import annotations
 
-import itertools
-
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from fleet_cases import brute_force
 
 import sine_jax as sj
 from sine_jax.local_search.core import local_search
@@ -70,30 +69,6 @@ def test_the_reward_counts_at_every_lambda():
         assert r.objective == pytest.approx(sj.evaluate(p, r.routes, lam=lam).objective)
 
 
-def _length(p: sj.Problem, k: int, order) -> float:
-    nodes = p.route_nodes(k, list(order))
-    return float(p.instance.pair(nodes[:-1], nodes[1:]).sum())
-
-
-def _brute(p: sj.Problem, lam: float) -> float:
-    """The least ``J(λ) − Σ reward visited`` over every choice of optional targets and every
-    assignment within the bounds, each route in its best order (tiny problems only)."""
-    t, m = p.targets.tolist(), p.n_robots
-    lo, hi = p.bounds
-    req = p.required_mask
-    best = np.inf
-    for lab in itertools.product(range(-1, m), repeat=len(t)):
-        if any(k < 0 and req[i] for i, k in zip(t, lab)):
-            continue
-        parts = [[i for i, k in zip(t, lab) if k == j] for j in range(m)]
-        if any(not lo[k] <= len(parts[k]) <= hi[k] for k in range(m)):
-            continue
-        lengths = [min(_length(p, k, o) for o in itertools.permutations(parts[k])) for k in range(m)]
-        reward = sum(p.prize[i] for i, k in zip(t, lab) if k >= 0)
-        best = min(best, lam * sum(lengths) + (1 - lam) * max(lengths) - reward)
-    return best
-
-
 @pytest.mark.parametrize("lam", [1.0, 0.0])
 def test_tiny_problem_reaches_the_brute_force_optimum(lam):
     rng = np.random.default_rng(7)
@@ -103,7 +78,7 @@ def test_tiny_problem_reaches_the_brute_force_optimum(lam):
     )
     r = sj.solve(p, lam=lam, seed=0, n_iters=20, n_ants=8, ils_steps=80)
     assert visits_required(p, r.routes)
-    assert r.objective == pytest.approx(_brute(p, lam), rel=1e-9, abs=1e-9)
+    assert r.objective == pytest.approx(brute_force(p, lam), rel=1e-9, abs=1e-9)
 
 
 def test_a_range_that_cannot_reach_everything_takes_the_reward_it_can():

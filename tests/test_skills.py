@@ -5,12 +5,11 @@ hand-checkable instance, a brute-force optimum, invariants over many seeds and b
 
 from __future__ import annotations
 
-import itertools
-
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from fleet_cases import brute_force
 
 import sine_jax as sj
 from sine_jax.local_search.core import local_search
@@ -59,26 +58,6 @@ def test_a_skill_forces_a_target_away_from_the_nearest_robot():
         assert sj.evaluate(p, r.routes, check=False).feasible
 
 
-def _length(p: sj.Problem, k: int, order) -> float:
-    nodes = p.route_nodes(k, list(order))
-    return float(p.instance.pair(nodes[:-1], nodes[1:]).sum())
-
-
-def _brute(p: sj.Problem, lam: float) -> float:
-    """The least ``J(λ)`` over every assignment that keeps the skills and the bounds, each
-    route in its best order (tiny problems only)."""
-    t, m = p.targets.tolist(), p.n_robots
-    lo, hi = p.bounds
-    best = np.inf
-    for lab in itertools.product(range(m), repeat=len(t)):
-        parts = [[i for i, k in zip(t, lab) if k == j] for j in range(m)]
-        if any(not lo[k] <= len(parts[k]) <= hi[k] for k in range(m)) or not keeps_skills(p, parts):
-            continue
-        lengths = [min(_length(p, k, o) for o in itertools.permutations(parts[k])) for k in range(m)]
-        best = min(best, lam * sum(lengths) + (1 - lam) * max(lengths))
-    return best
-
-
 @pytest.mark.parametrize("lam", [1.0, 0.0])
 def test_tiny_problem_reaches_the_brute_force_optimum(lam):
     rng = np.random.default_rng(3)
@@ -86,7 +65,7 @@ def test_tiny_problem_reaches_the_brute_force_optimum(lam):
     p = sj.Problem(inst, 2, 0, requires={1: "a", 2: "a", 3: "b"}, skills=[{"a"}, {"b"}])
     r = sj.solve(p, lam=lam, seed=0, n_iters=20, n_ants=8, ils_steps=60)
     assert keeps_skills(p, r.routes)
-    assert r.objective == pytest.approx(_brute(p, lam), rel=1e-9)
+    assert r.objective == pytest.approx(brute_force(p, lam, lambda parts: keeps_skills(p, parts)), rel=1e-9)
 
 
 # ------------------------------------------------------------------ invariants

@@ -173,6 +173,16 @@ def _shift_gain(
     return jnp.where(ok, jnp.where(intra, g_in, g_out), jnp.float32(jnp.inf))
 
 
+def _anchors(sc: _Scan) -> tuple:
+    """The two places a single target ``a`` may go next to ``c``, each ``(anchor, insertion
+    cost)``: right after ``c`` and right after ``pred c`` (relocate and insert)."""
+    d = sc.d
+    return (
+        (sc.c, insertion_cost(sc.d_ca, d(sc.a, sc.succ[sc.c]), sc.out_leg[sc.c])),
+        (sc.pc_, insertion_cost(d(sc.pc_, sc.a), sc.d_ac, sc.in_leg[sc.c])),
+    )
+
+
 def _relocate_families(sc: _Scan, inter: bool, arrays: LSArrays) -> list:
     """Relocate target ``a`` to right after ``c`` or right after ``pred c`` (intra or, with
     ``inter``, between robots)."""
@@ -182,10 +192,7 @@ def _relocate_families(sc: _Scan, inter: bool, arrays: LSArrays) -> list:
     ok = sc.routed & sc.target_a
     qa_ = _row(q_a0)
     out = []
-    for anchor, ins in (
-        (sc.c, insertion_cost(sc.d_ca, d(sc.a, sc.succ[sc.c]), sc.out_leg[sc.c])),
-        (sc.pc_, insertion_cost(d(sc.pc_, sc.a), sc.d_ac, sc.in_leg[sc.c])),
-    ):
+    for anchor, ins in _anchors(sc):
         inside = (anchor == sc.a) | (anchor == qa_)
         g = _shift_gain(sc, anchor, ins, rm, None, 1, inside, ok, inter, arrays, [sc.a])
         out.append((g, KIND["relocate"], anchor, 1, 0))
@@ -280,7 +287,7 @@ def _insert_family(sc: _Scan, arrays: LSArrays) -> list:
     """Insert ``a``, an optional target on no route, right after ``c`` or right after ``pred c``
     (``c``'s robot, within its size bound, skills and capacity): the route's score change less
     ``a``'s reward (:attr:`LSArrays.optional`)."""
-    d, big = sc.d, jnp.float32(jnp.inf)
+    big = jnp.float32(jnp.inf)
     assert arrays.optional is not None and arrays.prize is not None
     rc = jnp.maximum(sc.rc, 0)
     off = _row(sc.rid[sc.a0] < 0)  # on no route (an unused row's stand-in node too: a real move)
@@ -290,10 +297,7 @@ def _insert_family(sc: _Scan, arrays: LSArrays) -> list:
         ok = ok & carries(arrays, rc, sc.load[rc] + arrays.load[sc.a])
     reward = _row(arrays.prize[sc.a0])
     out = []
-    for anchor, ins in (
-        (sc.c, insertion_cost(sc.d_ca, d(sc.a, sc.succ[sc.c]), sc.out_leg[sc.c])),
-        (sc.pc_, insertion_cost(d(sc.pc_, sc.a), sc.d_ac, sc.in_leg[sc.c])),
-    ):
+    for anchor, ins in _anchors(sc):
         g = sc.new_score(rc, ins, rc, 0.0 * ins) - reward
         out.append((jnp.where(ok, g, big), KIND["insert"], anchor, 1, 0))
     return out
