@@ -149,6 +149,14 @@ def test_optional_targets_beyond_the_fleets_capacity_are_shed():
         assert q[np.concatenate(r.routes)].sum() > 0.5 * m * cap  # rewards that high fill the robots
 
 
+def test_the_colonys_own_local_search_keeps_every_target():
+    """With the colony's intra-route LS on (``n_ls``) the drop and insert moves stay the ILS's:
+    the colony's tours keep their targets, and the answer is a valid plan."""
+    p = random_problem(6, "shared")
+    r = sj.solve(p, lam=1.0, seed=0, n_ls=2, **QUICK)
+    assert visits_required(p, r.routes) and sj.evaluate(p, r.routes).violations == ()
+
+
 def test_same_seed_same_routes():
     p = random_problem(2, "shared")
     a = sj.solve(p, lam=0.5, seed=4, **QUICK)

@@ -357,8 +357,9 @@ def best_move(
     ``topo``: the routes' :func:`topology` and ``lengths`` their :func:`route_lengths` when
     the caller has them. The families, in this order (the first of equal gains wins): 2-opt
     (successors, predecessors), relocate (after c, after pred c), swap and 2-opt* (``inter``;
-    2-opt* with depots), Or-opt (2 and 3 targets, both anchors); each move's gain is the
-    table's (:mod:`.moves`).
+    2-opt* with depots), Or-opt (2 and 3 targets, both anchors), and with optional targets
+    (:attr:`LSArrays.optional`, ``inter``) insert (both anchors) and drop; each move's gain is
+    the table's (:mod:`.moves`).
     """
     N = arrays.cand.shape[0]
     topo = topology(routes, cnt, N) if topo is None else topo
@@ -376,8 +377,8 @@ def best_move(
     if inter and has_depot:
         fams.append(_two_opt_star_family(sc, routes, cnt, legs, L, arrays))
     fams += _or_opt_families(sc, cnt, inter, arrays)
-    if arrays.optional is not None:  # optional targets: in and out of the routes
-        fams += _insert_family(sc, arrays)
+    if inter and arrays.optional is not None:  # optional targets in and out (the ILS: a colony's
+        fams += _insert_family(sc, arrays)  # intra-route LS keeps every target of its tours)
         fams.append(_drop_family(sc, arrays))
     gain, move, row_gain = _pick(fams, sc)
     return gain, cur, move, row_gain, take_bar(cur, move[1], move[2], top_i, lam)
