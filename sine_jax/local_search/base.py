@@ -140,9 +140,7 @@ def unvisited(arrays: LSArrays, routes: jax.Array, cnt: jax.Array) -> jax.Array:
     visited`` up to the constant ``Σ reward``, the same units."""
     if arrays.prize is None:
         return jnp.float32(0.0)
-    valid = jnp.arange(routes.shape[1])[None, :] < cnt[:, None]
-    got = jnp.where(valid, arrays.prize[jnp.maximum(routes, 0)], 0.0).sum()
-    return arrays.prize.sum() - got
+    return arrays.prize.sum() - on_routes(arrays.prize, routes, cnt).sum()
 
 
 def rank_routes(routes: jax.Array, cnt: jax.Array, arrays: LSArrays, lam) -> tuple[jax.Array, jax.Array]:
@@ -244,13 +242,18 @@ def may_hold(arrays: LSArrays, robot, node) -> jax.Array | bool:
     return arrays.allowed[robot, node]
 
 
+def on_routes(values: jax.Array, routes: jax.Array, cnt: jax.Array) -> jax.Array:
+    """``(m, L)``: the per-node ``values`` (``(N,)``) of each route entry, 0 on padding."""
+    valid = jnp.arange(routes.shape[1])[None, :] < cnt[:, None]
+    return jnp.where(valid, values[jnp.maximum(routes, 0)], 0)
+
+
 def route_loads(arrays: LSArrays, routes: jax.Array, cnt: jax.Array) -> jax.Array | None:
     """``(m,)`` each route's load (the demands of its nodes, summed); ``None`` without
     :attr:`LSArrays.load`."""
     if arrays.load is None:
         return None
-    valid = jnp.arange(routes.shape[1])[None, :] < cnt[:, None]
-    return jnp.where(valid, arrays.load[jnp.maximum(routes, 0)], 0.0).sum(-1)
+    return on_routes(arrays.load, routes, cnt).sum(-1)
 
 
 def prefix_loads(arrays: LSArrays, routes: jax.Array, cnt: jax.Array) -> jax.Array | None:
@@ -260,15 +263,14 @@ def prefix_loads(arrays: LSArrays, routes: jax.Array, cnt: jax.Array) -> jax.Arr
     if arrays.load is None:
         return None
     N = arrays.cand.shape[0]
-    valid = jnp.arange(routes.shape[1])[None, :] < cnt[:, None]
-    q = jnp.cumsum(jnp.where(valid, arrays.load[jnp.maximum(routes, 0)], 0.0), axis=1)
-    dest = jnp.where(valid, routes, N).ravel()
+    q = jnp.cumsum(on_routes(arrays.load, routes, cnt), axis=1)
+    dest = jnp.where(jnp.arange(routes.shape[1])[None, :] < cnt[:, None], routes, N).ravel()
     return jnp.zeros(N + 1, q.dtype).at[dest].set(q.ravel(), mode="drop")[:N]
 
 
 def carries(arrays: LSArrays, robot, new_load) -> jax.Array | bool:
     """Whether ``robot``'s route may carry ``new_load`` (broadcast; ``True`` without
-    :attr:`LSArrays.load`): at most its capacity (which holds the host's relative tolerance)."""
+    :attr:`LSArrays.load`): at most its device capacity (:func:`~.form.slot_loads`)."""
     if arrays.load is None or arrays.capacity is None:
         return True
     return new_load <= arrays.capacity[robot]

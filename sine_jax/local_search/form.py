@@ -96,10 +96,11 @@ PAYLOAD_MARGIN = 1e-5
 
 def slot_loads(problem: Problem, nodes: np.ndarray, is_target: np.ndarray):
     """``(load (N,), capacity (m,))`` float64 of LS nodes standing for ``nodes``: each target's
-    demand (0 on depot copies and padding) and each robot's capacity, widened by the relative
-    tolerance the evaluation allows (:data:`~sine_jax.problem.constraints.RTOL`, and float32's
-    rounding of the summed loads); ``(None, None)`` where the payload is no more than a size
-    bound (:func:`~sine_jax.problem.constraints.general_payload`: :attr:`LSArrays.load`)."""
+    demand (0 on depot copies and padding) and each robot's capacity — as it is where the
+    demands and capacities are whole numbers whose sum float32 holds exactly, else narrowed by
+    :data:`PAYLOAD_MARGIN` (the device sums loads in float32), so that a route the device keeps
+    within it ``sj.evaluate`` accepts too; ``(None, None)`` where the payload is no more than a
+    size bound (:func:`~sine_jax.problem.constraints.general_payload`: :attr:`LSArrays.load`)."""
     if not general_payload(problem):
         return None, None
     nodes = np.asarray(nodes, dtype=np.int64)

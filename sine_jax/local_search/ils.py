@@ -19,7 +19,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from .base import keep_better
+from .base import keep_better, on_routes, route_loads
 from .core import (
     EXCESS_SCALE,
     LSArrays,
@@ -117,9 +117,8 @@ def shed(routes, cnt, ls: LSArrays):
 
     def pick(r, c):
         _s, _p, pos, rid = topology(r, c, N)
-        valid = jnp.arange(r.shape[1])[None, :] < c[:, None]
-        loads = jnp.where(valid, ls.load[jnp.maximum(r, 0)], 0.0).sum(-1)
-        n_t = jnp.where(valid, ls.is_target[jnp.maximum(r, 0)], False).sum(-1)
+        loads = route_loads(ls, r, c)
+        n_t = on_routes(ls.is_target, r, c).sum(-1)
         k = jnp.maximum(rid, 0)
         may = ls.optional & (rid >= 0) & (loads[k] > ls.capacity[k]) & (n_t[k] - 1 >= ls.lo[k])
         worth = jnp.where(may, ls.prize / jnp.maximum(ls.load, 1e-12), jnp.inf)

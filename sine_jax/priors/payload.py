@@ -69,19 +69,24 @@ def _distances(problem: Problem, targets: np.ndarray) -> np.ndarray:
     return np.hstack([D[np.ix_(targets, targets)], to_start])
 
 
-def _near(d: np.ndarray, local: np.ndarray, m: int) -> np.ndarray:
-    """``(n_t, m)``: each target's distance to the nearest other target of each robot, or to
-    the robot's start where that is nearer."""
+def _far(d: np.ndarray) -> float:
+    """A distance beyond every finite one of ``d``: what :func:`_near_col` gives where a robot
+    has neither a target nor a start."""
+    fin = d[np.isfinite(d)]
+    return 2.0 * (fin.max() if fin.size else 0.0) + 1.0
+
+
+def _near_col(d: np.ndarray, local: np.ndarray, k: int, far: float) -> np.ndarray:
+    """``(n_t,)``: each target's distance to the nearest other target of robot ``k``, or to its
+    start where that is nearer (``far`` where it has neither)."""
     n_t = local.size
-    out = d[:, n_t:].copy()
-    for k in range(m):
-        mine = np.flatnonzero(local == k)
-        if mine.size:
-            dk = d[:, mine].copy()
-            dk[mine, np.arange(mine.size)] = np.inf  # not itself
-            out[:, k] = np.minimum(out[:, k], dk.min(axis=1))
-    far = d[np.isfinite(d)]
-    return np.where(np.isfinite(out), out, 2.0 * (far.max() if far.size else 0.0) + 1.0)  # none: far
+    out = d[:, n_t + k].copy()
+    mine = np.flatnonzero(local == k)
+    if mine.size:
+        dk = d[:, mine].copy()
+        dk[mine, np.arange(mine.size)] = np.inf  # not itself
+        out = np.minimum(out, dk.min(axis=1))
+    return np.where(np.isfinite(out), out, far)
 
 
 def _repair(problem: Problem, q, cap, d, ok, local) -> np.ndarray | None:
@@ -90,12 +95,13 @@ def _repair(problem: Problem, q, cap, d, ok, local) -> np.ndarray | None:
     lo, hi = problem.bounds
     load = np.bincount(local, weights=q, minlength=m)
     count = np.bincount(local, minlength=m)
+    far = _far(d)
+    near = np.stack([_near_col(d, local, k, far) for k in range(m)], axis=1)  # (n_t, m)
     for _ in range(4 * q.size):
         _stop.check()
         over = load > cap
         if not over.any():
             return local
-        near = _near(d, local, m)
         own = near[np.arange(q.size), local]
         src = over[local] & (count[local] > lo[local]) & (q > 0)  # (n_t,) targets that may leave
         dst = ok.T & (count < hi)[None, :] & (load[None, :] + q[:, None] <= cap[None, :])  # (n_t, m)
@@ -110,6 +116,11 @@ def _repair(problem: Problem, q, cap, d, ok, local) -> np.ndarray | None:
         count[k] -= 1
         count[r] += 1
         local[j] = r
+        # only robots k and r changed: r gains j (not nearer to itself), k is read afresh
+        keep = near[j, r]
+        near[:, r] = np.minimum(near[:, r], d[:, j])
+        near[j, r] = keep
+        near[:, k] = _near_col(d, local, k, far)
     return None
 
 
